@@ -2,3 +2,27 @@
 #![warn(missing_docs)]
 
 pub mod symbolic;
+pub mod diagnostics;
+pub mod model;
+pub mod schema;
+pub mod yaml;
+pub mod kane;
+pub mod cse;
+pub mod emit;
+
+pub use diagnostics::{ModelError, ModelErrors};
+
+/// Reads, validates, derives and emits one model: the text of its Rust module.
+/// `origin` names the file in messages and in the header (workspace-relative).
+pub fn generate(yaml: &str, origin: &str) -> Result<String, ModelErrors> {
+    let (code, _) = generate_with_stats(yaml, origin)?;
+    Ok(code)
+}
+
+/// [`generate`], also returning the operation counts of each emitted function.
+pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::Stats), ModelErrors> {
+    let mut model = model::load(yaml, origin)?;
+    let eq = kane::derive(&mut model);
+    let (tokens, stats) = emit::module(&mut model, &eq);
+    Ok((emit::render(origin, tokens), stats))
+}

@@ -1,1 +1,69 @@
-//! placeholder
+//! kanegen-models: the models generated from `../models/*.yaml` at build time, and the
+//! runtime traits they implement.
+//!
+//! Each model is a module named after its file (`kanegen_models::double_pendulum`) with a
+//! static API on fixed-size arrays (`NQ`, `Params`, `Bound`, `mass_matrix`, `forcing`,
+//! `dynamics`, `qdd`, energies, named points) and an entry in [`MODELS`] for use by name
+//! through the [`Model`] and [`BoundModel`] traits.
+//!
+//! ```
+//! use kanegen_models::double_pendulum as dp;
+//! let b = dp::Bound::new(dp::Params::default());
+//! let qdd = dp::qdd(&b, 0.0, &[0.3, -0.2], &[0.0, 0.0], &[0.0, 0.0]);
+//! assert!(qdd.iter().all(|a| a.is_finite()));
+//! let m = kanegen_models::find("double_pendulum").unwrap();
+//! assert_eq!(m.coordinates(), &["q1", "q2"]);
+//! ```
+
+pub mod dynamic;
+pub mod linalg;
+
+/// A generated model, usable by name at run time.
+pub trait Model: Sync + Send {
+    /// Name (file stem of its YAML).
+    fn name(&self) -> &'static str;
+    /// Its YAML file, workspace-relative.
+    fn origin(&self) -> &'static str;
+    /// Description from the model file.
+    fn description(&self) -> &'static str;
+    /// Coordinate names, in model order.
+    fn coordinates(&self) -> &'static [&'static str];
+    /// Parameter names.
+    fn parameters(&self) -> &'static [&'static str];
+    /// Default parameter values, in [`Model::parameters`] order.
+    fn default_parameters(&self) -> Vec<f64>;
+    /// Input names.
+    fn inputs(&self) -> &'static [&'static str];
+    /// Named points.
+    fn points(&self) -> &'static [&'static str];
+    /// Binds parameter values (in [`Model::parameters`] order; panics on a wrong length).
+    fn bind(&self, params: &[f64]) -> Box<dyn BoundModel>;
+}
+
+/// A model with bound parameters. Slices must have the model's sizes (`n_q`
+/// coordinates, its inputs, points); a wrong length panics.
+pub trait BoundModel: Send + Sync {
+    /// The model.
+    fn model(&self) -> &'static dyn Model;
+    /// Mass matrix, row-major, `n_q × n_q`.
+    fn mass_matrix(&self, q: &[f64], out: &mut [f64]);
+    /// Forcing vector.
+    fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
+    /// Coordinate accelerations.
+    fn qdd(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
+    /// Kinetic energy.
+    fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64;
+    /// Potential energy (springs, gravity).
+    fn potential_energy(&self, q: &[f64]) -> f64;
+    /// Positions of the named points in ground coordinates.
+    fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]);
+    /// Velocities of the named points in the ground frame.
+    fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]);
+}
+
+include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+/// The model named `name`, if it was built in.
+pub fn find(name: &str) -> Option<&'static dyn Model> {
+    MODELS.iter().copied().find(|m| m.name() == name)
+}

@@ -1,0 +1,170 @@
+//! User errors in model files: collected (all of them), located by byte span and field
+//! path, rendered with codespan-reporting as `error: …  ┌─ file:line:col …`.
+
+use std::fmt;
+use std::ops::Range;
+
+use codespan_reporting::diagnostic::{Diagnostic, Label};
+use codespan_reporting::files::SimpleFile;
+use codespan_reporting::term::{self, Config, termcolor::NoColor};
+
+/// A byte range in the model source.
+pub type Span = Range<usize>;
+
+/// One problem with a model file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ModelError {
+    /// What is wrong: lowercase, user names in backticks, no trailing period.
+    pub message: String,
+    /// Where in the source, when known.
+    pub span: Option<Span>,
+    /// Short text under the caret.
+    pub label: String,
+    /// Path of the field, e.g. `joints[2].child`.
+    pub path: Option<String>,
+    /// The fix, when it is obvious.
+    pub help: Option<String>,
+    /// Other places worth showing (e.g. the first definition of a duplicate).
+    pub secondary: Vec<(Span, String)>,
+}
+
+impl ModelError {
+    /// An error at `span` for the field at `path`.
+    pub fn new(message: impl Into<String>, span: Option<Span>, path: impl Into<String>) -> Self {
+        let path = path.into();
+        ModelError {
+            message: message.into(),
+            span,
+            label: String::new(),
+            path: (!path.is_empty()).then_some(path),
+            help: None,
+            secondary: Vec::new(),
+        }
+    }
+
+    /// Sets the label under the caret.
+    #[must_use]
+    pub fn label(mut self, label: impl Into<String>) -> Self {
+        self.label = label.into();
+        self
+    }
+
+    /// Adds a help line.
+    #[must_use]
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// Adds a secondary location.
+    #[must_use]
+    pub fn also(mut self, span: Span, label: impl Into<String>) -> Self {
+        self.secondary.push((span, label.into()));
+        self
+    }
+}
+
+/// Every error found in one model file, with what is needed to render them.
+#[derive(Clone, Debug)]
+pub struct ModelErrors {
+    /// The file as named to the user (workspace-relative in builds).
+    pub origin: String,
+    /// The file's text.
+    pub source: String,
+    /// The errors, in source order where known.
+    pub errors: Vec<ModelError>,
+}
+
+impl ModelErrors {
+    /// 1-based line and column of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.source.len());
+        let before = &self.source[..offset];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
+        (line, col)
+    }
+
+    /// One line per error: `file:line:col: message (field path)`.
+    pub fn short(&self) -> String {
+        let mut out = String::new();
+        for e in &self.errors {
+            let (l, c) = e.span.as_ref().map_or((1, 1), |s| self.line_col(s.start));
+            out += &format!("{}:{l}:{c}: {}", self.origin, e.message);
+            if let Some(p) = &e.path {
+                out += &format!(" (field `{p}`)");
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+impl fmt::Display for ModelErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let file = SimpleFile::new(self.origin.as_str(), self.source.as_str());
+        let config = Config::default();
+        let mut out = NoColor::new(Vec::<u8>::new());
+        for e in &self.errors {
+            let mut d = Diagnostic::error().with_message(&e.message);
+            let mut labels = Vec::new();
+            if let Some(span) = &e.span {
+                let s = span.start.min(self.source.len())..span.end.min(self.source.len());
+                labels.push(Label::primary((), s).with_message(&e.label));
+            }
+            for (span, msg) in &e.secondary {
+                labels.push(Label::secondary((), span.clone()).with_message(msg));
+            }
+            d = d.with_labels(labels);
+            let mut notes = Vec::new();
+            if let Some(p) = &e.path {
+                notes.push(format!("field: {p}"));
+            }
+            if let Some(h) = &e.help {
+                notes.push(format!("help: {h}"));
+            }
+            if e.span.is_none() {
+                notes.push(format!("in {}", self.origin));
+            }
+            d = d.with_notes(notes);
+            if term::emit(&mut out, &config, &file, &d).is_err() {
+                writeln!(f, "error: {} ({})", e.message, self.origin)?;
+            }
+        }
+        f.write_str(&String::from_utf8_lossy(out.get_ref()))
+    }
+}
+
+impl std::error::Error for ModelErrors {}
+
+/// The closest of `candidates` to `word` (for "did you mean"), if any is close.
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = edit_distance(word, c);
+        if d <= (word.len().max(c.len()) / 3).max(1) && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// `` `a`, `b`, `c` `` for a help line.
+pub fn list(names: impl IntoIterator<Item = impl AsRef<str>>) -> String {
+    let v: Vec<String> = names.into_iter().map(|n| format!("`{}`", n.as_ref())).collect();
+    if v.is_empty() { "(none)".to_owned() } else { v.join(", ") }
+}

@@ -1,0 +1,466 @@
+//! Code emission: one Rust module per model, formatted with prettyplease.
+//!
+//! The module has a parameter struct with the model file's defaults, a bind step that
+//! computes every parameter-only subexpression once, and straight-line, allocation-free
+//! functions on fixed-size arrays (`mass_matrix`, `forcing`, `dynamics`, `qdd`,
+//! energies, named points), plus an implementation of the runtime's dynamic `Model` trait.
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::cse::{Inst, Lowering, OpCount, Operand, Program};
+use crate::kane::Equations;
+use crate::model::Model;
+use crate::symbolic::{Expr, Func};
+
+/// Where a program's parameters live.
+#[derive(Clone, Copy, PartialEq)]
+enum Ctx {
+    /// Inside `Bound::new(p)`.
+    Bind,
+    /// Inside a function taking `b: &Bound`.
+    Eval,
+}
+
+/// Operation counts of each emitted function.
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    /// (function name, counts), in emission order.
+    pub functions: Vec<(String, OpCount)>,
+}
+
+struct Emitter<'m> {
+    model: &'m Model,
+    params: Vec<Ident>,
+}
+
+fn lit(x: f64) -> TokenStream {
+    if x == std::f64::consts::PI {
+        return quote!(core::f64::consts::PI);
+    }
+    if x == -std::f64::consts::PI {
+        return quote!((-core::f64::consts::PI));
+    }
+    let l = Literal::f64_unsuffixed(x.abs());
+    if x < 0.0 { quote!((-#l)) } else { quote!(#l) }
+}
+
+/// Precedence of an emitted expression: 1 sum, 2 product, 3 atom or method call.
+type Prec = u8;
+
+struct Body<'p> {
+    prog: &'p Program,
+    inline: Vec<bool>,
+    names: Vec<Option<Ident>>,
+    ctx: Ctx,
+}
+
+impl Emitter<'_> {
+    fn operand(&self, body: &Body<'_>, o: Operand) -> (TokenStream, Prec) {
+        match o {
+            Operand::Temp(t) if body.inline[t] => self.inst(body, t),
+            Operand::Temp(t) => {
+                let n = body.names[t].as_ref().expect("named temporary");
+                (quote!(#n), 3)
+            }
+            Operand::Lit(x) => (lit(x), 3),
+            Operand::Param(i) => {
+                let n = &self.params[i];
+                match body.ctx {
+                    Ctx::Bind => (quote!(p.#n), 3),
+                    Ctx::Eval => (quote!(b.p.#n), 3),
+                }
+            }
+            Operand::Const(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                (quote!(b.c[#i]), 3)
+            }
+            Operand::Coord(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                (quote!(q[#i]), 3)
+            }
+            Operand::Speed(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                (quote!(qd[#i]), 3)
+            }
+            Operand::Input(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                (quote!(u[#i]), 3)
+            }
+            Operand::Time => (quote!(t), 3),
+        }
+    }
+
+    fn at_least(&self, body: &Body<'_>, o: Operand, min: Prec) -> TokenStream {
+        let (t, p) = self.operand(body, o);
+        if p < min { quote!((#t)) } else { t }
+    }
+
+    fn inst(&self, body: &Body<'_>, k: usize) -> (TokenStream, Prec) {
+        match &body.prog.insts[k] {
+            Inst::Add { plus, minus } => {
+                let mut out = TokenStream::new();
+                for (i, &o) in plus.iter().enumerate() {
+                    let t = self.at_least(body, o, 1);
+                    out = if i == 0 { t } else { quote!(#out + #t) };
+                }
+                for (i, &o) in minus.iter().enumerate() {
+                    let t = self.at_least(body, o, 2);
+                    out = if i == 0 && plus.is_empty() { quote!(-#t) } else { quote!(#out - #t) };
+                }
+                (out, if plus.is_empty() && minus.len() == 1 { 2 } else { 1 })
+            }
+            Inst::Mul { coeff, num, den } => {
+                let mut out = TokenStream::new();
+                let mut first = true;
+                if coeff.abs() != 1.0 {
+                    out = lit(coeff.abs());
+                    first = false;
+                }
+                for &o in num {
+                    if first && matches!(o, Operand::Lit(x) if x == 1.0) && !den.is_empty() {
+                        out = quote!(1.0);
+                        first = false;
+                        continue;
+                    }
+                    let t = self.at_least(body, o, 2);
+                    out = if first { t } else { quote!(#out * #t) };
+                    first = false;
+                }
+                if !den.is_empty() {
+                    let mut d = TokenStream::new();
+                    for (i, &o) in den.iter().enumerate() {
+                        let t = self.at_least(body, o, if den.len() == 1 { 3 } else { 2 });
+                        d = if i == 0 { t } else { quote!(#d * #t) };
+                    }
+                    out = if den.len() == 1 { quote!(#out / #d) } else { quote!(#out / (#d)) };
+                }
+                if *coeff < 0.0 {
+                    (quote!(-(#out)), 2)
+                } else {
+                    (out, 2)
+                }
+            }
+            Inst::Powi(x, k) => {
+                let t = self.at_least(body, *x, 3);
+                let k = Literal::i32_unsuffixed(*k);
+                (quote!(#t.powi(#k)), 3)
+            }
+            Inst::Call(f, x) => {
+                let t = self.at_least(body, *x, 3);
+                let m = format_ident!("{}", match f {
+                    Func::Ln => "ln",
+                    other => other.name(),
+                });
+                (quote!(#t.#m()), 3)
+            }
+        }
+    }
+
+    /// The statements of a program (its `let`s) and a closure to emit its outputs.
+    fn body<'p>(&self, prog: &'p Program, ctx: Ctx) -> (Body<'p>, TokenStream) {
+        let uses = prog.uses();
+        let mut body = Body { prog, inline: vec![false; prog.insts.len()], names: vec![None; prog.insts.len()], ctx };
+        let mut stmts = TokenStream::new();
+        let mut n_temp = 0usize;
+        for k in 0..prog.insts.len() {
+            // sin/cos of a coordinate get names from the model (`s_q1`, `c_q1`).
+            let trig_name = match &prog.insts[k] {
+                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => {
+                    Some(format_ident!("{}_{}", if *f == Func::Sin { "s" } else { "c" }, self.model.coords[*i].name))
+                }
+                _ => None,
+            };
+            if trig_name.is_none() && uses[k] <= 1 {
+                body.inline[k] = true;
+                continue;
+            }
+            let name = trig_name.unwrap_or_else(|| {
+                n_temp += 1;
+                format_ident!("t{}", n_temp - 1)
+            });
+            let (value, _) = self.inst(&body, k);
+            stmts.extend(quote!(let #name = #value;));
+            body.names[k] = Some(name);
+        }
+        (body, stmts)
+    }
+}
+
+/// Emits the module of a model (without the header; see [`render`]).
+pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
+    let n_q = model.n_q();
+    let mut mm_flat = Vec::with_capacity(n_q * n_q);
+    for row in &eq.mass_matrix {
+        mm_flat.extend_from_slice(row);
+    }
+    let mut stats = Stats::default();
+    let points: Vec<Expr> = eq.point_positions.iter().flatten().copied().collect();
+    let point_vels: Vec<Expr> = eq.point_velocities.iter().flatten().copied().collect();
+    let mut dyn_outputs = mm_flat.clone();
+    dyn_outputs.extend_from_slice(&eq.forcing);
+    let progs;
+    let bind;
+    let consts;
+    {
+        let mut low = Lowering::new(&mut model.arena);
+        progs = vec![
+            ("mass_matrix", low.program(&mm_flat)),
+            ("forcing", low.program(&eq.forcing)),
+            ("dynamics", low.program(&dyn_outputs)),
+            ("kinetic_energy", low.program(&[eq.kinetic_energy])),
+            ("potential_energy", low.program(&[eq.potential_energy])),
+            ("point_positions", low.program(&points)),
+            ("point_velocities", low.program(&point_vels)),
+        ];
+        bind = low.bind_program();
+        consts = low.consts.len();
+    }
+    stats.functions.push(("bind".into(), bind.op_count()));
+    for (name, p) in &progs {
+        stats.functions.push(((*name).into(), p.op_count()));
+    }
+    let em = Emitter { model, params: model.params.iter().map(|p| format_ident!("{}", p.name)).collect() };
+
+    let nq = Literal::usize_unsuffixed(n_q);
+    let np = Literal::usize_unsuffixed(model.params.len());
+    let ni = Literal::usize_unsuffixed(model.inputs.len());
+    let npt = Literal::usize_unsuffixed(model.points.len());
+    let nc = Literal::usize_unsuffixed(consts);
+    let name = &model.name;
+    let origin = &model.origin;
+    let description = model.description.trim();
+    let coord_names: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
+    let param_names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    let input_names: Vec<&str> = model.inputs.iter().map(|i| i.0.as_str()).collect();
+    let point_names: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
+    let fields = &em.params;
+    let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.default)).collect();
+    let field_idx: Vec<Literal> = (0..model.params.len()).map(Literal::usize_unsuffixed).collect();
+    let field_docs: Vec<String> = model.params.iter().map(|p| format!(" `{}` (default {}).", p.name, p.default)).collect();
+
+    let (bind_body, bind_stmts) = em.body(&bind, Ctx::Bind);
+    let bind_outs: Vec<TokenStream> = bind.outputs.iter().map(|&o| em.operand(&bind_body, o).0).collect();
+
+    let mut fns = TokenStream::new();
+    let sig_doc = |s: &str| format!(" {s}");
+    for (fname, prog) in &progs {
+        let (body, stmts) = em.body(prog, Ctx::Eval);
+        let outs: Vec<TokenStream> = prog.outputs.iter().map(|&o| em.operand(&body, o).0).collect();
+        let f = format_ident!("{}", fname);
+        let item = match *fname {
+            "mass_matrix" => {
+                let rows: Vec<TokenStream> = outs.chunks(n_q.max(1)).map(|r| quote!([#(#r),*])).collect();
+                let doc = sig_doc(&format!("Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_q} × {n_q}."));
+                quote! {
+                    #[doc = #doc]
+                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> [[f64; NQ]; NQ] {
+                        #stmts
+                        [#(#rows),*]
+                    }
+                }
+            }
+            "forcing" => {
+                let doc = sig_doc("Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.");
+                quote! {
+                    #[doc = #doc]
+                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
+                        #stmts
+                        [#(#outs),*]
+                    }
+                }
+            }
+            "dynamics" => {
+                let rows: Vec<TokenStream> = outs[..n_q * n_q].chunks(n_q.max(1)).map(|r| quote!([#(#r),*])).collect();
+                let fo = &outs[n_q * n_q..];
+                let doc = sig_doc("Mass matrix and forcing together, sharing their common terms.");
+                quote! {
+                    #[doc = #doc]
+                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> ([[f64; NQ]; NQ], [f64; NQ]) {
+                        #stmts
+                        ([#(#rows),*], [#(#fo),*])
+                    }
+                }
+            }
+            "kinetic_energy" => {
+                let o = &outs[0];
+                quote! {
+                    #[doc = " Kinetic energy."]
+                    pub fn #f(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]) -> f64 {
+                        #stmts
+                        #o
+                    }
+                }
+            }
+            "potential_energy" => {
+                let o = &outs[0];
+                quote! {
+                    #[doc = " Potential energy of springs and gravity."]
+                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> f64 {
+                        #stmts
+                        #o
+                    }
+                }
+            }
+            "point_positions" | "point_velocities" => {
+                let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
+                let (doc, args) = if *fname == "point_positions" {
+                    (" Position of each named point ([`POINTS`]) in ground coordinates.", quote!(b: &Bound, q: &[f64; NQ]))
+                } else {
+                    (" Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates.", quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]))
+                };
+                quote! {
+                    #[doc = #doc]
+                    pub fn #f(#args) -> [[f64; 3]; NPOINTS] {
+                        #stmts
+                        [#(#rows),*]
+                    }
+                }
+            }
+            _ => unreachable!("every program has an emitter"),
+        };
+        fns.extend(item);
+    }
+
+    let tokens = quote! {
+        use crate::BoundModel;
+
+        #[doc = " Model name (file stem)."]
+        pub const NAME: &str = #name;
+        #[doc = " Model file, workspace-relative."]
+        pub const ORIGIN: &str = #origin;
+        #[doc = " Description from the model file."]
+        pub const DESCRIPTION: &str = #description;
+        #[doc = " Number of generalized coordinates (and speeds, the coordinate rates)."]
+        pub const NQ: usize = #nq;
+        #[doc = " Number of parameters."]
+        pub const NP: usize = #np;
+        #[doc = " Number of inputs."]
+        pub const NI: usize = #ni;
+        #[doc = " Number of named points."]
+        pub const NPOINTS: usize = #npt;
+        #[doc = " Number of bind-time constants."]
+        pub const NC: usize = #nc;
+        #[doc = " Coordinate names, in model order."]
+        pub const COORDINATES: [&str; NQ] = [#(#coord_names),*];
+        #[doc = " Parameter names, in the order of [`Params::to_array`]."]
+        pub const PARAMETERS: [&str; NP] = [#(#param_names),*];
+        #[doc = " Input names, in the order of the `u` argument."]
+        pub const INPUTS: [&str; NI] = [#(#input_names),*];
+        #[doc = " Named points, in the order of [`point_positions`]."]
+        pub const POINTS: [&str; NPOINTS] = [#(#point_names),*];
+
+        #[doc = " Parameters of the model, defaulting to the model file's values."]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Params {
+            #(#[doc = #field_docs] pub #fields: f64,)*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Params { #(#fields: #defaults,)* }
+            }
+        }
+
+        impl Params {
+            #[doc = " The parameters in [`PARAMETERS`] order."]
+            pub fn to_array(&self) -> [f64; NP] {
+                [#(self.#fields),*]
+            }
+            #[doc = " Parameters from values in [`PARAMETERS`] order."]
+            pub fn from_array(v: &[f64; NP]) -> Self {
+                Params { #(#fields: v[#field_idx],)* }
+            }
+        }
+
+        #[doc = " Parameters bound for evaluation: every parameter-only subexpression is computed once here."]
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct Bound {
+            #[doc = " The parameters."]
+            pub p: Params,
+            c: [f64; NC],
+        }
+
+        impl Bound {
+            #[doc = " Binds parameters."]
+            pub fn new(p: Params) -> Self {
+                #bind_stmts
+                Bound { p, c: [#(#bind_outs),*] }
+            }
+        }
+
+        impl Default for Bound {
+            fn default() -> Self {
+                Bound::new(Params::default())
+            }
+        }
+
+        #fns
+
+        #[doc = " Coordinate accelerations `q̈` from `M q̈ = f` (Cholesky); NaN where `M` is not positive definite."]
+        pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
+            let (m, f) = dynamics(b, t, q, qd, u);
+            crate::linalg::solve_spd(&m, &f)
+        }
+
+        #[doc = " The model, for use by name through [`crate::Model`]."]
+        pub struct ModelImpl;
+
+        #[doc = " The model's entry in the registry."]
+        pub static MODEL: ModelImpl = ModelImpl;
+
+        impl crate::Model for ModelImpl {
+            fn name(&self) -> &'static str { NAME }
+            fn origin(&self) -> &'static str { ORIGIN }
+            fn description(&self) -> &'static str { DESCRIPTION }
+            fn coordinates(&self) -> &'static [&'static str] { &COORDINATES }
+            fn parameters(&self) -> &'static [&'static str] { &PARAMETERS }
+            fn default_parameters(&self) -> Vec<f64> { Params::default().to_array().to_vec() }
+            fn inputs(&self) -> &'static [&'static str] { &INPUTS }
+            fn points(&self) -> &'static [&'static str] { &POINTS }
+            fn bind(&self, params: &[f64]) -> Box<dyn BoundModel> {
+                Box::new(Bound::new(Params::from_array(crate::dynamic::fixed(params))))
+            }
+        }
+
+        impl BoundModel for Bound {
+            fn model(&self) -> &'static dyn crate::Model { &MODEL }
+            fn mass_matrix(&self, q: &[f64], out: &mut [f64]) {
+                crate::dynamic::matrix_out(&mass_matrix(self, crate::dynamic::fixed(q)), out);
+            }
+            fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+                let f = forcing(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(u));
+                out.copy_from_slice(&f);
+            }
+            fn qdd(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+                let a = qdd(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(u));
+                out.copy_from_slice(&a);
+            }
+            fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+                kinetic_energy(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd))
+            }
+            fn potential_energy(&self, q: &[f64]) -> f64 {
+                potential_energy(self, crate::dynamic::fixed(q))
+            }
+            fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]) {
+                out.copy_from_slice(&point_positions(self, crate::dynamic::fixed(q)));
+            }
+            fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+                out.copy_from_slice(&point_velocities(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd)));
+            }
+        }
+    };
+    (tokens, stats)
+}
+
+/// Formats emitted tokens and adds the header naming the source.
+pub fn render(origin: &str, items: TokenStream) -> String {
+    let file: syn::File = match syn::parse2(items) {
+        Ok(f) => f,
+        Err(e) => panic!("emitter produced invalid Rust (bug): {e}"),
+    };
+    format!(
+        "// @generated by kanegen-derive from {origin}.\n// Do not edit: change the model and rebuild.\n\n{}",
+        prettyplease::unparse(&file),
+    )
+}

@@ -1,0 +1,401 @@
+//! Kane's equations `M(q) q̈ = f(q, q̇, t)` for a tree of rigid bodies, with the
+//! coordinate rates as generalized speeds (Kane & Levinson, 1985).
+//!
+//! Kane's generalized inertia force for speed `u_r` is `F*_r = -Σ_b (v_b,r · m_b a_b +
+//! ω_b,r · (I_b α_b + ω_b × I_b ω_b))` over all bodies `b`. For a tree, every body that
+//! moves with `u_r` lies in the subtree of the elementary frame that carries the degree of
+//! freedom, and its partial twist is that frame's constant axis `S_r` carried to the body.
+//! The sum over bodies can therefore be taken first, recursively from the leaves: the
+//! coefficients of `u̇` give the mass matrix entries `w_rs = S_rᵀ Iᶜ S_s` through composite
+//! inertias `Iᶜ`, and the rest gives the velocity-product (and gravity) terms through the
+//! bodies' inertia wrenches carried to each frame. This is the composite-rigid-body and
+//! Newton-Euler arrangement of the same sums (Featherstone, 2008), built symbolically in
+//! each frame's own coordinates so that no product of rotation matrices is ever expanded.
+//! Generalized active forces of springs, dashpots and coordinate inputs add directly;
+//! those of body loads enter as external wrenches, i.e. through the same partial twists.
+
+use crate::model::{DofKind, Mat3, Model, Vec3, ident, mat_mul, mat_t_vec, mat_vec, vec_add};
+use crate::symbolic::{Expr, ExprArena};
+
+/// The derived equations of one model; every expression lives in the model's arena.
+pub struct Equations {
+    /// `M(q)`, symmetric, `n_q × n_q`: the coefficients `w_ij` of `q̈_j` in equation `i`.
+    pub mass_matrix: Vec<Vec<Expr>>,
+    /// `f(q, q̇, t, inputs)`, length `n_q`: generalized active forces minus the
+    /// velocity-product part of the generalized inertia forces.
+    pub forcing: Vec<Expr>,
+    /// Kinetic energy.
+    pub kinetic_energy: Expr,
+    /// Potential energy (springs and gravity).
+    pub potential_energy: Expr,
+    /// Position of each named point, in ground (`N`) coordinates.
+    pub point_positions: Vec<Vec3>,
+    /// Velocity of each named point in `N`, in `N` coordinates.
+    pub point_velocities: Vec<Vec3>,
+}
+
+/// `u × v`.
+pub fn cross(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
+    let t = |a: &mut ExprArena, i: usize, j: usize| {
+        let p = a.mul(u[i], v[j]);
+        let m = a.mul(u[j], v[i]);
+        a.sub(p, m)
+    };
+    [t(a, 1, 2), t(a, 2, 0), t(a, 0, 1)]
+}
+
+/// `u · v`.
+pub fn dot(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Expr {
+    let terms: Vec<Expr> = (0..3).map(|i| a.mul(u[i], v[i])).collect();
+    a.add_all(&terms)
+}
+
+fn scale(a: &mut ExprArena, s: Expr, v: &Vec3) -> Vec3 {
+    [a.mul(s, v[0]), a.mul(s, v[1]), a.mul(s, v[2])]
+}
+
+fn sub(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
+    [a.sub(u[0], v[0]), a.sub(u[1], v[1]), a.sub(u[2], v[2])]
+}
+
+fn sym_mat_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
+    mat_vec(a, m, v)
+}
+
+/// Spatial inertia about a frame origin, in that frame's coordinates: mass, first moment
+/// `h = m c`, and the inertia tensor about the origin.
+#[derive(Clone, Copy)]
+struct Inertia {
+    m: Expr,
+    h: Vec3,
+    i: Mat3,
+}
+
+impl Inertia {
+    fn zero(a: &mut ExprArena) -> Inertia {
+        let z = a.zero();
+        Inertia { m: z, h: [z; 3], i: [[z; 3]; 3] }
+    }
+
+    fn add(&self, a: &mut ExprArena, o: &Inertia) -> Inertia {
+        let mut i = self.i;
+        for (r, row) in i.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = a.add(*x, o.i[r][c]);
+            }
+        }
+        Inertia { m: a.add(self.m, o.m), h: vec_add(a, &self.h, &o.h), i }
+    }
+
+    /// The same inertia about the parent frame's origin, in parent coordinates, for a
+    /// frame at offset `d` with rotation `rot` (frame → parent).
+    fn to_parent(&self, a: &mut ExprArena, rot: &Mat3, d: &Vec3) -> Inertia {
+        let hr = mat_vec(a, rot, &self.h);
+        // R I Rᵀ, computed as R (R Iᵀ)ᵀ to reuse mat_mul.
+        let ri = mat_mul(a, rot, &self.i);
+        let mut rirt = [[a.zero(); 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                let terms: Vec<Expr> = (0..3).map(|k| a.mul(ri[r][k], rot[c][k])).collect();
+                rirt[r][c] = a.add_all(&terms);
+            }
+        }
+        let dd = dot(a, d, d);
+        let hd = dot(a, &hr, d);
+        let two = a.int(2);
+        let mut i = rirt;
+        for r in 0..3 {
+            for c in 0..3 {
+                // + m (|d|² δ − d dᵀ) + 2 (h·d) δ − h dᵀ − d hᵀ
+                let mut terms = vec![i[r][c]];
+                let mdd = a.mul_all(&[self.m, d[r], d[c]]);
+                terms.push(a.neg(mdd));
+                let hdt = a.mul(hr[r], d[c]);
+                terms.push(a.neg(hdt));
+                let dht = a.mul(d[r], hr[c]);
+                terms.push(a.neg(dht));
+                if r == c {
+                    terms.push(a.mul(self.m, dd));
+                    terms.push(a.mul(two, hd));
+                }
+                i[r][c] = a.add_all(&terms);
+            }
+        }
+        let md = scale(a, self.m, d);
+        Inertia { m: self.m, h: vec_add(a, &hr, &md), i }
+    }
+}
+
+/// Moves a wrench (moment about the frame origin, force), frame → parent coordinates.
+fn wrench_to_parent(a: &mut ExprArena, rot: &Mat3, d: &Vec3, n: &Vec3, f: &Vec3) -> (Vec3, Vec3) {
+    let fp = mat_vec(a, rot, f);
+    let np = mat_vec(a, rot, n);
+    let dxf = cross(a, d, &fp);
+    (vec_add(a, &np, &dxf), fp)
+}
+
+/// Derives Kane's equations of a model.
+pub fn derive(model: &mut Model) -> Equations {
+    let n_q = model.n_q();
+    let nf = model.frames.len();
+    let a = &mut model.arena;
+    let z = a.zero();
+    let zero3 = [z; 3];
+    let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
+    let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
+
+    // Forward pass: velocities and bias accelerations (q̈ = 0), each frame in its own
+    // coordinates. Gravity enters as an upward acceleration of the ground.
+    let mut omega = vec![zero3; nf];
+    let mut vel = vec![zero3; nf];
+    let mut alpha = vec![zero3; nf];
+    let mut acc = vec![zero3; nf];
+    if let Some(g) = model.gravity {
+        acc[0] = [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])];
+    }
+    for i in 1..nf {
+        let f = &model.frames[i];
+        let p = f.parent;
+        let (rot, d) = (f.rot, f.trans);
+        let (wp, vp, ap, lp) = (omega[p], vel[p], alpha[p], acc[p]);
+        let wxd = cross(a, &wp, &d);
+        let mut vt = vec_add(a, &vp, &wxd);
+        let alpha_d = cross(a, &ap, &d);
+        let w_wxd = cross(a, &wp, &wxd);
+        let mut at = vec_add(a, &lp, &alpha_d);
+        at = vec_add(a, &at, &w_wxd);
+        let mut w = mat_t_vec(a, &rot, &wp);
+        let mut al = mat_t_vec(a, &rot, &ap);
+        if let Some(dof) = &f.dof {
+            let axis = dof.axis.map(|c| a.float(c));
+            let rate = scale(a, qd[dof.coord], &axis);
+            match dof.kind {
+                DofKind::Rotation => {
+                    let wxr = cross(a, &w, &rate);
+                    al = vec_add(a, &al, &wxr);
+                    w = vec_add(a, &w, &rate);
+                }
+                DofKind::Translation => {
+                    vt = vec_add(a, &vt, &rate);
+                    let two = a.int(2);
+                    let wxr = cross(a, &wp, &rate);
+                    let cor = scale(a, two, &wxr);
+                    at = vec_add(a, &at, &cor);
+                }
+            }
+        }
+        omega[i] = w;
+        alpha[i] = al;
+        vel[i] = mat_t_vec(a, &rot, &vt);
+        acc[i] = mat_t_vec(a, &rot, &at);
+    }
+
+    // Body inertias about their frame origins.
+    let mut inertia: Vec<Inertia> = (0..nf).map(|_| Inertia::zero(a)).collect();
+    for body in model.bodies.iter().skip(1) {
+        let c = body.com;
+        let h = scale(a, body.mass, &c);
+        let cc = dot(a, &c, &c);
+        let mut io = body.inertia;
+        for r in 0..3 {
+            for k in 0..3 {
+                let mut terms = vec![io[r][k], a.mul_all(&[body.mass, c[r], c[k]])];
+                terms[1] = a.neg(terms[1]);
+                if r == k {
+                    terms.push(a.mul(body.mass, cc));
+                }
+                io[r][k] = a.add_all(&terms);
+            }
+        }
+        let own = Inertia { m: body.mass, h, i: io };
+        inertia[body.frame] = inertia[body.frame].add(a, &own);
+    }
+
+    // Absolute rotations and positions, only where needed (gravity, points, loads).
+    let mut abs_rot: Vec<Option<Mat3>> = vec![None; nf];
+    let mut abs_pos: Vec<Option<Vec3>> = vec![None; nf];
+    abs_rot[0] = Some(ident(a));
+    abs_pos[0] = Some(zero3);
+    let frames = model.frames.clone();
+    let mut absolute = |a: &mut ExprArena, i: usize| -> (Mat3, Vec3) {
+        let mut chain = vec![i];
+        while abs_rot[*chain.last().unwrap_or(&0)].is_none() {
+            let last = *chain.last().unwrap_or(&0);
+            chain.push(frames[last].parent);
+        }
+        for &k in chain.iter().rev() {
+            if abs_rot[k].is_some() {
+                continue;
+            }
+            let p = frames[k].parent;
+            let (rp, op) = (abs_rot[p].unwrap_or(ident(a)), abs_pos[p].unwrap_or(zero3));
+            let r = mat_mul(a, &rp, &frames[k].rot);
+            let off = mat_vec(a, &rp, &frames[k].trans);
+            abs_rot[k] = Some(r);
+            abs_pos[k] = Some(vec_add(a, &op, &off));
+        }
+        (abs_rot[i].unwrap_or(ident(a)), abs_pos[i].unwrap_or(zero3))
+    };
+
+    // Inertia wrenches of the bodies, less the applied loads (about frame origins).
+    let mut wn = vec![zero3; nf];
+    let mut wf = vec![zero3; nf];
+    for i in 1..nf {
+        let ine = inertia[i];
+        let (w, al, l) = (omega[i], alpha[i], acc[i]);
+        let ml = scale(a, ine.m, &l);
+        let axh = cross(a, &al, &ine.h);
+        let wxh = cross(a, &w, &ine.h);
+        let wwxh = cross(a, &w, &wxh);
+        let f = vec_add(a, &ml, &axh);
+        wf[i] = vec_add(a, &f, &wwxh);
+        let ia = sym_mat_vec(a, &ine.i, &al);
+        let iw = sym_mat_vec(a, &ine.i, &w);
+        let wxiw = cross(a, &w, &iw);
+        let hxa = cross(a, &ine.h, &l);
+        let n = vec_add(a, &ia, &wxiw);
+        wn[i] = vec_add(a, &n, &hxa);
+    }
+    for load in &model.loads {
+        let fi = model.bodies[load.body].frame;
+        let (force, torque) = if load.frame == load.body {
+            (load.force, load.torque)
+        } else {
+            let (rb, _) = absolute(a, fi);
+            let (rl, _) = absolute(a, model.bodies[load.frame].frame);
+            let fnn = mat_vec(a, &rl, &load.force);
+            let tn = mat_vec(a, &rl, &load.torque);
+            (mat_t_vec(a, &rb, &fnn), mat_t_vec(a, &rb, &tn))
+        };
+        let pxf = cross(a, &load.at, &force);
+        let moment = vec_add(a, &torque, &pxf);
+        wf[fi] = sub(a, &wf[fi], &force);
+        wn[fi] = sub(a, &wn[fi], &moment);
+    }
+
+    // Backward pass: bias generalized forces and composite inertias.
+    let mut bias = vec![z; n_q];
+    let mut composite = inertia.clone();
+    for i in (1..nf).rev() {
+        let f = &frames[i];
+        if let Some(dof) = &f.dof {
+            let axis = dof.axis.map(|c| a.float(c));
+            bias[dof.coord] = match dof.kind {
+                DofKind::Rotation => dot(a, &axis, &wn[i]),
+                DofKind::Translation => dot(a, &axis, &wf[i]),
+            };
+        }
+        let p = f.parent;
+        if p != 0 {
+            let (n, fo) = wrench_to_parent(a, &f.rot, &f.trans, &wn[i], &wf[i]);
+            wn[p] = vec_add(a, &wn[p], &n);
+            wf[p] = vec_add(a, &wf[p], &fo);
+            let moved = composite[i].to_parent(a, &f.rot, &f.trans);
+            composite[p] = composite[p].add(a, &moved);
+        }
+    }
+
+    // Mass matrix: for each DOF, the composite-inertia wrench of its unit motion carried
+    // up the tree and projected on every ancestor DOF.
+    let mut mm = vec![vec![z; n_q]; n_q];
+    for i in 1..nf {
+        let Some(dof) = &frames[i].dof else { continue };
+        let ci = dof.coord;
+        let axis = dof.axis.map(|c| a.float(c));
+        let ine = composite[i];
+        let (mut n, mut fo) = match dof.kind {
+            DofKind::Rotation => (sym_mat_vec(a, &ine.i, &axis), cross(a, &axis, &ine.h)),
+            DofKind::Translation => (cross(a, &ine.h, &axis), scale(a, ine.m, &axis)),
+        };
+        mm[ci][ci] = match dof.kind {
+            DofKind::Rotation => dot(a, &axis, &n),
+            DofKind::Translation => dot(a, &axis, &fo),
+        };
+        let mut k = i;
+        while frames[k].parent != 0 {
+            let fk = &frames[k];
+            (n, fo) = wrench_to_parent(a, &fk.rot, &fk.trans, &n, &fo);
+            k = fk.parent;
+            if let Some(dk) = &frames[k].dof {
+                let ax = dk.axis.map(|c| a.float(c));
+                let w = match dk.kind {
+                    DofKind::Rotation => dot(a, &ax, &n),
+                    DofKind::Translation => dot(a, &ax, &fo),
+                };
+                let cur = mm[dk.coord][ci];
+                mm[dk.coord][ci] = a.add(cur, w);
+                if dk.coord != ci {
+                    mm[ci][dk.coord] = mm[dk.coord][ci];
+                }
+            }
+        }
+    }
+
+    // Generalized active forces on coordinates, and the forcing vector.
+    let mut active = vec![z; n_q];
+    for s in &model.springs {
+        let dq = a.sub(q[s.coord], s.rest);
+        let f = a.mul(s.k, dq);
+        active[s.coord] = a.sub(active[s.coord], f);
+    }
+    for d in &model.dampers {
+        let f = a.mul(d.c, qd[d.coord]);
+        active[d.coord] = a.sub(active[d.coord], f);
+    }
+    for &(c, e) in &model.gen_forces {
+        active[c] = a.add(active[c], e);
+    }
+    let forcing: Vec<Expr> = (0..n_q).map(|r| a.sub(active[r], bias[r])).collect();
+
+    // Energies.
+    let half = a.float(0.5);
+    let mut ke_terms = Vec::new();
+    for i in 1..nf {
+        let ine = inertia[i];
+        if a.is_zero(ine.m) {
+            continue;
+        }
+        let (w, v) = (omega[i], vel[i]);
+        let vv = dot(a, &v, &v);
+        let mvv = a.mul_all(&[half, ine.m, vv]);
+        let wxh = cross(a, &w, &ine.h);
+        let cross_term = dot(a, &v, &wxh);
+        let iw = sym_mat_vec(a, &ine.i, &w);
+        let wiw = dot(a, &w, &iw);
+        let rot_term = a.mul(half, wiw);
+        ke_terms.extend([mvv, cross_term, rot_term]);
+    }
+    let kinetic_energy = a.add_all(&ke_terms);
+    let mut pe_terms = Vec::new();
+    for s in &model.springs {
+        let dq = a.sub(q[s.coord], s.rest);
+        let dq2 = a.pow(dq, 2);
+        pe_terms.push(a.mul_all(&[half, s.k, dq2]));
+    }
+    if let Some(g) = model.gravity {
+        for body in model.bodies.iter().skip(1) {
+            let (r, o) = absolute(a, body.frame);
+            let rc = mat_vec(a, &r, &body.com);
+            let pos = vec_add(a, &o, &rc);
+            let gp = dot(a, &g, &pos);
+            let t = a.mul(body.mass, gp);
+            pe_terms.push(a.neg(t));
+        }
+    }
+    let potential_energy = a.add_all(&pe_terms);
+
+    // Named points.
+    let mut point_positions = Vec::new();
+    let mut point_velocities = Vec::new();
+    for pt in &model.points {
+        let fi = model.bodies[pt.body].frame;
+        let (r, o) = absolute(a, fi);
+        let rp = mat_vec(a, &r, &pt.at);
+        point_positions.push(vec_add(a, &o, &rp));
+        let wxp = cross(a, &omega[fi], &pt.at);
+        let vb = vec_add(a, &vel[fi], &wxp);
+        point_velocities.push(mat_vec(a, &r, &vb));
+    }
+
+    Equations { mass_matrix: mm, forcing, kinetic_energy, potential_energy, point_positions, point_velocities }
+}

@@ -1,0 +1,1345 @@
+//! The validated model: typed ids, every value an expression in one [`ExprArena`], the
+//! kinematic tree flattened into elementary frames (one per joint motion), parents
+//! before children.
+
+use rustc_hash::FxHashMap;
+
+use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list};
+use crate::schema::{Fields, Formula, Name, Reader, join};
+use crate::symbolic::{Expr, ExprArena, Symbol, SymbolKind};
+use crate::yaml::{self, Yaml};
+
+/// Index of a body; 0 is the ground (inertial frame `N`).
+pub type BodyId = usize;
+/// Index of an elementary frame; 0 is the ground frame.
+pub type FrameId = usize;
+
+/// A 3-vector of expressions.
+pub type Vec3 = [Expr; 3];
+/// A 3×3 matrix of expressions, row-major.
+pub type Mat3 = [[Expr; 3]; 3];
+
+/// A named parameter with its default value.
+#[derive(Clone, Debug)]
+pub struct Param {
+    /// Name.
+    pub name: String,
+    /// Default value.
+    pub default: f64,
+    /// Symbol.
+    pub sym: Symbol,
+}
+
+/// A generalized coordinate `q_i` with its rate `q̇_i` (the generalized speed `u_i`).
+#[derive(Clone, Debug)]
+pub struct Coord {
+    /// Name.
+    pub name: String,
+    /// Symbol of the coordinate.
+    pub q: Symbol,
+    /// Symbol of its rate.
+    pub u: Symbol,
+}
+
+/// A rigid body: mass, centre of mass and central inertia in its own frame.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Name.
+    pub name: String,
+    /// Mass.
+    pub mass: Expr,
+    /// Centre of mass in the body frame.
+    pub com: Vec3,
+    /// Inertia tensor about the centre of mass, body-frame axes.
+    pub inertia: Mat3,
+    /// The body's frame.
+    pub frame: FrameId,
+}
+
+/// Kind of a joint degree of freedom.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DofKind {
+    /// Rotation about `axis` (in child coordinates, equal to parent coordinates).
+    Rotation,
+    /// Translation along `axis` (in parent coordinates).
+    Translation,
+}
+
+/// The degree of freedom of an elementary frame.
+#[derive(Clone, Debug)]
+pub struct Dof {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Rotation or translation.
+    pub kind: DofKind,
+    /// Unit axis (constant).
+    pub axis: [f64; 3],
+}
+
+/// An elementary frame: `origin = parent origin + trans` (parent coordinates),
+/// `R_parent←frame = rot`.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Parent frame.
+    pub parent: FrameId,
+    /// Rotation from this frame's coordinates to the parent's.
+    pub rot: Mat3,
+    /// Offset of this frame's origin from the parent's, in parent coordinates.
+    pub trans: Vec3,
+    /// Its degree of freedom, if any.
+    pub dof: Option<Dof>,
+    /// The body whose frame this is, if any.
+    pub body: Option<BodyId>,
+    /// The joint that created it (`None` for the ground).
+    pub joint: Option<usize>,
+}
+
+/// A joint between two bodies.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Name.
+    pub name: String,
+    /// Parent body.
+    pub parent: BodyId,
+    /// Child body.
+    pub child: BodyId,
+}
+
+/// A linear spring on a coordinate: generalized force `-k (q - rest)`.
+#[derive(Clone, Debug)]
+pub struct Spring {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Stiffness.
+    pub k: Expr,
+    /// Rest value of the coordinate.
+    pub rest: Expr,
+}
+
+/// A linear dashpot on a coordinate: generalized force `-c q̇`.
+#[derive(Clone, Debug)]
+pub struct Damper {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Coefficient.
+    pub c: Expr,
+}
+
+/// A force and torque on a body, applied at a point of it.
+#[derive(Clone, Debug)]
+pub struct Load {
+    /// The body.
+    pub body: BodyId,
+    /// Application point in the body frame.
+    pub at: Vec3,
+    /// The body whose frame the components are given in.
+    pub frame: BodyId,
+    /// Force components.
+    pub force: Vec3,
+    /// Torque components.
+    pub torque: Vec3,
+}
+
+/// A named point of interest fixed in a body.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// Name.
+    pub name: String,
+    /// The body.
+    pub body: BodyId,
+    /// Position in the body frame.
+    pub at: Vec3,
+}
+
+/// A validated model.
+pub struct Model {
+    /// Name (file stem).
+    pub name: String,
+    /// Where it was read from (workspace-relative).
+    pub origin: String,
+    /// Free text from the file.
+    pub description: String,
+    /// All expressions.
+    pub arena: ExprArena,
+    /// Parameters, in file order.
+    pub params: Vec<Param>,
+    /// Generalized coordinates, in model order.
+    pub coords: Vec<Coord>,
+    /// Inputs, in file order, with their symbols.
+    pub inputs: Vec<(String, Symbol)>,
+    /// Time.
+    pub time: Symbol,
+    /// Bodies; 0 is the ground.
+    pub bodies: Vec<Body>,
+    /// Elementary frames, parents first; 0 is the ground.
+    pub frames: Vec<Frame>,
+    /// Joints.
+    pub joints: Vec<Joint>,
+    /// Springs.
+    pub springs: Vec<Spring>,
+    /// Dampers.
+    pub dampers: Vec<Damper>,
+    /// Generalized forces on coordinates (inputs and formulas).
+    pub gen_forces: Vec<(usize, Expr)>,
+    /// Forces and torques on bodies.
+    pub loads: Vec<Load>,
+    /// Gravitational acceleration in the ground frame.
+    pub gravity: Option<Vec3>,
+    /// Named points.
+    pub points: Vec<Point>,
+}
+
+impl Model {
+    /// Number of coordinates.
+    pub fn n_q(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Default values of every symbol (parameters at defaults, the rest zero), indexed by symbol.
+    pub fn default_symbol_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.arena.n_symbols()];
+        for p in &self.params {
+            v[p.sym.index()] = p.default;
+        }
+        v
+    }
+}
+
+const TOP_FIELDS: &[&str] =
+    &["name", "description", "parameters", "inputs", "coordinates", "locked", "gravity", "bodies", "joints", "forces", "points"];
+const BODY_FIELDS: &[&str] = &["name", "mass", "com", "inertia"];
+const JOINT_FIELDS: &[&str] =
+    &["name", "kind", "parent", "child", "origin", "rotation", "axis", "coordinate", "coordinates", "motions", "spring", "damper", "rest"];
+const JOINT_KINDS: &[&str] = &["revolute", "prismatic", "gimbal", "free", "compliant", "fixed", "custom"];
+const COMPLIANT_DOFS: &[&str] = &["sx", "sy", "sz", "ax", "ay", "az"];
+const RESERVED: &[&str] = &["t", "pi", "sin", "cos", "tan", "sqrt", "exp", "ln", "log", "atan", "ground"];
+
+/// Which names a formula may use.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Scope {
+    /// Numbers only (parameter defaults).
+    Const,
+    /// Parameters.
+    Params,
+    /// Parameters, inputs, time, coordinates and rates (`NAME_d`).
+    State,
+}
+
+/// One motion of a joint before lowering into frames.
+struct MotionSpec {
+    kind: DofKind,
+    axis: [f64; 3],
+    /// A fixed amount, or a coordinate (by name) with its spring, damper and rest.
+    amount: Amount,
+}
+
+enum Amount {
+    Fixed(Expr),
+    Coord { name: Name, spring: Option<Formula>, damper: Option<Formula>, rest: Option<Formula> },
+}
+
+struct Builder<'s> {
+    src: &'s str,
+    r: Reader,
+    arena: ExprArena,
+    params: Vec<Param>,
+    inputs: Vec<(String, Symbol)>,
+    coords: Vec<Coord>,
+    coord_index: FxHashMap<String, usize>,
+    locked: FxHashMap<String, Expr>,
+    defaults: Vec<f64>,
+}
+
+impl Builder<'_> {
+    fn err(&mut self, e: ModelError) {
+        self.r.error(e);
+    }
+
+    fn parse(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
+        let params: FxHashMap<String, Symbol> = self.params.iter().map(|p| (p.name.clone(), p.sym)).collect();
+        let inputs: FxHashMap<String, Symbol> = self.inputs.iter().cloned().collect();
+        let coords: FxHashMap<String, (Symbol, Symbol)> =
+            self.coords.iter().map(|c| (c.name.clone(), (c.q, c.u))).collect();
+        let locked = &self.locked;
+        let mut unknown_kind = None;
+        let result = self.arena.parse_with(&f.text, |name: &str, a: &mut ExprArena| {
+            if scope == Scope::Const {
+                unknown_kind = Some("parameter defaults must be numbers or formulas of numbers");
+                return None;
+            }
+            if let Some(&s) = params.get(name) {
+                return Some(a.sym(s));
+            }
+            if scope == Scope::State {
+                if let Some(&s) = inputs.get(name) {
+                    return Some(a.sym(s));
+                }
+                if name == "t" {
+                    let s = a.symbol("t", SymbolKind::Time);
+                    return Some(a.sym(s));
+                }
+                if let Some(&(q, _)) = coords.get(name) {
+                    return Some(a.sym(q));
+                }
+                if let Some(&e) = locked.get(name) {
+                    return Some(e);
+                }
+                if let Some(base) = name.strip_suffix("_d")
+                    && let Some(&(_, u)) = coords.get(base)
+                {
+                    return Some(a.sym(u));
+                }
+            } else if inputs.contains_key(name) || coords.contains_key(name) || name == "t" {
+                unknown_kind = Some("only parameters may appear here");
+            }
+            None
+        });
+        match result {
+            Ok(e) => Some(e),
+            Err(pe) => {
+                let start = f.span.start + f.text_offset + pe.offset;
+                let mut message = format!("in formula `{}`: {}", f.text, pe.message);
+                if let Some(k) = unknown_kind
+                    && pe.message.starts_with("unknown name")
+                {
+                    message = format!("{message} ({k})");
+                }
+                let mut e = ModelError::new(message, Some(start..start + pe.len), f.path.clone()).label("here");
+                if pe.message.starts_with("unknown name") && scope != Scope::Const {
+                    let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
+                    let word = &f.text[pe.offset.min(f.text.len())..(pe.offset + pe.len).min(f.text.len())];
+                    e = match closest(word, names.iter().copied()) {
+                        Some(c) => e.help(format!("did you mean `{c}`?")),
+                        None => e.help(format!("parameters: {}", list(&names))),
+                    };
+                }
+                self.err(e);
+                None
+            }
+        }
+    }
+
+    /// Parses and checks that the value at default parameters is finite.
+    fn value(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
+        let e = self.parse(f, scope)?;
+        if scope != Scope::State {
+            let v = self.arena.eval(e, &self.defaults_padded());
+            if !v.is_finite() {
+                self.err(
+                    ModelError::new(
+                        format!("formula `{}` is not finite at the default parameters ({v})", f.text),
+                        Some(f.span.clone()),
+                        f.path.clone(),
+                    )
+                    .label("not finite"),
+                );
+                return None;
+            }
+        }
+        Some(e)
+    }
+
+    fn defaults_padded(&self) -> Vec<f64> {
+        let mut v = self.defaults.clone();
+        v.resize(self.arena.n_symbols(), 0.0);
+        v
+    }
+
+    fn default_of(&self, e: Expr) -> f64 {
+        self.arena.eval(e, &self.defaults_padded())
+    }
+
+    fn vec3(&mut self, y: &Yaml, path: &str, scope: Scope) -> Option<Vec3> {
+        let fs = self.r.formulas(y, path, 3)?;
+        let a = self.value(&fs[0], scope);
+        let b = self.value(&fs[1], scope);
+        let c = self.value(&fs[2], scope);
+        Some([a?, b?, c?])
+    }
+
+    fn axis(&mut self, y: &Yaml, path: &str) -> Option<[f64; 3]> {
+        if let Some(n) = self.r_name_opt(y) {
+            let (sign, letter) = match n.strip_prefix('-') {
+                Some(rest) => (-1.0, rest.to_owned()),
+                None => (1.0, n.clone()),
+            };
+            let v = match letter.as_str() {
+                "x" => [1.0, 0.0, 0.0],
+                "y" => [0.0, 1.0, 0.0],
+                "z" => [0.0, 0.0, 1.0],
+                _ => {
+                    self.err(
+                        ModelError::new(format!("`{n}` is not an axis"), Some(y.span.clone()), path)
+                            .label("unknown axis")
+                            .help("an axis is `x`, `y`, `z`, `-x`, `-y`, `-z` or a vector `[a, b, c]` of constants"),
+                    );
+                    return None;
+                }
+            };
+            return Some(v.map(|c| c * sign));
+        }
+        let v = self.vec3(y, path, Scope::Params)?;
+        let vals = v.map(|e| self.default_of(e));
+        if v.iter().any(|&e| self.arena.depends_on_state(e) || self.arena.as_num(e).is_none()) {
+            // Axes must be constants so that partial velocities stay constant vectors.
+            self.err(ModelError::new("axis components must be numbers", Some(y.span.clone()), path));
+            return None;
+        }
+        let norm = (vals[0] * vals[0] + vals[1] * vals[1] + vals[2] * vals[2]).sqrt();
+        if norm == 0.0 {
+            self.err(ModelError::new("axis is the zero vector", Some(y.span.clone()), path).label("zero length"));
+            return None;
+        }
+        Some(vals.map(|c| c / norm))
+    }
+
+    fn r_name_opt(&self, y: &Yaml) -> Option<String> {
+        match &y.value {
+            yaml::Value::Scalar { text, .. } if !y.is_null() => Some(text.clone()),
+            _ => None,
+        }
+    }
+}
+
+/// Reads and validates a model file. `origin` names the file in messages.
+pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
+    let fail = |errors: Vec<ModelError>| ModelErrors { origin: origin.to_owned(), source: src.to_owned(), errors };
+    let root = yaml::parse(src).map_err(|e| fail(vec![e]))?;
+    let mut b = Builder {
+        src,
+        r: Reader::default(),
+        arena: ExprArena::new(),
+        params: Vec::new(),
+        inputs: Vec::new(),
+        coords: Vec::new(),
+        coord_index: FxHashMap::default(),
+        locked: FxHashMap::default(),
+        defaults: Vec::new(),
+    };
+    let model = build(&mut b, &root, origin);
+    if !b.r.errors.is_empty() {
+        let mut errors = std::mem::take(&mut b.r.errors);
+        errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
+        return Err(fail(errors));
+    }
+    let _ = b.src;
+    model.ok_or_else(|| fail(vec![ModelError::new("the model could not be read", None, "")]))
+}
+
+fn stem(origin: &str) -> String {
+    let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
+    file.strip_suffix(".yaml").or_else(|| file.strip_suffix(".yml")).unwrap_or(file).to_owned()
+}
+
+fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
+    let top = b.r.map(root, "", TOP_FIELDS, &["bodies", "joints"])?;
+    let name = match top.get("name") {
+        Some(y) => b.r.name(y, "name").map_or_else(|| stem(origin), |n| n.text),
+        None => stem(origin),
+    };
+    let description = top.get("description").and_then(|y| b.r.text(y, "description")).unwrap_or_default();
+    let mut taken: FxHashMap<String, Span> = FxHashMap::default();
+    let mut claim = |b: &mut Builder<'_>, n: &Name, what: &str| -> bool {
+        if RESERVED.contains(&n.text.as_str()) {
+            b.err(ModelError::new(format!("`{}` is reserved and cannot name a {what}", n.text), Some(n.span.clone()), n.path.clone()).label("reserved"));
+            return false;
+        }
+        if let Some(first) = taken.get(&n.text) {
+            b.err(
+                ModelError::new(format!("name `{}` is defined twice", n.text), Some(n.span.clone()), n.path.clone())
+                    .label("second definition")
+                    .also(first.clone(), "first definition")
+                    .help("parameters, inputs and coordinates share one namespace"),
+            );
+            return false;
+        }
+        taken.insert(n.text.clone(), n.span.clone());
+        true
+    };
+
+    // Parameters: constants only, bound by name.
+    if let Some(y) = top.get("parameters") {
+        read_parameters(b, y, &mut claim);
+    }
+    if let Some(y) = top.get("inputs")
+        && let Some(items) = b.r.list(y, "inputs")
+    {
+        for (i, item) in items.iter().enumerate() {
+            if let Some(n) = b.r.name(item, &format!("inputs[{i}]"))
+                && claim(b, &n, "input")
+            {
+                let s = b.arena.symbol(&n.text, SymbolKind::Input(b.inputs.len()));
+                b.inputs.push((n.text.clone(), s));
+            }
+        }
+    }
+    b.defaults = vec![0.0; b.arena.n_symbols()];
+    for p in &b.params {
+        b.defaults[p.sym.index()] = p.default;
+    }
+
+    // Locked coordinates: replaced by their (parameter) values everywhere.
+    let mut locked_names: Vec<Name> = Vec::new();
+    if let Some(y) = top.get("locked")
+        && let Some(fields) = b.r.map_any(y, "locked")
+    {
+        for (k, key, v) in fields {
+            let path = join("locked", &k);
+            let Some(n) = b.r.name(&key, &path) else { continue };
+            if let Some(f) = b.r.formula(&v, &path)
+                && let Some(e) = b.value(&f, Scope::Params)
+            {
+                b.locked.insert(k.clone(), e);
+            }
+            locked_names.push(n);
+        }
+    }
+
+    // Bodies.
+    let mut bodies = vec![Body {
+        name: "ground".into(),
+        mass: b.arena.zero(),
+        com: [b.arena.zero(); 3],
+        inertia: [[b.arena.zero(); 3]; 3],
+        frame: 0,
+    }];
+    let mut body_spans: Vec<Span> = vec![0..0];
+    let body_items: Vec<Yaml> = top.get("bodies").and_then(|y| b.r.list(y, "bodies")).map(<[Yaml]>::to_vec).unwrap_or_default();
+    let mut body_fields = Vec::new();
+    for (i, item) in body_items.iter().enumerate() {
+        let path = format!("bodies[{i}]");
+        let Some(f) = b.r.map(item, &path, BODY_FIELDS, &["name", "mass"]) else { continue };
+        let Some(n) = f.get("name").and_then(|y| b.r.name(y, &f.path("name"))) else { continue };
+        if n.text == "ground" {
+            b.err(ModelError::new("`ground` is the inertial frame and cannot be defined as a body", Some(n.span.clone()), n.path.clone()));
+            continue;
+        }
+        if let Some(j) = bodies.iter().position(|x| x.name == n.text) {
+            b.err(
+                ModelError::new(format!("body `{}` is defined twice", n.text), Some(n.span.clone()), n.path.clone())
+                    .label("second definition")
+                    .also(body_spans[j].clone(), "first definition"),
+            );
+            continue;
+        }
+        let zero = b.arena.zero();
+        bodies.push(Body { name: n.text.clone(), mass: zero, com: [zero; 3], inertia: [[zero; 3]; 3], frame: 0 });
+        body_spans.push(n.span.clone());
+        body_fields.push((bodies.len() - 1, f));
+    }
+    if body_items.is_empty() && top.get("bodies").is_some() {
+        b.err(ModelError::new("the model has no bodies", top.get("bodies").map(|y| y.span.clone()), "bodies"));
+    }
+    for (id, f) in &body_fields {
+        read_body(b, f, &mut bodies[*id]);
+    }
+
+    // Joints: pass 1 collects coordinates in order of appearance.
+    let joint_items: Vec<Yaml> = top.get("joints").and_then(|y| b.r.list(y, "joints")).map(<[Yaml]>::to_vec).unwrap_or_default();
+    let mut joint_specs = Vec::new();
+    for (i, item) in joint_items.iter().enumerate() {
+        let path = format!("joints[{i}]");
+        if let Some(spec) = read_joint(b, item, &path) {
+            joint_specs.push(spec);
+        }
+    }
+    let mut coord_names: Vec<Name> = Vec::new();
+    for j in &joint_specs {
+        let mut names: Vec<&Name> = j
+            .motions
+            .iter()
+            .filter_map(|m| if let Amount::Coord { name, .. } = &m.amount { Some(name) } else { None })
+            .collect();
+        if let Some(order) = &j.coord_order {
+            names.sort_by_key(|n| order.iter().position(|o| *o == n.text));
+        }
+        for name in names {
+            if !b.locked.contains_key(&name.text) && claim(b, name, "coordinate") {
+                coord_names.push(name.clone());
+            }
+        }
+    }
+    for n in &locked_names {
+        let known = joint_specs.iter().any(|j| j.motions.iter().any(|m| matches!(&m.amount, Amount::Coord { name, .. } if name.text == n.text)));
+        if !known {
+            b.err(ModelError::new(format!("locked coordinate `{}` is not a coordinate of any joint", n.text), Some(n.span.clone()), n.path.clone()).label("unknown coordinate"));
+        }
+    }
+    if let Some(y) = top.get("coordinates")
+        && let Some(items) = b.r.list(y, "coordinates")
+    {
+        let mut order = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            let Some(n) = b.r.name(item, &format!("coordinates[{i}]")) else { continue };
+            match coord_names.iter().position(|c| c.text == n.text) {
+                Some(_) if order.iter().any(|o: &Name| o.text == n.text) => {
+                    b.err(ModelError::new(format!("coordinate `{}` is listed twice", n.text), Some(n.span.clone()), n.path.clone()));
+                }
+                Some(_) => order.push(n),
+                None => {
+                    let names: Vec<&str> = coord_names.iter().map(|c| c.text.as_str()).collect();
+                    b.err(ModelError::new(format!("unknown coordinate `{}`", n.text), Some(n.span.clone()), n.path.clone()).help(format!("coordinates of the joints: {}", list(&names))));
+                }
+            }
+        }
+        for c in &coord_names {
+            if !order.iter().any(|o| o.text == c.text) {
+                b.err(ModelError::new(format!("coordinate `{}` is missing from `coordinates`", c.text), Some(y.span.clone()), "coordinates").help("list every coordinate once, or leave `coordinates` out"));
+            }
+        }
+        if order.len() == coord_names.len() {
+            coord_names = order;
+        }
+    }
+    for (i, n) in coord_names.iter().enumerate() {
+        let q = b.arena.symbol(&n.text, SymbolKind::Coord(i));
+        b.coords.push(Coord { name: n.text.clone(), q, u: Symbol(0) });
+        b.coord_index.insert(n.text.clone(), i);
+    }
+    for i in 0..b.coords.len() {
+        let u = b.arena.symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
+        b.coords[i].u = u;
+    }
+    let time = b.arena.symbol("t", SymbolKind::Time);
+    b.defaults.resize(b.arena.n_symbols(), 0.0);
+
+    // Tree: parents before children; each body has exactly one parent joint.
+    let mut frames = vec![Frame {
+        parent: 0,
+        rot: ident(&mut b.arena),
+        trans: [b.arena.zero(); 3],
+        dof: None,
+        body: Some(0),
+        joint: None,
+    }];
+    let mut parent_of: Vec<Option<usize>> = vec![None; bodies.len()];
+    let mut joints = Vec::new();
+    let mut resolved = Vec::new();
+    for (ji, j) in joint_specs.iter().enumerate() {
+        let find = |b: &mut Builder<'_>, n: &Name, role: &str| -> Option<BodyId> {
+            match bodies.iter().position(|x| x.name == n.text) {
+                Some(i) => Some(i),
+                None => {
+                    let names: Vec<&str> = bodies.iter().map(|x| x.name.as_str()).collect();
+                    let mut e = ModelError::new(format!("joint `{}` names an unknown {role} body `{}`", j.name.text, n.text), Some(n.span.clone()), n.path.clone()).label("not defined under `bodies`");
+                    e = match closest(&n.text, names.iter().copied()) {
+                        Some(c) => e.help(format!("did you mean `{c}`? bodies in this model: {}", list(&names))),
+                        None => e.help(format!("bodies in this model: {}", list(&names))),
+                    };
+                    b.err(e);
+                    None
+                }
+            }
+        };
+        let parent = find(b, &j.parent, "parent");
+        let child = find(b, &j.child, "child");
+        let (Some(parent), Some(child)) = (parent, child) else { continue };
+        if child == 0 {
+            b.err(ModelError::new("`ground` cannot be the child of a joint", Some(j.child.span.clone()), j.child.path.clone()));
+            continue;
+        }
+        if parent == child {
+            b.err(ModelError::new(format!("joint `{}` joins body `{}` to itself", j.name.text, bodies[child].name), Some(j.child.span.clone()), j.child.path.clone()));
+            continue;
+        }
+        if let Some(first) = parent_of[child] {
+            b.err(
+                ModelError::new(format!("body `{}` has two parent joints (`{}` and `{}`)", bodies[child].name, joint_specs[first].name.text, j.name.text), Some(j.child.span.clone()), j.child.path.clone())
+                    .label("second parent")
+                    .also(joint_specs[first].child.span.clone(), "first parent")
+                    .help("a model is a tree: every body has one parent; closed kinematic loops are not supported yet"),
+            );
+            continue;
+        }
+        parent_of[child] = Some(ji);
+        resolved.push((ji, parent, child));
+    }
+    if joint_items.is_empty() && top.get("joints").is_some() {
+        b.err(ModelError::new("the model has no joints: every body needs a joint to its parent (use kind `free` for a floating body)", top.get("joints").map(|y| y.span.clone()), "joints"));
+    }
+    // Order joints from the ground outwards; bodies never reached are in a loop or detached.
+    let mut placed = vec![false; bodies.len()];
+    placed[0] = true;
+    let mut order = Vec::new();
+    loop {
+        let before = order.len();
+        for &(ji, parent, child) in &resolved {
+            if placed[parent] && !placed[child] {
+                placed[child] = true;
+                order.push((ji, parent, child));
+            }
+        }
+        if order.len() == before {
+            break;
+        }
+    }
+    for (id, body) in bodies.iter().enumerate().skip(1) {
+        if placed[id] {
+            continue;
+        }
+        match parent_of[id] {
+            None => b.err(
+                ModelError::new(format!("body `{}` has no joint to a parent", body.name), Some(body_spans[id].clone()), format!("bodies[{}]", id - 1))
+                    .label("not attached")
+                    .help("add a joint with this body as `child` (kind `free` for a floating body)"),
+            ),
+            Some(ji) => b.err(
+                ModelError::new(format!("joints form a closed loop through body `{}`; closed kinematic loops are not supported yet", body.name), Some(joint_specs[ji].child.span.clone()), joint_specs[ji].child.path.clone()).label("part of a loop"),
+            ),
+        }
+    }
+    let mut springs = Vec::new();
+    let mut dampers = Vec::new();
+    for &(ji, parent, child) in &order {
+        let j = &joint_specs[ji];
+        let joint_index = joints.len();
+        joints.push(Joint { name: j.name.text.clone(), parent, child });
+        let mut current = bodies[parent].frame;
+        let mut pend_t = [b.arena.zero(); 3];
+        let mut pend_r = ident(&mut b.arena);
+        let mut pending = false;
+        for m in &j.motions {
+            let coord = match &m.amount {
+                Amount::Coord { name, spring, damper, rest } => match b.coord_index.get(&name.text) {
+                    Some(&ci) => {
+                        let rest = match rest {
+                            Some(f) => b.value(f, Scope::Params),
+                            None => Some(b.arena.zero()),
+                        };
+                        if let Some(f) = spring
+                            && let (Some(k), Some(rest)) = (b.value(f, Scope::Params), rest)
+                        {
+                            springs.push(Spring { coord: ci, k, rest });
+                        }
+                        if let Some(f) = damper
+                            && let Some(c) = b.value(f, Scope::Params)
+                        {
+                            dampers.push(Damper { coord: ci, c });
+                        }
+                        Some(ci)
+                    }
+                    None => None,
+                },
+                Amount::Fixed(_) => None,
+            };
+            let amount = match (&m.amount, coord) {
+                (_, Some(ci)) => b.arena.sym(b.coords[ci].q),
+                (Amount::Fixed(e), None) => *e,
+                (Amount::Coord { name, .. }, None) => match b.locked.get(&name.text) {
+                    Some(&e) => e,
+                    None => continue,
+                },
+            };
+            match (m.kind, coord) {
+                (DofKind::Translation, None) => {
+                    let v = scale_axis(&mut b.arena, m.axis, amount);
+                    let rv = mat_vec(&mut b.arena, &pend_r, &v);
+                    pend_t = vec_add(&mut b.arena, &pend_t, &rv);
+                    pending = true;
+                }
+                (DofKind::Rotation, None) => {
+                    let r = rotation(&mut b.arena, m.axis, amount);
+                    pend_r = mat_mul(&mut b.arena, &pend_r, &r);
+                    pending = true;
+                }
+                (DofKind::Translation, Some(ci)) => {
+                    // The DOF axis must be constant in the DOF frame's parent, so a pending
+                    // fixed rotation gets a frame of its own first.
+                    if !is_identity(&b.arena, &pend_r) {
+                        frames.push(Frame { parent: current, rot: pend_r, trans: pend_t, dof: None, body: None, joint: Some(joint_index) });
+                        current = frames.len() - 1;
+                        pend_t = [b.arena.zero(); 3];
+                    }
+                    let v = scale_axis(&mut b.arena, m.axis, amount);
+                    let trans = vec_add(&mut b.arena, &pend_t, &v);
+                    let rot = ident(&mut b.arena);
+                    frames.push(Frame { parent: current, rot, trans, dof: Some(Dof { coord: ci, kind: DofKind::Translation, axis: m.axis }), body: None, joint: Some(joint_index) });
+                    current = frames.len() - 1;
+                    pend_t = [b.arena.zero(); 3];
+                    pend_r = ident(&mut b.arena);
+                    pending = false;
+                }
+                (DofKind::Rotation, Some(ci)) => {
+                    let r = rotation(&mut b.arena, m.axis, amount);
+                    let rot = mat_mul(&mut b.arena, &pend_r, &r);
+                    frames.push(Frame { parent: current, rot, trans: pend_t, dof: Some(Dof { coord: ci, kind: DofKind::Rotation, axis: m.axis }), body: None, joint: Some(joint_index) });
+                    current = frames.len() - 1;
+                    pend_t = [b.arena.zero(); 3];
+                    pend_r = ident(&mut b.arena);
+                    pending = false;
+                }
+            }
+        }
+        if pending || current == bodies[parent].frame {
+            frames.push(Frame { parent: current, rot: pend_r, trans: pend_t, dof: None, body: None, joint: Some(joint_index) });
+            current = frames.len() - 1;
+        }
+        frames[current].body = Some(child);
+        bodies[child].frame = current;
+    }
+
+    // Gravity, forces, points.
+    let gravity = top.get("gravity").and_then(|y| b.vec3(y, "gravity", Scope::Params));
+    let mut gen_forces = Vec::new();
+    let mut loads = Vec::new();
+    if let Some(y) = top.get("forces")
+        && let Some(items) = b.r.list(y, "forces")
+    {
+        for (i, item) in items.iter().enumerate() {
+            read_force(b, item, &format!("forces[{i}]"), &bodies, &mut gen_forces, &mut loads);
+        }
+    }
+    let mut points: Vec<Point> = Vec::new();
+    if let Some(y) = top.get("points")
+        && let Some(items) = b.r.list(y, "points")
+    {
+        for (i, item) in items.iter().enumerate() {
+            let path = format!("points[{i}]");
+            let Some(f) = b.r.map(item, &path, &["name", "body", "at"], &["name", "body", "at"]) else { continue };
+            let name = f.get("name").and_then(|y| b.r.name(y, &f.path("name")));
+            let body = f.get("body").and_then(|y| b.r.name(y, &f.path("body"))).and_then(|n| body_ref(b, &n, &bodies));
+            let at = f.get("at").and_then(|y| b.vec3(y, &f.path("at"), Scope::Params));
+            if let (Some(name), Some(body), Some(at)) = (name, body, at) {
+                if points.iter().any(|p| p.name == name.text) {
+                    b.err(ModelError::new(format!("point `{}` is defined twice", name.text), Some(name.span.clone()), name.path.clone()));
+                    continue;
+                }
+                points.push(Point { name: name.text, body, at });
+            }
+        }
+    }
+    if b.coords.is_empty() && b.r.errors.is_empty() {
+        b.err(ModelError::new("the model has no degrees of freedom: every joint is fixed or locked", top.get("joints").map(|y| y.span.clone()), "joints"));
+    }
+    Some(Model {
+        name,
+        origin: origin.to_owned(),
+        description,
+        arena: std::mem::take(&mut b.arena),
+        params: b.params.clone(),
+        coords: b.coords.clone(),
+        inputs: b.inputs.clone(),
+        time,
+        bodies,
+        frames,
+        joints,
+        springs,
+        dampers,
+        gen_forces,
+        loads,
+        gravity,
+        points,
+    })
+}
+
+fn read_parameters(b: &mut Builder<'_>, y: &Yaml, claim: &mut impl FnMut(&mut Builder<'_>, &Name, &str) -> bool) {
+    let Some(entries) = b.r.map_any(y, "parameters") else { return };
+    for (k, key, v) in entries {
+        let path = join("parameters", &k);
+        let Some(n) = b.r.name(&key, &path) else { continue };
+        if !claim(b, &n, "parameter") {
+            continue;
+        }
+        let Some(f) = b.r.formula(&v, &path) else { continue };
+        let Some(e) = b.parse(&f, Scope::Const) else { continue };
+        let value = b.arena.eval(e, &[]);
+        if !value.is_finite() {
+            b.err(ModelError::new(format!("parameter `{k}` is not finite ({value})"), Some(f.span.clone()), path).label("not finite"));
+            continue;
+        }
+        let sym = b.arena.symbol(&k, SymbolKind::Param(b.params.len()));
+        b.params.push(Param { name: k, default: value, sym });
+    }
+}
+
+fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
+    if let Some(y) = f.get("mass")
+        && let Some(fm) = b.r.formula(y, &f.path("mass"))
+        && let Some(m) = b.value(&fm, Scope::Params)
+    {
+        let v = b.default_of(m);
+        if v <= 0.0 {
+            b.err(ModelError::new(format!("mass of body `{}` is {v} at the default parameters; it must be positive", body.name), Some(fm.span.clone()), fm.path.clone()).label("not positive"));
+        }
+        body.mass = m;
+    }
+    if let Some(y) = f.get("com")
+        && let Some(c) = b.vec3(y, &f.path("com"), Scope::Params)
+    {
+        body.com = c;
+    }
+    if let Some(y) = f.get("inertia") {
+        let path = f.path("inertia");
+        let n = match &y.value {
+            yaml::Value::Seq(v) => v.len(),
+            _ => 0,
+        };
+        let rows_are_lists = matches!(&y.value, yaml::Value::Seq(v) if v.iter().all(|r| matches!(r.value, yaml::Value::Seq(_))));
+        let zero = b.arena.zero();
+        let mut m = [[zero; 3]; 3];
+        if n == 3 && rows_are_lists {
+            let yaml::Value::Seq(rows) = &y.value else { return };
+            for (i, row) in rows.iter().enumerate() {
+                let Some(r) = b.vec3(row, &format!("{path}[{i}]"), Scope::Params) else { return };
+                m[i] = r;
+            }
+            for i in 0..3 {
+                for j in 0..i {
+                    let (a, c) = (b.default_of(m[i][j]), b.default_of(m[j][i]));
+                    if (a - c).abs() > 1e-12 * (a.abs() + c.abs()).max(1e-300) {
+                        b.err(ModelError::new(format!("inertia of `{}` is not symmetric: entry [{i}][{j}] = {a} but [{j}][{i}] = {c}", body.name), Some(y.span.clone()), path.clone()).label("not symmetric"));
+                        return;
+                    }
+                }
+            }
+        } else if n == 3 {
+            let Some(d) = b.vec3(y, &path, Scope::Params) else { return };
+            for i in 0..3 {
+                m[i][i] = d[i];
+            }
+        } else {
+            b.err(ModelError::new("inertia must be three diagonal entries `[Ixx, Iyy, Izz]` or a 3×3 matrix", Some(y.span.clone()), path).label("not an inertia"));
+            return;
+        }
+        let vals: Vec<[f64; 3]> = (0..3).map(|i| [0, 1, 2].map(|j| b.default_of(m[i][j]))).collect();
+        if let Err(why) = check_inertia(&[vals[0], vals[1], vals[2]]) {
+            b.err(ModelError::new(format!("inertia of `{}` is not physical: {why}", body.name), Some(y.span.clone()), path).label("not a physical inertia"));
+        }
+        body.inertia = m;
+    }
+}
+
+/// Checks that a central inertia tensor is positive semi-definite and that its principal
+/// moments satisfy the triangle inequality.
+fn check_inertia(m: &[[f64; 3]; 3]) -> Result<(), String> {
+    let ev = sym3_eigenvalues(m);
+    let scale = ev.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1e-300);
+    if ev.iter().any(|&x| x < -1e-12 * scale) {
+        return Err(format!("principal moments {:?} include a negative one", ev.map(|x| (x * 1e9).round() / 1e9)));
+    }
+    let [a, b, c] = ev;
+    for (x, y, z) in [(a, b, c), (b, c, a), (c, a, b)] {
+        if x + y < z - 1e-9 * scale {
+            return Err(format!("principal moments {x} + {y} < {z} violate the triangle inequality"));
+        }
+    }
+    Ok(())
+}
+
+/// Eigenvalues of a symmetric 3×3 matrix (closed form), ascending.
+fn sym3_eigenvalues(m: &[[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = m[0][1].powi(2) + m[0][2].powi(2) + m[1][2].powi(2);
+    if p1 == 0.0 {
+        let mut d = [m[0][0], m[1][1], m[2][2]];
+        d.sort_by(f64::total_cmp);
+        return d;
+    }
+    let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
+    let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let bm: Vec<Vec<f64>> = (0..3).map(|i| (0..3).map(|j| (m[i][j] - if i == j { q } else { 0.0 }) / p).collect()).collect();
+    let det = bm[0][0] * (bm[1][1] * bm[2][2] - bm[1][2] * bm[2][1]) - bm[0][1] * (bm[1][0] * bm[2][2] - bm[1][2] * bm[2][0])
+        + bm[0][2] * (bm[1][0] * bm[2][1] - bm[1][1] * bm[2][0]);
+    let r = (det / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let e1 = q + 2.0 * p * phi.cos();
+    let e3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    let e2 = 3.0 * q - e1 - e3;
+    let mut d = [e1, e2, e3];
+    d.sort_by(f64::total_cmp);
+    d
+}
+
+struct JointSpec {
+    name: Name,
+    parent: Name,
+    child: Name,
+    motions: Vec<MotionSpec>,
+    /// Order of the joint's coordinates in the model, when not the motion order.
+    coord_order: Option<Vec<String>>,
+}
+
+fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec> {
+    let f = b.r.map(item, path, JOINT_FIELDS, &["name", "kind", "parent", "child"])?;
+    let name = b.r.name(f.get("name")?, &f.path("name"))?;
+    let kind = b.r.name(f.get("kind")?, &f.path("kind"))?;
+    let parent = b.r.name(f.get("parent")?, &f.path("parent"))?;
+    let child = b.r.name(f.get("child")?, &f.path("child"))?;
+    if !JOINT_KINDS.contains(&kind.text.as_str()) {
+        let mut e = ModelError::new(format!("unknown joint kind `{}`", kind.text), Some(kind.span.clone()), kind.path.clone()).label("unknown kind");
+        e = e.help(match closest(&kind.text, JOINT_KINDS.iter().copied()) {
+            Some(c) => format!("did you mean `{c}`? kinds: {}", list(JOINT_KINDS)),
+            None => format!("kinds: {}", list(JOINT_KINDS)),
+        });
+        b.err(e);
+        return None;
+    }
+    let allowed: &[&str] = match kind.text.as_str() {
+        "revolute" | "prismatic" => &["axis", "coordinate", "spring", "damper", "rest"],
+        "gimbal" | "free" => &["coordinates", "spring", "damper"],
+        "compliant" => &["coordinates", "spring", "damper"],
+        "custom" => &["motions"],
+        _ => &[],
+    };
+    for (k, kn, _) in f.entries() {
+        if ["name", "kind", "parent", "child", "origin", "rotation"].contains(k) || allowed.contains(k) {
+            continue;
+        }
+        b.err(
+            ModelError::new(format!("field `{k}` does not apply to a `{}` joint", kind.text), Some(kn.span.clone()), f.path(k))
+                .label("not used by this kind")
+                .help(format!("fields of a `{}` joint: `name`, `kind`, `parent`, `child`, `origin`, `rotation`{}", kind.text, if allowed.is_empty() { String::new() } else { format!(", {}", list(allowed)) })),
+        );
+    }
+    let mut motions = Vec::new();
+    if let Some(y) = f.get("origin")
+        && let Some(v) = b.vec3(y, &f.path("origin"), Scope::Params)
+    {
+        for (i, e) in v.iter().enumerate() {
+            if !b.arena.is_zero(*e) {
+                let mut axis = [0.0; 3];
+                axis[i] = 1.0;
+                motions.push(MotionSpec { kind: DofKind::Translation, axis, amount: Amount::Fixed(*e) });
+            }
+        }
+    }
+    if let Some(y) = f.get("rotation")
+        && let Some(items) = b.r.list(y, &f.path("rotation"))
+    {
+        for (i, it) in items.iter().enumerate() {
+            let p = format!("{}[{i}]", f.path("rotation"));
+            let Some(rf) = b.r.map(it, &p, &["axis", "angle"], &["axis", "angle"]) else { continue };
+            let axis = rf.get("axis").and_then(|y| b.axis(y, &rf.path("axis")));
+            let angle = rf.get("angle").and_then(|y| b.r.formula(y, &rf.path("angle"))).and_then(|fa| b.value(&fa, Scope::Params));
+            if let (Some(axis), Some(angle)) = (axis, angle) {
+                motions.push(MotionSpec { kind: DofKind::Rotation, axis, amount: Amount::Fixed(angle) });
+            }
+        }
+    }
+    let spring_of = |b: &mut Builder<'_>, key: &str, dof: DofKind| -> Option<Formula> {
+        let y = f.get(key)?;
+        let p = f.path(key);
+        if let yaml::Value::Map(_) = &y.value {
+            let m = b.r.map(y, &p, &["rotation", "translation"], &[])?;
+            let sub = if dof == DofKind::Rotation { "rotation" } else { "translation" };
+            m.get(sub).and_then(|z| b.r.formula(z, &m.path(sub)))
+        } else {
+            b.r.formula(y, &p)
+        }
+    };
+    let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
+    let single = |b: &mut Builder<'_>, kind: DofKind, default_axis: Option<[f64; 3]>| -> Option<MotionSpec> {
+        let axis = match f.get("axis") {
+            Some(y) => b.axis(y, &f.path("axis"))?,
+            None => match default_axis {
+                Some(a) => a,
+                None => {
+                    b.err(ModelError::new(format!("joint `{}` needs an `axis`", name.text), Some(item.span.start..item.span.start + 1), f.path("axis")));
+                    return None;
+                }
+            },
+        };
+        let Some(cy) = f.get("coordinate") else {
+            b.err(ModelError::new(format!("joint `{}` needs a `coordinate` name", name.text), Some(name.span.clone()), f.path("coordinate")).label("no coordinate"));
+            return None;
+        };
+        let cname = b.r.name(cy, &f.path("coordinate"))?;
+        Some(MotionSpec { kind, axis, amount: Amount::Coord { name: cname, spring: spring_of(b, "spring", kind), damper: spring_of(b, "damper", kind), rest: rest.clone() } })
+    };
+    let names_list = |b: &mut Builder<'_>, n: usize| -> Option<Vec<Name>> {
+        let Some(y) = f.get("coordinates") else {
+            b.err(ModelError::new(format!("joint `{}` needs `coordinates` ({n} names)", name.text), Some(name.span.clone()), f.path("coordinates")));
+            return None;
+        };
+        let items = b.r.list(y, &f.path("coordinates"))?;
+        if items.len() != n {
+            b.err(ModelError::new(format!("a `{}` joint has {n} coordinates, found {}", kind.text, items.len()), Some(y.span.clone()), f.path("coordinates")));
+            return None;
+        }
+        items.iter().enumerate().map(|(i, it)| b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))).collect()
+    };
+    let dof = |b: &mut Builder<'_>, kind: DofKind, axis: usize, n: Name| {
+        let mut a = [0.0; 3];
+        a[axis] = 1.0;
+        MotionSpec { kind, axis: a, amount: Amount::Coord { name: n, spring: spring_of(b, "spring", kind), damper: spring_of(b, "damper", kind), rest: None } }
+    };
+    match kind.text.as_str() {
+        "revolute" => motions.push(single(b, DofKind::Rotation, Some([0.0, 0.0, 1.0]))?),
+        "prismatic" => motions.push(single(b, DofKind::Translation, None)?),
+        "gimbal" => {
+            for (i, n) in names_list(b, 3)?.into_iter().enumerate() {
+                motions.push(dof(b, DofKind::Rotation, i, n));
+            }
+        }
+        "free" => {
+            for (i, n) in names_list(b, 6)?.into_iter().enumerate() {
+                let kind = if i < 3 { DofKind::Translation } else { DofKind::Rotation };
+                motions.push(dof(b, kind, i % 3, n));
+            }
+        }
+        "compliant" => {
+            let Some(y) = f.get("coordinates") else {
+                b.err(ModelError::new(format!("compliant joint `{}` needs `coordinates`: a mapping from its free DOFs (`sx` `sy` `sz` `ax` `ay` `az`) to coordinate names", name.text), Some(name.span.clone()), f.path("coordinates")));
+                return None;
+            };
+            let m = b.r.map(y, &f.path("coordinates"), COMPLIANT_DOFS, &[])?;
+            if m.entries().is_empty() {
+                b.err(ModelError::new(format!("compliant joint `{}` has no free DOF", name.text), Some(y.span.clone()), f.path("coordinates")).help("list at least one of `sx` `sy` `sz` `ax` `ay` `az`, or use kind `fixed`"));
+            }
+            // Motion order is fixed by the definition (translations in the parent frame, then
+            // X-Y-Z rotations); coordinate order is the order written.
+            for (i, d) in COMPLIANT_DOFS.iter().enumerate() {
+                if let Some(v) = m.get(d)
+                    && let Some(n) = b.r.name(v, &m.path(d))
+                {
+                    let kind = if i < 3 { DofKind::Translation } else { DofKind::Rotation };
+                    motions.push(dof(b, kind, i % 3, n));
+                }
+            }
+            // Motions keep the kinematic order above; coordinates take the order written.
+            let written: Vec<String> = m.entries().iter().filter_map(|(_, _, v)| b.r_name_opt(v)).collect();
+            return Some(JointSpec { name, parent, child, motions, coord_order: Some(written) });
+        }
+        "fixed" => {}
+        "custom" => {
+            let Some(y) = f.get("motions") else {
+                b.err(ModelError::new(format!("custom joint `{}` needs `motions`", name.text), Some(name.span.clone()), f.path("motions")));
+                return None;
+            };
+            let items = b.r.list(y, &f.path("motions"))?;
+            for (i, it) in items.iter().enumerate() {
+                if let Some(m) = read_motion(b, it, &format!("{}[{i}]", f.path("motions"))) {
+                    motions.push(m);
+                }
+            }
+        }
+        _ => unreachable!("kinds checked above"),
+    }
+    Some(JointSpec { name, parent, child, motions, coord_order: None })
+}
+
+fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec> {
+    let m = b.r.map(it, path, &["translate", "rotate"], &[])?;
+    if m.entries().len() != 1 {
+        b.err(ModelError::new("a motion is exactly one of `translate` or `rotate`", Some(it.span.clone()), path));
+        return None;
+    }
+    let (key, _, v) = m.entries()[0];
+    let kind = if key == "translate" { DofKind::Translation } else { DofKind::Rotation };
+    let p = m.path(key);
+    if kind == DofKind::Translation && matches!(v.value, yaml::Value::Seq(_)) {
+        // `translate: [x, y, z]`: a fixed offset, one motion per non-zero component.
+        let off = b.vec3(v, &p, Scope::Params)?;
+        let nz: Vec<usize> = (0..3).filter(|&i| !b.arena.is_zero(off[i])).collect();
+        // Represent a general fixed offset by its norm along its direction when constant;
+        // otherwise the model lowering folds each axis in turn (see `build`).
+        if nz.len() <= 1 {
+            let i = nz.first().copied().unwrap_or(0);
+            let mut axis = [0.0; 3];
+            axis[i] = 1.0;
+            return Some(MotionSpec { kind, axis, amount: Amount::Fixed(off[i]) });
+        }
+        b.err(ModelError::new("`translate: [x, y, z]` with more than one non-zero component: write one `translate` per axis or use the joint's `origin`", Some(v.span.clone()), p));
+        return None;
+    }
+    let f = b.r.map(v, &p, &["axis", "coordinate", "angle", "distance", "spring", "damper", "rest"], &["axis"])?;
+    let axis = b.axis(f.get("axis")?, &f.path("axis"))?;
+    let amount_key = if kind == DofKind::Translation { "distance" } else { "angle" };
+    if kind == DofKind::Translation && f.get("angle").is_some() || kind == DofKind::Rotation && f.get("distance").is_some() {
+        b.err(ModelError::new(format!("use `{amount_key}` for a `{key}` motion"), Some(v.span.clone()), p.clone()));
+        return None;
+    }
+    match (f.get("coordinate"), f.get(amount_key)) {
+        (Some(c), None) => {
+            let name = b.r.name(c, &f.path("coordinate"))?;
+            let spring = f.get("spring").and_then(|y| b.r.formula(y, &f.path("spring")));
+            let damper = f.get("damper").and_then(|y| b.r.formula(y, &f.path("damper")));
+            let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
+            Some(MotionSpec { kind, axis, amount: Amount::Coord { name, spring, damper, rest } })
+        }
+        (None, Some(a)) => {
+            let fa = b.r.formula(a, &f.path(amount_key))?;
+            let e = b.value(&fa, Scope::Params)?;
+            Some(MotionSpec { kind, axis, amount: Amount::Fixed(e) })
+        }
+        _ => {
+            b.err(ModelError::new(format!("a `{key}` motion needs exactly one of `coordinate` (a degree of freedom) or `{amount_key}` (a fixed motion)"), Some(v.span.clone()), p));
+            None
+        }
+    }
+}
+
+fn read_force(b: &mut Builder<'_>, item: &Yaml, path: &str, bodies: &[Body], gen_forces: &mut Vec<(usize, Expr)>, loads: &mut Vec<Load>) {
+    let Some(f) = b.r.map(item, path, &["coordinate", "value", "body", "at", "frame", "force", "torque"], &[]) else { return };
+    if let Some(cy) = f.get("coordinate") {
+        for k in ["body", "at", "frame", "force", "torque"] {
+            if f.get(k).is_some() {
+                b.err(ModelError::new(format!("a generalized force (`coordinate`) takes only `value`, not `{k}`"), Some(item.span.clone()), f.path(k)));
+            }
+        }
+        let Some(n) = b.r.name(cy, &f.path("coordinate")) else { return };
+        let Some(&ci) = b.coord_index.get(&n.text) else {
+            let names: Vec<String> = b.coords.iter().map(|c| c.name.clone()).collect();
+            b.err(ModelError::new(format!("unknown coordinate `{}`", n.text), Some(n.span.clone()), n.path.clone()).help(format!("coordinates: {}", list(&names))));
+            return;
+        };
+        let Some(vy) = f.get("value") else {
+            b.err(ModelError::new("a generalized force needs a `value`", Some(item.span.clone()), f.path("value")));
+            return;
+        };
+        if let Some(fv) = b.r.formula(vy, &f.path("value"))
+            && let Some(e) = b.value(&fv, Scope::State)
+        {
+            gen_forces.push((ci, e));
+        }
+        return;
+    }
+    let Some(by) = f.get("body") else {
+        b.err(ModelError::new("a force entry needs either `coordinate` (generalized force) or `body` (force/torque on a body)", Some(item.span.clone()), path));
+        return;
+    };
+    if f.get("value").is_some() {
+        b.err(ModelError::new("`value` belongs to generalized forces; on a body use `force` and `torque`", Some(item.span.clone()), f.path("value")));
+    }
+    let Some(body) = b.r.name(by, &f.path("body")).and_then(|n| body_ref(b, &n, bodies)) else { return };
+    let frame = match f.get("frame") {
+        Some(y) => match b.r.name(y, &f.path("frame")).and_then(|n| body_ref(b, &n, bodies)) {
+            Some(x) => x,
+            None => return,
+        },
+        None => body,
+    };
+    let zero = b.arena.zero();
+    let at = match f.get("at") {
+        Some(y) => match b.vec3(y, &f.path("at"), Scope::Params) {
+            Some(v) => v,
+            None => return,
+        },
+        None => [zero; 3],
+    };
+    if f.get("force").is_none() && f.get("torque").is_none() {
+        b.err(ModelError::new("a force on a body needs `force`, `torque` or both", Some(item.span.clone()), path));
+        return;
+    }
+    let force = match f.get("force") {
+        Some(y) => match b.vec3(y, &f.path("force"), Scope::State) {
+            Some(v) => v,
+            None => return,
+        },
+        None => [zero; 3],
+    };
+    let torque = match f.get("torque") {
+        Some(y) => match b.vec3(y, &f.path("torque"), Scope::State) {
+            Some(v) => v,
+            None => return,
+        },
+        None => [zero; 3],
+    };
+    loads.push(Load { body, at, frame, force, torque });
+}
+
+fn body_ref(b: &mut Builder<'_>, n: &Name, bodies: &[Body]) -> Option<BodyId> {
+    match bodies.iter().position(|x| x.name == n.text) {
+        Some(i) => Some(i),
+        None => {
+            let names: Vec<&str> = bodies.iter().map(|x| x.name.as_str()).collect();
+            b.err(ModelError::new(format!("unknown body `{}`", n.text), Some(n.span.clone()), n.path.clone()).label("not defined under `bodies`").help(format!("bodies (and frames) in this model: {}", list(&names))));
+            None
+        }
+    }
+}
+
+fn is_identity(a: &ExprArena, m: &Mat3) -> bool {
+    (0..3).all(|i| (0..3).all(|j| if i == j { a.is_one(m[i][j]) } else { a.is_zero(m[i][j]) }))
+}
+
+/// The 3×3 identity.
+pub fn ident(a: &mut ExprArena) -> Mat3 {
+    let (z, o) = (a.zero(), a.one());
+    [[o, z, z], [z, o, z], [z, z, o]]
+}
+
+fn scale_axis(a: &mut ExprArena, axis: [f64; 3], s: Expr) -> Vec3 {
+    let v = axis.map(|c| a.float(c));
+    scale_vec(a, &v, s)
+}
+
+fn scale_vec(a: &mut ExprArena, v: &Vec3, s: Expr) -> Vec3 {
+    [a.mul(v[0], s), a.mul(v[1], s), a.mul(v[2], s)]
+}
+
+/// `u + v`.
+pub fn vec_add(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
+    [a.add(u[0], v[0]), a.add(u[1], v[1]), a.add(u[2], v[2])]
+}
+
+/// `M v`.
+pub fn mat_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
+    let mut out = [v[0]; 3];
+    for (i, row) in m.iter().enumerate() {
+        let terms: Vec<Expr> = (0..3).map(|j| a.mul(row[j], v[j])).collect();
+        out[i] = a.add_all(&terms);
+    }
+    out
+}
+
+/// `Mᵀ v`.
+pub fn mat_t_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
+    let mut out = [v[0]; 3];
+    for (i, o) in out.iter_mut().enumerate() {
+        let terms: Vec<Expr> = (0..3).map(|j| a.mul(m[j][i], v[j])).collect();
+        *o = a.add_all(&terms);
+    }
+    out
+}
+
+/// `A B`.
+pub fn mat_mul(a: &mut ExprArena, x: &Mat3, y: &Mat3) -> Mat3 {
+    let mut out = [[x[0][0]; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let terms: Vec<Expr> = (0..3).map(|k| a.mul(x[i][k], y[k][j])).collect();
+            out[i][j] = a.add_all(&terms);
+        }
+    }
+    out
+}
+
+/// Rotation by `angle` about the unit `axis` (child → parent coordinates).
+pub fn rotation(a: &mut ExprArena, axis: [f64; 3], angle: Expr) -> Mat3 {
+    let c = a.cos(angle);
+    let s = a.sin(angle);
+    let unit = |i: usize| axis[i] == 1.0 && axis.iter().filter(|&&x| x == 0.0).count() == 2;
+    let (z, o) = (a.zero(), a.one());
+    let ns = a.neg(s);
+    if unit(0) {
+        return [[o, z, z], [z, c, ns], [z, s, c]];
+    }
+    if unit(1) {
+        return [[c, z, s], [z, o, z], [ns, z, c]];
+    }
+    if unit(2) {
+        return [[c, ns, z], [s, c, z], [z, z, o]];
+    }
+    // Rodrigues: R = c I + (1 - c) a aᵀ + s [a]×.
+    let one_c = a.sub(o, c);
+    let ax = axis.map(|x| a.float(x));
+    let mut r = [[z; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let aa = a.mul_all(&[one_c, ax[i], ax[j]]);
+            r[i][j] = if i == j { a.add(c, aa) } else { aa };
+        }
+    }
+    let cross = [[None, Some((2, -1)), Some((1, 1))], [Some((2, 1)), None, Some((0, -1))], [Some((1, -1)), Some((0, 1)), None]];
+    for i in 0..3 {
+        for j in 0..3 {
+            if let Some((k, sign)) = cross[i][j] {
+                let sg = a.int(sign);
+                let t = a.mul_all(&[sg, s, ax[k]]);
+                r[i][j] = a.add(r[i][j], t);
+            }
+        }
+    }
+    r
+}

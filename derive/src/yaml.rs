@@ -1,0 +1,215 @@
+//! The YAML reader, the only module that knows the YAML crate (yaml-rust2): it turns a
+//! file into a tree of [`Yaml`] nodes with byte spans, within fixed limits on size,
+//! nesting depth and alias expansion (so hostile files cost bounded time and memory).
+
+use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
+use yaml_rust2::scanner::{Marker, TScalarStyle};
+
+use crate::diagnostics::{ModelError, Span};
+
+/// Largest model file accepted, in bytes.
+pub const MAX_FILE_BYTES: usize = 1 << 20;
+/// Deepest nesting of sequences and mappings accepted.
+pub const MAX_DEPTH: usize = 64;
+/// Most nodes a file may expand to, aliases included.
+pub const MAX_NODES: usize = 200_000;
+
+/// A YAML value with the span of its text.
+#[derive(Clone, Debug)]
+pub struct Yaml {
+    /// The value.
+    pub value: Value,
+    /// Where it is written.
+    pub span: Span,
+}
+
+/// The shape of a YAML value.
+#[derive(Clone, Debug)]
+pub enum Value {
+    /// A scalar; `quoted` when written in quotes (then never a number or null).
+    Scalar {
+        /// The text, unescaped.
+        text: String,
+        /// Whether it was written in quotes.
+        quoted: bool,
+    },
+    /// A sequence.
+    Seq(Vec<Yaml>),
+    /// A mapping, in source order.
+    Map(Vec<(Yaml, Yaml)>),
+}
+
+impl Yaml {
+    /// Whether this is a null (`~`, `null`, or nothing).
+    pub fn is_null(&self) -> bool {
+        matches!(&self.value, Value::Scalar { text, quoted: false } if text.is_empty() || text == "~" || text == "null")
+    }
+
+    /// What kind of value this is, for error messages.
+    pub fn kind(&self) -> &'static str {
+        match &self.value {
+            Value::Scalar { .. } if self.is_null() => "nothing",
+            Value::Scalar { .. } => "a scalar",
+            Value::Seq(_) => "a list",
+            Value::Map(_) => "a mapping",
+        }
+    }
+}
+
+enum Frame {
+    Seq(Vec<Yaml>, usize, usize),
+    Map(Vec<(Yaml, Yaml)>, Option<Yaml>, usize, usize),
+}
+
+struct Builder<'s> {
+    src: &'s str,
+    stack: Vec<Frame>,
+    anchors: Vec<(usize, Yaml, usize)>,
+    root: Option<Yaml>,
+    nodes: usize,
+    error: Option<ModelError>,
+    documents: usize,
+    /// Byte offset of each character, when the source is not plain ASCII.
+    char_bytes: Option<Vec<usize>>,
+}
+
+fn count(y: &Yaml) -> usize {
+    match &y.value {
+        Value::Scalar { .. } => 1,
+        Value::Seq(v) => 1 + v.iter().map(count).sum::<usize>(),
+        Value::Map(v) => 1 + v.iter().map(|(k, x)| count(k) + count(x)).sum::<usize>(),
+    }
+}
+
+impl Builder<'_> {
+    fn fail(&mut self, msg: &str, at: usize) {
+        if self.error.is_none() {
+            self.error = Some(ModelError::new(msg, Some(at..at + 1), ""));
+        }
+    }
+
+    fn push_value(&mut self, y: Yaml, anchor: usize) {
+        if anchor > 0 {
+            let n = count(&y);
+            self.anchors.push((anchor, y.clone(), n));
+        }
+        match self.stack.last_mut() {
+            None => self.root = Some(y),
+            Some(Frame::Seq(v, ..)) => v.push(y),
+            Some(Frame::Map(v, key, ..)) => match key.take() {
+                None => *key = Some(y),
+                Some(k) => v.push((k, y)),
+            },
+        }
+    }
+
+    fn byte_index(&self, m: Marker) -> usize {
+        // yaml-rust2 counts characters; spans are bytes.
+        match &self.char_bytes {
+            None => m.index().min(self.src.len()),
+            Some(v) => v.get(m.index()).copied().unwrap_or(self.src.len()),
+        }
+    }
+}
+
+impl MarkedEventReceiver for Builder<'_> {
+    fn on_event(&mut self, ev: Event, mark: Marker) {
+        if self.error.is_some() {
+            return;
+        }
+        let at = self.byte_index(mark);
+        match ev {
+            Event::DocumentStart => {
+                self.documents += 1;
+                if self.documents > 1 {
+                    self.fail("a model file holds one YAML document, this one has more", at);
+                }
+            }
+            Event::Scalar(text, style, anchor, _) => {
+                self.nodes += 1;
+                let quoted = !matches!(style, TScalarStyle::Plain);
+                let len = text.len() + if quoted { 2 } else { 0 };
+                let end = (at + len.max(1)).min(self.src.len().max(at + 1));
+                self.push_value(Yaml { value: Value::Scalar { text, quoted }, span: at..end }, anchor);
+            }
+            Event::SequenceStart(anchor, _) => {
+                if self.stack.len() >= MAX_DEPTH {
+                    return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
+                }
+                self.nodes += 1;
+                self.stack.push(Frame::Seq(Vec::new(), at, anchor));
+            }
+            Event::MappingStart(anchor, _) => {
+                if self.stack.len() >= MAX_DEPTH {
+                    return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
+                }
+                self.nodes += 1;
+                self.stack.push(Frame::Map(Vec::new(), None, at, anchor));
+            }
+            Event::SequenceEnd => {
+                if let Some(Frame::Seq(v, start, anchor)) = self.stack.pop() {
+                    let end = v.last().map_or(start + 1, |y| y.span.end);
+                    self.push_value(Yaml { value: Value::Seq(v), span: start..end.max(start + 1) }, anchor);
+                }
+            }
+            Event::MappingEnd => {
+                if let Some(Frame::Map(v, _, start, anchor)) = self.stack.pop() {
+                    let end = v.last().map_or(start + 1, |(_, y)| y.span.end);
+                    self.push_value(Yaml { value: Value::Map(v), span: start..end.max(start + 1) }, anchor);
+                }
+            }
+            Event::Alias(id) => {
+                let Some((_, y, n)) = self.anchors.iter().rev().find(|a| a.0 == id).cloned() else {
+                    return self.fail("alias to an unknown anchor", at);
+                };
+                self.nodes += n;
+                if self.nodes > MAX_NODES {
+                    return self.fail(
+                        &format!("file expands to more than {MAX_NODES} values (aliases included)"),
+                        at,
+                    );
+                }
+                self.push_value(y, 0);
+            }
+            _ => {}
+        }
+        if self.nodes > MAX_NODES {
+            self.fail(&format!("file expands to more than {MAX_NODES} values"), at);
+        }
+    }
+}
+
+/// Parses one YAML document into a [`Yaml`] tree.
+pub fn parse(src: &str) -> Result<Yaml, ModelError> {
+    if src.len() > MAX_FILE_BYTES {
+        return Err(ModelError::new(
+            format!("file is {} bytes, more than the limit of {MAX_FILE_BYTES}", src.len()),
+            Some(0..1),
+            "",
+        ));
+    }
+    let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
+    let mut b = Builder {
+        src,
+        stack: Vec::new(),
+        anchors: Vec::new(),
+        root: None,
+        nodes: 0,
+        error: None,
+        documents: 0,
+        char_bytes,
+    };
+    let mut parser = Parser::new_from_str(src);
+    if let Err(e) = parser.load(&mut b, true) {
+        let at = b.byte_index(*e.marker());
+        return Err(ModelError::new(format!("YAML syntax error: {}", e.info()), Some(at..at + 1), "")
+            .label("here"));
+    }
+    if let Some(e) = b.error {
+        return Err(e);
+    }
+    match b.root {
+        Some(y) if !y.is_null() => Ok(y),
+        _ => Err(ModelError::new("the file is empty: a model needs at least `bodies` and `joints`", None, "")),
+    }
+}

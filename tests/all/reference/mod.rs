@@ -1,0 +1,8 @@
+//! Independent numeric reference implementations (test oracles) of the
+//! double pendulum (closed form) and of system B, `soft_capture` (Lagrange's
+//! equations with forward-mode automatic differentiation).
+
+pub mod double_pendulum;
+pub mod soft_capture;
+
+mod dual;
