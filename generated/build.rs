@@ -19,24 +19,42 @@ fn main() -> ExitCode {
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let models = Path::new("../models");
     let mut files: Vec<PathBuf> = match std::fs::read_dir(models) {
-        Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "yaml")).collect(),
+        Ok(rd) => rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+            .collect(),
         Err(e) => {
-            eprintln!("error: cannot read the models folder {}: {e}", models.display());
+            eprintln!(
+                "error: cannot read the models folder {}: {e}",
+                models.display()
+            );
             return ExitCode::FAILURE;
         }
     };
     files.sort();
-    let mut index = String::from("/// Every built-in model.\npub static MODELS: &[&dyn Model] = &[\n");
+    let mut index =
+        String::from("/// Every built-in model.\npub static MODELS: &[&dyn Model] = &[\n");
     let mut mods = String::new();
     let mut failed = false;
     for path in &files {
         println!("cargo::rerun-if-changed={}", path.display());
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_owned();
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_owned();
         let origin = format!("models/{stem}.yaml");
-        let valid_ident = stem.chars().next().is_some_and(|c| c.is_ascii_lowercase() || c == '_')
-            && stem.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+        let valid_ident = stem
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_lowercase() || c == '_')
+            && stem
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
         if !valid_ident {
-            eprintln!("error: model file name `{stem}.yaml` must be a lowercase Rust identifier (letters, digits, `_`)\n  --> {origin}");
+            eprintln!(
+                "error: model file name `{stem}.yaml` must be a lowercase Rust identifier (letters, digits, `_`)\n  --> {origin}"
+            );
             failed = true;
             continue;
         }
@@ -52,7 +70,7 @@ fn main() -> ExitCode {
             Ok(code) => {
                 write_if_changed(&out_dir.join(format!("{stem}.rs")), &code);
                 mods += &format!(
-                    "#[doc = \"Generated from `{origin}`.\"]\n#[allow(clippy::all, clippy::pedantic, unused_variables, unused_parens, reason = \"generated code\")]\npub mod {stem} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{stem}.rs\"));\n}}\n"
+                    "#[doc = \"Generated from `{origin}`.\"]\n#[allow(clippy::all, clippy::pedantic, non_snake_case, unused_variables, unused_parens, reason = \"generated code\")]\npub mod {stem} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{stem}.rs\"));\n    /// The model file this module was generated from.\n    pub const SOURCE: &str = include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/../{origin}\"));\n}}\n"
                 );
                 index += &format!("    &{stem}::MODEL,\n");
             }
@@ -64,5 +82,9 @@ fn main() -> ExitCode {
     }
     index += "];\n";
     write_if_changed(&out_dir.join("models.rs"), &(mods + &index));
-    if failed { ExitCode::FAILURE } else { ExitCode::SUCCESS }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
 }

@@ -138,7 +138,12 @@ pub struct Lowering<'a> {
 impl<'a> Lowering<'a> {
     /// A lowering over `arena`.
     pub fn new(arena: &'a mut ExprArena) -> Self {
-        Lowering { arena, consts: Vec::new(), const_ids: FxHashMap::default(), hoist: true }
+        Lowering {
+            arena,
+            consts: Vec::new(),
+            const_ids: FxHashMap::default(),
+            hoist: true,
+        }
     }
 
     /// The arena.
@@ -150,7 +155,10 @@ impl<'a> Lowering<'a> {
     pub fn program(&mut self, outputs: &[Expr]) -> Program {
         let mut p = Program::default();
         let mut memo = FxHashMap::default();
-        p.outputs = outputs.iter().map(|&e| self.lower(e, &mut p, &mut memo)).collect();
+        p.outputs = outputs
+            .iter()
+            .map(|&e| self.lower(e, &mut p, &mut memo))
+            .collect();
         p
     }
 
@@ -262,7 +270,15 @@ impl<'a> Lowering<'a> {
             Node::Pow(b, k) if k < 0 => {
                 let pos = self.arena.pow(b, -k);
                 let x = self.lower(pos, p, memo);
-                self.emit(p, Inst::Mul { coeff: 1.0, num: vec![Operand::Lit(1.0)], den: vec![x] }, Some(e))
+                self.emit(
+                    p,
+                    Inst::Mul {
+                        coeff: 1.0,
+                        num: vec![Operand::Lit(1.0)],
+                        den: vec![x],
+                    },
+                    Some(e),
+                )
             }
             Node::Pow(b, k) => {
                 let x = self.lower(b, p, memo);

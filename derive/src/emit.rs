@@ -45,6 +45,22 @@ fn lit(x: f64) -> TokenStream {
     if x < 0.0 { quote!((-#l)) } else { quote!(#l) }
 }
 
+/// A Rust identifier for a model name (raw when it is a keyword: `r#type`).
+fn field_ident(name: &str) -> Ident {
+    const KEYWORDS: &[&str] = &[
+        "as", "async", "await", "break", "const", "continue", "dyn", "else", "enum", "extern",
+        "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move",
+        "mut", "pub", "ref", "return", "static", "struct", "trait", "true", "type", "unsafe",
+        "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
+        "priv", "typeof", "unsized", "virtual", "yield", "try",
+    ];
+    if KEYWORDS.contains(&name) {
+        Ident::new_raw(name, proc_macro2::Span::call_site())
+    } else {
+        format_ident!("{}", name)
+    }
+}
+
 /// Precedence of an emitted expression: 1 sum, 2 product, 3 atom or method call.
 type Prec = u8;
 
@@ -106,9 +122,20 @@ impl Emitter<'_> {
                 }
                 for (i, &o) in minus.iter().enumerate() {
                     let t = self.at_least(body, o, 2);
-                    out = if i == 0 && plus.is_empty() { quote!(-#t) } else { quote!(#out - #t) };
+                    out = if i == 0 && plus.is_empty() {
+                        quote!(-#t)
+                    } else {
+                        quote!(#out - #t)
+                    };
                 }
-                (out, if plus.is_empty() && minus.len() == 1 { 2 } else { 1 })
+                (
+                    out,
+                    if plus.is_empty() && minus.len() == 1 {
+                        2
+                    } else {
+                        1
+                    },
+                )
             }
             Inst::Mul { coeff, num, den } => {
                 let mut out = TokenStream::new();
@@ -133,7 +160,11 @@ impl Emitter<'_> {
                         let t = self.at_least(body, o, if den.len() == 1 { 3 } else { 2 });
                         d = if i == 0 { t } else { quote!(#d * #t) };
                     }
-                    out = if den.len() == 1 { quote!(#out / #d) } else { quote!(#out / (#d)) };
+                    out = if den.len() == 1 {
+                        quote!(#out / #d)
+                    } else {
+                        quote!(#out / (#d))
+                    };
                 }
                 if *coeff < 0.0 {
                     (quote!(-(#out)), 2)
@@ -148,10 +179,13 @@ impl Emitter<'_> {
             }
             Inst::Call(f, x) => {
                 let t = self.at_least(body, *x, 3);
-                let m = format_ident!("{}", match f {
-                    Func::Ln => "ln",
-                    other => other.name(),
-                });
+                let m = format_ident!(
+                    "{}",
+                    match f {
+                        Func::Ln => "ln",
+                        other => other.name(),
+                    }
+                );
                 (quote!(#t.#m()), 3)
             }
         }
@@ -160,15 +194,22 @@ impl Emitter<'_> {
     /// The statements of a program (its `let`s) and a closure to emit its outputs.
     fn body<'p>(&self, prog: &'p Program, ctx: Ctx) -> (Body<'p>, TokenStream) {
         let uses = prog.uses();
-        let mut body = Body { prog, inline: vec![false; prog.insts.len()], names: vec![None; prog.insts.len()], ctx };
+        let mut body = Body {
+            prog,
+            inline: vec![false; prog.insts.len()],
+            names: vec![None; prog.insts.len()],
+            ctx,
+        };
         let mut stmts = TokenStream::new();
         let mut n_temp = 0usize;
         for k in 0..prog.insts.len() {
             // sin/cos of a coordinate get names from the model (`s_q1`, `c_q1`).
             let trig_name = match &prog.insts[k] {
-                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => {
-                    Some(format_ident!("{}_{}", if *f == Func::Sin { "s" } else { "c" }, self.model.coords[*i].name))
-                }
+                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => Some(format_ident!(
+                    "{}_{}",
+                    if *f == Func::Sin { "s" } else { "c" },
+                    self.model.coords[*i].name
+                )),
                 _ => None,
             };
             if trig_name.is_none() && uses[k] <= 1 {
@@ -220,7 +261,10 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     for (name, p) in &progs {
         stats.functions.push(((*name).into(), p.op_count()));
     }
-    let em = Emitter { model, params: model.params.iter().map(|p| format_ident!("{}", p.name)).collect() };
+    let em = Emitter {
+        model,
+        params: model.params.iter().map(|p| field_ident(&p.name)).collect(),
+    };
 
     let nq = Literal::usize_unsuffixed(n_q);
     let np = Literal::usize_unsuffixed(model.params.len());
@@ -236,22 +280,39 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let point_names: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
     let fields = &em.params;
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.default)).collect();
-    let field_idx: Vec<Literal> = (0..model.params.len()).map(Literal::usize_unsuffixed).collect();
-    let field_docs: Vec<String> = model.params.iter().map(|p| format!(" `{}` (default {}).", p.name, p.default)).collect();
+    let field_idx: Vec<Literal> = (0..model.params.len())
+        .map(Literal::usize_unsuffixed)
+        .collect();
+    let field_docs: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!(" `{}` (default {}).", p.name, p.default))
+        .collect();
 
     let (bind_body, bind_stmts) = em.body(&bind, Ctx::Bind);
-    let bind_outs: Vec<TokenStream> = bind.outputs.iter().map(|&o| em.operand(&bind_body, o).0).collect();
+    let bind_outs: Vec<TokenStream> = bind
+        .outputs
+        .iter()
+        .map(|&o| em.operand(&bind_body, o).0)
+        .collect();
 
     let mut fns = TokenStream::new();
     let sig_doc = |s: &str| format!(" {s}");
     for (fname, prog) in &progs {
         let (body, stmts) = em.body(prog, Ctx::Eval);
-        let outs: Vec<TokenStream> = prog.outputs.iter().map(|&o| em.operand(&body, o).0).collect();
+        let outs: Vec<TokenStream> = prog
+            .outputs
+            .iter()
+            .map(|&o| em.operand(&body, o).0)
+            .collect();
         let f = format_ident!("{}", fname);
         let item = match *fname {
             "mass_matrix" => {
-                let rows: Vec<TokenStream> = outs.chunks(n_q.max(1)).map(|r| quote!([#(#r),*])).collect();
-                let doc = sig_doc(&format!("Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_q} × {n_q}."));
+                let rows: Vec<TokenStream> =
+                    outs.chunks(n_q.max(1)).map(|r| quote!([#(#r),*])).collect();
+                let doc = sig_doc(&format!(
+                    "Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_q} × {n_q}."
+                ));
                 quote! {
                     #[doc = #doc]
                     pub fn #f(b: &Bound, q: &[f64; NQ]) -> [[f64; NQ]; NQ] {
@@ -261,7 +322,9 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 }
             }
             "forcing" => {
-                let doc = sig_doc("Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.");
+                let doc = sig_doc(
+                    "Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.",
+                );
                 quote! {
                     #[doc = #doc]
                     pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
@@ -271,7 +334,10 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 }
             }
             "dynamics" => {
-                let rows: Vec<TokenStream> = outs[..n_q * n_q].chunks(n_q.max(1)).map(|r| quote!([#(#r),*])).collect();
+                let rows: Vec<TokenStream> = outs[..n_q * n_q]
+                    .chunks(n_q.max(1))
+                    .map(|r| quote!([#(#r),*]))
+                    .collect();
                 let fo = &outs[n_q * n_q..];
                 let doc = sig_doc("Mass matrix and forcing together, sharing their common terms.");
                 quote! {
@@ -305,9 +371,15 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             "point_positions" | "point_velocities" => {
                 let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
                 let (doc, args) = if *fname == "point_positions" {
-                    (" Position of each named point ([`POINTS`]) in ground coordinates.", quote!(b: &Bound, q: &[f64; NQ]))
+                    (
+                        " Position of each named point ([`POINTS`]) in ground coordinates.",
+                        quote!(b: &Bound, q: &[f64; NQ]),
+                    )
                 } else {
-                    (" Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates.", quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]))
+                    (
+                        " Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates.",
+                        quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]),
+                    )
                 };
                 quote! {
                     #[doc = #doc]
@@ -413,6 +485,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             fn name(&self) -> &'static str { NAME }
             fn origin(&self) -> &'static str { ORIGIN }
             fn description(&self) -> &'static str { DESCRIPTION }
+            fn source(&self) -> &'static str { SOURCE }
             fn coordinates(&self) -> &'static [&'static str] { &COORDINATES }
             fn parameters(&self) -> &'static [&'static str] { &PARAMETERS }
             fn default_parameters(&self) -> Vec<f64> { Params::default().to_array().to_vec() }

@@ -74,7 +74,11 @@ struct Inertia {
 impl Inertia {
     fn zero(a: &mut ExprArena) -> Inertia {
         let z = a.zero();
-        Inertia { m: z, h: [z; 3], i: [[z; 3]; 3] }
+        Inertia {
+            m: z,
+            h: [z; 3],
+            i: [[z; 3]; 3],
+        }
     }
 
     fn add(&self, a: &mut ExprArena, o: &Inertia) -> Inertia {
@@ -84,7 +88,11 @@ impl Inertia {
                 *x = a.add(*x, o.i[r][c]);
             }
         }
-        Inertia { m: a.add(self.m, o.m), h: vec_add(a, &self.h, &o.h), i }
+        Inertia {
+            m: a.add(self.m, o.m),
+            h: vec_add(a, &self.h, &o.h),
+            i,
+        }
     }
 
     /// The same inertia about the parent frame's origin, in parent coordinates, for a
@@ -122,7 +130,11 @@ impl Inertia {
             }
         }
         let md = scale(a, self.m, d);
-        Inertia { m: self.m, h: vec_add(a, &hr, &md), i }
+        Inertia {
+            m: self.m,
+            h: vec_add(a, &hr, &md),
+            i,
+        }
     }
 }
 
@@ -207,7 +219,11 @@ pub fn derive(model: &mut Model) -> Equations {
                 io[r][k] = a.add_all(&terms);
             }
         }
-        let own = Inertia { m: body.mass, h, i: io };
+        let own = Inertia {
+            m: body.mass,
+            h,
+            i: io,
+        };
         inertia[body.frame] = inertia[body.frame].add(a, &own);
     }
 
@@ -397,5 +413,12 @@ pub fn derive(model: &mut Model) -> Equations {
         point_velocities.push(mat_vec(a, &r, &vb));
     }
 
-    Equations { mass_matrix: mm, forcing, kinetic_energy, potential_energy, point_positions, point_velocities }
+    Equations {
+        mass_matrix: mm,
+        forcing,
+        kinetic_energy,
+        potential_energy,
+        point_positions,
+        point_velocities,
+    }
 }

@@ -1,14 +1,14 @@
 //! kanegen-derive: from a model YAML to Kane's equations and emitted Rust.
 #![warn(missing_docs)]
 
-pub mod symbolic;
+pub mod cse;
 pub mod diagnostics;
+pub mod emit;
+pub mod kane;
 pub mod model;
 pub mod schema;
+pub mod symbolic;
 pub mod yaml;
-pub mod kane;
-pub mod cse;
-pub mod emit;
 
 pub use diagnostics::{ModelError, ModelErrors};
 
@@ -26,3 +26,4 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
     let (tokens, stats) = emit::module(&mut model, &eq);
     Ok((emit::render(origin, tokens), stats))
 }
+pub mod text;

@@ -205,14 +205,49 @@ impl Model {
     }
 }
 
-const TOP_FIELDS: &[&str] =
-    &["name", "description", "parameters", "inputs", "coordinates", "locked", "gravity", "bodies", "joints", "forces", "points"];
+const TOP_FIELDS: &[&str] = &[
+    "name",
+    "description",
+    "parameters",
+    "inputs",
+    "coordinates",
+    "locked",
+    "gravity",
+    "bodies",
+    "joints",
+    "forces",
+    "points",
+];
 const BODY_FIELDS: &[&str] = &["name", "mass", "com", "inertia"];
-const JOINT_FIELDS: &[&str] =
-    &["name", "kind", "parent", "child", "origin", "rotation", "axis", "coordinate", "coordinates", "motions", "spring", "damper", "rest"];
-const JOINT_KINDS: &[&str] = &["revolute", "prismatic", "gimbal", "free", "compliant", "fixed", "custom"];
+const JOINT_FIELDS: &[&str] = &[
+    "name",
+    "kind",
+    "parent",
+    "child",
+    "origin",
+    "rotation",
+    "axis",
+    "coordinate",
+    "coordinates",
+    "motions",
+    "spring",
+    "damper",
+    "rest",
+];
+const JOINT_KINDS: &[&str] = &[
+    "revolute",
+    "prismatic",
+    "gimbal",
+    "free",
+    "compliant",
+    "fixed",
+    "custom",
+];
 const COMPLIANT_DOFS: &[&str] = &["sx", "sy", "sz", "ax", "ay", "az"];
-const RESERVED: &[&str] = &["t", "pi", "sin", "cos", "tan", "sqrt", "exp", "ln", "log", "atan", "ground"];
+const RESERVED: &[&str] = &[
+    "t", "pi", "sin", "cos", "tan", "sqrt", "exp", "ln", "log", "atan", "ground", "self", "Self",
+    "super", "crate", "_",
+];
 
 /// Which names a formula may use.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -235,7 +270,12 @@ struct MotionSpec {
 
 enum Amount {
     Fixed(Expr),
-    Coord { name: Name, spring: Option<Formula>, damper: Option<Formula>, rest: Option<Formula> },
+    Coord {
+        name: Name,
+        spring: Option<Formula>,
+        damper: Option<Formula>,
+        rest: Option<Formula>,
+    },
 }
 
 struct Builder<'s> {
@@ -256,44 +296,54 @@ impl Builder<'_> {
     }
 
     fn parse(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
-        let params: FxHashMap<String, Symbol> = self.params.iter().map(|p| (p.name.clone(), p.sym)).collect();
+        let params: FxHashMap<String, Symbol> = self
+            .params
+            .iter()
+            .map(|p| (p.name.clone(), p.sym))
+            .collect();
         let inputs: FxHashMap<String, Symbol> = self.inputs.iter().cloned().collect();
-        let coords: FxHashMap<String, (Symbol, Symbol)> =
-            self.coords.iter().map(|c| (c.name.clone(), (c.q, c.u))).collect();
+        let coords: FxHashMap<String, (Symbol, Symbol)> = self
+            .coords
+            .iter()
+            .map(|c| (c.name.clone(), (c.q, c.u)))
+            .collect();
         let locked = &self.locked;
         let mut unknown_kind = None;
-        let result = self.arena.parse_with(&f.text, |name: &str, a: &mut ExprArena| {
-            if scope == Scope::Const {
-                unknown_kind = Some("parameter defaults must be numbers or formulas of numbers");
-                return None;
-            }
-            if let Some(&s) = params.get(name) {
-                return Some(a.sym(s));
-            }
-            if scope == Scope::State {
-                if let Some(&s) = inputs.get(name) {
+        let result = self
+            .arena
+            .parse_with(&f.text, |name: &str, a: &mut ExprArena| {
+                if scope == Scope::Const {
+                    unknown_kind =
+                        Some("parameter defaults must be numbers or formulas of numbers");
+                    return None;
+                }
+                if let Some(&s) = params.get(name) {
                     return Some(a.sym(s));
                 }
-                if name == "t" {
-                    let s = a.symbol("t", SymbolKind::Time);
-                    return Some(a.sym(s));
+                if scope == Scope::State {
+                    if let Some(&s) = inputs.get(name) {
+                        return Some(a.sym(s));
+                    }
+                    if name == "t" {
+                        let s = a.symbol("t", SymbolKind::Time);
+                        return Some(a.sym(s));
+                    }
+                    if let Some(&(q, _)) = coords.get(name) {
+                        return Some(a.sym(q));
+                    }
+                    if let Some(&e) = locked.get(name) {
+                        return Some(e);
+                    }
+                    if let Some(base) = name.strip_suffix("_d")
+                        && let Some(&(_, u)) = coords.get(base)
+                    {
+                        return Some(a.sym(u));
+                    }
+                } else if inputs.contains_key(name) || coords.contains_key(name) || name == "t" {
+                    unknown_kind = Some("only parameters may appear here");
                 }
-                if let Some(&(q, _)) = coords.get(name) {
-                    return Some(a.sym(q));
-                }
-                if let Some(&e) = locked.get(name) {
-                    return Some(e);
-                }
-                if let Some(base) = name.strip_suffix("_d")
-                    && let Some(&(_, u)) = coords.get(base)
-                {
-                    return Some(a.sym(u));
-                }
-            } else if inputs.contains_key(name) || coords.contains_key(name) || name == "t" {
-                unknown_kind = Some("only parameters may appear here");
-            }
-            None
-        });
+                None
+            });
         match result {
             Ok(e) => Some(e),
             Err(pe) => {
@@ -304,10 +354,12 @@ impl Builder<'_> {
                 {
                     message = format!("{message} ({k})");
                 }
-                let mut e = ModelError::new(message, Some(start..start + pe.len), f.path.clone()).label("here");
+                let mut e = ModelError::new(message, Some(start..start + pe.len), f.path.clone())
+                    .label("here");
                 if pe.message.starts_with("unknown name") && scope != Scope::Const {
                     let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
-                    let word = &f.text[pe.offset.min(f.text.len())..(pe.offset + pe.len).min(f.text.len())];
+                    let word = &f.text
+                        [pe.offset.min(f.text.len())..(pe.offset + pe.len).min(f.text.len())];
                     e = match closest(word, names.iter().copied()) {
                         Some(c) => e.help(format!("did you mean `{c}`?")),
                         None => e.help(format!("parameters: {}", list(&names))),
@@ -327,7 +379,10 @@ impl Builder<'_> {
             if !v.is_finite() {
                 self.err(
                     ModelError::new(
-                        format!("formula `{}` is not finite at the default parameters ({v})", f.text),
+                        format!(
+                            "formula `{}` is not finite at the default parameters ({v})",
+                            f.text
+                        ),
                         Some(f.span.clone()),
                         f.path.clone(),
                     )
@@ -380,14 +435,23 @@ impl Builder<'_> {
         }
         let v = self.vec3(y, path, Scope::Params)?;
         let vals = v.map(|e| self.default_of(e));
-        if v.iter().any(|&e| self.arena.depends_on_state(e) || self.arena.as_num(e).is_none()) {
+        if v.iter()
+            .any(|&e| self.arena.depends_on_state(e) || self.arena.as_num(e).is_none())
+        {
             // Axes must be constants so that partial velocities stay constant vectors.
-            self.err(ModelError::new("axis components must be numbers", Some(y.span.clone()), path));
+            self.err(ModelError::new(
+                "axis components must be numbers",
+                Some(y.span.clone()),
+                path,
+            ));
             return None;
         }
         let norm = (vals[0] * vals[0] + vals[1] * vals[1] + vals[2] * vals[2]).sqrt();
         if norm == 0.0 {
-            self.err(ModelError::new("axis is the zero vector", Some(y.span.clone()), path).label("zero length"));
+            self.err(
+                ModelError::new("axis is the zero vector", Some(y.span.clone()), path)
+                    .label("zero length"),
+            );
             return None;
         }
         Some(vals.map(|c| c / norm))
@@ -403,7 +467,11 @@ impl Builder<'_> {
 
 /// Reads and validates a model file. `origin` names the file in messages.
 pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
-    let fail = |errors: Vec<ModelError>| ModelErrors { origin: origin.to_owned(), source: src.to_owned(), errors };
+    let fail = |errors: Vec<ModelError>| ModelErrors {
+        origin: origin.to_owned(),
+        source: src.to_owned(),
+        errors,
+    };
     let root = yaml::parse(src).map_err(|e| fail(vec![e]))?;
     let mut b = Builder {
         src,
@@ -423,12 +491,21 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
         return Err(fail(errors));
     }
     let _ = b.src;
-    model.ok_or_else(|| fail(vec![ModelError::new("the model could not be read", None, "")]))
+    model.ok_or_else(|| {
+        fail(vec![ModelError::new(
+            "the model could not be read",
+            None,
+            "",
+        )])
+    })
 }
 
 fn stem(origin: &str) -> String {
     let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
-    file.strip_suffix(".yaml").or_else(|| file.strip_suffix(".yml")).unwrap_or(file).to_owned()
+    file.strip_suffix(".yaml")
+        .or_else(|| file.strip_suffix(".yml"))
+        .unwrap_or(file)
+        .to_owned()
 }
 
 fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
@@ -437,19 +514,33 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         Some(y) => b.r.name(y, "name").map_or_else(|| stem(origin), |n| n.text),
         None => stem(origin),
     };
-    let description = top.get("description").and_then(|y| b.r.text(y, "description")).unwrap_or_default();
+    let description = top
+        .get("description")
+        .and_then(|y| b.r.text(y, "description"))
+        .unwrap_or_default();
     let mut taken: FxHashMap<String, Span> = FxHashMap::default();
     let mut claim = |b: &mut Builder<'_>, n: &Name, what: &str| -> bool {
         if RESERVED.contains(&n.text.as_str()) {
-            b.err(ModelError::new(format!("`{}` is reserved and cannot name a {what}", n.text), Some(n.span.clone()), n.path.clone()).label("reserved"));
+            b.err(
+                ModelError::new(
+                    format!("`{}` is reserved and cannot name a {what}", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("reserved"),
+            );
             return false;
         }
         if let Some(first) = taken.get(&n.text) {
             b.err(
-                ModelError::new(format!("name `{}` is defined twice", n.text), Some(n.span.clone()), n.path.clone())
-                    .label("second definition")
-                    .also(first.clone(), "first definition")
-                    .help("parameters, inputs and coordinates share one namespace"),
+                ModelError::new(
+                    format!("name `{}` is defined twice", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("second definition")
+                .also(first.clone(), "first definition")
+                .help("parameters, inputs and coordinates share one namespace"),
             );
             return false;
         }
@@ -485,7 +576,9 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     {
         for (k, key, v) in fields {
             let path = join("locked", &k);
-            let Some(n) = b.r.name(&key, &path) else { continue };
+            let Some(n) = b.r.name(&key, &path) else {
+                continue;
+            };
             if let Some(f) = b.r.formula(&v, &path)
                 && let Some(e) = b.value(&f, Scope::Params)
             {
@@ -504,38 +597,68 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         frame: 0,
     }];
     let mut body_spans: Vec<Span> = vec![0..0];
-    let body_items: Vec<Yaml> = top.get("bodies").and_then(|y| b.r.list(y, "bodies")).map(<[Yaml]>::to_vec).unwrap_or_default();
+    let body_items: Vec<Yaml> = top
+        .get("bodies")
+        .and_then(|y| b.r.list(y, "bodies"))
+        .map(<[Yaml]>::to_vec)
+        .unwrap_or_default();
     let mut body_fields = Vec::new();
     for (i, item) in body_items.iter().enumerate() {
         let path = format!("bodies[{i}]");
-        let Some(f) = b.r.map(item, &path, BODY_FIELDS, &["name", "mass"]) else { continue };
-        let Some(n) = f.get("name").and_then(|y| b.r.name(y, &f.path("name"))) else { continue };
+        let Some(f) = b.r.map(item, &path, BODY_FIELDS, &["name", "mass"]) else {
+            continue;
+        };
+        let Some(n) = f.get("name").and_then(|y| b.r.name(y, &f.path("name"))) else {
+            continue;
+        };
         if n.text == "ground" {
-            b.err(ModelError::new("`ground` is the inertial frame and cannot be defined as a body", Some(n.span.clone()), n.path.clone()));
+            b.err(ModelError::new(
+                "`ground` is the inertial frame and cannot be defined as a body",
+                Some(n.span.clone()),
+                n.path.clone(),
+            ));
             continue;
         }
         if let Some(j) = bodies.iter().position(|x| x.name == n.text) {
             b.err(
-                ModelError::new(format!("body `{}` is defined twice", n.text), Some(n.span.clone()), n.path.clone())
-                    .label("second definition")
-                    .also(body_spans[j].clone(), "first definition"),
+                ModelError::new(
+                    format!("body `{}` is defined twice", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("second definition")
+                .also(body_spans[j].clone(), "first definition"),
             );
             continue;
         }
         let zero = b.arena.zero();
-        bodies.push(Body { name: n.text.clone(), mass: zero, com: [zero; 3], inertia: [[zero; 3]; 3], frame: 0 });
+        bodies.push(Body {
+            name: n.text.clone(),
+            mass: zero,
+            com: [zero; 3],
+            inertia: [[zero; 3]; 3],
+            frame: 0,
+        });
         body_spans.push(n.span.clone());
         body_fields.push((bodies.len() - 1, f));
     }
     if body_items.is_empty() && top.get("bodies").is_some() {
-        b.err(ModelError::new("the model has no bodies", top.get("bodies").map(|y| y.span.clone()), "bodies"));
+        b.err(ModelError::new(
+            "the model has no bodies",
+            top.get("bodies").map(|y| y.span.clone()),
+            "bodies",
+        ));
     }
     for (id, f) in &body_fields {
         read_body(b, f, &mut bodies[*id]);
     }
 
     // Joints: pass 1 collects coordinates in order of appearance.
-    let joint_items: Vec<Yaml> = top.get("joints").and_then(|y| b.r.list(y, "joints")).map(<[Yaml]>::to_vec).unwrap_or_default();
+    let joint_items: Vec<Yaml> = top
+        .get("joints")
+        .and_then(|y| b.r.list(y, "joints"))
+        .map(<[Yaml]>::to_vec)
+        .unwrap_or_default();
     let mut joint_specs = Vec::new();
     for (i, item) in joint_items.iter().enumerate() {
         let path = format!("joints[{i}]");
@@ -548,7 +671,13 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         let mut names: Vec<&Name> = j
             .motions
             .iter()
-            .filter_map(|m| if let Amount::Coord { name, .. } = &m.amount { Some(name) } else { None })
+            .filter_map(|m| {
+                if let Amount::Coord { name, .. } = &m.amount {
+                    Some(name)
+                } else {
+                    None
+                }
+            })
             .collect();
         if let Some(order) = &j.coord_order {
             names.sort_by_key(|n| order.iter().position(|o| *o == n.text));
@@ -560,9 +689,23 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         }
     }
     for n in &locked_names {
-        let known = joint_specs.iter().any(|j| j.motions.iter().any(|m| matches!(&m.amount, Amount::Coord { name, .. } if name.text == n.text)));
+        let known = joint_specs.iter().any(|j| {
+            j.motions
+                .iter()
+                .any(|m| matches!(&m.amount, Amount::Coord { name, .. } if name.text == n.text))
+        });
         if !known {
-            b.err(ModelError::new(format!("locked coordinate `{}` is not a coordinate of any joint", n.text), Some(n.span.clone()), n.path.clone()).label("unknown coordinate"));
+            b.err(
+                ModelError::new(
+                    format!(
+                        "locked coordinate `{}` is not a coordinate of any joint",
+                        n.text
+                    ),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("unknown coordinate"),
+            );
         }
     }
     if let Some(y) = top.get("coordinates")
@@ -570,21 +713,41 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     {
         let mut order = Vec::new();
         for (i, item) in items.iter().enumerate() {
-            let Some(n) = b.r.name(item, &format!("coordinates[{i}]")) else { continue };
+            let Some(n) = b.r.name(item, &format!("coordinates[{i}]")) else {
+                continue;
+            };
             match coord_names.iter().position(|c| c.text == n.text) {
                 Some(_) if order.iter().any(|o: &Name| o.text == n.text) => {
-                    b.err(ModelError::new(format!("coordinate `{}` is listed twice", n.text), Some(n.span.clone()), n.path.clone()));
+                    b.err(ModelError::new(
+                        format!("coordinate `{}` is listed twice", n.text),
+                        Some(n.span.clone()),
+                        n.path.clone(),
+                    ));
                 }
                 Some(_) => order.push(n),
                 None => {
                     let names: Vec<&str> = coord_names.iter().map(|c| c.text.as_str()).collect();
-                    b.err(ModelError::new(format!("unknown coordinate `{}`", n.text), Some(n.span.clone()), n.path.clone()).help(format!("coordinates of the joints: {}", list(&names))));
+                    b.err(
+                        ModelError::new(
+                            format!("unknown coordinate `{}`", n.text),
+                            Some(n.span.clone()),
+                            n.path.clone(),
+                        )
+                        .help(format!("coordinates of the joints: {}", list(&names))),
+                    );
                 }
             }
         }
         for c in &coord_names {
             if !order.iter().any(|o| o.text == c.text) {
-                b.err(ModelError::new(format!("coordinate `{}` is missing from `coordinates`", c.text), Some(y.span.clone()), "coordinates").help("list every coordinate once, or leave `coordinates` out"));
+                b.err(
+                    ModelError::new(
+                        format!("coordinate `{}` is missing from `coordinates`", c.text),
+                        Some(y.span.clone()),
+                        "coordinates",
+                    )
+                    .help("list every coordinate once, or leave `coordinates` out"),
+                );
             }
         }
         if order.len() == coord_names.len() {
@@ -593,11 +756,17 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     }
     for (i, n) in coord_names.iter().enumerate() {
         let q = b.arena.symbol(&n.text, SymbolKind::Coord(i));
-        b.coords.push(Coord { name: n.text.clone(), q, u: Symbol(0) });
+        b.coords.push(Coord {
+            name: n.text.clone(),
+            q,
+            u: Symbol(0),
+        });
         b.coord_index.insert(n.text.clone(), i);
     }
     for i in 0..b.coords.len() {
-        let u = b.arena.symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
+        let u = b
+            .arena
+            .symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
         b.coords[i].u = u;
     }
     let time = b.arena.symbol("t", SymbolKind::Time);
@@ -613,6 +782,8 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         joint: None,
     }];
     let mut parent_of: Vec<Option<usize>> = vec![None; bodies.len()];
+    // A joint that could not be read or resolved leaves its child detached: say so once.
+    let mut unresolved = joint_specs.len() < joint_items.len();
     let mut joints = Vec::new();
     let mut resolved = Vec::new();
     for (ji, j) in joint_specs.iter().enumerate() {
@@ -621,9 +792,20 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
                 Some(i) => Some(i),
                 None => {
                     let names: Vec<&str> = bodies.iter().map(|x| x.name.as_str()).collect();
-                    let mut e = ModelError::new(format!("joint `{}` names an unknown {role} body `{}`", j.name.text, n.text), Some(n.span.clone()), n.path.clone()).label("not defined under `bodies`");
+                    let mut e = ModelError::new(
+                        format!(
+                            "joint `{}` names an unknown {role} body `{}`",
+                            j.name.text, n.text
+                        ),
+                        Some(n.span.clone()),
+                        n.path.clone(),
+                    )
+                    .label("not defined under `bodies`");
                     e = match closest(&n.text, names.iter().copied()) {
-                        Some(c) => e.help(format!("did you mean `{c}`? bodies in this model: {}", list(&names))),
+                        Some(c) => e.help(format!(
+                            "did you mean `{c}`? bodies in this model: {}",
+                            list(&names)
+                        )),
                         None => e.help(format!("bodies in this model: {}", list(&names))),
                     };
                     b.err(e);
@@ -633,13 +815,27 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         };
         let parent = find(b, &j.parent, "parent");
         let child = find(b, &j.child, "child");
-        let (Some(parent), Some(child)) = (parent, child) else { continue };
+        let (Some(parent), Some(child)) = (parent, child) else {
+            unresolved = true;
+            continue;
+        };
         if child == 0 {
-            b.err(ModelError::new("`ground` cannot be the child of a joint", Some(j.child.span.clone()), j.child.path.clone()));
+            b.err(ModelError::new(
+                "`ground` cannot be the child of a joint",
+                Some(j.child.span.clone()),
+                j.child.path.clone(),
+            ));
             continue;
         }
         if parent == child {
-            b.err(ModelError::new(format!("joint `{}` joins body `{}` to itself", j.name.text, bodies[child].name), Some(j.child.span.clone()), j.child.path.clone()));
+            b.err(ModelError::new(
+                format!(
+                    "joint `{}` joins body `{}` to itself",
+                    j.name.text, bodies[child].name
+                ),
+                Some(j.child.span.clone()),
+                j.child.path.clone(),
+            ));
             continue;
         }
         if let Some(first) = parent_of[child] {
@@ -674,7 +870,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         }
     }
     for (id, body) in bodies.iter().enumerate().skip(1) {
-        if placed[id] {
+        if placed[id] || (unresolved && parent_of[id].is_none()) {
             continue;
         }
         match parent_of[id] {
@@ -693,14 +889,23 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     for &(ji, parent, child) in &order {
         let j = &joint_specs[ji];
         let joint_index = joints.len();
-        joints.push(Joint { name: j.name.text.clone(), parent, child });
+        joints.push(Joint {
+            name: j.name.text.clone(),
+            parent,
+            child,
+        });
         let mut current = bodies[parent].frame;
         let mut pend_t = [b.arena.zero(); 3];
         let mut pend_r = ident(&mut b.arena);
         let mut pending = false;
         for m in &j.motions {
             let coord = match &m.amount {
-                Amount::Coord { name, spring, damper, rest } => match b.coord_index.get(&name.text) {
+                Amount::Coord {
+                    name,
+                    spring,
+                    damper,
+                    rest,
+                } => match b.coord_index.get(&name.text) {
                     Some(&ci) => {
                         let rest = match rest {
                             Some(f) => b.value(f, Scope::Params),
@@ -746,14 +951,32 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
                     // The DOF axis must be constant in the DOF frame's parent, so a pending
                     // fixed rotation gets a frame of its own first.
                     if !is_identity(&b.arena, &pend_r) {
-                        frames.push(Frame { parent: current, rot: pend_r, trans: pend_t, dof: None, body: None, joint: Some(joint_index) });
+                        frames.push(Frame {
+                            parent: current,
+                            rot: pend_r,
+                            trans: pend_t,
+                            dof: None,
+                            body: None,
+                            joint: Some(joint_index),
+                        });
                         current = frames.len() - 1;
                         pend_t = [b.arena.zero(); 3];
                     }
                     let v = scale_axis(&mut b.arena, m.axis, amount);
                     let trans = vec_add(&mut b.arena, &pend_t, &v);
                     let rot = ident(&mut b.arena);
-                    frames.push(Frame { parent: current, rot, trans, dof: Some(Dof { coord: ci, kind: DofKind::Translation, axis: m.axis }), body: None, joint: Some(joint_index) });
+                    frames.push(Frame {
+                        parent: current,
+                        rot,
+                        trans,
+                        dof: Some(Dof {
+                            coord: ci,
+                            kind: DofKind::Translation,
+                            axis: m.axis,
+                        }),
+                        body: None,
+                        joint: Some(joint_index),
+                    });
                     current = frames.len() - 1;
                     pend_t = [b.arena.zero(); 3];
                     pend_r = ident(&mut b.arena);
@@ -762,7 +985,18 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
                 (DofKind::Rotation, Some(ci)) => {
                     let r = rotation(&mut b.arena, m.axis, amount);
                     let rot = mat_mul(&mut b.arena, &pend_r, &r);
-                    frames.push(Frame { parent: current, rot, trans: pend_t, dof: Some(Dof { coord: ci, kind: DofKind::Rotation, axis: m.axis }), body: None, joint: Some(joint_index) });
+                    frames.push(Frame {
+                        parent: current,
+                        rot,
+                        trans: pend_t,
+                        dof: Some(Dof {
+                            coord: ci,
+                            kind: DofKind::Rotation,
+                            axis: m.axis,
+                        }),
+                        body: None,
+                        joint: Some(joint_index),
+                    });
                     current = frames.len() - 1;
                     pend_t = [b.arena.zero(); 3];
                     pend_r = ident(&mut b.arena);
@@ -771,7 +1005,14 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             }
         }
         if pending || current == bodies[parent].frame {
-            frames.push(Frame { parent: current, rot: pend_r, trans: pend_t, dof: None, body: None, joint: Some(joint_index) });
+            frames.push(Frame {
+                parent: current,
+                rot: pend_r,
+                trans: pend_t,
+                dof: None,
+                body: None,
+                joint: Some(joint_index),
+            });
             current = frames.len() - 1;
         }
         frames[current].body = Some(child);
@@ -779,14 +1020,23 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     }
 
     // Gravity, forces, points.
-    let gravity = top.get("gravity").and_then(|y| b.vec3(y, "gravity", Scope::Params));
+    let gravity = top
+        .get("gravity")
+        .and_then(|y| b.vec3(y, "gravity", Scope::Params));
     let mut gen_forces = Vec::new();
     let mut loads = Vec::new();
     if let Some(y) = top.get("forces")
         && let Some(items) = b.r.list(y, "forces")
     {
         for (i, item) in items.iter().enumerate() {
-            read_force(b, item, &format!("forces[{i}]"), &bodies, &mut gen_forces, &mut loads);
+            read_force(
+                b,
+                item,
+                &format!("forces[{i}]"),
+                &bodies,
+                &mut gen_forces,
+                &mut loads,
+            );
         }
     }
     let mut points: Vec<Point> = Vec::new();
@@ -795,21 +1045,45 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     {
         for (i, item) in items.iter().enumerate() {
             let path = format!("points[{i}]");
-            let Some(f) = b.r.map(item, &path, &["name", "body", "at"], &["name", "body", "at"]) else { continue };
+            let Some(f) = b.r.map(
+                item,
+                &path,
+                &["name", "body", "at"],
+                &["name", "body", "at"],
+            ) else {
+                continue;
+            };
             let name = f.get("name").and_then(|y| b.r.name(y, &f.path("name")));
-            let body = f.get("body").and_then(|y| b.r.name(y, &f.path("body"))).and_then(|n| body_ref(b, &n, &bodies));
-            let at = f.get("at").and_then(|y| b.vec3(y, &f.path("at"), Scope::Params));
+            let body = f
+                .get("body")
+                .and_then(|y| b.r.name(y, &f.path("body")))
+                .and_then(|n| body_ref(b, &n, &bodies));
+            let at = f
+                .get("at")
+                .and_then(|y| b.vec3(y, &f.path("at"), Scope::Params));
             if let (Some(name), Some(body), Some(at)) = (name, body, at) {
                 if points.iter().any(|p| p.name == name.text) {
-                    b.err(ModelError::new(format!("point `{}` is defined twice", name.text), Some(name.span.clone()), name.path.clone()));
+                    b.err(ModelError::new(
+                        format!("point `{}` is defined twice", name.text),
+                        Some(name.span.clone()),
+                        name.path.clone(),
+                    ));
                     continue;
                 }
-                points.push(Point { name: name.text, body, at });
+                points.push(Point {
+                    name: name.text,
+                    body,
+                    at,
+                });
             }
         }
     }
     if b.coords.is_empty() && b.r.errors.is_empty() {
-        b.err(ModelError::new("the model has no degrees of freedom: every joint is fixed or locked", top.get("joints").map(|y| y.span.clone()), "joints"));
+        b.err(ModelError::new(
+            "the model has no degrees of freedom: every joint is fixed or locked",
+            top.get("joints").map(|y| y.span.clone()),
+            "joints",
+        ));
     }
     Some(Model {
         name,
@@ -832,23 +1106,46 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     })
 }
 
-fn read_parameters(b: &mut Builder<'_>, y: &Yaml, claim: &mut impl FnMut(&mut Builder<'_>, &Name, &str) -> bool) {
-    let Some(entries) = b.r.map_any(y, "parameters") else { return };
+fn read_parameters(
+    b: &mut Builder<'_>,
+    y: &Yaml,
+    claim: &mut impl FnMut(&mut Builder<'_>, &Name, &str) -> bool,
+) {
+    let Some(entries) = b.r.map_any(y, "parameters") else {
+        return;
+    };
     for (k, key, v) in entries {
         let path = join("parameters", &k);
-        let Some(n) = b.r.name(&key, &path) else { continue };
+        let Some(n) = b.r.name(&key, &path) else {
+            continue;
+        };
         if !claim(b, &n, "parameter") {
             continue;
         }
-        let Some(f) = b.r.formula(&v, &path) else { continue };
-        let Some(e) = b.parse(&f, Scope::Const) else { continue };
+        let Some(f) = b.r.formula(&v, &path) else {
+            continue;
+        };
+        let Some(e) = b.parse(&f, Scope::Const) else {
+            continue;
+        };
         let value = b.arena.eval(e, &[]);
         if !value.is_finite() {
-            b.err(ModelError::new(format!("parameter `{k}` is not finite ({value})"), Some(f.span.clone()), path).label("not finite"));
+            b.err(
+                ModelError::new(
+                    format!("parameter `{k}` is not finite ({value})"),
+                    Some(f.span.clone()),
+                    path,
+                )
+                .label("not finite"),
+            );
             continue;
         }
         let sym = b.arena.symbol(&k, SymbolKind::Param(b.params.len()));
-        b.params.push(Param { name: k, default: value, sym });
+        b.params.push(Param {
+            name: k,
+            default: value,
+            sym,
+        });
     }
 }
 
@@ -859,7 +1156,17 @@ fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
     {
         let v = b.default_of(m);
         if v <= 0.0 {
-            b.err(ModelError::new(format!("mass of body `{}` is {v} at the default parameters; it must be positive", body.name), Some(fm.span.clone()), fm.path.clone()).label("not positive"));
+            b.err(
+                ModelError::new(
+                    format!(
+                        "mass of body `{}` is {v} at the default parameters; it must be positive",
+                        body.name
+                    ),
+                    Some(fm.span.clone()),
+                    fm.path.clone(),
+                )
+                .label("not positive"),
+            );
         }
         body.mass = m;
     }
@@ -878,9 +1185,13 @@ fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
         let zero = b.arena.zero();
         let mut m = [[zero; 3]; 3];
         if n == 3 && rows_are_lists {
-            let yaml::Value::Seq(rows) = &y.value else { return };
+            let yaml::Value::Seq(rows) = &y.value else {
+                return;
+            };
             for (i, row) in rows.iter().enumerate() {
-                let Some(r) = b.vec3(row, &format!("{path}[{i}]"), Scope::Params) else { return };
+                let Some(r) = b.vec3(row, &format!("{path}[{i}]"), Scope::Params) else {
+                    return;
+                };
                 m[i] = r;
             }
             for i in 0..3 {
@@ -893,17 +1204,35 @@ fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
                 }
             }
         } else if n == 3 {
-            let Some(d) = b.vec3(y, &path, Scope::Params) else { return };
+            let Some(d) = b.vec3(y, &path, Scope::Params) else {
+                return;
+            };
             for i in 0..3 {
                 m[i][i] = d[i];
             }
         } else {
-            b.err(ModelError::new("inertia must be three diagonal entries `[Ixx, Iyy, Izz]` or a 3×3 matrix", Some(y.span.clone()), path).label("not an inertia"));
+            b.err(
+                ModelError::new(
+                    "inertia must be three diagonal entries `[Ixx, Iyy, Izz]` or a 3×3 matrix",
+                    Some(y.span.clone()),
+                    path,
+                )
+                .label("not an inertia"),
+            );
             return;
         }
-        let vals: Vec<[f64; 3]> = (0..3).map(|i| [0, 1, 2].map(|j| b.default_of(m[i][j]))).collect();
+        let vals: Vec<[f64; 3]> = (0..3)
+            .map(|i| [0, 1, 2].map(|j| b.default_of(m[i][j])))
+            .collect();
         if let Err(why) = check_inertia(&[vals[0], vals[1], vals[2]]) {
-            b.err(ModelError::new(format!("inertia of `{}` is not physical: {why}", body.name), Some(y.span.clone()), path).label("not a physical inertia"));
+            b.err(
+                ModelError::new(
+                    format!("inertia of `{}` is not physical: {why}", body.name),
+                    Some(y.span.clone()),
+                    path,
+                )
+                .label("not a physical inertia"),
+            );
         }
         body.inertia = m;
     }
@@ -915,12 +1244,17 @@ fn check_inertia(m: &[[f64; 3]; 3]) -> Result<(), String> {
     let ev = sym3_eigenvalues(m);
     let scale = ev.iter().fold(0.0f64, |a, &x| a.max(x.abs())).max(1e-300);
     if ev.iter().any(|&x| x < -1e-12 * scale) {
-        return Err(format!("principal moments {:?} include a negative one", ev.map(|x| (x * 1e9).round() / 1e9)));
+        return Err(format!(
+            "principal moments {:?} include a negative one",
+            ev.map(|x| (x * 1e9).round() / 1e9)
+        ));
     }
     let [a, b, c] = ev;
     for (x, y, z) in [(a, b, c), (b, c, a), (c, a, b)] {
         if x + y < z - 1e-9 * scale {
-            return Err(format!("principal moments {x} + {y} < {z} violate the triangle inequality"));
+            return Err(format!(
+                "principal moments {x} + {y} < {z} violate the triangle inequality"
+            ));
         }
     }
     Ok(())
@@ -937,8 +1271,15 @@ fn sym3_eigenvalues(m: &[[f64; 3]; 3]) -> [f64; 3] {
     let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
     let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * p1;
     let p = (p2 / 6.0).sqrt();
-    let bm: Vec<Vec<f64>> = (0..3).map(|i| (0..3).map(|j| (m[i][j] - if i == j { q } else { 0.0 }) / p).collect()).collect();
-    let det = bm[0][0] * (bm[1][1] * bm[2][2] - bm[1][2] * bm[2][1]) - bm[0][1] * (bm[1][0] * bm[2][2] - bm[1][2] * bm[2][0])
+    let bm: Vec<Vec<f64>> = (0..3)
+        .map(|i| {
+            (0..3)
+                .map(|j| (m[i][j] - if i == j { q } else { 0.0 }) / p)
+                .collect()
+        })
+        .collect();
+    let det = bm[0][0] * (bm[1][1] * bm[2][2] - bm[1][2] * bm[2][1])
+        - bm[0][1] * (bm[1][0] * bm[2][2] - bm[1][2] * bm[2][0])
         + bm[0][2] * (bm[1][0] * bm[2][1] - bm[1][1] * bm[2][0]);
     let r = (det / 2.0).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
@@ -960,13 +1301,23 @@ struct JointSpec {
 }
 
 fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec> {
-    let f = b.r.map(item, path, JOINT_FIELDS, &["name", "kind", "parent", "child"])?;
+    let f = b.r.map(
+        item,
+        path,
+        JOINT_FIELDS,
+        &["name", "kind", "parent", "child"],
+    )?;
     let name = b.r.name(f.get("name")?, &f.path("name"))?;
     let kind = b.r.name(f.get("kind")?, &f.path("kind"))?;
     let parent = b.r.name(f.get("parent")?, &f.path("parent"))?;
     let child = b.r.name(f.get("child")?, &f.path("child"))?;
     if !JOINT_KINDS.contains(&kind.text.as_str()) {
-        let mut e = ModelError::new(format!("unknown joint kind `{}`", kind.text), Some(kind.span.clone()), kind.path.clone()).label("unknown kind");
+        let mut e = ModelError::new(
+            format!("unknown joint kind `{}`", kind.text),
+            Some(kind.span.clone()),
+            kind.path.clone(),
+        )
+        .label("unknown kind");
         e = e.help(match closest(&kind.text, JOINT_KINDS.iter().copied()) {
             Some(c) => format!("did you mean `{c}`? kinds: {}", list(JOINT_KINDS)),
             None => format!("kinds: {}", list(JOINT_KINDS)),
@@ -982,13 +1333,27 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
         _ => &[],
     };
     for (k, kn, _) in f.entries() {
-        if ["name", "kind", "parent", "child", "origin", "rotation"].contains(k) || allowed.contains(k) {
+        if ["name", "kind", "parent", "child", "origin", "rotation"].contains(k)
+            || allowed.contains(k)
+        {
             continue;
         }
         b.err(
-            ModelError::new(format!("field `{k}` does not apply to a `{}` joint", kind.text), Some(kn.span.clone()), f.path(k))
-                .label("not used by this kind")
-                .help(format!("fields of a `{}` joint: `name`, `kind`, `parent`, `child`, `origin`, `rotation`{}", kind.text, if allowed.is_empty() { String::new() } else { format!(", {}", list(allowed)) })),
+            ModelError::new(
+                format!("field `{k}` does not apply to a `{}` joint", kind.text),
+                Some(kn.span.clone()),
+                f.path(k),
+            )
+            .label("not used by this kind")
+            .help(format!(
+                "fields of a `{}` joint: `name`, `kind`, `parent`, `child`, `origin`, `rotation`{}",
+                kind.text,
+                if allowed.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {}", list(allowed))
+                }
+            )),
         );
     }
     let mut motions = Vec::new();
@@ -999,7 +1364,11 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
             if !b.arena.is_zero(*e) {
                 let mut axis = [0.0; 3];
                 axis[i] = 1.0;
-                motions.push(MotionSpec { kind: DofKind::Translation, axis, amount: Amount::Fixed(*e) });
+                motions.push(MotionSpec {
+                    kind: DofKind::Translation,
+                    axis,
+                    amount: Amount::Fixed(*e),
+                });
             }
         }
     }
@@ -1008,11 +1377,20 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
     {
         for (i, it) in items.iter().enumerate() {
             let p = format!("{}[{i}]", f.path("rotation"));
-            let Some(rf) = b.r.map(it, &p, &["axis", "angle"], &["axis", "angle"]) else { continue };
+            let Some(rf) = b.r.map(it, &p, &["axis", "angle"], &["axis", "angle"]) else {
+                continue;
+            };
             let axis = rf.get("axis").and_then(|y| b.axis(y, &rf.path("axis")));
-            let angle = rf.get("angle").and_then(|y| b.r.formula(y, &rf.path("angle"))).and_then(|fa| b.value(&fa, Scope::Params));
+            let angle = rf
+                .get("angle")
+                .and_then(|y| b.r.formula(y, &rf.path("angle")))
+                .and_then(|fa| b.value(&fa, Scope::Params));
             if let (Some(axis), Some(angle)) = (axis, angle) {
-                motions.push(MotionSpec { kind: DofKind::Rotation, axis, amount: Amount::Fixed(angle) });
+                motions.push(MotionSpec {
+                    kind: DofKind::Rotation,
+                    axis,
+                    amount: Amount::Fixed(angle),
+                });
             }
         }
     }
@@ -1021,47 +1399,99 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
         let p = f.path(key);
         if let yaml::Value::Map(_) = &y.value {
             let m = b.r.map(y, &p, &["rotation", "translation"], &[])?;
-            let sub = if dof == DofKind::Rotation { "rotation" } else { "translation" };
+            let sub = if dof == DofKind::Rotation {
+                "rotation"
+            } else {
+                "translation"
+            };
             m.get(sub).and_then(|z| b.r.formula(z, &m.path(sub)))
         } else {
             b.r.formula(y, &p)
         }
     };
     let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
-    let single = |b: &mut Builder<'_>, kind: DofKind, default_axis: Option<[f64; 3]>| -> Option<MotionSpec> {
+    let single = |b: &mut Builder<'_>,
+                  kind: DofKind,
+                  default_axis: Option<[f64; 3]>|
+     -> Option<MotionSpec> {
         let axis = match f.get("axis") {
             Some(y) => b.axis(y, &f.path("axis"))?,
             None => match default_axis {
                 Some(a) => a,
                 None => {
-                    b.err(ModelError::new(format!("joint `{}` needs an `axis`", name.text), Some(item.span.start..item.span.start + 1), f.path("axis")));
+                    b.err(ModelError::new(
+                        format!("joint `{}` needs an `axis`", name.text),
+                        Some(item.span.start..item.span.start + 1),
+                        f.path("axis"),
+                    ));
                     return None;
                 }
             },
         };
         let Some(cy) = f.get("coordinate") else {
-            b.err(ModelError::new(format!("joint `{}` needs a `coordinate` name", name.text), Some(name.span.clone()), f.path("coordinate")).label("no coordinate"));
+            b.err(
+                ModelError::new(
+                    format!("joint `{}` needs a `coordinate` name", name.text),
+                    Some(name.span.clone()),
+                    f.path("coordinate"),
+                )
+                .label("no coordinate"),
+            );
             return None;
         };
         let cname = b.r.name(cy, &f.path("coordinate"))?;
-        Some(MotionSpec { kind, axis, amount: Amount::Coord { name: cname, spring: spring_of(b, "spring", kind), damper: spring_of(b, "damper", kind), rest: rest.clone() } })
+        Some(MotionSpec {
+            kind,
+            axis,
+            amount: Amount::Coord {
+                name: cname,
+                spring: spring_of(b, "spring", kind),
+                damper: spring_of(b, "damper", kind),
+                rest: rest.clone(),
+            },
+        })
     };
     let names_list = |b: &mut Builder<'_>, n: usize| -> Option<Vec<Name>> {
         let Some(y) = f.get("coordinates") else {
-            b.err(ModelError::new(format!("joint `{}` needs `coordinates` ({n} names)", name.text), Some(name.span.clone()), f.path("coordinates")));
+            b.err(ModelError::new(
+                format!("joint `{}` needs `coordinates` ({n} names)", name.text),
+                Some(name.span.clone()),
+                f.path("coordinates"),
+            ));
             return None;
         };
         let items = b.r.list(y, &f.path("coordinates"))?;
         if items.len() != n {
-            b.err(ModelError::new(format!("a `{}` joint has {n} coordinates, found {}", kind.text, items.len()), Some(y.span.clone()), f.path("coordinates")));
+            b.err(ModelError::new(
+                format!(
+                    "a `{}` joint has {n} coordinates, found {}",
+                    kind.text,
+                    items.len()
+                ),
+                Some(y.span.clone()),
+                f.path("coordinates"),
+            ));
             return None;
         }
-        items.iter().enumerate().map(|(i, it)| b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))).collect()
+        items
+            .iter()
+            .enumerate()
+            .map(|(i, it)| b.r.name(it, &format!("{}[{i}]", f.path("coordinates"))))
+            .collect()
     };
     let dof = |b: &mut Builder<'_>, kind: DofKind, axis: usize, n: Name| {
         let mut a = [0.0; 3];
         a[axis] = 1.0;
-        MotionSpec { kind, axis: a, amount: Amount::Coord { name: n, spring: spring_of(b, "spring", kind), damper: spring_of(b, "damper", kind), rest: None } }
+        MotionSpec {
+            kind,
+            axis: a,
+            amount: Amount::Coord {
+                name: n,
+                spring: spring_of(b, "spring", kind),
+                damper: spring_of(b, "damper", kind),
+                rest: None,
+            },
+        }
     };
     match kind.text.as_str() {
         "revolute" => motions.push(single(b, DofKind::Rotation, Some([0.0, 0.0, 1.0]))?),
@@ -1073,7 +1503,11 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
         }
         "free" => {
             for (i, n) in names_list(b, 6)?.into_iter().enumerate() {
-                let kind = if i < 3 { DofKind::Translation } else { DofKind::Rotation };
+                let kind = if i < 3 {
+                    DofKind::Translation
+                } else {
+                    DofKind::Rotation
+                };
                 motions.push(dof(b, kind, i % 3, n));
             }
         }
@@ -1084,7 +1518,16 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
             };
             let m = b.r.map(y, &f.path("coordinates"), COMPLIANT_DOFS, &[])?;
             if m.entries().is_empty() {
-                b.err(ModelError::new(format!("compliant joint `{}` has no free DOF", name.text), Some(y.span.clone()), f.path("coordinates")).help("list at least one of `sx` `sy` `sz` `ax` `ay` `az`, or use kind `fixed`"));
+                b.err(
+                    ModelError::new(
+                        format!("compliant joint `{}` has no free DOF", name.text),
+                        Some(y.span.clone()),
+                        f.path("coordinates"),
+                    )
+                    .help(
+                        "list at least one of `sx` `sy` `sz` `ax` `ay` `az`, or use kind `fixed`",
+                    ),
+                );
             }
             // Motion order is fixed by the definition (translations in the parent frame, then
             // X-Y-Z rotations); coordinate order is the order written.
@@ -1092,18 +1535,36 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
                 if let Some(v) = m.get(d)
                     && let Some(n) = b.r.name(v, &m.path(d))
                 {
-                    let kind = if i < 3 { DofKind::Translation } else { DofKind::Rotation };
+                    let kind = if i < 3 {
+                        DofKind::Translation
+                    } else {
+                        DofKind::Rotation
+                    };
                     motions.push(dof(b, kind, i % 3, n));
                 }
             }
             // Motions keep the kinematic order above; coordinates take the order written.
-            let written: Vec<String> = m.entries().iter().filter_map(|(_, _, v)| b.r_name_opt(v)).collect();
-            return Some(JointSpec { name, parent, child, motions, coord_order: Some(written) });
+            let written: Vec<String> = m
+                .entries()
+                .iter()
+                .filter_map(|(_, _, v)| b.r_name_opt(v))
+                .collect();
+            return Some(JointSpec {
+                name,
+                parent,
+                child,
+                motions,
+                coord_order: Some(written),
+            });
         }
         "fixed" => {}
         "custom" => {
             let Some(y) = f.get("motions") else {
-                b.err(ModelError::new(format!("custom joint `{}` needs `motions`", name.text), Some(name.span.clone()), f.path("motions")));
+                b.err(ModelError::new(
+                    format!("custom joint `{}` needs `motions`", name.text),
+                    Some(name.span.clone()),
+                    f.path("motions"),
+                ));
                 return None;
             };
             let items = b.r.list(y, &f.path("motions"))?;
@@ -1115,17 +1576,31 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
         }
         _ => unreachable!("kinds checked above"),
     }
-    Some(JointSpec { name, parent, child, motions, coord_order: None })
+    Some(JointSpec {
+        name,
+        parent,
+        child,
+        motions,
+        coord_order: None,
+    })
 }
 
 fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec> {
     let m = b.r.map(it, path, &["translate", "rotate"], &[])?;
     if m.entries().len() != 1 {
-        b.err(ModelError::new("a motion is exactly one of `translate` or `rotate`", Some(it.span.clone()), path));
+        b.err(ModelError::new(
+            "a motion is exactly one of `translate` or `rotate`",
+            Some(it.span.clone()),
+            path,
+        ));
         return None;
     }
     let (key, _, v) = m.entries()[0];
-    let kind = if key == "translate" { DofKind::Translation } else { DofKind::Rotation };
+    let kind = if key == "translate" {
+        DofKind::Translation
+    } else {
+        DofKind::Rotation
+    };
     let p = m.path(key);
     if kind == DofKind::Translation && matches!(v.value, yaml::Value::Seq(_)) {
         // `translate: [x, y, z]`: a fixed offset, one motion per non-zero component.
@@ -1137,30 +1612,74 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec>
             let i = nz.first().copied().unwrap_or(0);
             let mut axis = [0.0; 3];
             axis[i] = 1.0;
-            return Some(MotionSpec { kind, axis, amount: Amount::Fixed(off[i]) });
+            return Some(MotionSpec {
+                kind,
+                axis,
+                amount: Amount::Fixed(off[i]),
+            });
         }
         b.err(ModelError::new("`translate: [x, y, z]` with more than one non-zero component: write one `translate` per axis or use the joint's `origin`", Some(v.span.clone()), p));
         return None;
     }
-    let f = b.r.map(v, &p, &["axis", "coordinate", "angle", "distance", "spring", "damper", "rest"], &["axis"])?;
+    let f = b.r.map(
+        v,
+        &p,
+        &[
+            "axis",
+            "coordinate",
+            "angle",
+            "distance",
+            "spring",
+            "damper",
+            "rest",
+        ],
+        &["axis"],
+    )?;
     let axis = b.axis(f.get("axis")?, &f.path("axis"))?;
-    let amount_key = if kind == DofKind::Translation { "distance" } else { "angle" };
-    if kind == DofKind::Translation && f.get("angle").is_some() || kind == DofKind::Rotation && f.get("distance").is_some() {
-        b.err(ModelError::new(format!("use `{amount_key}` for a `{key}` motion"), Some(v.span.clone()), p.clone()));
+    let amount_key = if kind == DofKind::Translation {
+        "distance"
+    } else {
+        "angle"
+    };
+    if kind == DofKind::Translation && f.get("angle").is_some()
+        || kind == DofKind::Rotation && f.get("distance").is_some()
+    {
+        b.err(ModelError::new(
+            format!("use `{amount_key}` for a `{key}` motion"),
+            Some(v.span.clone()),
+            p.clone(),
+        ));
         return None;
     }
     match (f.get("coordinate"), f.get(amount_key)) {
         (Some(c), None) => {
             let name = b.r.name(c, &f.path("coordinate"))?;
-            let spring = f.get("spring").and_then(|y| b.r.formula(y, &f.path("spring")));
-            let damper = f.get("damper").and_then(|y| b.r.formula(y, &f.path("damper")));
+            let spring = f
+                .get("spring")
+                .and_then(|y| b.r.formula(y, &f.path("spring")));
+            let damper = f
+                .get("damper")
+                .and_then(|y| b.r.formula(y, &f.path("damper")));
             let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
-            Some(MotionSpec { kind, axis, amount: Amount::Coord { name, spring, damper, rest } })
+            Some(MotionSpec {
+                kind,
+                axis,
+                amount: Amount::Coord {
+                    name,
+                    spring,
+                    damper,
+                    rest,
+                },
+            })
         }
         (None, Some(a)) => {
             let fa = b.r.formula(a, &f.path(amount_key))?;
             let e = b.value(&fa, Scope::Params)?;
-            Some(MotionSpec { kind, axis, amount: Amount::Fixed(e) })
+            Some(MotionSpec {
+                kind,
+                axis,
+                amount: Amount::Fixed(e),
+            })
         }
         _ => {
             b.err(ModelError::new(format!("a `{key}` motion needs exactly one of `coordinate` (a degree of freedom) or `{amount_key}` (a fixed motion)"), Some(v.span.clone()), p));
@@ -1169,22 +1688,61 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec>
     }
 }
 
-fn read_force(b: &mut Builder<'_>, item: &Yaml, path: &str, bodies: &[Body], gen_forces: &mut Vec<(usize, Expr)>, loads: &mut Vec<Load>) {
-    let Some(f) = b.r.map(item, path, &["coordinate", "value", "body", "at", "frame", "force", "torque"], &[]) else { return };
+fn read_force(
+    b: &mut Builder<'_>,
+    item: &Yaml,
+    path: &str,
+    bodies: &[Body],
+    gen_forces: &mut Vec<(usize, Expr)>,
+    loads: &mut Vec<Load>,
+) {
+    let Some(f) = b.r.map(
+        item,
+        path,
+        &[
+            "coordinate",
+            "value",
+            "body",
+            "at",
+            "frame",
+            "force",
+            "torque",
+        ],
+        &[],
+    ) else {
+        return;
+    };
     if let Some(cy) = f.get("coordinate") {
         for k in ["body", "at", "frame", "force", "torque"] {
             if f.get(k).is_some() {
-                b.err(ModelError::new(format!("a generalized force (`coordinate`) takes only `value`, not `{k}`"), Some(item.span.clone()), f.path(k)));
+                b.err(ModelError::new(
+                    format!("a generalized force (`coordinate`) takes only `value`, not `{k}`"),
+                    Some(item.span.clone()),
+                    f.path(k),
+                ));
             }
         }
-        let Some(n) = b.r.name(cy, &f.path("coordinate")) else { return };
+        let Some(n) = b.r.name(cy, &f.path("coordinate")) else {
+            return;
+        };
         let Some(&ci) = b.coord_index.get(&n.text) else {
             let names: Vec<String> = b.coords.iter().map(|c| c.name.clone()).collect();
-            b.err(ModelError::new(format!("unknown coordinate `{}`", n.text), Some(n.span.clone()), n.path.clone()).help(format!("coordinates: {}", list(&names))));
+            b.err(
+                ModelError::new(
+                    format!("unknown coordinate `{}`", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .help(format!("coordinates: {}", list(&names))),
+            );
             return;
         };
         let Some(vy) = f.get("value") else {
-            b.err(ModelError::new("a generalized force needs a `value`", Some(item.span.clone()), f.path("value")));
+            b.err(ModelError::new(
+                "a generalized force needs a `value`",
+                Some(item.span.clone()),
+                f.path("value"),
+            ));
             return;
         };
         if let Some(fv) = b.r.formula(vy, &f.path("value"))
@@ -1199,11 +1757,24 @@ fn read_force(b: &mut Builder<'_>, item: &Yaml, path: &str, bodies: &[Body], gen
         return;
     };
     if f.get("value").is_some() {
-        b.err(ModelError::new("`value` belongs to generalized forces; on a body use `force` and `torque`", Some(item.span.clone()), f.path("value")));
+        b.err(ModelError::new(
+            "`value` belongs to generalized forces; on a body use `force` and `torque`",
+            Some(item.span.clone()),
+            f.path("value"),
+        ));
     }
-    let Some(body) = b.r.name(by, &f.path("body")).and_then(|n| body_ref(b, &n, bodies)) else { return };
+    let Some(body) =
+        b.r.name(by, &f.path("body"))
+            .and_then(|n| body_ref(b, &n, bodies))
+    else {
+        return;
+    };
     let frame = match f.get("frame") {
-        Some(y) => match b.r.name(y, &f.path("frame")).and_then(|n| body_ref(b, &n, bodies)) {
+        Some(y) => match b
+            .r
+            .name(y, &f.path("frame"))
+            .and_then(|n| body_ref(b, &n, bodies))
+        {
             Some(x) => x,
             None => return,
         },
@@ -1218,7 +1789,11 @@ fn read_force(b: &mut Builder<'_>, item: &Yaml, path: &str, bodies: &[Body], gen
         None => [zero; 3],
     };
     if f.get("force").is_none() && f.get("torque").is_none() {
-        b.err(ModelError::new("a force on a body needs `force`, `torque` or both", Some(item.span.clone()), path));
+        b.err(ModelError::new(
+            "a force on a body needs `force`, `torque` or both",
+            Some(item.span.clone()),
+            path,
+        ));
         return;
     }
     let force = match f.get("force") {
@@ -1235,7 +1810,13 @@ fn read_force(b: &mut Builder<'_>, item: &Yaml, path: &str, bodies: &[Body], gen
         },
         None => [zero; 3],
     };
-    loads.push(Load { body, at, frame, force, torque });
+    loads.push(Load {
+        body,
+        at,
+        frame,
+        force,
+        torque,
+    });
 }
 
 fn body_ref(b: &mut Builder<'_>, n: &Name, bodies: &[Body]) -> Option<BodyId> {
@@ -1243,14 +1824,33 @@ fn body_ref(b: &mut Builder<'_>, n: &Name, bodies: &[Body]) -> Option<BodyId> {
         Some(i) => Some(i),
         None => {
             let names: Vec<&str> = bodies.iter().map(|x| x.name.as_str()).collect();
-            b.err(ModelError::new(format!("unknown body `{}`", n.text), Some(n.span.clone()), n.path.clone()).label("not defined under `bodies`").help(format!("bodies (and frames) in this model: {}", list(&names))));
+            b.err(
+                ModelError::new(
+                    format!("unknown body `{}`", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("not defined under `bodies`")
+                .help(format!(
+                    "bodies (and frames) in this model: {}",
+                    list(&names)
+                )),
+            );
             None
         }
     }
 }
 
 fn is_identity(a: &ExprArena, m: &Mat3) -> bool {
-    (0..3).all(|i| (0..3).all(|j| if i == j { a.is_one(m[i][j]) } else { a.is_zero(m[i][j]) }))
+    (0..3).all(|i| {
+        (0..3).all(|j| {
+            if i == j {
+                a.is_one(m[i][j])
+            } else {
+                a.is_zero(m[i][j])
+            }
+        })
+    })
 }
 
 /// The 3×3 identity.
@@ -1331,7 +1931,11 @@ pub fn rotation(a: &mut ExprArena, axis: [f64; 3], angle: Expr) -> Mat3 {
             r[i][j] = if i == j { a.add(c, aa) } else { aa };
         }
     }
-    let cross = [[None, Some((2, -1)), Some((1, 1))], [Some((2, 1)), None, Some((0, -1))], [Some((1, -1)), Some((0, 1)), None]];
+    let cross = [
+        [None, Some((2, -1)), Some((1, 1))],
+        [Some((2, 1)), None, Some((0, -1))],
+        [Some((1, -1)), Some((0, 1)), None],
+    ];
     for i in 0..3 {
         for j in 0..3 {
             if let Some((k, sign)) = cross[i][j] {

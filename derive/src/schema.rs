@@ -57,7 +57,11 @@ impl<'y> Fields<'y> {
 
 /// `parent.key` (or `key` at the top).
 pub fn join(parent: &str, key: &str) -> String {
-    if parent.is_empty() { key.to_owned() } else { format!("{parent}.{key}") }
+    if parent.is_empty() {
+        key.to_owned()
+    } else {
+        format!("{parent}.{key}")
+    }
 }
 
 /// Collects errors while reading.
@@ -75,40 +79,72 @@ impl Reader {
 
     fn wrong_type(&mut self, y: &Yaml, path: &str, expected: &str) {
         self.error(
-            ModelError::new(format!("`{path}` must be {expected}, found {}", y.kind()), Some(y.span.clone()), path)
-                .label(format!("expected {expected}")),
+            ModelError::new(
+                format!("`{path}` must be {expected}, found {}", y.kind()),
+                Some(y.span.clone()),
+                path,
+            )
+            .label(format!("expected {expected}")),
         );
     }
 
     /// Reads a mapping with the `allowed` keys, of which `required` must be present.
-    pub fn map<'y>(&mut self, y: &'y Yaml, path: &str, allowed: &[&str], required: &[&str]) -> Option<Fields<'y>> {
+    pub fn map<'y>(
+        &mut self,
+        y: &'y Yaml,
+        path: &str,
+        allowed: &[&str],
+        required: &[&str],
+    ) -> Option<Fields<'y>> {
         let Value::Map(entries) = &y.value else {
-            self.wrong_type(y, if path.is_empty() { "the file" } else { path }, "a mapping");
+            self.wrong_type(
+                y,
+                if path.is_empty() { "the file" } else { path },
+                "a mapping",
+            );
             return None;
         };
         let mut out: Vec<(&'y str, &'y Yaml, &'y Yaml)> = Vec::new();
         for (k, v) in entries {
             let Value::Scalar { text, .. } = &k.value else {
-                self.error(ModelError::new("keys must be plain names", Some(k.span.clone()), path));
+                self.error(ModelError::new(
+                    "keys must be plain names",
+                    Some(k.span.clone()),
+                    path,
+                ));
                 continue;
             };
             if let Some(first) = out.iter().find(|e| e.0 == text) {
                 self.error(
-                    ModelError::new(format!("field `{text}` is given twice"), Some(k.span.clone()), join(path, text))
-                        .label("second time")
-                        .also(first.1.span.clone(), "first time"),
+                    ModelError::new(
+                        format!("field `{text}` is given twice"),
+                        Some(k.span.clone()),
+                        join(path, text),
+                    )
+                    .label("second time")
+                    .also(first.1.span.clone(), "first time"),
                 );
                 continue;
             }
             if !allowed.contains(&text.as_str()) {
                 let mut e = ModelError::new(
-                    format!("unknown field `{text}`{}", if path.is_empty() { String::new() } else { format!(" in `{path}`") }),
+                    format!(
+                        "unknown field `{text}`{}",
+                        if path.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" in `{path}`")
+                        }
+                    ),
                     Some(k.span.clone()),
                     join(path, text),
                 )
                 .label("not a field here");
                 e = match closest(text, allowed.iter().copied()) {
-                    Some(c) => e.help(format!("did you mean `{c}`? fields here: {}", list(allowed))),
+                    Some(c) => e.help(format!(
+                        "did you mean `{c}`? fields here: {}",
+                        list(allowed)
+                    )),
                     None => e.help(format!("fields here: {}", list(allowed))),
                 };
                 self.error(e);
@@ -118,14 +154,26 @@ impl Reader {
         }
         for r in required {
             if !out.iter().any(|e| e.0 == *r) {
-                let what = if path.is_empty() { "the model".to_owned() } else { format!("`{path}`") };
+                let what = if path.is_empty() {
+                    "the model".to_owned()
+                } else {
+                    format!("`{path}`")
+                };
                 self.error(
-                    ModelError::new(format!("{what} is missing the field `{r}`"), Some(y.span.start..y.span.start + 1), join(path, r))
-                        .label(format!("`{r}` needed here")),
+                    ModelError::new(
+                        format!("{what} is missing the field `{r}`"),
+                        Some(y.span.start..y.span.start + 1),
+                        join(path, r),
+                    )
+                    .label(format!("`{r}` needed here")),
                 );
             }
         }
-        Some(Fields { node: y, path: path.to_owned(), entries: out })
+        Some(Fields {
+            node: y,
+            path: path.to_owned(),
+            entries: out,
+        })
     }
 
     /// Reads a mapping with any keys (names chosen by the user): (key text, key node, value).
@@ -140,14 +188,22 @@ impl Reader {
         let mut out: Vec<(String, Yaml, Yaml)> = Vec::new();
         for (k, v) in entries {
             let Value::Scalar { text, .. } = &k.value else {
-                self.error(ModelError::new("keys must be plain names", Some(k.span.clone()), path));
+                self.error(ModelError::new(
+                    "keys must be plain names",
+                    Some(k.span.clone()),
+                    path,
+                ));
                 continue;
             };
             if let Some(first) = out.iter().find(|e| e.0 == *text) {
                 self.error(
-                    ModelError::new(format!("`{text}` is given twice in `{path}`"), Some(k.span.clone()), join(path, text))
-                        .label("second time")
-                        .also(first.1.span.clone(), "first time"),
+                    ModelError::new(
+                        format!("`{text}` is given twice in `{path}`"),
+                        Some(k.span.clone()),
+                        join(path, text),
+                    )
+                    .label("second time")
+                    .also(first.1.span.clone(), "first time"),
                 );
                 continue;
             }
@@ -172,17 +228,28 @@ impl Reader {
     pub fn name(&mut self, y: &Yaml, path: &str) -> Option<Name> {
         match &y.value {
             Value::Scalar { text, .. } if !y.is_null() => {
-                let ok = text.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                let ok = text
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
                     && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
                 if !ok {
                     self.error(
-                        ModelError::new(format!("`{text}` is not a valid name"), Some(y.span.clone()), path)
-                            .label("invalid name")
-                            .help("names use letters, digits and `_`, and do not start with a digit"),
+                        ModelError::new(
+                            format!("`{text}` is not a valid name"),
+                            Some(y.span.clone()),
+                            path,
+                        )
+                        .label("invalid name")
+                        .help("names use letters, digits and `_`, and do not start with a digit"),
                     );
                     return None;
                 }
-                Some(Name { text: text.clone(), span: y.span.clone(), path: path.to_owned() })
+                Some(Name {
+                    text: text.clone(),
+                    span: y.span.clone(),
+                    path: path.to_owned(),
+                })
             }
             _ => {
                 self.wrong_type(y, path, "a name");
@@ -218,8 +285,12 @@ impl Reader {
         let items = self.list(y, path)?;
         if items.len() != n {
             self.error(
-                ModelError::new(format!("`{path}` must have {n} entries, found {}", items.len()), Some(y.span.clone()), path)
-                    .label(format!("expected {n} entries")),
+                ModelError::new(
+                    format!("`{path}` must have {n} entries, found {}", items.len()),
+                    Some(y.span.clone()),
+                    path,
+                )
+                .label(format!("expected {n} entries")),
             );
             return None;
         }

@@ -122,7 +122,10 @@ impl MarkedEventReceiver for Builder<'_> {
             Event::DocumentStart => {
                 self.documents += 1;
                 if self.documents > 1 {
-                    self.fail("a model file holds one YAML document, this one has more", at);
+                    self.fail(
+                        "a model file holds one YAML document, this one has more",
+                        at,
+                    );
                 }
             }
             Event::Scalar(text, style, anchor, _) => {
@@ -130,7 +133,13 @@ impl MarkedEventReceiver for Builder<'_> {
                 let quoted = !matches!(style, TScalarStyle::Plain);
                 let len = text.len() + if quoted { 2 } else { 0 };
                 let end = (at + len.max(1)).min(self.src.len().max(at + 1));
-                self.push_value(Yaml { value: Value::Scalar { text, quoted }, span: at..end }, anchor);
+                self.push_value(
+                    Yaml {
+                        value: Value::Scalar { text, quoted },
+                        span: at..end,
+                    },
+                    anchor,
+                );
             }
             Event::SequenceStart(anchor, _) => {
                 if self.stack.len() >= MAX_DEPTH {
@@ -149,13 +158,25 @@ impl MarkedEventReceiver for Builder<'_> {
             Event::SequenceEnd => {
                 if let Some(Frame::Seq(v, start, anchor)) = self.stack.pop() {
                     let end = v.last().map_or(start + 1, |y| y.span.end);
-                    self.push_value(Yaml { value: Value::Seq(v), span: start..end.max(start + 1) }, anchor);
+                    self.push_value(
+                        Yaml {
+                            value: Value::Seq(v),
+                            span: start..end.max(start + 1),
+                        },
+                        anchor,
+                    );
                 }
             }
             Event::MappingEnd => {
                 if let Some(Frame::Map(v, _, start, anchor)) = self.stack.pop() {
                     let end = v.last().map_or(start + 1, |(_, y)| y.span.end);
-                    self.push_value(Yaml { value: Value::Map(v), span: start..end.max(start + 1) }, anchor);
+                    self.push_value(
+                        Yaml {
+                            value: Value::Map(v),
+                            span: start..end.max(start + 1),
+                        },
+                        anchor,
+                    );
                 }
             }
             Event::Alias(id) => {
@@ -183,7 +204,10 @@ impl MarkedEventReceiver for Builder<'_> {
 pub fn parse(src: &str) -> Result<Yaml, ModelError> {
     if src.len() > MAX_FILE_BYTES {
         return Err(ModelError::new(
-            format!("file is {} bytes, more than the limit of {MAX_FILE_BYTES}", src.len()),
+            format!(
+                "file is {} bytes, more than the limit of {MAX_FILE_BYTES}",
+                src.len()
+            ),
             Some(0..1),
             "",
         ));
@@ -202,14 +226,30 @@ pub fn parse(src: &str) -> Result<Yaml, ModelError> {
     let mut parser = Parser::new_from_str(src);
     if let Err(e) = parser.load(&mut b, true) {
         let at = b.byte_index(*e.marker());
-        return Err(ModelError::new(format!("YAML syntax error: {}", e.info()), Some(at..at + 1), "")
+        if e.info().contains("recursion limit") {
+            return Err(ModelError::new(
+                format!("nesting deeper than {MAX_DEPTH} levels"),
+                Some(at..at + 1),
+                "",
+            )
             .label("here"));
+        }
+        return Err(ModelError::new(
+            format!("YAML syntax error: {}", e.info()),
+            Some(at..at + 1),
+            "",
+        )
+        .label("here"));
     }
     if let Some(e) = b.error {
         return Err(e);
     }
     match b.root {
         Some(y) if !y.is_null() => Ok(y),
-        _ => Err(ModelError::new("the file is empty: a model needs at least `bodies` and `joints`", None, "")),
+        _ => Err(ModelError::new(
+            "the file is empty: a model needs at least `bodies` and `joints`",
+            None,
+            "",
+        )),
     }
 }

@@ -26,6 +26,8 @@ pub trait Model: Sync + Send {
     fn origin(&self) -> &'static str;
     /// Description from the model file.
     fn description(&self) -> &'static str;
+    /// The model file's text.
+    fn source(&self) -> &'static str;
     /// Coordinate names, in model order.
     fn coordinates(&self) -> &'static [&'static str];
     /// Parameter names.

@@ -1,1 +1,8 @@
+//! Integration tests of kanegen, one binary with topic modules (links faster than many).
 
+mod cli;
+mod codegen;
+mod errors;
+mod physics;
+mod reference;
+mod support;

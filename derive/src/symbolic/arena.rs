@@ -150,7 +150,11 @@ impl ExprArena {
         {
             let c = *c;
             let rest: Vec<Expr> = children[1..].to_vec();
-            let rest = if rest.len() == 1 { rest[0] } else { self.intern(Node::Mul(rest.into())) };
+            let rest = if rest.len() == 1 {
+                rest[0]
+            } else {
+                self.intern(Node::Mul(rest.into()))
+            };
             return (c, rest);
         }
         (Num::ONE, e)

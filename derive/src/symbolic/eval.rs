@@ -12,7 +12,11 @@ pub struct Evaluator<'a> {
 impl<'a> Evaluator<'a> {
     /// An evaluator with `symbols[s.index()]` as the value of each symbol.
     pub fn new(arena: &'a ExprArena, symbols: &'a [f64]) -> Self {
-        Evaluator { arena, symbols, memo: vec![None; arena.len()] }
+        Evaluator {
+            arena,
+            symbols,
+            memo: vec![None; arena.len()],
+        }
     }
 
     /// The value of `e`.

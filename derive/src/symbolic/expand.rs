@@ -94,7 +94,12 @@ impl ExprArena {
         self.reduce_trig(p, limit)
     }
 
-    fn expand_rec(&mut self, e: Expr, limit: usize, memo: &mut BTreeMap<Expr, Poly>) -> Option<Poly> {
+    fn expand_rec(
+        &mut self,
+        e: Expr,
+        limit: usize,
+        memo: &mut BTreeMap<Expr, Poly>,
+    ) -> Option<Poly> {
         if let Some(p) = memo.get(&e) {
             return Some(p.clone());
         }
@@ -140,13 +145,17 @@ impl ExprArena {
             let mut changed = false;
             let mut out = Poly::default();
             for (m, c) in std::mem::take(&mut p.terms) {
-                let hit = m.iter().position(|&(a, k)| k >= 2 && matches!(self.node(a), Node::Fn(Func::Sin, _)));
+                let hit = m
+                    .iter()
+                    .position(|&(a, k)| k >= 2 && matches!(self.node(a), Node::Fn(Func::Sin, _)));
                 match hit {
                     None => out.add_term(m, c),
                     Some(i) => {
                         changed = true;
                         let (s, k) = m[i];
-                        let Node::Fn(_, x) = *self.node(s) else { unreachable!("checked above") };
+                        let Node::Fn(_, x) = *self.node(s) else {
+                            unreachable!("checked above")
+                        };
                         let cos = self.cos(x);
                         // sin^k = sin^(k-2) * (1 - cos^2)
                         let mut base = m.clone();

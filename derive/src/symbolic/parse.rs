@@ -47,7 +47,11 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
             Tok::Op(_) => 1,
             Tok::End => 1,
         };
-        Err(ParseError { offset: self.tok_start, len, message: message.into() })
+        Err(ParseError {
+            offset: self.tok_start,
+            len,
+            message: message.into(),
+        })
     }
 
     fn advance(&mut self) -> Result<(), ParseError> {
@@ -63,7 +67,9 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
         let c = bytes[self.pos];
         let start = self.pos;
         if c.is_ascii_digit() || c == b'.' {
-            while self.pos < bytes.len() && (bytes[self.pos].is_ascii_digit() || bytes[self.pos] == b'.') {
+            while self.pos < bytes.len()
+                && (bytes[self.pos].is_ascii_digit() || bytes[self.pos] == b'.')
+            {
                 self.pos += 1;
             }
             if self.pos < bytes.len() && (bytes[self.pos] == b'e' || bytes[self.pos] == b'E') {
@@ -80,7 +86,9 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
             }
             self.tok = Tok::Num(&self.text[start..self.pos]);
         } else if c.is_ascii_alphabetic() || c == b'_' {
-            while self.pos < bytes.len() && (bytes[self.pos].is_ascii_alphanumeric() || bytes[self.pos] == b'_') {
+            while self.pos < bytes.len()
+                && (bytes[self.pos].is_ascii_alphanumeric() || bytes[self.pos] == b'_')
+            {
                 self.pos += 1;
             }
             self.tok = Tok::Ident(&self.text[start..self.pos]);
@@ -127,7 +135,11 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
             let f = self.unary(a)?;
             e = if op == '/' {
                 if a.is_zero(f) {
-                    return Err(ParseError { offset: at, len: 1, message: "division by zero".into() });
+                    return Err(ParseError {
+                        offset: at,
+                        len: 1,
+                        message: "division by zero".into(),
+                    });
                 }
                 a.div(e, f)
             } else {
@@ -165,7 +177,11 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
         self.advance()?;
         let at = self.tok_start;
         let exp = self.unary(a)?;
-        let bad = |msg: &str| ParseError { offset: at, len: (self.tok_start - at).max(1), message: msg.into() };
+        let bad = |msg: &str| ParseError {
+            offset: at,
+            len: (self.tok_start - at).max(1),
+            message: msg.into(),
+        };
         match a.as_num(exp) {
             Some(Num::Rat(n, 1)) => {
                 let k = i32::try_from(n).map_err(|_| bad("exponent is too large"))?;
@@ -175,7 +191,9 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
                 Ok(a.pow(base, k))
             }
             Some(Num::Rat(1, 2)) => Ok(a.func(Func::Sqrt, base)),
-            _ => Err(bad("exponent must be an integer constant (use sqrt for 1/2)")),
+            _ => Err(bad(
+                "exponent must be an integer constant (use sqrt for 1/2)",
+            )),
         }
     }
 
@@ -251,7 +269,14 @@ impl ExprArena {
     where
         F: FnMut(&str, &mut ExprArena) -> Option<Expr>,
     {
-        let mut p = Parser { text, pos: 0, tok: Tok::End, tok_start: 0, resolve, depth: 0 };
+        let mut p = Parser {
+            text,
+            pos: 0,
+            tok: Tok::End,
+            tok_start: 0,
+            resolve,
+            depth: 0,
+        };
         p.advance()?;
         let e = p.expr(self)?;
         if p.tok != Tok::End {
@@ -299,13 +324,38 @@ mod tests {
         let e = parse("1 + y").unwrap_err();
         assert_eq!((e.offset, e.len), (4, 1));
         assert!(e.message.contains("unknown name `y`"));
-        assert!(parse("1/0").unwrap_err().message.contains("division by zero"));
-        assert!(parse("(1 + 2").unwrap_err().message.contains("expected `)`"));
+        assert!(
+            parse("1/0")
+                .unwrap_err()
+                .message
+                .contains("division by zero")
+        );
+        assert!(
+            parse("(1 + 2")
+                .unwrap_err()
+                .message
+                .contains("expected `)`")
+        );
         assert!(parse("2^1.5").unwrap_err().message.contains("exponent"));
-        assert!(parse("foo(2)").unwrap_err().message.contains("unknown function"));
+        assert!(
+            parse("foo(2)")
+                .unwrap_err()
+                .message
+                .contains("unknown function")
+        );
         assert!(parse("1 +").unwrap_err().message.contains("ends early"));
-        assert!(parse("3 $").unwrap_err().message.contains("unexpected character"));
+        assert!(
+            parse("3 $")
+                .unwrap_err()
+                .message
+                .contains("unexpected character")
+        );
         let deep = format!("{}1{}", "(".repeat(5000), ")".repeat(5000));
-        assert!(parse(&deep).unwrap_err().message.contains("nested too deeply"));
+        assert!(
+            parse(&deep)
+                .unwrap_err()
+                .message
+                .contains("nested too deeply")
+        );
     }
 }

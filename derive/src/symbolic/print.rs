@@ -2,18 +2,35 @@
 
 use std::fmt;
 
+use rustc_hash::FxHashMap;
+
 use super::{Expr, ExprArena, Node, Num};
 
 /// Display adapter returned by [`ExprArena::display`].
 pub struct Display<'a> {
     arena: &'a ExprArena,
     expr: Expr,
+    names: Option<&'a FxHashMap<Expr, String>>,
 }
 
 impl ExprArena {
     /// Compact infix display of `e`, with symbols by name.
     pub fn display(&self, e: Expr) -> Display<'_> {
-        Display { arena: self, expr: e }
+        Display {
+            arena: self,
+            expr: e,
+            names: None,
+        }
+    }
+
+    /// Like [`ExprArena::display`], printing the subexpressions in `names` by those names
+    /// (temporaries of a long equation).
+    pub fn display_with<'a>(&'a self, e: Expr, names: &'a FxHashMap<Expr, String>) -> Display<'a> {
+        Display {
+            arena: self,
+            expr: e,
+            names: Some(names),
+        }
     }
 }
 
@@ -24,6 +41,11 @@ const POW: u8 = 3;
 impl Display<'_> {
     fn write(&self, f: &mut fmt::Formatter<'_>, e: Expr, min_prec: u8) -> fmt::Result {
         let a = self.arena;
+        if e != self.expr
+            && let Some(n) = self.names.and_then(|m| m.get(&e))
+        {
+            return f.write_str(n);
+        }
         let prec = match a.node(e) {
             Node::Add(_) => ADD,
             Node::Mul(_) => MUL,
@@ -51,7 +73,11 @@ impl Display<'_> {
             Node::Add(terms) => {
                 for (i, &t) in terms.iter().enumerate() {
                     let c = coefficient(a, t);
-                    if i == 0 {
+                    let named = self.names.is_some_and(|m| m.contains_key(&t));
+                    if i > 0 && named {
+                        f.write_str(" + ")?;
+                        self.write(f, t, ADD + 1)?;
+                    } else if i == 0 {
                         self.write(f, t, ADD)?;
                     } else if c.is_negative() {
                         f.write_str(" - ")?;

@@ -1,0 +1,237 @@
+//! The `kanegen` command line: `eval`, `derive`, `list`.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use serde_json::json;
+
+use crate::eval::{EvalRequest, Solver, evaluate, parse_assignment, parse_vector};
+use crate::source::resolve;
+
+/// Kane's equations of multibody systems, from YAML to fast Rust.
+#[derive(Parser, Debug)]
+#[command(name = "kanegen", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SolverArg {
+    Generated,
+    Generic,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Format {
+    Text,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Mass matrix, forcing and accelerations at one state, as JSON.
+    Eval {
+        /// Model name (see `kanegen list`) or path of a model YAML file.
+        model: String,
+        /// Time.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        t: f64,
+        /// Coordinates, comma-separated, in model order (default: zeros).
+        #[arg(long, default_value = "", allow_hyphen_values = true)]
+        q: String,
+        /// Coordinate rates, comma-separated (default: zeros).
+        #[arg(long, default_value = "", allow_hyphen_values = true)]
+        qd: String,
+        /// Parameter override NAME=VALUE (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+        set: Vec<String>,
+        /// Input value NAME=VALUE (repeatable; unset inputs are zero).
+        #[arg(long = "input", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+        input: Vec<String>,
+        /// Which solver evaluates the model.
+        #[arg(long, value_enum, default_value = "generated")]
+        solver: SolverArg,
+    },
+    /// Print the derived equations: each Kane coefficient w_ij and forcing term.
+    Derive {
+        /// Model name or path of a model YAML file.
+        model: String,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: Format,
+        /// Print the operation counts of each emitted function instead.
+        #[arg(long)]
+        stats: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the built-in models with their coordinates, parameters and inputs.
+    List {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs the program with the given arguments; errors go to stderr.
+pub fn run(cli: Cli) -> ExitCode {
+    match dispatch(cli) {
+        Ok(out) => {
+            print!("{out}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{}", e.trim_end());
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<String, String> {
+    match cli.command {
+        Command::Eval {
+            model,
+            t,
+            q,
+            qd,
+            set,
+            input,
+            solver,
+        } => {
+            let req = EvalRequest {
+                model,
+                t,
+                q: parse_vector(&q).map_err(|e| format!("--q: {e}"))?,
+                qd: parse_vector(&qd).map_err(|e| format!("--qd: {e}"))?,
+                set: set
+                    .iter()
+                    .map(|s| parse_assignment(s))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| format!("--set: {e}"))?,
+                inputs: input
+                    .iter()
+                    .map(|s| parse_assignment(s))
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| format!("--input: {e}"))?,
+                solver: match solver {
+                    SolverArg::Generated => Solver::Generated,
+                    SolverArg::Generic => Solver::Generic,
+                },
+            };
+            let v = evaluate(&req)?;
+            Ok(format!("{v}\n"))
+        }
+        Command::Derive {
+            model,
+            format: Format::Text,
+            stats,
+            json,
+        } => {
+            let source = resolve(&model)?;
+            let (text, origin) = (source.text(), source.origin());
+            if stats {
+                let (_, st) =
+                    kanegen_derive::generate_with_stats(text, origin).map_err(|e| e.to_string())?;
+                if json {
+                    let fns: serde_json::Map<String, serde_json::Value> = st
+                        .functions
+                        .iter()
+                        .map(|(n, c)| {
+                            (n.clone(), json!({"add": c.add, "mul": c.mul, "div": c.div, "sqrt": c.sqrt, "trig": c.trig, "total": c.total()}))
+                        })
+                        .collect();
+                    return Ok(format!("{}\n", json!({ "model": model, "functions": fns })));
+                }
+                let mut out =
+                    format!("operation counts of the emitted functions of {origin} (after CSE)\n");
+                out += &format!(
+                    "{:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+                    "function", "add", "mul", "div", "sqrt", "trig", "total"
+                );
+                for (n, c) in &st.functions {
+                    out += &format!(
+                        "{n:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+                        c.add,
+                        c.mul,
+                        c.div,
+                        c.sqrt,
+                        c.trig,
+                        c.total()
+                    );
+                }
+                return Ok(out);
+            }
+            let mut m = kanegen_derive::model::load(text, origin).map_err(|e| e.to_string())?;
+            let eq = kanegen_derive::kane::derive(&mut m);
+            if json {
+                let lines = kanegen_derive::text::coefficient_lines(&mut m, &eq);
+                let obj: serde_json::Map<String, serde_json::Value> = lines
+                    .iter()
+                    .map(|l| (l.label.clone(), json!(m.arena.display(l.expr).to_string())))
+                    .collect();
+                return Ok(format!(
+                    "{}\n",
+                    json!({ "model": m.name, "coordinates": m.coords.iter().map(|c| c.name.clone()).collect::<Vec<_>>(), "equations": obj })
+                ));
+            }
+            Ok(kanegen_derive::text::equations_text(&mut m, &eq))
+        }
+        Command::List { json } => {
+            let models = kanegen_models::MODELS;
+            if json {
+                let list: Vec<serde_json::Value> = models
+                    .iter()
+                    .map(|m| {
+                        let params: serde_json::Map<String, serde_json::Value> =
+                            m.parameters().iter().zip(m.default_parameters()).map(|(n, v)| ((*n).to_owned(), json!(v))).collect();
+                        json!({
+                            "name": m.name(), "origin": m.origin(), "description": m.description(),
+                            "coordinates": m.coordinates(), "parameters": params, "inputs": m.inputs(), "points": m.points(),
+                        })
+                    })
+                    .collect();
+                return Ok(format!("{}\n", json!({ "models": list })));
+            }
+            let mut out = String::new();
+            for m in models {
+                out += &format!(
+                    "{} ({}, {} coordinates)\n",
+                    m.name(),
+                    m.origin(),
+                    m.coordinates().len()
+                );
+                if let Some(first) = m.description().lines().next() {
+                    out += &format!("  {first}\n");
+                }
+                out += &format!("  coordinates: {}\n", m.coordinates().join(", "));
+                let params: Vec<String> = m
+                    .parameters()
+                    .iter()
+                    .zip(m.default_parameters())
+                    .map(|(n, v)| format!("{n}={v}"))
+                    .collect();
+                out += &format!(
+                    "  parameters:  {}\n",
+                    if params.is_empty() {
+                        "(none)".into()
+                    } else {
+                        params.join(", ")
+                    }
+                );
+                out += &format!(
+                    "  inputs:      {}\n",
+                    if m.inputs().is_empty() {
+                        "(none)".into()
+                    } else {
+                        m.inputs().join(", ")
+                    }
+                );
+                if !m.points().is_empty() {
+                    out += &format!("  points:      {}\n", m.points().join(", "));
+                }
+            }
+            Ok(out)
+        }
+    }
+}

@@ -1,0 +1,167 @@
+//! `kanegen eval`: mass matrix, forcing and coordinate accelerations of a model at one
+//! state, as one JSON object (the contract of DESIGN.md).
+
+use serde_json::{Value, json};
+
+use crate::source::{ModelSource, resolve};
+
+/// Which solver evaluates the model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Solver {
+    /// The generated, specialized code (built-in models only).
+    #[default]
+    Generated,
+    /// The generic run-time solver.
+    Generic,
+}
+
+impl Solver {
+    /// The name used on the command line and in the output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Generated => "generated",
+            Solver::Generic => "generic",
+        }
+    }
+}
+
+/// One evaluation request.
+#[derive(Clone, Debug, Default)]
+pub struct EvalRequest {
+    /// Model name or YAML path.
+    pub model: String,
+    /// Time.
+    pub t: f64,
+    /// Coordinates (empty: all zero).
+    pub q: Vec<f64>,
+    /// Coordinate rates (empty: all zero).
+    pub qd: Vec<f64>,
+    /// Parameter overrides by name.
+    pub set: Vec<(String, f64)>,
+    /// Input values by name (others are zero).
+    pub inputs: Vec<(String, f64)>,
+    /// The solver.
+    pub solver: Solver,
+}
+
+/// Evaluates a model; the error is a message for the user.
+pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
+    let source = resolve(&req.model)?;
+    let model = match (&source, req.solver) {
+        (_, Solver::Generic) => {
+            return Err(
+                "the generic solver is not built into this version of kanegen; use --solver generated".into()
+            );
+        }
+        (ModelSource::BuiltIn(m), Solver::Generated) => *m,
+        (ModelSource::File { origin, text }, Solver::Generated) => {
+            // Say what is wrong with the file first, if anything.
+            if let Err(e) = kanegen_derive::model::load(text, origin) {
+                return Err(e.to_string());
+            }
+            return Err(format!(
+                "model file `{origin}` is not built in, so no generated code serves it: copy it into models/ and rebuild \
+                 (built-in models: {})",
+                crate::source::built_in_names().join(", ")
+            ));
+        }
+    };
+    let n = model.coordinates().len();
+    let q = vector_or_zeros(&req.q, n, "--q", model.coordinates())?;
+    let qd = vector_or_zeros(&req.qd, n, "--qd", model.coordinates())?;
+    let mut params = model.default_parameters();
+    for (name, v) in &req.set {
+        match model.parameters().iter().position(|p| p == name) {
+            Some(i) => params[i] = *v,
+            None => {
+                return Err(format!(
+                    "unknown parameter `{name}` of model `{}`; parameters: {}",
+                    model.name(),
+                    model.parameters().join(", ")
+                ));
+            }
+        }
+    }
+    let mut u = vec![0.0; model.inputs().len()];
+    for (name, v) in &req.inputs {
+        match model.inputs().iter().position(|p| p == name) {
+            Some(i) => u[i] = *v,
+            None => {
+                let known = if model.inputs().is_empty() {
+                    "(none)".to_owned()
+                } else {
+                    model.inputs().join(", ")
+                };
+                return Err(format!(
+                    "unknown input `{name}` of model `{}`; inputs: {known}",
+                    model.name()
+                ));
+            }
+        }
+    }
+    if !req.t.is_finite()
+        || q.iter()
+            .chain(&qd)
+            .chain(&params)
+            .chain(&u)
+            .any(|x| !x.is_finite())
+    {
+        return Err("every value given must be a finite number".into());
+    }
+    let bound = model.bind(&params);
+    let mut m = vec![0.0; n * n];
+    let mut f = vec![0.0; n];
+    let mut a = vec![0.0; n];
+    bound.mass_matrix(&q, &mut m);
+    bound.forcing(req.t, &q, &qd, &u, &mut f);
+    bound.qdd(req.t, &q, &qd, &u, &mut a);
+    let rows: Vec<Vec<f64>> = m.chunks(n).map(<[f64]>::to_vec).collect();
+    Ok(json!({
+        "model": model.name(),
+        "solver": req.solver.name(),
+        "coordinates": model.coordinates(),
+        "mass_matrix": rows,
+        "forcing": f,
+        "qdd": a,
+    }))
+}
+
+fn vector_or_zeros(v: &[f64], n: usize, flag: &str, names: &[&str]) -> Result<Vec<f64>, String> {
+    if v.is_empty() {
+        return Ok(vec![0.0; n]);
+    }
+    if v.len() != n {
+        return Err(format!(
+            "{flag} has {} values but the model has {n} coordinates ({})",
+            v.len(),
+            names.join(", ")
+        ));
+    }
+    Ok(v.to_vec())
+}
+
+/// Parses `1.0,-2,3e-1` (empty text: no values).
+pub fn parse_vector(text: &str) -> Result<Vec<f64>, String> {
+    if text.trim().is_empty() {
+        return Ok(Vec::new());
+    }
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{}` is not a number (in `{text}`)", s.trim()))
+        })
+        .collect()
+}
+
+/// Parses `NAME=VALUE`.
+pub fn parse_assignment(text: &str) -> Result<(String, f64), String> {
+    let Some((name, value)) = text.split_once('=') else {
+        return Err(format!("expected NAME=VALUE, got `{text}`"));
+    };
+    let v = value
+        .trim()
+        .parse::<f64>()
+        .map_err(|_| format!("`{}` is not a number (in `{text}`)", value.trim()))?;
+    Ok((name.trim().to_owned(), v))
+}

@@ -1,0 +1,182 @@
+//! The command-line program as a user calls it: the `eval` contract, `derive`, `list`.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn kanegen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(args)
+        .output()
+        .expect("kanegen runs")
+}
+
+fn json_of(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn stderr(out: &Output) -> String {
+    assert!(
+        !out.status.success(),
+        "expected a failure, got: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn eval_prints_the_contract_object() {
+    let v = json_of(&kanegen(&[
+        "eval",
+        "double_pendulum",
+        "--t",
+        "0.5",
+        "--q=-0.1,0.2",
+        "--qd",
+        "-0.3,0.4",
+    ]));
+    assert_eq!(v["model"], "double_pendulum");
+    assert_eq!(v["solver"], "generated");
+    assert_eq!(v["coordinates"], serde_json::json!(["q1", "q2"]));
+    let m: Vec<Vec<f64>> = serde_json::from_value(v["mass_matrix"].clone()).unwrap();
+    let f: Vec<f64> = serde_json::from_value(v["forcing"].clone()).unwrap();
+    let a: Vec<f64> = serde_json::from_value(v["qdd"].clone()).unwrap();
+    for i in 0..2 {
+        let r: f64 = (0..2).map(|j| m[i][j] * a[j]).sum::<f64>() - f[i];
+        assert!(r.abs() < 1e-12 * f[i].abs().max(1.0), "M qdd != f");
+    }
+    // Both spellings of negative vectors give the same result.
+    let w = json_of(&kanegen(&[
+        "eval",
+        "double_pendulum",
+        "--t=0.5",
+        "--q",
+        "-0.1,0.2",
+        "--qd=-0.3,0.4",
+    ]));
+    assert_eq!(v, w);
+}
+
+#[test]
+fn eval_sets_parameters_and_inputs() {
+    let base = json_of(&kanegen(&["eval", "soft_capture_2joint"]));
+    assert!(
+        base["qdd"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x.as_f64() == Some(0.0))
+    );
+    let pushed = json_of(&kanegen(&[
+        "eval",
+        "soft_capture_2joint",
+        "--input",
+        "Fz=50",
+        "--set",
+        "ms=4",
+        "--set=c=0",
+    ]));
+    let a: Vec<f64> = serde_json::from_value(pushed["qdd"].clone()).unwrap();
+    assert!(
+        a[2] > 0.0,
+        "a force along the end frame's z (= N z at rest) accelerates z0: {a:?}"
+    );
+}
+
+#[test]
+fn eval_errors_are_clear() {
+    let e = stderr(&kanegen(&["eval", "double_pendulum", "--q", "1,2,3"]));
+    assert!(
+        e.contains("--q has 3 values but the model has 2 coordinates (q1, q2)"),
+        "{e}"
+    );
+    let e = stderr(&kanegen(&["eval", "double_pendulum", "--set", "mass=2"]));
+    assert!(
+        e.contains("unknown parameter `mass`") && e.contains("m1, l1, m2, l2, g"),
+        "{e}"
+    );
+    let e = stderr(&kanegen(&["eval", "double_pendulum", "--input", "F=2"]));
+    assert!(e.contains("unknown input `F`"), "{e}");
+    let e = stderr(&kanegen(&["eval", "no_such_model"]));
+    assert!(
+        e.contains("unknown model `no_such_model`") && e.contains("double_pendulum"),
+        "{e}"
+    );
+    let e = stderr(&kanegen(&["eval", "double_pendulum", "--q", "1,x"]));
+    assert!(e.contains("`x` is not a number"), "{e}");
+    let e = stderr(&kanegen(&[
+        "eval",
+        "double_pendulum",
+        "--solver",
+        "generic",
+    ]));
+    assert!(e.contains("generic solver"), "{e}");
+}
+
+#[test]
+fn eval_of_a_yaml_path() {
+    // A shipped model's file is the built-in model.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/double_pendulum.yaml");
+    let v = json_of(&kanegen(&["eval", path, "--q", "0.1,0.2"]));
+    assert_eq!(v["model"], "double_pendulum");
+    // A file that was not built in: its errors, or why generated code cannot serve it.
+    let dir = std::env::temp_dir().join(format!("kanegen-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.yaml");
+    std::fs::write(
+        &bad,
+        "bodies:\n  - name: a\n    mass: 1\n    colour: red\njoints: []\n",
+    )
+    .unwrap();
+    let e = stderr(&kanegen(&["eval", bad.to_str().unwrap()]));
+    assert!(
+        e.contains("unknown field `colour`") && e.contains("bad.yaml:4:5"),
+        "{e}"
+    );
+    let other = dir.join("pendulum.yaml");
+    std::fs::write(&other, "bodies:\n  - {name: a, mass: 1}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n").unwrap();
+    let e = stderr(&kanegen(&["eval", other.to_str().unwrap()]));
+    assert!(e.contains("not built in"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn derive_and_list() {
+    let out = kanegen(&["derive", "double_pendulum"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("w22 = m2*l2^2/3"), "{text}");
+    let stats = json_of(&kanegen(&[
+        "derive",
+        "double_pendulum",
+        "--stats",
+        "--json",
+    ]));
+    assert!(stats["functions"]["dynamics"]["total"].as_u64().unwrap() > 0);
+    let list = json_of(&kanegen(&["list", "--json"]));
+    let names: Vec<&str> = list["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "double_pendulum",
+            "soft_capture_2joint",
+            "soft_capture_3joint"
+        ]
+    );
+    let sc = &list["models"][1];
+    assert_eq!(sc["coordinates"].as_array().unwrap().len(), 14);
+    assert_eq!(
+        sc["inputs"],
+        serde_json::json!(["Fx", "Fy", "Fz", "Mx", "My", "Mz"])
+    );
+}

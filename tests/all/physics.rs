@@ -1,0 +1,422 @@
+//! Physics checks of the generated models: closed forms, an independent Lagrange
+//! derivation, SPD mass matrices, energy and momentum conservation, impulses.
+
+use kanegen_models::{
+    MODELS, Model, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3,
+};
+
+use crate::reference::{double_pendulum as dp_ref, soft_capture as sc_ref};
+use crate::support::{Rng, params_with, rel_diff, rk4_step};
+
+#[test]
+fn double_pendulum_matches_closed_form() {
+    let mut rng = Rng::new(1);
+    for _ in 0..200 {
+        let p = dp::Params {
+            m1: rng.uniform(0.2, 3.0),
+            l1: rng.uniform(0.2, 2.0),
+            m2: rng.uniform(0.2, 3.0),
+            l2: rng.uniform(0.2, 2.0),
+            g: rng.uniform(0.0, 12.0),
+        };
+        let rp = dp_ref::Params {
+            m1: p.m1,
+            l1: p.l1,
+            m2: p.m2,
+            l2: p.l2,
+            g: p.g,
+        };
+        let b = dp::Bound::new(p);
+        let q = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+        let qd = [rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)];
+        let tau = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+        let m = dp::mass_matrix(&b, &q);
+        let m_ref = dp_ref::mass_matrix(&rp, q);
+        assert!(
+            rel_diff(m.as_flattened(), m_ref.as_flattened()) < 1e-13,
+            "{m:?} vs {m_ref:?}"
+        );
+        let f = dp::forcing(&b, 0.0, &q, &qd, &tau);
+        let f_ref = dp_ref::forcing(&rp, q, qd);
+        let f_ref = [f_ref[0] + tau[0], f_ref[1] + tau[1]];
+        assert!(rel_diff(&f, &f_ref) < 1e-12, "{f:?} vs {f_ref:?}");
+        let a = dp::qdd(&b, 0.0, &q, &qd, &[0.0, 0.0]);
+        let a_ref = dp_ref::qdd(&rp, q, qd);
+        assert!(rel_diff(&a, &a_ref) < 1e-11, "{a:?} vs {a_ref:?}");
+        let (ke, pe) = dp_ref::energy(&rp, q, qd);
+        assert!((dp::kinetic_energy(&b, &q, &qd) - ke).abs() < 1e-12 * ke.abs().max(1.0));
+        // Potential energies may differ by a constant only; both are zero at q = 0.
+        let pe0 = dp_ref::energy(&rp, [0.0, 0.0], [0.0, 0.0]).1;
+        assert!(
+            (dp::potential_energy(&b, &q) - dp::potential_energy(&b, &[0.0, 0.0]) - (pe - pe0))
+                .abs()
+                < 1e-12 * pe.abs().max(1.0)
+        );
+        let tip = dp::point_positions(&b, &q)[0];
+        let tip_ref = [
+            p.l1 * q[0].cos() + p.l2 * (q[0] + q[1]).cos(),
+            p.l1 * q[0].sin() + p.l2 * (q[0] + q[1]).sin(),
+            0.0,
+        ];
+        assert!(rel_diff(&tip, &tip_ref) < 1e-14);
+    }
+}
+
+/// Random System B parameters, as generated-model parameters and as the reference's spec.
+fn soft_capture_case(
+    rng: &mut Rng,
+    mut spec: sc_ref::Spec,
+) -> (Vec<(&'static str, f64)>, sc_ref::Spec) {
+    spec.base_mass = rng.uniform(50.0, 300.0);
+    spec.base_inertia = [
+        rng.uniform(30.0, 60.0),
+        rng.uniform(30.0, 60.0),
+        rng.uniform(40.0, 80.0),
+    ];
+    spec.seg_mass = rng.uniform(2.0, 10.0);
+    spec.seg_inertia = [
+        rng.uniform(3.0, 6.0),
+        rng.uniform(3.0, 6.0),
+        rng.uniform(1.0, 3.0),
+    ];
+    spec.seg_length = rng.uniform(0.5, 1.5);
+    spec.d1 = [0.0, 0.0, rng.uniform(0.2, 0.8)];
+    spec.k_rot = rng.uniform(10.0, 60.0);
+    spec.k_lin = rng.uniform(10.0, 60.0);
+    spec.c = rng.uniform(0.0, 5.0);
+    let set = vec![
+        ("m0", spec.base_mass),
+        ("I0x", spec.base_inertia[0]),
+        ("I0y", spec.base_inertia[1]),
+        ("I0z", spec.base_inertia[2]),
+        ("ms", spec.seg_mass),
+        ("Isx", spec.seg_inertia[0]),
+        ("Isy", spec.seg_inertia[1]),
+        ("Isz", spec.seg_inertia[2]),
+        ("L", spec.seg_length),
+        ("d1", spec.d1[2]),
+        ("k_rot", spec.k_rot),
+        ("k_lin", spec.k_lin),
+        ("c", spec.c),
+    ];
+    (set, spec)
+}
+
+fn random_state(rng: &mut Rng, spec: &sc_ref::Spec) -> (Vec<f64>, Vec<f64>) {
+    let n = spec.n_coords();
+    let mut q = rng.vec(n, -0.6, 0.6);
+    // Keep the base pitch away from the X-Y-Z sequence's singularity is not needed for
+    // the equations themselves, but keeps the matrices well conditioned for comparison.
+    q[4] = rng.uniform(-0.8, 0.8);
+    let qd = rng.vec(n, -1.0, 1.0);
+    (q, qd)
+}
+
+fn check_against_reference(model: &dyn Model, base: sc_ref::Spec, seed: u64, cases: usize) {
+    let mut rng = Rng::new(seed);
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..cases {
+        let (set, spec) = soft_capture_case(&mut rng, base.clone());
+        let b = model.bind(&params_with(model, &set));
+        let (q, qd) = random_state(&mut rng, &spec);
+        let load: [f64; 6] = std::array::from_fn(|_| rng.uniform(-50.0, 50.0));
+        let n = q.len();
+        let t = rng.uniform(0.0, 10.0);
+        let (mut m, mut f, mut a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+        b.mass_matrix(&q, &mut m);
+        b.forcing(t, &q, &qd, &load, &mut f);
+        b.qdd(t, &q, &qd, &load, &mut a);
+        let m_ref = sc_ref::mass_matrix(&spec, &q);
+        let m_ref: Vec<f64> = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| m_ref[(i, j)])
+            .collect();
+        let f_ref = sc_ref::forcing(&spec, &q, &qd, load);
+        let a_ref = sc_ref::qdd(&spec, &q, &qd, load);
+        worst.0 = worst.0.max(rel_diff(&m, &m_ref));
+        worst.1 = worst.1.max(rel_diff(&f, f_ref.as_slice()));
+        worst.2 = worst.2.max(rel_diff(&a, a_ref.as_slice()));
+        let mut end = [[0.0; 3]];
+        b.point_positions(&q, &mut end);
+        assert!(rel_diff(&end[0], &sc_ref::end_point(&spec, &q)) < 1e-13);
+        let ke_ref = sc_ref::kinetic_energy(&spec, &q, &qd);
+        assert!((b.kinetic_energy(&q, &qd) - ke_ref).abs() < 1e-12 * ke_ref);
+        let pe_ref = sc_ref::potential_energy(&spec, &q);
+        assert!((b.potential_energy(&q) - pe_ref).abs() < 1e-12 * pe_ref.max(1.0));
+    }
+    assert!(
+        worst.0 < 1e-12 && worst.1 < 1e-11 && worst.2 < 1e-10,
+        "worst relative differences (M, f, qdd): {worst:?}"
+    );
+}
+
+#[test]
+fn soft_capture_2joint_matches_lagrange_reference() {
+    check_against_reference(&sc2::MODEL, sc_ref::Spec::two_joint(), 2, 100);
+}
+
+#[test]
+fn soft_capture_3joint_matches_lagrange_reference() {
+    check_against_reference(&sc3::MODEL, sc_ref::Spec::general(3), 3, 40);
+}
+
+#[test]
+fn mass_matrix_symmetric_positive_definite_at_random_states() {
+    let mut rng = Rng::new(4);
+    for model in MODELS {
+        let b = model.bind(&model.default_parameters());
+        let n = model.coordinates().len();
+        for _ in 0..200 {
+            let q = rng.vec(n, -3.0, 3.0);
+            let mut m = vec![0.0; n * n];
+            b.mass_matrix(&q, &mut m);
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(
+                        m[i * n + j],
+                        m[j * n + i],
+                        "{}: M not symmetric",
+                        model.name()
+                    );
+                }
+            }
+            // Cholesky succeeds exactly when M is positive definite.
+            let mut a = vec![0.0; n];
+            b.qdd(
+                0.0,
+                &q,
+                &vec![0.0; n],
+                &vec![0.0; model.inputs().len()],
+                &mut a,
+            );
+            assert!(
+                a.iter().all(|x| x.is_finite()),
+                "{}: M not positive definite at {q:?}",
+                model.name()
+            );
+        }
+    }
+}
+
+/// Parameters that make each shipped model conservative (no dashpots).
+fn undamped(model: &dyn Model) -> Vec<f64> {
+    let set: &[(&str, f64)] = match model.name() {
+        "soft_capture_2joint" | "soft_capture_3joint" => &[("c", 0.0)],
+        _ => &[],
+    };
+    params_with(model, set)
+}
+
+#[test]
+fn energy_constant_along_undamped_unloaded_trajectories() {
+    let mut rng = Rng::new(5);
+    for model in MODELS {
+        let b = model.bind(&undamped(*model));
+        let n = model.coordinates().len();
+        let ni = model.inputs().len();
+        let mut q = rng.vec(n, -0.5, 0.5);
+        let mut qd = rng.vec(n, -1.0, 1.0);
+        let energy = |q: &[f64], qd: &[f64]| b.kinetic_energy(q, qd) + b.potential_energy(q);
+        let e0 = energy(&q, &qd);
+        let scale = b.kinetic_energy(&q, &qd).abs().max(1e-6);
+        let h = 1e-3;
+        let mut drift = 0.0f64;
+        for k in 0..1000 {
+            (q, qd) = rk4_step(b.as_ref(), k as f64 * h, &q, &qd, &|_| vec![0.0; ni], h);
+            drift = drift.max((energy(&q, &qd) - e0).abs() / scale);
+        }
+        assert!(
+            drift < 1e-9,
+            "{}: energy drift {drift:e} over 1 s",
+            model.name()
+        );
+    }
+}
+
+/// The damped model has internal dashpots only, so momentum is still conserved.
+#[test]
+fn soft_capture_momentum_constant_without_loads() {
+    let mut rng = Rng::new(6);
+    for (model, spec) in [
+        (&sc2::MODEL as &dyn Model, sc_ref::Spec::two_joint()),
+        (&sc3::MODEL, sc_ref::Spec::general(3)),
+    ] {
+        let spec = sc_ref::Spec { c: 5.0, ..spec };
+        let b = model.bind(&params_with(model, &[("c", 5.0)]));
+        let (mut q, mut qd) = random_state(&mut rng, &spec);
+        let p0 = sc_ref::linear_momentum(&spec, &q, &qd);
+        let h0 = sc_ref::angular_momentum_about_com(&spec, &q, &qd);
+        let h = 1e-3;
+        for k in 0..1000 {
+            (q, qd) = rk4_step(b.as_ref(), k as f64 * h, &q, &qd, &|_| vec![0.0; 6], h);
+        }
+        let p1 = sc_ref::linear_momentum(&spec, &q, &qd);
+        let h1 = sc_ref::angular_momentum_about_com(&spec, &q, &qd);
+        assert!(
+            rel_diff(&p1, &p0) < 1e-9,
+            "{}: linear momentum {p0:?} → {p1:?}",
+            model.name()
+        );
+        assert!(
+            rel_diff(&h1, &h0) < 1e-9,
+            "{}: angular momentum {h0:?} → {h1:?}",
+            model.name()
+        );
+    }
+}
+
+fn rx(a: f64) -> [[f64; 3]; 3] {
+    [
+        [1.0, 0.0, 0.0],
+        [0.0, a.cos(), -a.sin()],
+        [0.0, a.sin(), a.cos()],
+    ]
+}
+fn ry(a: f64) -> [[f64; 3]; 3] {
+    [
+        [a.cos(), 0.0, a.sin()],
+        [0.0, 1.0, 0.0],
+        [-a.sin(), 0.0, a.cos()],
+    ]
+}
+fn rz(a: f64) -> [[f64; 3]; 3] {
+    [
+        [a.cos(), -a.sin(), 0.0],
+        [a.sin(), a.cos(), 0.0],
+        [0.0, 0.0, 1.0],
+    ]
+}
+fn mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+fn apply(a: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// System B kinematics for the impulse check: rotation of the last segment, the system
+/// centre of mass (2-joint reference instance, default parameters).
+fn two_joint_frames(q: &[f64]) -> ([[f64; 3]; 3], [f64; 3]) {
+    let (ms, m0, l) = (8.0, 200.0, 1.0);
+    let mut r = mul(&mul(&rx(q[3]), &ry(q[4])), &rz(q[5]));
+    let mut o = [q[0], q[1], q[2]];
+    let mut g = o.map(|x| m0 * x);
+    for k in 0..2 {
+        let j = &q[6 + 4 * k..10 + 4 * k];
+        let d = [0.0, 0.0, if k == 0 { 0.5 } else { l } + j[3]];
+        let off = apply(&r, &d);
+        o = [o[0] + off[0], o[1] + off[1], o[2] + off[2]];
+        r = mul(&r, &mul(&mul(&rx(j[0]), &ry(j[1])), &rz(j[2])));
+        let c = apply(&r, &[0.0, 0.0, l / 2.0]);
+        for i in 0..3 {
+            g[i] += ms * (o[i] + c[i]);
+        }
+    }
+    (r, g.map(|x| x / (m0 + 2.0 * ms)))
+}
+
+/// A 0.01 s load on the last segment changes linear momentum by the impulse of the force
+/// and angular momentum about the system's centre of mass by the impulse of its moment.
+#[test]
+fn soft_capture_momentum_changes_by_the_impulse_of_a_short_load() {
+    let spec = sc_ref::Spec::two_joint();
+    let model = &sc2::MODEL;
+    let b = model.bind(&model.default_parameters());
+    let mut rng = Rng::new(7);
+    let load: [f64; 6] = std::array::from_fn(|_| rng.uniform(-50.0, 50.0));
+    let (mut q, mut qd) = random_state(&mut rng, &spec);
+    let p0 = sc_ref::linear_momentum(&spec, &q, &qd);
+    let h0 = sc_ref::angular_momentum_about_com(&spec, &q, &qd);
+    // Rate of change of the momenta due to the load, at a state.
+    let rates = |q: &[f64]| -> [f64; 6] {
+        let (r, g) = two_joint_frames(q);
+        let f = apply(&r, &[load[0], load[1], load[2]]);
+        let m = apply(&r, &[load[3], load[4], load[5]]);
+        let mut end = [[0.0; 3]];
+        b.point_positions(q, &mut end);
+        let arm = [end[0][0] - g[0], end[0][1] - g[1], end[0][2] - g[2]];
+        let t = cross(&arm, &f);
+        [f[0], f[1], f[2], t[0] + m[0], t[1] + m[1], t[2] + m[2]]
+    };
+    let (h, steps) = (1e-4, 100);
+    let mut impulse = [0.0; 6];
+    for k in 0..steps {
+        // Simpson's rule on each step, with the midpoint from a half step.
+        let r0 = rates(&q);
+        let (qm, _) = rk4_step(
+            b.as_ref(),
+            k as f64 * h,
+            &q,
+            &qd,
+            &|_| load.to_vec(),
+            h / 2.0,
+        );
+        let rm = rates(&qm);
+        (q, qd) = rk4_step(b.as_ref(), k as f64 * h, &q, &qd, &|_| load.to_vec(), h);
+        let r1 = rates(&q);
+        for i in 0..6 {
+            impulse[i] += h / 6.0 * (r0[i] + 4.0 * rm[i] + r1[i]);
+        }
+    }
+    let p1 = sc_ref::linear_momentum(&spec, &q, &qd);
+    let h1 = sc_ref::angular_momentum_about_com(&spec, &q, &qd);
+    let dp: Vec<f64> = (0..3).map(|i| p1[i] - p0[i]).collect();
+    let dh: Vec<f64> = (0..3).map(|i| h1[i] - h0[i]).collect();
+    assert!(
+        rel_diff(&dp, &impulse[..3]) < 1e-9,
+        "ΔP {dp:?} vs impulse {:?}",
+        &impulse[..3]
+    );
+    assert!(
+        rel_diff(&dh, &impulse[3..]) < 1e-8,
+        "ΔH {dh:?} vs moment impulse {:?}",
+        &impulse[3..]
+    );
+}
+
+/// The emitted code (after CSE and bind-time hoisting) computes exactly the derived
+/// expressions: compare against direct evaluation of the derivation's DAG.
+#[test]
+fn emitted_code_equals_the_derivation() {
+    let mut rng = Rng::new(8);
+    for model in MODELS {
+        let mut m = kanegen_derive::model::load(model.source(), model.origin()).unwrap();
+        let eq = kanegen_derive::kane::derive(&mut m);
+        let n = m.n_q();
+        let b = model.bind(&model.default_parameters());
+        for _ in 0..20 {
+            let q = rng.vec(n, -1.0, 1.0);
+            let qd = rng.vec(n, -1.0, 1.0);
+            let u = rng.vec(m.inputs.len(), -5.0, 5.0);
+            let t = rng.uniform(0.0, 5.0);
+            let mut vals = m.default_symbol_values();
+            for (i, c) in m.coords.iter().enumerate() {
+                vals[c.q.index()] = q[i];
+                vals[c.u.index()] = qd[i];
+            }
+            for (i, (_, s)) in m.inputs.iter().enumerate() {
+                vals[s.index()] = u[i];
+            }
+            vals[m.time.index()] = t;
+            let mut ev = kanegen_derive::symbolic::Evaluator::new(&m.arena, &vals);
+            let mm: Vec<f64> = eq
+                .mass_matrix
+                .iter()
+                .flatten()
+                .map(|&e| ev.eval(e))
+                .collect();
+            let ff: Vec<f64> = eq.forcing.iter().map(|&e| ev.eval(e)).collect();
+            let (mut mg, mut fg) = (vec![0.0; n * n], vec![0.0; n]);
+            b.mass_matrix(&q, &mut mg);
+            b.forcing(t, &q, &qd, &u, &mut fg);
+            assert!(rel_diff(&mg, &mm) < 1e-13, "{}: M", model.name());
+            assert!(rel_diff(&fg, &ff) < 1e-12, "{}: f", model.name());
+        }
+    }
+}

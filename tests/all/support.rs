@@ -1,0 +1,93 @@
+//! Shared test helpers: a seeded random generator, error measures, an RK4 stepper.
+
+use kanegen_models::BoundModel;
+
+/// SplitMix64: small, seeded, reproducible.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    pub fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+        (0..n).map(|_| self.uniform(lo, hi)).collect()
+    }
+}
+
+/// `max |a - b| / max |b|` (norm-wise relative difference; `max |b|` floored at 1e-300).
+pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "compared vectors differ in length");
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+/// One classical Runge-Kutta step of `q̈ = qdd(t, q, q̇)` with inputs `u(t)`.
+pub fn rk4_step(
+    m: &dyn BoundModel,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    u: &dyn Fn(f64) -> Vec<f64>,
+    h: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = q.len();
+    let acc = |t: f64, q: &[f64], qd: &[f64]| {
+        let mut a = vec![0.0; n];
+        m.qdd(t, q, qd, &u(t), &mut a);
+        a
+    };
+    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(k).map(|(a, b)| a + s * b).collect()
+    };
+    let k1q = qd.to_vec();
+    let k1v = acc(t, q, qd);
+    let (q2, v2) = (add(q, &k1q, h / 2.0), add(qd, &k1v, h / 2.0));
+    let k2q = v2.clone();
+    let k2v = acc(t + h / 2.0, &q2, &v2);
+    let (q3, v3) = (add(q, &k2q, h / 2.0), add(qd, &k2v, h / 2.0));
+    let k3q = v3.clone();
+    let k3v = acc(t + h / 2.0, &q3, &v3);
+    let (q4, v4) = (add(q, &k3q, h), add(qd, &k3v, h));
+    let k4q = v4.clone();
+    let k4v = acc(t + h, &q4, &v4);
+    let step = |x: &[f64], a: &[f64], b: &[f64], c: &[f64], d: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i]))
+            .collect()
+    };
+    (
+        step(q, &k1q, &k2q, &k3q, &k4q),
+        step(qd, &k1v, &k2v, &k3v, &k4v),
+    )
+}
+
+/// Default parameters of a built-in model with some overridden by name.
+pub fn params_with(m: &dyn kanegen_models::Model, set: &[(&str, f64)]) -> Vec<f64> {
+    let mut p = m.default_parameters();
+    for (name, v) in set {
+        let i = m
+            .parameters()
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no parameter {name}"));
+        p[i] = *v;
+    }
+    p
+}
