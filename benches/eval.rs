@@ -1,1 +1,57 @@
-fn main() {}
+//! Benchmarks of the generated models: mass matrix + forcing (`dynamics`) and `qdd` per
+//! shipped model through the static API, `qdd` through the dynamic API, and the
+//! generator's own time per model. Run: `cargo bench --bench eval`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use kanegen_models::{MODELS, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3};
+
+fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let q = (0..n).map(|i| 0.1 + 0.05 * i as f64).collect();
+    let qd = (0..n).map(|i| 0.2 - 0.03 * i as f64).collect();
+    (q, qd)
+}
+
+macro_rules! static_benches {
+    ($c:expr, $name:literal, $m:ident) => {{
+        let b = $m::Bound::default();
+        let (q, qd) = state($m::NQ);
+        let q: [f64; $m::NQ] = q.try_into().unwrap();
+        let qd: [f64; $m::NQ] = qd.try_into().unwrap();
+        let u = [0.0; $m::NI];
+        $c.bench_function(concat!($name, "/dynamics"), |bch| {
+            bch.iter(|| $m::dynamics(black_box(&b), 0.0, black_box(&q), black_box(&qd), &u))
+        });
+        $c.bench_function(concat!($name, "/qdd"), |bch| {
+            bch.iter(|| $m::qdd(black_box(&b), 0.0, black_box(&q), black_box(&qd), &u))
+        });
+    }};
+}
+
+fn generated(c: &mut Criterion) {
+    static_benches!(c, "double_pendulum", dp);
+    static_benches!(c, "soft_capture_2joint", sc2);
+    static_benches!(c, "soft_capture_3joint", sc3);
+    for m in MODELS {
+        let b = m.bind(&m.default_parameters());
+        let n = m.coordinates().len();
+        let (q, qd) = state(n);
+        let u = vec![0.0; m.inputs().len()];
+        let mut out = vec![0.0; n];
+        c.bench_function(&format!("{}/qdd_dynamic", m.name()), |bch| {
+            bch.iter(|| b.qdd(0.0, black_box(&q), black_box(&qd), &u, &mut out))
+        });
+    }
+}
+
+fn generator(c: &mut Criterion) {
+    for m in MODELS {
+        c.bench_function(&format!("{}/generate", m.name()), |bch| {
+            bch.iter(|| kanegen_derive::generate(black_box(m.source()), m.origin()).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, generated, generator);
+criterion_main!(benches);

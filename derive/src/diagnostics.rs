@@ -151,6 +151,7 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 
 /// Optimal-string-alignment distance: insertions, deletions, substitutions and
 /// transpositions of neighbours each cost one (`amr` is one step from `arm`).
+#[allow(clippy::needless_range_loop, reason = "the recurrence reads clearest with indices")]
 fn edit_distance(a: &str, b: &str) -> usize {
     let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();

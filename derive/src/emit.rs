@@ -192,6 +192,7 @@ impl Emitter<'_> {
     }
 
     /// The statements of a program (its `let`s) and a closure to emit its outputs.
+    #[allow(clippy::needless_range_loop, reason = "k indexes the instructions and their use counts together")]
     fn body<'p>(&self, prog: &'p Program, ctx: Ctx) -> (Body<'p>, TokenStream) {
         let uses = prog.uses();
         let mut body = Body {

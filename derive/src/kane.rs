@@ -97,7 +97,7 @@ impl Inertia {
 
     /// The same inertia about the parent frame's origin, in parent coordinates, for a
     /// frame at offset `d` with rotation `rot` (frame → parent).
-    fn to_parent(&self, a: &mut ExprArena, rot: &Mat3, d: &Vec3) -> Inertia {
+    fn to_parent(self, a: &mut ExprArena, rot: &Mat3, d: &Vec3) -> Inertia {
         let hr = mat_vec(a, rot, &self.h);
         // R I Rᵀ, computed as R (R Iᵀ)ᵀ to reuse mat_mul.
         let ri = mat_mul(a, rot, &self.i);

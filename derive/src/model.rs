@@ -268,6 +268,7 @@ struct MotionSpec {
     amount: Amount,
 }
 
+#[allow(clippy::large_enum_variant, reason = "a handful per model, built once")]
 enum Amount {
     Fixed(Expr),
     Coord {
@@ -472,7 +473,7 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
         source: src.to_owned(),
         errors,
     };
-    let root = yaml::parse(src).map_err(|e| fail(vec![e]))?;
+    let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut b = Builder {
         src,
         r: Reader::default(),
@@ -596,7 +597,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         inertia: [[b.arena.zero(); 3]; 3],
         frame: 0,
     }];
-    let mut body_spans: Vec<Span> = vec![0..0];
+    let mut body_spans: Vec<Span> = vec![Span { start: 0, end: 0 }];
     let body_items: Vec<Yaml> = top
         .get("bodies")
         .and_then(|y| b.r.list(y, "bodies"))
@@ -1149,6 +1150,7 @@ fn read_parameters(
     }
 }
 
+#[allow(clippy::needless_range_loop, reason = "index loops mirror the matrix formulas")]
 fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
     if let Some(y) = f.get("mass")
         && let Some(fm) = b.r.formula(y, &f.path("mass"))

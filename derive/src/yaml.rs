@@ -201,16 +201,13 @@ impl MarkedEventReceiver for Builder<'_> {
 }
 
 /// Parses one YAML document into a [`Yaml`] tree.
-pub fn parse(src: &str) -> Result<Yaml, ModelError> {
+pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
+    let fail = |msg: String, at: Option<usize>| {
+        let e = ModelError::new(msg, at.map(|a| a..a + 1), "");
+        Err(Box::new(if at.is_some() { e.label("here") } else { e }))
+    };
     if src.len() > MAX_FILE_BYTES {
-        return Err(ModelError::new(
-            format!(
-                "file is {} bytes, more than the limit of {MAX_FILE_BYTES}",
-                src.len()
-            ),
-            Some(0..1),
-            "",
-        ));
+        return fail(format!("file is {} bytes, more than the limit of {MAX_FILE_BYTES}", src.len()), Some(0));
     }
     let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
     let mut b = Builder {
@@ -227,29 +224,15 @@ pub fn parse(src: &str) -> Result<Yaml, ModelError> {
     if let Err(e) = parser.load(&mut b, true) {
         let at = b.byte_index(*e.marker());
         if e.info().contains("recursion limit") {
-            return Err(ModelError::new(
-                format!("nesting deeper than {MAX_DEPTH} levels"),
-                Some(at..at + 1),
-                "",
-            )
-            .label("here"));
+            return fail(format!("nesting deeper than {MAX_DEPTH} levels"), Some(at));
         }
-        return Err(ModelError::new(
-            format!("YAML syntax error: {}", e.info()),
-            Some(at..at + 1),
-            "",
-        )
-        .label("here"));
+        return fail(format!("YAML syntax error: {}", e.info()), Some(at));
     }
     if let Some(e) = b.error {
-        return Err(e);
+        return Err(Box::new(e));
     }
     match b.root {
         Some(y) if !y.is_null() => Ok(y),
-        _ => Err(ModelError::new(
-            "the file is empty: a model needs at least `bodies` and `joints`",
-            None,
-            "",
-        )),
+        _ => fail("the file is empty: a model needs at least `bodies` and `joints`".into(), None),
     }
 }

@@ -189,7 +189,7 @@ impl ExprArena {
         let mut stack: Vec<Expr> = items.to_vec();
         while let Some(e) = stack.pop() {
             match self.node(e) {
-                Node::Num(n) => constant = constant.add(*n),
+                Node::Num(n) => constant = constant.plus(*n),
                 Node::Add(children) => stack.extend_from_slice(children),
                 _ => {
                     let (c, rest) = self.split_coeff(e);
@@ -201,7 +201,7 @@ impl ExprArena {
         let mut merged: Vec<(Expr, Num)> = Vec::with_capacity(terms.len());
         for (rest, c) in terms {
             match merged.last_mut() {
-                Some(last) if last.0 == rest => last.1 = last.1.add(c),
+                Some(last) if last.0 == rest => last.1 = last.1.plus(c),
                 _ => merged.push((rest, c)),
             }
         }
@@ -245,7 +245,7 @@ impl ExprArena {
         let mut stack: Vec<Expr> = items.to_vec();
         while let Some(e) = stack.pop() {
             match self.node(e) {
-                Node::Num(n) => coeff = coeff.mul(*n),
+                Node::Num(n) => coeff = coeff.times(*n),
                 Node::Mul(children) => stack.extend_from_slice(children),
                 Node::Pow(b, k) => factors.push((*b, *k)),
                 _ => factors.push((e, 1)),

@@ -34,7 +34,7 @@ impl Poly {
 
     fn add_term(&mut self, m: Monomial, c: Num) {
         let entry = self.terms.entry(m).or_insert(Num::ZERO);
-        *entry = entry.add(c);
+        *entry = entry.plus(c);
         if entry.is_zero() {
             self.terms.retain(|_, v| !v.is_zero());
         }
@@ -54,7 +54,7 @@ impl Poly {
         let mut out = Poly::default();
         for (m1, c1) in &self.terms {
             for (m2, c2) in &o.terms {
-                out.add_term(mul_monomials(m1, m2), c1.mul(*c2));
+                out.add_term(mul_monomials(m1, m2), c1.times(*c2));
             }
         }
         (out.terms.len() <= limit).then_some(out)
@@ -165,7 +165,7 @@ impl ExprArena {
                             base[i].1 = k - 2;
                         }
                         out.add_term(base.clone(), c);
-                        out.add_term(mul_monomials(&base, &vec![(cos, 2)]), c.neg());
+                        out.add_term(mul_monomials(&base, &vec![(cos, 2)]), c.negated());
                     }
                 }
                 if out.terms.len() > limit {

@@ -122,7 +122,7 @@ impl Num {
     }
 
     /// Sum.
-    pub fn add(self, o: Num) -> Num {
+    pub fn plus(self, o: Num) -> Num {
         match (self, o) {
             (Num::Rat(a, b), Num::Rat(c, d)) => {
                 let (a, b, c, d) = (a as i128, b as i128, c as i128, d as i128);
@@ -133,7 +133,7 @@ impl Num {
     }
 
     /// Product.
-    pub fn mul(self, o: Num) -> Num {
+    pub fn times(self, o: Num) -> Num {
         match (self, o) {
             (Num::Rat(a, b), Num::Rat(c, d)) => {
                 Num::ratio(a as i128 * c as i128, b as i128 * d as i128)
@@ -143,8 +143,8 @@ impl Num {
     }
 
     /// Negation.
-    pub fn neg(self) -> Num {
-        self.mul(Num::int(-1))
+    pub fn negated(self) -> Num {
+        self.times(Num::int(-1))
     }
 
     /// Integer power; `None` for `0^negative`.
@@ -213,7 +213,7 @@ mod tests {
     #[test]
     fn overflow_falls_back_to_float() {
         let big = Num::Rat(i64::MAX, 1);
-        assert!(matches!(big.mul(big), Num::Float(_)));
-        assert_eq!(Num::Rat(1, 3).add(Num::Rat(1, 6)), Num::Rat(1, 2));
+        assert!(matches!(big.times(big), Num::Float(_)));
+        assert_eq!(Num::Rat(1, 3).plus(Num::Rat(1, 6)), Num::Rat(1, 2));
     }
 }

@@ -123,7 +123,7 @@ impl Display<'_> {
             }
         }
         if negate {
-            coeff = coeff.neg();
+            coeff = coeff.negated();
         }
         let (cn, cd) = match coeff {
             Num::Rat(n, d) => (Num::int(n), d),
@@ -132,7 +132,7 @@ impl Display<'_> {
         if cn.is_negative() {
             f.write_str("-")?;
         }
-        let cn_abs = if cn.is_negative() { cn.neg() } else { cn };
+        let cn_abs = if cn.is_negative() { cn.negated() } else { cn };
         let mut first = true;
         if !cn_abs.is_one() || num.is_empty() {
             write!(f, "{cn_abs}")?;
