@@ -5,7 +5,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use kanegen_models::{MODELS, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3};
+use kanegen_models::{
+    MODELS, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3,
+};
 
 fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
     let q = (0..n).map(|i| 0.1 + 0.05 * i as f64).collect();

@@ -21,6 +21,8 @@ pub enum Operand {
     Coord(usize),
     /// Rate `qd[i]`.
     Speed(usize),
+    /// Acceleration `qdd[i]`.
+    Accel(usize),
     /// Input `u[i]`.
     Input(usize),
     /// Time.
@@ -210,6 +212,7 @@ impl<'a> Lowering<'a> {
                 SymbolKind::Param(i) => Operand::Param(i),
                 SymbolKind::Coord(i) => Operand::Coord(i),
                 SymbolKind::Speed(i) => Operand::Speed(i),
+                SymbolKind::Accel(i) => Operand::Accel(i),
                 SymbolKind::Input(i) => Operand::Input(i),
                 SymbolKind::Time | SymbolKind::Free => Operand::Time,
             },

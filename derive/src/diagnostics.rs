@@ -142,7 +142,10 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
         let d = edit_distance(word, c);
-        if d <= (word.len().max(c.len()) / 3).max(1) && best.is_none_or(|(bd, _)| d < bd) {
+        if d <= (word.len().max(c.len()) / 3).max(1)
+            && d < word.len().max(c.len())
+            && best.is_none_or(|(bd, _)| d < bd)
+        {
             best = Some((d, c));
         }
     }
@@ -151,7 +154,10 @@ pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 
 /// Optimal-string-alignment distance: insertions, deletions, substitutions and
 /// transpositions of neighbours each cost one (`amr` is one step from `arm`).
-#[allow(clippy::needless_range_loop, reason = "the recurrence reads clearest with indices")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "the recurrence reads clearest with indices"
+)]
 fn edit_distance(a: &str, b: &str) -> usize {
     let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();

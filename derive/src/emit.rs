@@ -99,6 +99,10 @@ impl Emitter<'_> {
                 let i = Literal::usize_unsuffixed(i);
                 (quote!(qd[#i]), 3)
             }
+            Operand::Accel(i) => {
+                let i = Literal::usize_unsuffixed(i);
+                (quote!(qdd[#i]), 3)
+            }
             Operand::Input(i) => {
                 let i = Literal::usize_unsuffixed(i);
                 (quote!(u[#i]), 3)
@@ -192,7 +196,10 @@ impl Emitter<'_> {
     }
 
     /// The statements of a program (its `let`s) and a closure to emit its outputs.
-    #[allow(clippy::needless_range_loop, reason = "k indexes the instructions and their use counts together")]
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "k indexes the instructions and their use counts together"
+    )]
     fn body<'p>(&self, prog: &'p Program, ctx: Ctx) -> (Body<'p>, TokenStream) {
         let uses = prog.uses();
         let mut body = Body {
@@ -239,6 +246,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let mut stats = Stats::default();
     let points: Vec<Expr> = eq.point_positions.iter().flatten().copied().collect();
     let point_vels: Vec<Expr> = eq.point_velocities.iter().flatten().copied().collect();
+    let point_accs: Vec<Expr> = eq.point_accelerations.iter().flatten().copied().collect();
     let mut dyn_outputs = mm_flat.clone();
     dyn_outputs.extend_from_slice(&eq.forcing);
     let progs;
@@ -254,6 +262,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             ("potential_energy", low.program(&[eq.potential_energy])),
             ("point_positions", low.program(&points)),
             ("point_velocities", low.program(&point_vels)),
+            ("point_accelerations", low.program(&point_accs)),
         ];
         bind = low.bind_program();
         consts = low.consts.len();
@@ -369,18 +378,21 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     }
                 }
             }
-            "point_positions" | "point_velocities" => {
+            "point_positions" | "point_velocities" | "point_accelerations" => {
                 let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
-                let (doc, args) = if *fname == "point_positions" {
-                    (
+                let (doc, args) = match *fname {
+                    "point_positions" => (
                         " Position of each named point ([`POINTS`]) in ground coordinates.",
                         quote!(b: &Bound, q: &[f64; NQ]),
-                    )
-                } else {
-                    (
+                    ),
+                    "point_velocities" => (
                         " Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates.",
                         quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]),
-                    )
+                    ),
+                    _ => (
+                        " Acceleration of each named point ([`POINTS`]) in the ground frame, ground coordinates, given `q̈`.",
+                        quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ], qdd: &[f64; NQ]),
+                    ),
                 };
                 quote! {
                     #[doc = #doc]
@@ -521,6 +533,10 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             }
             fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
                 out.copy_from_slice(&point_velocities(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd)));
+            }
+            fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
+                let a = point_accelerations(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd));
+                out.copy_from_slice(&a);
             }
         }
     };

@@ -14,7 +14,9 @@
 //! Generalized active forces of springs, dashpots and coordinate inputs add directly;
 //! those of body loads enter as external wrenches, i.e. through the same partial twists.
 
-use crate::model::{DofKind, Mat3, Model, Vec3, ident, mat_mul, mat_t_vec, mat_vec, vec_add};
+use crate::model::{
+    DofKind, Frame, Mat3, Model, Vec3, ident, mat_mul, mat_t_vec, mat_vec, vec_add,
+};
 use crate::symbolic::{Expr, ExprArena};
 
 /// The derived equations of one model; every expression lives in the model's arena.
@@ -32,6 +34,8 @@ pub struct Equations {
     pub point_positions: Vec<Vec3>,
     /// Velocity of each named point in `N`, in `N` coordinates.
     pub point_velocities: Vec<Vec3>,
+    /// Acceleration of each named point in `N`, in `N` coordinates, in terms of `q, q̇, q̈`.
+    pub point_accelerations: Vec<Vec3>,
 }
 
 /// `u × v`.
@@ -146,27 +150,40 @@ fn wrench_to_parent(a: &mut ExprArena, rot: &Mat3, d: &Vec3, n: &Vec3, f: &Vec3)
     (vec_add(a, &np, &dxf), fp)
 }
 
-/// Derives Kane's equations of a model.
-pub fn derive(model: &mut Model) -> Equations {
-    let n_q = model.n_q();
-    let nf = model.frames.len();
-    let a = &mut model.arena;
+/// Velocities and accelerations of every frame, each in its own coordinates.
+struct Kinematics {
+    /// Angular velocity in `N`.
+    omega: Vec<Vec3>,
+    /// Velocity of the origin in `N`.
+    vel: Vec<Vec3>,
+    /// Angular acceleration in `N`.
+    alpha: Vec<Vec3>,
+    /// Acceleration of the origin in `N`.
+    acc: Vec<Vec3>,
+}
+
+/// The forward recursion from the ground outwards. Accelerations include the `q̈` terms
+/// when `qdd` is given (else they are the bias accelerations); `gravity` makes the ground
+/// accelerate upwards, which adds the weight to every inertia force.
+fn forward(
+    frames: &[Frame],
+    a: &mut ExprArena,
+    qd: &[Expr],
+    qdd: Option<&[Expr]>,
+    gravity: Option<Vec3>,
+) -> Kinematics {
+    let nf = frames.len();
     let z = a.zero();
     let zero3 = [z; 3];
-    let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
-    let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
-
-    // Forward pass: velocities and bias accelerations (q̈ = 0), each frame in its own
-    // coordinates. Gravity enters as an upward acceleration of the ground.
     let mut omega = vec![zero3; nf];
     let mut vel = vec![zero3; nf];
     let mut alpha = vec![zero3; nf];
     let mut acc = vec![zero3; nf];
-    if let Some(g) = model.gravity {
+    if let Some(g) = gravity {
         acc[0] = [a.neg(g[0]), a.neg(g[1]), a.neg(g[2])];
     }
     for i in 1..nf {
-        let f = &model.frames[i];
+        let f = &frames[i];
         let p = f.parent;
         let (rot, d) = (f.rot, f.trans);
         let (wp, vp, ap, lp) = (omega[p], vel[p], alpha[p], acc[p]);
@@ -181,10 +198,14 @@ pub fn derive(model: &mut Model) -> Equations {
         if let Some(dof) = &f.dof {
             let axis = dof.axis.map(|c| a.float(c));
             let rate = scale(a, qd[dof.coord], &axis);
+            let accel = qdd.map(|v| scale(a, v[dof.coord], &axis));
             match dof.kind {
                 DofKind::Rotation => {
                     let wxr = cross(a, &w, &rate);
                     al = vec_add(a, &al, &wxr);
+                    if let Some(x) = accel {
+                        al = vec_add(a, &al, &x);
+                    }
                     w = vec_add(a, &w, &rate);
                 }
                 DofKind::Translation => {
@@ -193,6 +214,9 @@ pub fn derive(model: &mut Model) -> Equations {
                     let wxr = cross(a, &wp, &rate);
                     let cor = scale(a, two, &wxr);
                     at = vec_add(a, &at, &cor);
+                    if let Some(x) = accel {
+                        at = vec_add(a, &at, &x);
+                    }
                 }
             }
         }
@@ -201,6 +225,33 @@ pub fn derive(model: &mut Model) -> Equations {
         vel[i] = mat_t_vec(a, &rot, &vt);
         acc[i] = mat_t_vec(a, &rot, &at);
     }
+    Kinematics {
+        omega,
+        vel,
+        alpha,
+        acc,
+    }
+}
+
+/// Derives Kane's equations of a model.
+pub fn derive(model: &mut Model) -> Equations {
+    let n_q = model.n_q();
+    let nf = model.frames.len();
+    let a = &mut model.arena;
+    let z = a.zero();
+    let zero3 = [z; 3];
+    let frames = model.frames.clone();
+    let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
+    let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
+
+    // Forward pass: velocities and bias accelerations (q̈ = 0), each frame in its own
+    // coordinates. Gravity enters as an upward acceleration of the ground.
+    let Kinematics {
+        omega,
+        vel,
+        alpha,
+        acc,
+    } = forward(&frames, a, &qd, None, model.gravity);
 
     // Body inertias about their frame origins.
     let mut inertia: Vec<Inertia> = (0..nf).map(|_| Inertia::zero(a)).collect();
@@ -232,7 +283,6 @@ pub fn derive(model: &mut Model) -> Equations {
     let mut abs_pos: Vec<Option<Vec3>> = vec![None; nf];
     abs_rot[0] = Some(ident(a));
     abs_pos[0] = Some(zero3);
-    let frames = model.frames.clone();
     let mut absolute = |a: &mut ExprArena, i: usize| -> (Mat3, Vec3) {
         let mut chain = vec![i];
         while abs_rot[*chain.last().unwrap_or(&0)].is_none() {
@@ -400,9 +450,16 @@ pub fn derive(model: &mut Model) -> Equations {
     }
     let potential_energy = a.add_all(&pe_terms);
 
-    // Named points.
+    // Named points: position, velocity and acceleration (true accelerations, with q̈).
     let mut point_positions = Vec::new();
     let mut point_velocities = Vec::new();
+    let mut point_accelerations = Vec::new();
+    let full = if model.points.is_empty() {
+        None
+    } else {
+        let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
+        Some(forward(&frames, a, &qd, Some(&qdd), None))
+    };
     for pt in &model.points {
         let fi = model.bodies[pt.body].frame;
         let (r, o) = absolute(a, fi);
@@ -411,6 +468,14 @@ pub fn derive(model: &mut Model) -> Equations {
         let wxp = cross(a, &omega[fi], &pt.at);
         let vb = vec_add(a, &vel[fi], &wxp);
         point_velocities.push(mat_vec(a, &r, &vb));
+        if let Some(k) = &full {
+            let axp = cross(a, &k.alpha[fi], &pt.at);
+            let wxp = cross(a, &k.omega[fi], &pt.at);
+            let wwxp = cross(a, &k.omega[fi], &wxp);
+            let ab = vec_add(a, &k.acc[fi], &axp);
+            let ab = vec_add(a, &ab, &wwxp);
+            point_accelerations.push(mat_vec(a, &r, &ab));
+        }
     }
 
     Equations {
@@ -420,5 +485,6 @@ pub fn derive(model: &mut Model) -> Equations {
         potential_energy,
         point_positions,
         point_velocities,
+        point_accelerations,
     }
 }

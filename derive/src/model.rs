@@ -39,6 +39,8 @@ pub struct Coord {
     pub q: Symbol,
     /// Symbol of its rate.
     pub u: Symbol,
+    /// Symbol of its acceleration `q̈_i`.
+    pub a: Symbol,
 }
 
 /// A rigid body: mass, centre of mass and central inertia in its own frame.
@@ -760,7 +762,8 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         b.coords.push(Coord {
             name: n.text.clone(),
             q,
-            u: Symbol(0),
+            u: q,
+            a: q,
         });
         b.coord_index.insert(n.text.clone(), i);
     }
@@ -769,6 +772,10 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             .arena
             .symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
         b.coords[i].u = u;
+    }
+    for i in 0..b.coords.len() {
+        let name = format!("{}''", b.coords[i].name);
+        b.coords[i].a = b.arena.symbol(&name, SymbolKind::Accel(i));
     }
     let time = b.arena.symbol("t", SymbolKind::Time);
     b.defaults.resize(b.arena.n_symbols(), 0.0);
@@ -1150,7 +1157,10 @@ fn read_parameters(
     }
 }
 
-#[allow(clippy::needless_range_loop, reason = "index loops mirror the matrix formulas")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops mirror the matrix formulas"
+)]
 fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
     if let Some(y) = f.get("mass")
         && let Some(fm) = b.r.formula(y, &f.path("mass"))

@@ -207,7 +207,13 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
         Err(Box::new(if at.is_some() { e.label("here") } else { e }))
     };
     if src.len() > MAX_FILE_BYTES {
-        return fail(format!("file is {} bytes, more than the limit of {MAX_FILE_BYTES}", src.len()), Some(0));
+        return fail(
+            format!(
+                "file is {} bytes, more than the limit of {MAX_FILE_BYTES}",
+                src.len()
+            ),
+            Some(0),
+        );
     }
     let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
     let mut b = Builder {
@@ -233,6 +239,9 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
     }
     match b.root {
         Some(y) if !y.is_null() => Ok(y),
-        _ => fail("the file is empty: a model needs at least `bodies` and `joints`".into(), None),
+        _ => fail(
+            "the file is empty: a model needs at least `bodies` and `joints`".into(),
+            None,
+        ),
     }
 }

@@ -61,6 +61,8 @@ pub trait BoundModel: Send + Sync {
     fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]);
     /// Velocities of the named points in the ground frame.
     fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]);
+    /// Accelerations of the named points in the ground frame, given `q̈`.
+    fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]);
 }
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -3,7 +3,10 @@
 
 /// Solves `M x = b` for a symmetric positive definite `M` by Cholesky factorization
 /// (`M = L Lᵀ`). Returns NaNs if `M` is not positive definite.
-#[allow(clippy::needless_range_loop, reason = "index loops mirror the factorization formulas")]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops mirror the factorization formulas"
+)]
 pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
     let mut l = [[0.0; N]; N];
     for j in 0..N {

@@ -420,3 +420,77 @@ fn emitted_code_equals_the_derivation() {
         }
     }
 }
+
+/// Point accelerations are the time derivatives of point velocities along any path:
+/// check on `q(t) = q + q̇ t + q̈ t²/2` by a central difference at `t = 0`.
+#[test]
+fn point_accelerations_are_derivatives_of_point_velocities() {
+    let mut rng = Rng::new(9);
+    for model in MODELS {
+        let b = model.bind(&model.default_parameters());
+        let n = model.coordinates().len();
+        let np = model.points().len();
+        for _ in 0..10 {
+            let (q, qd, qdd) = (
+                rng.vec(n, -1.0, 1.0),
+                rng.vec(n, -1.0, 1.0),
+                rng.vec(n, -1.0, 1.0),
+            );
+            let at = |t: f64| {
+                let qt: Vec<f64> = (0..n)
+                    .map(|i| q[i] + qd[i] * t + qdd[i] * t * t / 2.0)
+                    .collect();
+                let vt: Vec<f64> = (0..n).map(|i| qd[i] + qdd[i] * t).collect();
+                let mut v = vec![[0.0; 3]; np];
+                b.point_velocities(&qt, &vt, &mut v);
+                v
+            };
+            let h = 1e-5;
+            let (vp, vm) = (at(h), at(-h));
+            let mut acc = vec![[0.0; 3]; np];
+            b.point_accelerations(&q, &qd, &qdd, &mut acc);
+            for k in 0..np {
+                let fd: Vec<f64> = (0..3).map(|i| (vp[k][i] - vm[k][i]) / (2.0 * h)).collect();
+                assert!(
+                    rel_diff(&acc[k], &fd) < 1e-7,
+                    "{}: {:?} vs {fd:?}",
+                    model.name(),
+                    acc[k]
+                );
+            }
+        }
+    }
+}
+
+/// Point velocities are the time derivatives of point positions along `q + q̇ t`.
+#[test]
+fn point_velocities_are_derivatives_of_point_positions() {
+    let mut rng = Rng::new(10);
+    for model in MODELS {
+        let b = model.bind(&model.default_parameters());
+        let n = model.coordinates().len();
+        let np = model.points().len();
+        for _ in 0..10 {
+            let (q, qd) = (rng.vec(n, -1.0, 1.0), rng.vec(n, -1.0, 1.0));
+            let at = |t: f64| {
+                let qt: Vec<f64> = (0..n).map(|i| q[i] + qd[i] * t).collect();
+                let mut p = vec![[0.0; 3]; np];
+                b.point_positions(&qt, &mut p);
+                p
+            };
+            let h = 1e-5;
+            let (pp, pm) = (at(h), at(-h));
+            let mut v = vec![[0.0; 3]; np];
+            b.point_velocities(&q, &qd, &mut v);
+            for k in 0..np {
+                let fd: Vec<f64> = (0..3).map(|i| (pp[k][i] - pm[k][i]) / (2.0 * h)).collect();
+                assert!(
+                    rel_diff(&v[k], &fd) < 1e-7,
+                    "{}: {:?} vs {fd:?}",
+                    model.name(),
+                    v[k]
+                );
+            }
+        }
+    }
+}

@@ -49,6 +49,8 @@ pub enum SymbolKind {
     Coord(usize),
     /// The rate `q̇_i` of coordinate `i` (the default generalized speed `u_i`).
     Speed(usize),
+    /// The acceleration `q̈_i` of coordinate `i`.
+    Accel(usize),
     /// A named input (generalized force or load component).
     Input(usize),
     /// Time `t`.
