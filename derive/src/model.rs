@@ -208,7 +208,6 @@ impl Model {
 }
 
 const TOP_FIELDS: &[&str] = &[
-    "name",
     "description",
     "parameters",
     "inputs",
@@ -491,6 +490,8 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
     if !b.r.errors.is_empty() {
         let mut errors = std::mem::take(&mut b.r.errors);
         errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
+        // A value shared by several DOFs (a joint's `spring`) is checked once per DOF.
+        errors.dedup_by(|a, b| a.message == b.message && a.span == b.span);
         return Err(fail(errors));
     }
     let _ = b.src;
@@ -513,10 +514,7 @@ fn stem(origin: &str) -> String {
 
 fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     let top = b.r.map(root, "", TOP_FIELDS, &["bodies", "joints"])?;
-    let name = match top.get("name") {
-        Some(y) => b.r.name(y, "name").map_or_else(|| stem(origin), |n| n.text),
-        None => stem(origin),
-    };
+    let name = stem(origin);
     let description = top
         .get("description")
         .and_then(|y| b.r.text(y, "description"))
@@ -582,6 +580,9 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             let Some(n) = b.r.name(&key, &path) else {
                 continue;
             };
+            if !claim(b, &n, "coordinate") {
+                continue;
+            }
             if let Some(f) = b.r.formula(&v, &path)
                 && let Some(e) = b.value(&f, Scope::Params)
             {
@@ -666,6 +667,20 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     for (i, item) in joint_items.iter().enumerate() {
         let path = format!("joints[{i}]");
         if let Some(spec) = read_joint(b, item, &path) {
+            if let Some(first) = joint_specs
+                .iter()
+                .find(|j: &&JointSpec| j.name.text == spec.name.text)
+            {
+                b.err(
+                    ModelError::new(
+                        format!("joint `{}` is defined twice", spec.name.text),
+                        Some(spec.name.span.clone()),
+                        spec.name.path.clone(),
+                    )
+                    .label("second definition")
+                    .also(first.name.span.clone(), "first definition"),
+                );
+            }
             joint_specs.push(spec);
         }
     }
@@ -1582,7 +1597,7 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
             let items = b.r.list(y, &f.path("motions"))?;
             for (i, it) in items.iter().enumerate() {
                 if let Some(m) = read_motion(b, it, &format!("{}[{i}]", f.path("motions"))) {
-                    motions.push(m);
+                    motions.extend(m);
                 }
             }
         }
@@ -1597,8 +1612,12 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
     })
 }
 
-fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec> {
+fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<Vec<MotionSpec>> {
     let m = b.r.map(it, path, &["translate", "rotate"], &[])?;
+    let written = matches!(&it.value, yaml::Value::Map(v) if !v.is_empty());
+    if m.entries().is_empty() && written {
+        return None; // the unknown key is reported already
+    }
     if m.entries().len() != 1 {
         b.err(ModelError::new(
             "a motion is exactly one of `translate` or `rotate`",
@@ -1617,21 +1636,19 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec>
     if kind == DofKind::Translation && matches!(v.value, yaml::Value::Seq(_)) {
         // `translate: [x, y, z]`: a fixed offset, one motion per non-zero component.
         let off = b.vec3(v, &p, Scope::Params)?;
-        let nz: Vec<usize> = (0..3).filter(|&i| !b.arena.is_zero(off[i])).collect();
-        // Represent a general fixed offset by its norm along its direction when constant;
-        // otherwise the model lowering folds each axis in turn (see `build`).
-        if nz.len() <= 1 {
-            let i = nz.first().copied().unwrap_or(0);
-            let mut axis = [0.0; 3];
-            axis[i] = 1.0;
-            return Some(MotionSpec {
-                kind,
-                axis,
-                amount: Amount::Fixed(off[i]),
-            });
-        }
-        b.err(ModelError::new("`translate: [x, y, z]` with more than one non-zero component: write one `translate` per axis or use the joint's `origin`", Some(v.span.clone()), p));
-        return None;
+        let motions = (0..3)
+            .filter(|&i| !b.arena.is_zero(off[i]))
+            .map(|i| {
+                let mut axis = [0.0; 3];
+                axis[i] = 1.0;
+                MotionSpec {
+                    kind,
+                    axis,
+                    amount: Amount::Fixed(off[i]),
+                }
+            })
+            .collect();
+        return Some(motions);
     }
     let f = b.r.map(
         v,
@@ -1673,7 +1690,7 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec>
                 .get("damper")
                 .and_then(|y| b.r.formula(y, &f.path("damper")));
             let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
-            Some(MotionSpec {
+            Some(vec![MotionSpec {
                 kind,
                 axis,
                 amount: Amount::Coord {
@@ -1682,16 +1699,21 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<MotionSpec>
                     damper,
                     rest,
                 },
-            })
+            }])
         }
         (None, Some(a)) => {
+            for k in ["spring", "damper", "rest"] {
+                if f.get(k).is_some() {
+                    b.err(ModelError::new(format!("`{k}` needs a degree of freedom: a fixed motion has no coordinate to act on"), Some(v.span.clone()), f.path(k)));
+                }
+            }
             let fa = b.r.formula(a, &f.path(amount_key))?;
             let e = b.value(&fa, Scope::Params)?;
-            Some(MotionSpec {
+            Some(vec![MotionSpec {
                 kind,
                 axis,
                 amount: Amount::Fixed(e),
-            })
+            }])
         }
         _ => {
             b.err(ModelError::new(format!("a `{key}` motion needs exactly one of `coordinate` (a degree of freedom) or `{amount_key}` (a fixed motion)"), Some(v.span.clone()), p));
@@ -1781,6 +1803,17 @@ fn read_force(
     else {
         return;
     };
+    if body == 0 {
+        b.err(
+            ModelError::new(
+                "a force on `ground` does nothing: the ground does not move",
+                Some(by.span.clone()),
+                f.path("body"),
+            )
+            .label("the inertial frame"),
+        );
+        return;
+    }
     let frame = match f.get("frame") {
         Some(y) => match b
             .r

@@ -124,6 +124,21 @@ const CASES: &[(&str, &str, &[&str])] = &[
         "    kind: revolute\n    coordinates: [a, b]\n",
         &["does not apply to a `revolute` joint"],
     ),
+    (
+        "joints:\n",
+        "forces:\n  - {body: ground, force: [1, 0, 0]}\njoints:\n",
+        &["a force on `ground` does nothing", "forces[0].body"],
+    ),
+    (
+        "joints:\n",
+        "locked: {t: 0.2}\njoints:\n",
+        &["`t` is reserved"],
+    ),
+    (
+        "    kind: revolute\n    parent: ground\n    child: arm\n    coordinate: q\n",
+        "    kind: custom\n    parent: ground\n    child: arm\n    motions:\n      - rotate: {axis: z, angle: 0.1, spring: 3}\n      - rotate: {axis: z, coordinate: q}\n",
+        &["`spring` needs a degree of freedom"],
+    ),
 ];
 
 #[test]
