@@ -215,6 +215,9 @@ impl<'a> Lowering<'a> {
                 SymbolKind::Accel(i) => Operand::Accel(i),
                 SymbolKind::Input(i) => Operand::Input(i),
                 SymbolKind::Time | SymbolKind::Free => Operand::Time,
+                SymbolKind::Derived(_) | SymbolKind::Field(_) => {
+                    unreachable!("derived and field symbols are substituted before lowering")
+                }
             },
             Node::Add(terms) => {
                 let (mut fixed, mut plus, mut minus) = (Vec::new(), Vec::new(), Vec::new());
@@ -265,7 +268,7 @@ impl<'a> Lowering<'a> {
                     let k = self.arena.mul_all(&fixed);
                     num.insert(0, self.constant(k));
                 }
-                if num.is_empty() {
+                if num.is_empty() && coeff.abs() == 1.0 {
                     num.push(Operand::Lit(1.0));
                 }
                 self.emit(p, Inst::Mul { coeff, num, den }, Some(e))

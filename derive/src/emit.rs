@@ -239,6 +239,7 @@ impl Emitter<'_> {
 /// Emits the module of a model (without the header; see [`render`]).
 pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let n_q = model.n_q();
+    let eq = &with_derived_substituted(model, eq);
     let mut mm_flat = Vec::with_capacity(n_q * n_q);
     for row in &eq.mass_matrix {
         mm_flat.extend_from_slice(row);
@@ -541,6 +542,44 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         }
     };
     (tokens, stats)
+}
+
+/// The equations with every derived symbol (modal constant, mode shape value at a
+/// parameter position) replaced by its definition in parameters, which the bind step then
+/// computes once.
+fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
+    if model.derived.is_empty() {
+        return eq.clone();
+    }
+    let map: rustc_hash::FxHashMap<_, _> = model.derived.iter().map(|d| (d.sym, d.def)).collect();
+    let a = &mut model.arena;
+    let mut sub = |e: Expr| a.substitute(e, &map);
+    let sub3 = |v: &[Expr; 3], sub: &mut dyn FnMut(Expr) -> Expr| [sub(v[0]), sub(v[1]), sub(v[2])];
+    Equations {
+        mass_matrix: eq
+            .mass_matrix
+            .iter()
+            .map(|r| r.iter().map(|&e| sub(e)).collect())
+            .collect(),
+        forcing: eq.forcing.iter().map(|&e| sub(e)).collect(),
+        kinetic_energy: sub(eq.kinetic_energy),
+        potential_energy: sub(eq.potential_energy),
+        point_positions: eq
+            .point_positions
+            .iter()
+            .map(|v| sub3(v, &mut sub))
+            .collect(),
+        point_velocities: eq
+            .point_velocities
+            .iter()
+            .map(|v| sub3(v, &mut sub))
+            .collect(),
+        point_accelerations: eq
+            .point_accelerations
+            .iter()
+            .map(|v| sub3(v, &mut sub))
+            .collect(),
+    }
 }
 
 /// Formats emitted tokens and adds the header naming the source.

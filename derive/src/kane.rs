@@ -14,12 +14,14 @@
 //! Generalized active forces of springs, dashpots and coordinate inputs add directly;
 //! those of body loads enter as external wrenches, i.e. through the same partial twists.
 
+use crate::integrate::Integrator;
 use crate::model::{
     DofKind, Frame, Mat3, Model, Vec3, ident, mat_mul, mat_t_vec, mat_vec, vec_add,
 };
-use crate::symbolic::{Expr, ExprArena};
+use crate::symbolic::{Expr, ExprArena, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
+#[derive(Clone)]
 pub struct Equations {
     /// `M(q)`, symmetric, `n_q × n_q`: the coefficients `w_ij` of `q̈_j` in equation `i`.
     pub mass_matrix: Vec<Vec<Expr>>,
@@ -278,6 +280,57 @@ pub fn derive(model: &mut Model) -> Equations {
         inertia[body.frame] = inertia[body.frame].add(a, &own);
     }
 
+    // Elements (beams, point masses, absorbers) move relative to their frames. Their
+    // instantaneous mass distribution joins the frame's inertia; what their relative motion
+    // adds is collected per element below.
+    let mut integ = Integrator::new(&model.beams, &model.fields, model.derived.len());
+    let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+    let mut elems = Vec::new();
+    for el in &model.elements {
+        let fi = model.bodies[el.body].frame;
+        let rho = el.rho;
+        let free: Vec<Symbol> = rho.iter().flat_map(|&e| a.free_symbols(e)).collect();
+        let local: Vec<usize> = (0..n_q)
+            .filter(|&k| free.contains(&coord_syms[k]))
+            .collect();
+        let d: Vec<Vec3> = local
+            .iter()
+            .map(|&k| rho.map(|e| a.diff(e, coord_syms[k])))
+            .collect();
+        // w = ρ̇ (relative velocity), rvv = ρ̈ at q̈ = 0.
+        let mut w = zero3;
+        for (j, &k) in local.iter().enumerate() {
+            let t = scale(a, qd[k], &d[j]);
+            w = vec_add(a, &w, &t);
+        }
+        let mut rvv = zero3;
+        for &k in &local {
+            let dw = w.map(|e| a.diff(e, coord_syms[k]));
+            let t = scale(a, qd[k], &dw);
+            rvv = vec_add(a, &rvv, &t);
+        }
+        let h = integ.integrate3(a, el, &rho);
+        let rr = dot(a, &rho, &rho);
+        let mut io = [[z; 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                let rc = a.mul(rho[r], rho[c]);
+                let mut e = a.neg(rc);
+                if r == c {
+                    e = a.add(e, rr);
+                }
+                io[r][c] = integ.integrate(a, el, e);
+            }
+        }
+        let own = Inertia {
+            m: el.mass,
+            h,
+            i: io,
+        };
+        inertia[fi] = inertia[fi].add(a, &own);
+        elems.push((el.clone(), fi, local, d, w, rvv));
+    }
+
     // Absolute rotations and positions, only where needed (gravity, points, loads).
     let mut abs_rot: Vec<Option<Mat3>> = vec![None; nf];
     let mut abs_pos: Vec<Option<Vec3>> = vec![None; nf];
@@ -339,6 +392,19 @@ pub fn derive(model: &mut Model) -> Equations {
         wn[fi] = sub(a, &wn[fi], &moment);
     }
 
+    // Relative motion of the elements: Coriolis and relative-acceleration inertia forces.
+    for (el, fi, _, _, w, rvv) in &elems {
+        let wxw = cross(a, &omega[*fi], w);
+        let two = a.int(2);
+        let cor = scale(a, two, &wxw);
+        let extra = vec_add(a, &cor, rvv);
+        let f = integ.integrate3(a, el, &extra);
+        let rxe = cross(a, &el.rho, &extra);
+        let n = integ.integrate3(a, el, &rxe);
+        wf[*fi] = vec_add(a, &wf[*fi], &f);
+        wn[*fi] = vec_add(a, &wn[*fi], &n);
+    }
+
     // Backward pass: bias generalized forces and composite inertias.
     let mut bias = vec![z; n_q];
     let mut composite = inertia.clone();
@@ -397,6 +463,54 @@ pub fn derive(model: &mut Model) -> Equations {
         }
     }
 
+    // Rows of the elements' own coordinates: their mass matrix entries with each other and,
+    // through the wrench of a unit relative acceleration carried up the tree, with every
+    // joint DOF below them; and their velocity-product (and gravity) terms.
+    for (el, fi, local, d, w, rvv) in &elems {
+        let (om, al, ac) = (omega[*fi], alpha[*fi], acc[*fi]);
+        // Bias acceleration of the element's mass: a_F + α×ρ + ω×(ω×ρ) + 2ω×ρ̇ + ρ̈.
+        let axr = cross(a, &al, &el.rho);
+        let wxr = cross(a, &om, &el.rho);
+        let wwxr = cross(a, &om, &wxr);
+        let wxw = cross(a, &om, w);
+        let two = a.int(2);
+        let cor = scale(a, two, &wxw);
+        let mut ab = vec_add(a, &ac, &axr);
+        ab = vec_add(a, &ab, &wwxr);
+        ab = vec_add(a, &ab, &cor);
+        ab = vec_add(a, &ab, rvv);
+        for (j, &k) in local.iter().enumerate() {
+            for (l, &kl) in local.iter().enumerate() {
+                let e = dot(a, &d[j], &d[l]);
+                let v = integ.integrate(a, el, e);
+                mm[k][kl] = a.add(mm[k][kl], v);
+            }
+            let e = dot(a, &d[j], &ab);
+            let v = integ.integrate(a, el, e);
+            bias[k] = a.add(bias[k], v);
+            let mut fo = integ.integrate3(a, el, &d[j]);
+            let rxd = cross(a, &el.rho, &d[j]);
+            let mut n = integ.integrate3(a, el, &rxd);
+            let mut f = *fi;
+            loop {
+                if let Some(dk) = &frames[f].dof {
+                    let ax = dk.axis.map(|c| a.float(c));
+                    let x = match dk.kind {
+                        DofKind::Rotation => dot(a, &ax, &n),
+                        DofKind::Translation => dot(a, &ax, &fo),
+                    };
+                    mm[dk.coord][k] = a.add(mm[dk.coord][k], x);
+                    mm[k][dk.coord] = mm[dk.coord][k];
+                }
+                if f == 0 || frames[f].parent == 0 {
+                    break;
+                }
+                (n, fo) = wrench_to_parent(a, &frames[f].rot, &frames[f].trans, &n, &fo);
+                f = frames[f].parent;
+            }
+        }
+    }
+
     // Generalized active forces on coordinates, and the forcing vector.
     let mut active = vec![z; n_q];
     for s in &model.springs {
@@ -410,6 +524,10 @@ pub fn derive(model: &mut Model) -> Equations {
     }
     for &(c, e) in &model.gen_forces {
         active[c] = a.add(active[c], e);
+    }
+    for &(i, j, k) in &model.stiffness {
+        let f = a.mul(k, q[j]);
+        active[i] = a.sub(active[i], f);
     }
     let forcing: Vec<Expr> = (0..n_q).map(|r| a.sub(active[r], bias[r])).collect();
 
@@ -431,12 +549,36 @@ pub fn derive(model: &mut Model) -> Equations {
         let rot_term = a.mul(half, wiw);
         ke_terms.extend([mvv, cross_term, rot_term]);
     }
-    let kinetic_energy = a.add_all(&ke_terms);
+    let mut ke_extra: Vec<Expr> = Vec::new();
     let mut pe_terms = Vec::new();
     for s in &model.springs {
         let dq = a.sub(q[s.coord], s.rest);
         let dq2 = a.pow(dq, 2);
         pe_terms.push(a.mul_all(&[half, s.k, dq2]));
+    }
+    for &(i, j, k) in &model.stiffness {
+        pe_terms.push(a.mul_all(&[half, k, q[i], q[j]]));
+    }
+    for (el, fi, _, _, w, _) in &elems {
+        // ½∫|v + ω×ρ + ρ̇|² dm beyond the rigid part: v·∫ρ̇ + ω·∫ρ×ρ̇ + ½∫|ρ̇|².
+        let iw = integ.integrate3(a, el, w);
+        let rxw = cross(a, &el.rho, w);
+        let irxw = integ.integrate3(a, el, &rxw);
+        let ww = dot(a, w, w);
+        let iww = integ.integrate(a, el, ww);
+        let t1 = dot(a, &vel[*fi], &iw);
+        let t2 = dot(a, &omega[*fi], &irxw);
+        let t3 = a.mul(half, iww);
+        ke_extra.extend([t1, t2, t3]);
+        if let Some(g) = model.gravity {
+            let (r, o) = absolute(a, *fi);
+            let h = integ.integrate3(a, el, &el.rho);
+            let rh = mat_vec(a, &r, &h);
+            let mo = scale(a, el.mass, &o);
+            let pos = vec_add(a, &mo, &rh);
+            let gp = dot(a, &g, &pos);
+            pe_terms.push(a.neg(gp));
+        }
     }
     if let Some(g) = model.gravity {
         for body in model.bodies.iter().skip(1) {
@@ -449,6 +591,8 @@ pub fn derive(model: &mut Model) -> Equations {
         }
     }
     let potential_energy = a.add_all(&pe_terms);
+    ke_terms.extend(ke_extra);
+    let kinetic_energy = a.add_all(&ke_terms);
 
     // Named points: position, velocity and acceleration (true accelerations, with q̈).
     let mut point_positions = Vec::new();
@@ -465,19 +609,32 @@ pub fn derive(model: &mut Model) -> Equations {
         let (r, o) = absolute(a, fi);
         let rp = mat_vec(a, &r, &pt.at);
         point_positions.push(vec_add(a, &o, &rp));
+        // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it depends on.
+        let rates: Vec<(Symbol, Expr)> = (0..n_q).map(|k| (coord_syms[k], qd[k])).collect();
+        let pd = pt.at.map(|e| a.time_derivative(e, &rates));
         let wxp = cross(a, &omega[fi], &pt.at);
         let vb = vec_add(a, &vel[fi], &wxp);
+        let vb = vec_add(a, &vb, &pd);
         point_velocities.push(mat_vec(a, &r, &vb));
         if let Some(k) = &full {
+            let mut acc_rates = rates.clone();
+            acc_rates.extend((0..n_q).map(|i| (model.coords[i].u, a.sym(model.coords[i].a))));
+            let pdd = pd.map(|e| a.time_derivative(e, &acc_rates));
             let axp = cross(a, &k.alpha[fi], &pt.at);
             let wxp = cross(a, &k.omega[fi], &pt.at);
             let wwxp = cross(a, &k.omega[fi], &wxp);
-            let ab = vec_add(a, &k.acc[fi], &axp);
-            let ab = vec_add(a, &ab, &wwxp);
+            let wxpd = cross(a, &k.omega[fi], &pd);
+            let two = a.int(2);
+            let cor = scale(a, two, &wxpd);
+            let mut ab = vec_add(a, &k.acc[fi], &axp);
+            ab = vec_add(a, &ab, &wwxp);
+            ab = vec_add(a, &ab, &cor);
+            ab = vec_add(a, &ab, &pdd);
             point_accelerations.push(mat_vec(a, &r, &ab));
         }
     }
 
+    model.derived.append(&mut integ.derived);
     Equations {
         mass_matrix: mm,
         forcing,

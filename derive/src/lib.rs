@@ -26,4 +26,6 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
     let (tokens, stats) = emit::module(&mut model, &eq);
     Ok((emit::render(origin, tokens), stats))
 }
+pub mod integrate;
+pub mod modes;
 pub mod text;

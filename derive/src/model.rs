@@ -5,8 +5,9 @@
 use rustc_hash::FxHashMap;
 
 use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list};
+use crate::modes::{Family, Modes, Normalization};
 use crate::schema::{Fields, Formula, Name, Reader, join};
-use crate::symbolic::{Expr, ExprArena, Symbol, SymbolKind};
+use crate::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
 use crate::yaml::{self, Yaml};
 
 /// Index of a body; 0 is the ground (inertial frame `N`).
@@ -153,6 +154,70 @@ pub struct Point {
     pub at: Vec3,
 }
 
+/// A uniform Euler-Bernoulli beam body, lying along a body axis from the body frame's
+/// origin and deflecting along another, described by assumed modes.
+#[derive(Clone, Debug)]
+pub struct Beam {
+    /// The body.
+    pub body: BodyId,
+    /// Length `l`.
+    pub length: Expr,
+    /// Total mass (`ρ l`).
+    pub mass: Expr,
+    /// Flexural rigidity `EI`.
+    pub ei: Expr,
+    /// Index (0..3) of the body axis the beam lies along.
+    pub axis: usize,
+    /// Index of the body axis it deflects along.
+    pub deflection: usize,
+    /// The mode shapes.
+    pub modes: Modes,
+    /// Modal coordinate of each mode (coordinate indices).
+    pub coords: Vec<usize>,
+    /// Whether the second-order axial shortening is included.
+    pub foreshortening: bool,
+}
+
+/// A mass attached to a body's frame whose position in that frame may depend on
+/// coordinates that are not joint motions (modal coordinates, absorber sliders): a point
+/// mass, or a whole beam (then `rho` is the material point at abscissa `x`, written with
+/// field symbols, and every sum over the mass is an integral along the beam).
+#[derive(Clone, Debug)]
+pub struct Element {
+    /// The body whose frame carries it.
+    pub body: BodyId,
+    /// Its mass.
+    pub mass: Expr,
+    /// Position relative to the body frame origin, body coordinates.
+    pub rho: Vec3,
+    /// The beam it is distributed along, if any.
+    pub beam: Option<usize>,
+}
+
+/// A named quantity computed from parameters at bind time.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    /// Its symbol.
+    pub sym: Symbol,
+    /// Printed name (`B2`, `phi(r)`, `k11`).
+    pub name: String,
+    /// Definition in parameters.
+    pub def: Expr,
+    /// What it is, for the readable equations.
+    pub meaning: String,
+}
+
+/// A function of the abscissa along a beam, as it appears in integrands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldAtom {
+    /// The abscissa `x` itself.
+    X,
+    /// Mode shape `φ_i(x)`.
+    Phi(usize),
+    /// Foreshortening function `B_ij(x) = ∫₀^x φ_i' φ_j'` (i ≤ j).
+    Fore(usize, usize),
+}
+
 /// A validated model.
 pub struct Model {
     /// Name (file stem).
@@ -189,6 +254,16 @@ pub struct Model {
     pub gravity: Option<Vec3>,
     /// Named points.
     pub points: Vec<Point>,
+    /// Beams.
+    pub beams: Vec<Beam>,
+    /// Masses that move relative to their body frame.
+    pub elements: Vec<Element>,
+    /// Quantities computed from parameters at bind time.
+    pub derived: Vec<Derived>,
+    /// Field symbols of the beams: (beam, atom), by field index.
+    pub fields: Vec<(usize, FieldAtom, Symbol)>,
+    /// Coupled linear stiffness `Σ_j K_ij q_j` (modal strain energy): `(i, j, K_ij)`.
+    pub stiffness: Vec<(usize, usize, Expr)>,
 }
 
 impl Model {
@@ -203,7 +278,24 @@ impl Model {
         for p in &self.params {
             v[p.sym.index()] = p.default;
         }
+        self.fill_derived(&mut v);
         v
+    }
+
+    /// Sets the values of the derived symbols from the parameter values in `v`.
+    pub fn fill_derived(&self, v: &mut [f64]) {
+        for d in &self.derived {
+            v[d.sym.index()] = self.arena.eval(d.def, v);
+        }
+    }
+
+    /// The field symbol of `atom` on beam `beam`, created if new.
+    pub fn field(&mut self, beam: usize, atom: FieldAtom) -> Expr {
+        if let Some(&(_, _, s)) = self.fields.iter().find(|f| f.0 == beam && f.1 == atom) {
+            return self.arena.sym(s);
+        }
+        let s = field_symbol(&mut self.arena, &mut self.fields, beam, atom);
+        self.arena.sym(s)
     }
 }
 
@@ -218,8 +310,34 @@ const TOP_FIELDS: &[&str] = &[
     "joints",
     "forces",
     "points",
+    "absorbers",
 ];
-const BODY_FIELDS: &[&str] = &["name", "mass", "com", "inertia"];
+const BODY_FIELDS: &[&str] = &["name", "mass", "com", "inertia", "beam", "point_masses"];
+const BEAM_FIELDS: &[&str] = &[
+    "length",
+    "mass",
+    "mass_per_length",
+    "EI",
+    "axis",
+    "deflection",
+    "modes",
+    "shapes",
+    "normalization",
+    "coordinates",
+    "damping",
+    "foreshortening",
+];
+const ABSORBER_FIELDS: &[&str] = &[
+    "name",
+    "body",
+    "at",
+    "mass",
+    "offset",
+    "direction",
+    "coordinate",
+    "spring",
+    "damper",
+];
 const JOINT_FIELDS: &[&str] = &[
     "name",
     "kind",
@@ -290,6 +408,8 @@ struct Builder<'s> {
     coord_index: FxHashMap<String, usize>,
     locked: FxHashMap<String, Expr>,
     defaults: Vec<f64>,
+    beam_specs: Vec<BeamSpec>,
+    mass_specs: Vec<MassSpec>,
 }
 
 impl Builder<'_> {
@@ -485,6 +605,8 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
         coord_index: FxHashMap::default(),
         locked: FxHashMap::default(),
         defaults: Vec::new(),
+        beam_specs: Vec::new(),
+        mass_specs: Vec::new(),
     };
     let model = build(&mut b, &root, origin);
     if !b.r.errors.is_empty() {
@@ -609,7 +731,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     let mut body_fields = Vec::new();
     for (i, item) in body_items.iter().enumerate() {
         let path = format!("bodies[{i}]");
-        let Some(f) = b.r.map(item, &path, BODY_FIELDS, &["name", "mass"]) else {
+        let Some(f) = b.r.map(item, &path, BODY_FIELDS, &["name"]) else {
             continue;
         };
         let Some(n) = f.get("name").and_then(|y| b.r.name(y, &f.path("name"))) else {
@@ -654,7 +776,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         ));
     }
     for (id, f) in &body_fields {
-        read_body(b, f, &mut bodies[*id]);
+        read_body(b, f, *id, &mut bodies[*id]);
     }
 
     // Joints: pass 1 collects coordinates in order of appearance.
@@ -703,6 +825,31 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         for name in names {
             if !b.locked.contains_key(&name.text) && claim(b, name, "coordinate") {
                 coord_names.push(name.clone());
+            }
+        }
+    }
+    for spec in &b
+        .beam_specs
+        .iter()
+        .map(|s| s.coords.clone())
+        .collect::<Vec<_>>()
+    {
+        for name in spec {
+            if claim(b, name, "coordinate") {
+                coord_names.push(name.clone());
+            }
+        }
+    }
+    let mut absorber_specs = Vec::new();
+    if let Some(y) = top.get("absorbers")
+        && let Some(items) = b.r.list(y, "absorbers")
+    {
+        for (i, item) in items.iter().enumerate() {
+            if let Some(a) = read_absorber(b, item, &format!("absorbers[{i}]"), &bodies)
+                && claim(b, &a.coord, "coordinate")
+            {
+                coord_names.push(a.coord.clone());
+                absorber_specs.push(a);
             }
         }
     }
@@ -794,6 +941,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     }
     let time = b.arena.symbol("t", SymbolKind::Time);
     b.defaults.resize(b.arena.n_symbols(), 0.0);
+    let mut flex = build_flex(b, &bodies, absorber_specs);
 
     // Tree: parents before children; each body has exactly one parent joint.
     let mut frames = vec![Frame {
@@ -1081,9 +1229,18 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
                 .get("body")
                 .and_then(|y| b.r.name(y, &f.path("body")))
                 .and_then(|n| body_ref(b, &n, &bodies));
-            let at = f
-                .get("at")
-                .and_then(|y| b.vec3(y, &f.path("at"), Scope::Params));
+            let at = match (f.get("at"), body) {
+                (Some(y), Some(body)) => location(
+                    b,
+                    &mut flex,
+                    y,
+                    &f.path("at"),
+                    body,
+                    &name.as_ref().map_or(String::new(), |n| n.text.clone()),
+                )
+                .map(|(rho, _)| rho),
+                _ => None,
+            };
             if let (Some(name), Some(body), Some(at)) = (name, body, at) {
                 if points.iter().any(|p| p.name == name.text) {
                     b.err(ModelError::new(
@@ -1108,6 +1265,8 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             "joints",
         ));
     }
+    springs.append(&mut flex.springs);
+    dampers.append(&mut flex.dampers);
     Some(Model {
         name,
         origin: origin.to_owned(),
@@ -1126,6 +1285,11 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         loads,
         gravity,
         points,
+        beams: flex.beams,
+        elements: flex.elements,
+        derived: flex.derived,
+        fields: flex.fields,
+        stiffness: flex.stiffness,
     })
 }
 
@@ -1176,7 +1340,52 @@ fn read_parameters(
     clippy::needless_range_loop,
     reason = "index loops mirror the matrix formulas"
 )]
-fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, body: &mut Body) {
+fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, id: BodyId, body: &mut Body) {
+    if let Some(y) = f.get("beam") {
+        for k in ["mass", "com", "inertia"] {
+            if f.get(k).is_some() {
+                b.err(ModelError::new(
+                    format!("a beam body takes its mass from `beam`; remove `{k}`"),
+                    f.get(k).map(|v| v.span.clone()),
+                    f.path(k),
+                ));
+            }
+        }
+        if let Some(spec) = read_beam(b, y, &f.path("beam"), id, &body.name.clone()) {
+            b.beam_specs.push(spec);
+        }
+    } else if f.get("mass").is_none() {
+        b.err(
+            ModelError::new(
+                format!("body `{}` needs a `mass` (or a `beam`)", body.name),
+                Some(f.node.span.start..f.node.span.start + 1),
+                f.path("mass"),
+            )
+            .label("no mass"),
+        );
+    }
+    if let Some(y) = f.get("point_masses")
+        && let Some(items) = b.r.list(y, &f.path("point_masses"))
+    {
+        for (i, it) in items.iter().enumerate() {
+            let p = format!("{}[{i}]", f.path("point_masses"));
+            let Some(pf) = b.r.map(it, &p, &["at", "mass"], &["at", "mass"]) else {
+                continue;
+            };
+            if let (Some(at), Some(m)) = (
+                pf.get("at"),
+                pf.get("mass")
+                    .and_then(|v| b.r.formula(v, &pf.path("mass"))),
+            ) {
+                b.mass_specs.push(MassSpec {
+                    body: id,
+                    at: at.clone(),
+                    mass: m,
+                    path: p,
+                });
+            }
+        }
+    }
     if let Some(y) = f.get("mass")
         && let Some(fm) = b.r.formula(y, &f.path("mass"))
         && let Some(m) = b.value(&fm, Scope::Params)
@@ -1991,4 +2200,695 @@ pub fn rotation(a: &mut ExprArena, axis: [f64; 3], angle: Expr) -> Mat3 {
         }
     }
     r
+}
+
+/// A beam as read, before its coordinates exist.
+struct BeamSpec {
+    body: BodyId,
+    length: Expr,
+    mass: Expr,
+    ei: Expr,
+    axis: usize,
+    deflection: usize,
+    modes: Modes,
+    coords: Vec<Name>,
+    damping: Vec<Formula>,
+    foreshortening: bool,
+}
+
+/// A point mass as read.
+struct MassSpec {
+    body: BodyId,
+    at: Yaml,
+    mass: Formula,
+    path: String,
+}
+
+/// An absorber as read.
+struct AbsorberSpec {
+    body: BodyId,
+    at: Yaml,
+    mass: Formula,
+    offset: Option<Formula>,
+    direction: Option<Yaml>,
+    coord: Name,
+    spring: Option<Formula>,
+    damper: Option<Formula>,
+    path: String,
+}
+
+fn axis_index(b: &mut Builder<'_>, y: &Yaml, path: &str) -> Option<usize> {
+    let n = b.r.name(y, path)?;
+    match n.text.as_str() {
+        "x" => Some(0),
+        "y" => Some(1),
+        "z" => Some(2),
+        _ => {
+            b.err(
+                ModelError::new(
+                    format!("`{}` is not a body axis", n.text),
+                    Some(n.span.clone()),
+                    path,
+                )
+                .help("use `x`, `y` or `z`"),
+            );
+            None
+        }
+    }
+}
+
+fn positive(b: &mut Builder<'_>, f: &Formula, what: &str) -> Option<Expr> {
+    let e = b.value(f, Scope::Params)?;
+    let v = b.default_of(e);
+    if v <= 0.0 {
+        b.err(
+            ModelError::new(
+                format!("{what} is {v} at the default parameters; it must be positive"),
+                Some(f.span.clone()),
+                f.path.clone(),
+            )
+            .label("not positive"),
+        );
+        return None;
+    }
+    Some(e)
+}
+
+/// Most modes a beam may have.
+const MAX_MODES: usize = 12;
+
+fn read_beam(
+    b: &mut Builder<'_>,
+    y: &Yaml,
+    path: &str,
+    body: BodyId,
+    body_name: &str,
+) -> Option<BeamSpec> {
+    let f = b.r.map(y, path, BEAM_FIELDS, &["length", "EI"])?;
+    let formula =
+        |b: &mut Builder<'_>, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
+    let length = formula(b, "length")
+        .and_then(|x| positive(b, &x, &format!("length of beam `{body_name}`")));
+    let ei = formula(b, "EI")
+        .and_then(|x| positive(b, &x, &format!("flexural rigidity of beam `{body_name}`")));
+    let mass = match (formula(b, "mass"), formula(b, "mass_per_length")) {
+        (Some(m), None) => positive(b, &m, &format!("mass of beam `{body_name}`")),
+        (None, Some(rho)) => {
+            let rho = positive(b, &rho, &format!("mass per length of beam `{body_name}`"));
+            match (rho, length) {
+                (Some(rho), Some(l)) => Some(b.arena.mul(rho, l)),
+                _ => None,
+            }
+        }
+        _ => {
+            b.err(ModelError::new(
+                format!("beam `{body_name}` needs exactly one of `mass` and `mass_per_length`"),
+                Some(y.span.start..y.span.start + 1),
+                path,
+            ));
+            None
+        }
+    };
+    let axis = match f.get("axis") {
+        Some(v) => axis_index(b, v, &f.path("axis"))?,
+        None => 0,
+    };
+    let deflection = match f.get("deflection") {
+        Some(v) => axis_index(b, v, &f.path("deflection"))?,
+        None => 1,
+    };
+    if axis == deflection {
+        b.err(ModelError::new(
+            format!("beam `{body_name}` deflects along the axis it lies along"),
+            f.get("deflection").map(|v| v.span.clone()),
+            f.path("deflection"),
+        ));
+        return None;
+    }
+    let n = match f.get("modes") {
+        Some(v) => {
+            let fm = b.r.formula(v, &f.path("modes"))?;
+            match fm.text.parse::<usize>() {
+                Ok(n) if (1..=MAX_MODES).contains(&n) => n,
+                _ => {
+                    b.err(
+                        ModelError::new(
+                            format!(
+                                "`modes` must be a whole number from 1 to {MAX_MODES}, found `{}`",
+                                fm.text
+                            ),
+                            Some(fm.span.clone()),
+                            fm.path.clone(),
+                        )
+                        .label("not a mode count"),
+                    );
+                    return None;
+                }
+            }
+        }
+        None => 1,
+    };
+    let family = match f.get("shapes").and_then(|v| b.r.name(v, &f.path("shapes"))) {
+        None => Family::ClampedFree,
+        Some(s) if s.text == "clamped_free" => Family::ClampedFree,
+        Some(s) if s.text == "polynomial" => Family::Polynomial,
+        Some(s) => {
+            b.err(ModelError::new(format!("unknown mode shapes `{}`", s.text), Some(s.span.clone()), s.path.clone()).help("shapes: `clamped_free` (cantilever eigenfunctions) or `polynomial` ((x/l)^(k+1))"));
+            return None;
+        }
+    };
+    let normalization = match f
+        .get("normalization")
+        .and_then(|v| b.r.name(v, &f.path("normalization")))
+    {
+        None => Normalization::Tip,
+        Some(s) if s.text == "tip" => Normalization::Tip,
+        Some(s) if s.text == "mass" => Normalization::Mass,
+        Some(s) => {
+            b.err(
+                ModelError::new(
+                    format!("unknown normalization `{}`", s.text),
+                    Some(s.span.clone()),
+                    s.path.clone(),
+                )
+                .help("`tip` (unit tip deflection) or `mass` (unit modal mass)"),
+            );
+            return None;
+        }
+    };
+    let coords = match f.get("coordinates") {
+        Some(v) => {
+            let items = b.r.list(v, &f.path("coordinates"))?;
+            if items.len() != n {
+                b.err(ModelError::new(
+                    format!(
+                        "beam `{body_name}` has {n} modes but {} coordinate names",
+                        items.len()
+                    ),
+                    Some(v.span.clone()),
+                    f.path("coordinates"),
+                ));
+                return None;
+            }
+            let mut out = Vec::new();
+            for (i, it) in items.iter().enumerate() {
+                out.push(b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))?);
+            }
+            out
+        }
+        None => (1..=n)
+            .map(|k| Name {
+                text: format!("u{k}"),
+                span: y.span.start..y.span.start + 1,
+                path: f.path("coordinates"),
+            })
+            .collect(),
+    };
+    let damping = match f.get("damping") {
+        None => Vec::new(),
+        Some(v) if matches!(v.value, yaml::Value::Seq(_)) => {
+            b.r.formulas(v, &f.path("damping"), n)?
+        }
+        Some(v) => {
+            let one = b.r.formula(v, &f.path("damping"))?;
+            vec![one; n]
+        }
+    };
+    let foreshortening = match f
+        .get("foreshortening")
+        .and_then(|v| b.r.text(v, &f.path("foreshortening")))
+    {
+        None => true,
+        Some(t) if t == "true" => true,
+        Some(t) if t == "false" => false,
+        Some(t) => {
+            b.err(ModelError::new(
+                format!("`foreshortening` is `true` or `false`, found `{t}`"),
+                f.get("foreshortening").map(|v| v.span.clone()),
+                f.path("foreshortening"),
+            ));
+            return None;
+        }
+    };
+    Some(BeamSpec {
+        body,
+        length: length?,
+        mass: mass?,
+        ei: ei?,
+        axis,
+        deflection,
+        modes: Modes::new(family, normalization, n),
+        coords,
+        damping,
+        foreshortening,
+    })
+}
+
+fn read_absorber(
+    b: &mut Builder<'_>,
+    y: &Yaml,
+    path: &str,
+    bodies: &[Body],
+) -> Option<AbsorberSpec> {
+    let f = b.r.map(
+        y,
+        path,
+        ABSORBER_FIELDS,
+        &["name", "body", "at", "mass", "coordinate"],
+    )?;
+    b.r.name(f.get("name")?, &f.path("name"))?;
+    let body_name = b.r.name(f.get("body")?, &f.path("body"))?;
+    let body = body_ref(b, &body_name, bodies)?;
+    if body == 0 {
+        b.err(ModelError::new(
+            "an absorber on `ground` does nothing to the system",
+            Some(body_name.span.clone()),
+            body_name.path.clone(),
+        ));
+        return None;
+    }
+    let formula =
+        |b: &mut Builder<'_>, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
+    Some(AbsorberSpec {
+        body,
+        at: f.get("at")?.clone(),
+        mass: formula(b, "mass")?,
+        offset: formula(b, "offset"),
+        direction: f.get("direction").cloned(),
+        coord: b.r.name(f.get("coordinate")?, &f.path("coordinate"))?,
+        spring: formula(b, "spring"),
+        damper: formula(b, "damper"),
+        path: path.to_owned(),
+    })
+}
+
+/// Creates the field symbol of `atom` on `beam`.
+fn field_symbol(
+    a: &mut ExprArena,
+    fields: &mut Vec<(usize, FieldAtom, Symbol)>,
+    beam: usize,
+    atom: FieldAtom,
+) -> Symbol {
+    let name = match atom {
+        FieldAtom::X => format!("x#{beam}"),
+        FieldAtom::Phi(i) => format!("phi{}(x)#{beam}", i + 1),
+        FieldAtom::Fore(i, j) => format!("B{}{}(x)#{beam}", i + 1, j + 1),
+    };
+    let s = a.symbol(&name, SymbolKind::Field(fields.len()));
+    fields.push((beam, atom, s));
+    s
+}
+
+/// What the flexible parts add to a model.
+#[derive(Default)]
+struct Flex {
+    beams: Vec<Beam>,
+    elements: Vec<Element>,
+    derived: Vec<Derived>,
+    fields: Vec<(usize, FieldAtom, Symbol)>,
+    stiffness: Vec<(usize, usize, Expr)>,
+    springs: Vec<Spring>,
+    dampers: Vec<Damper>,
+}
+
+impl Flex {
+    /// A derived symbol named `name` with definition `def` (reused when it exists).
+    fn derived(&mut self, a: &mut ExprArena, name: String, def: Expr, meaning: String) -> Expr {
+        if let Some(d) = self.derived.iter().find(|d| d.name == name) {
+            return a.sym(d.sym);
+        }
+        if let Some(v) = a.as_num(def) {
+            return a.num(v);
+        }
+        let sym = a.symbol(&name, SymbolKind::Derived(self.derived.len()));
+        self.derived.push(Derived {
+            sym,
+            name,
+            def,
+            meaning,
+        });
+        a.sym(sym)
+    }
+
+    /// Position (body coordinates) of the material point at abscissa `x0` of a beam, and
+    /// the slope `Σ φ_i'(x0) u_i` there. `label` names the position in derived symbols.
+    fn material_point(
+        &mut self,
+        a: &mut ExprArena,
+        beam: usize,
+        x0: Expr,
+        label: &str,
+        coords: &[Coord],
+    ) -> (Vec3, Expr) {
+        let bm = self.beams[beam].clone();
+        let n = bm.modes.len();
+        let single = n == 1;
+        let at_tip = x0 == bm.length;
+        let inv_l = a.pow(bm.length, -1);
+        let xi = a.mul(x0, inv_l);
+        let mut phi = Vec::new();
+        let mut slope_terms = Vec::new();
+        let u: Vec<Expr> = bm.coords.iter().map(|&c| a.sym(coords[c].q)).collect();
+        for i in 0..n {
+            let k = if single {
+                String::new()
+            } else {
+                (i + 1).to_string()
+            };
+            let (v, d) = if at_tip {
+                // Tip-normalized shapes are exactly 1 at the tip.
+                let v = if bm.modes.normalization == Normalization::Tip {
+                    a.one()
+                } else {
+                    a.num(Num::Float(bm.modes.shape(i, 0, 1.0)))
+                };
+                let d = a.num(Num::Float(bm.modes.shape(i, 1, 1.0)));
+                (v, a.mul(d, inv_l))
+            } else {
+                let v = bm.modes.shape_expr(a, i, 0, xi);
+                let d0 = bm.modes.shape_expr(a, i, 1, xi);
+                let d = a.mul(d0, inv_l);
+                (
+                    self.derived(
+                        a,
+                        format!("phi{k}({label})"),
+                        v,
+                        format!("mode shape {} at x = {label}", i + 1),
+                    ),
+                    self.derived(
+                        a,
+                        format!("phi{k}'({label})"),
+                        d,
+                        format!("slope of mode shape {} at x = {label}", i + 1),
+                    ),
+                )
+            };
+            phi.push(v);
+            slope_terms.push(a.mul(d, u[i]));
+        }
+        let slope = a.add_all(&slope_terms);
+        let mut axial = vec![x0];
+        if bm.foreshortening {
+            for i in 0..n {
+                for j in i..n {
+                    let c = if at_tip {
+                        let c = a.num(Num::Float(bm.modes.foreshortening(i, j, 1.0)));
+                        a.mul(c, inv_l)
+                    } else {
+                        let c0 = bm.modes.foreshortening_expr(a, i, j, xi);
+                        let c = a.mul(c0, inv_l);
+                        let name = if single {
+                            format!("B1({label})")
+                        } else {
+                            format!("B{}{}({label})", i + 1, j + 1)
+                        };
+                        self.derived(
+                            a,
+                            name,
+                            c,
+                            format!(
+                                "foreshortening integral of modes {} and {} up to x = {label}",
+                                i + 1,
+                                j + 1
+                            ),
+                        )
+                    };
+                    // −½ Σ_ij B_ij u_i u_j, with the symmetric pair counted twice.
+                    let factor = a.float(if i == j { -0.5 } else { -1.0 });
+                    axial.push(a.mul_all(&[factor, c, u[i], u[j]]));
+                }
+            }
+        }
+        let z = a.zero();
+        let mut rho = [z; 3];
+        rho[bm.axis] = a.add_all(&axial);
+        let transverse: Vec<Expr> = (0..n).map(|i| a.mul(phi[i], u[i])).collect();
+        rho[bm.deflection] = a.add_all(&transverse);
+        (rho, slope)
+    }
+}
+
+/// A position on a body: a vector in its frame for a rigid body, an abscissa along it for
+/// a beam. Returns the position (body coordinates) and the slope there (beams; zero else).
+fn location(
+    b: &mut Builder<'_>,
+    flex: &mut Flex,
+    y: &Yaml,
+    path: &str,
+    body: BodyId,
+    label: &str,
+) -> Option<(Vec3, Expr)> {
+    match flex.beams.iter().position(|bm| bm.body == body) {
+        None => {
+            let v = b.vec3(y, path, Scope::Params)?;
+            Some((v, b.arena.zero()))
+        }
+        Some(beam) => {
+            if matches!(y.value, yaml::Value::Seq(_)) {
+                b.err(ModelError::new("on a beam, a position is its abscissa along the beam (one formula), not a vector", Some(y.span.clone()), path).label("expected a formula"));
+                return None;
+            }
+            let f = b.r.formula(y, path)?;
+            let x0 = b.value(&f, Scope::Params)?;
+            let (v, l) = (b.default_of(x0), b.default_of(flex.beams[beam].length));
+            if !(0.0..=l).contains(&v) {
+                b.err(
+                    ModelError::new(
+                        format!(
+                            "position {v} is outside the beam (0 to {l} at the default parameters)"
+                        ),
+                        Some(f.span.clone()),
+                        path,
+                    )
+                    .label("outside the beam"),
+                );
+                return None;
+            }
+            // A position written as a name (`r`) names the derived values there.
+            let label = if f
+                .text
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_')
+            {
+                f.text.clone()
+            } else {
+                label.to_owned()
+            };
+            Some(flex.material_point(&mut b.arena, beam, x0, &label, &b.coords))
+        }
+    }
+}
+
+/// Beams, point masses and absorbers, once the coordinates exist.
+fn build_flex(b: &mut Builder<'_>, bodies: &[Body], absorbers: Vec<AbsorberSpec>) -> Flex {
+    let mut flex = Flex::default();
+    for spec in std::mem::take(&mut b.beam_specs) {
+        let Some(coords) = spec
+            .coords
+            .iter()
+            .map(|n| b.coord_index.get(&n.text).copied())
+            .collect::<Option<Vec<usize>>>()
+        else {
+            continue;
+        };
+        let beam = flex.beams.len();
+        let name = bodies[spec.body].name.clone();
+        flex.beams.push(Beam {
+            body: spec.body,
+            length: spec.length,
+            mass: spec.mass,
+            ei: spec.ei,
+            axis: spec.axis,
+            deflection: spec.deflection,
+            modes: spec.modes.clone(),
+            coords: coords.clone(),
+            foreshortening: spec.foreshortening,
+        });
+        let a = &mut b.arena;
+        let n = coords.len();
+        // The material point at abscissa x, with field symbols for x, φ_i(x), B_ij(x).
+        let x = field_symbol(a, &mut flex.fields, beam, FieldAtom::X);
+        let x = a.sym(x);
+        let u: Vec<Expr> = coords.iter().map(|&c| a.sym(b.coords[c].q)).collect();
+        let mut axial = vec![x];
+        let mut transverse = Vec::new();
+        for i in 0..n {
+            let phi = field_symbol(a, &mut flex.fields, beam, FieldAtom::Phi(i));
+            let phi = a.sym(phi);
+            transverse.push(a.mul(phi, u[i]));
+            if spec.foreshortening {
+                for j in i..n {
+                    let bij = field_symbol(a, &mut flex.fields, beam, FieldAtom::Fore(i, j));
+                    let bij = a.sym(bij);
+                    let factor = a.float(if i == j { -0.5 } else { -1.0 });
+                    axial.push(a.mul_all(&[factor, bij, u[i], u[j]]));
+                }
+            }
+        }
+        let z = a.zero();
+        let mut rho = [z; 3];
+        rho[spec.axis] = a.add_all(&axial);
+        rho[spec.deflection] = a.add_all(&transverse);
+        flex.elements.push(Element {
+            body: spec.body,
+            mass: spec.mass,
+            rho,
+            beam: Some(beam),
+        });
+        // Strain energy ½ Σ K_ij u_i u_j, K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ.
+        let l3 = a.pow(spec.length, -3);
+        let ei_l3 = a.mul(spec.ei, l3);
+        for i in 0..n {
+            for j in 0..n {
+                let kij = spec
+                    .modes
+                    .integrate(|t| spec.modes.shape(i, 2, t) * spec.modes.shape(j, 2, t));
+                let kii = spec.modes.integrate(|t| spec.modes.shape(i, 2, t).powi(2));
+                if i != j && kij.abs() < 1e-12 * kii {
+                    continue;
+                }
+                let kn = a.num(Num::Float(kij));
+                let def = a.mul(kn, ei_l3);
+                let (lo, hi) = (i.min(j) + 1, i.max(j) + 1);
+                let name = if b_count_single(&flex) {
+                    format!("k{lo}{hi}")
+                } else {
+                    format!("k{lo}{hi}_{name}")
+                };
+                let e = flex.derived(
+                    a,
+                    name,
+                    def,
+                    format!(
+                        "modal stiffness EI ∫φ{}''φ{}'' dx of beam `{}`",
+                        i + 1,
+                        j + 1,
+                        bodies[spec.body].name
+                    ),
+                );
+                flex.stiffness.push((coords[i], coords[j], e));
+            }
+        }
+        for (i, f) in spec.damping.iter().enumerate() {
+            if let Some(c) = b.value(f, Scope::Params) {
+                flex.dampers.push(Damper {
+                    coord: coords[i],
+                    c,
+                });
+            }
+        }
+    }
+    for spec in std::mem::take(&mut b.mass_specs) {
+        let Some(m) = positive(b, &spec.mass, "point mass") else {
+            continue;
+        };
+        let Some((rho, _)) = location(
+            b,
+            &mut flex,
+            &spec.at,
+            &format!("{}.at", spec.path),
+            spec.body,
+            "p",
+        ) else {
+            continue;
+        };
+        flex.elements.push(Element {
+            body: spec.body,
+            mass: m,
+            rho,
+            beam: None,
+        });
+    }
+    for spec in absorbers {
+        let Some(m) = positive(b, &spec.mass, "absorber mass") else {
+            continue;
+        };
+        let Some((at, slope)) = location(
+            b,
+            &mut flex,
+            &spec.at,
+            &format!("{}.at", spec.path),
+            spec.body,
+            "r",
+        ) else {
+            continue;
+        };
+        let Some(&ci) = b.coord_index.get(&spec.coord.text) else {
+            continue;
+        };
+        let offset = match &spec.offset {
+            Some(f) => match b.value(f, Scope::Params) {
+                Some(e) => e,
+                None => continue,
+            },
+            None => b.arena.zero(),
+        };
+        let on_beam = flex.beams.iter().position(|bm| bm.body == spec.body);
+        let dir_path = format!("{}.direction", spec.path);
+        let normal = match &spec.direction {
+            None => on_beam.is_some(),
+            Some(y) => matches!(&y.value, yaml::Value::Scalar { text, .. } if text == "normal"),
+        };
+        let a = &mut b.arena;
+        let direction: Vec3 = if normal {
+            let Some(beam) = on_beam else {
+                b.err(ModelError::new(
+                    "`direction: normal` needs a beam body; on a rigid body give an axis",
+                    spec.direction.as_ref().map(|y| y.span.clone()),
+                    dir_path,
+                ));
+                continue;
+            };
+            // The local normal of the deformed beam: −sin α along the beam, cos α across.
+            let bm = &flex.beams[beam];
+            let z = a.zero();
+            let mut n = [z; 3];
+            let s = a.sin(slope);
+            n[bm.axis] = a.neg(s);
+            n[bm.deflection] = a.cos(slope);
+            n
+        } else {
+            let Some(y) = &spec.direction else { continue };
+            let Some(axis) = b.axis(y, &dir_path) else {
+                continue;
+            };
+            let a = &mut b.arena;
+            axis.map(|c| a.float(c))
+        };
+        let a = &mut b.arena;
+        let s = a.sym(b.coords[ci].q);
+        let travel = a.add(offset, s);
+        let mut rho = at;
+        for k in 0..3 {
+            let t = a.mul(travel, direction[k]);
+            rho[k] = a.add(rho[k], t);
+        }
+        flex.elements.push(Element {
+            body: spec.body,
+            mass: m,
+            rho,
+            beam: None,
+        });
+        let zero = b.arena.zero();
+        if let Some(f) = &spec.spring
+            && let Some(k) = b.value(f, Scope::Params)
+        {
+            flex.springs.push(Spring {
+                coord: ci,
+                k,
+                rest: zero,
+            });
+        }
+        if let Some(f) = &spec.damper
+            && let Some(c) = b.value(f, Scope::Params)
+        {
+            flex.dampers.push(Damper { coord: ci, c });
+        }
+    }
+    flex
+}
+
+/// Whether the model has (so far) a single beam, so modal names need no body suffix.
+fn b_count_single(flex: &Flex) -> bool {
+    flex.beams.len() == 1
 }

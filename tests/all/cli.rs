@@ -165,15 +165,25 @@ fn derive_and_list() {
         .iter()
         .map(|m| m["name"].as_str().unwrap())
         .collect();
-    assert_eq!(
-        names,
-        [
-            "double_pendulum",
-            "soft_capture_2joint",
-            "soft_capture_3joint"
-        ]
-    );
-    let sc = &list["models"][1];
+    // Every file in models/ is a built-in model, listed in file order.
+    let mut files: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/models"))
+        .unwrap()
+        .filter_map(|e| {
+            e.ok()?
+                .file_name()
+                .to_str()?
+                .strip_suffix(".yaml")
+                .map(str::to_owned)
+        })
+        .collect();
+    files.sort();
+    assert_eq!(names, files);
+    let sc = list["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "soft_capture_2joint")
+        .unwrap();
     assert_eq!(sc["coordinates"].as_array().unwrap().len(), 14);
     assert_eq!(
         sc["inputs"],

@@ -43,12 +43,13 @@ fn generation_is_deterministic() {
 fn emitted_code_folds_zeros_and_ones() {
     for model in kanegen_models::MODELS {
         let code = kanegen_derive::generate(model.source(), model.origin()).unwrap();
-        for bad in [" * 1.0 ", " * 0.0", "+ 0.0", "- 0.0", "1.0 * "] {
-            assert!(
-                !code.contains(bad),
-                "{}: emitted code contains `{bad}`",
-                model.name()
-            );
+        for bad in ["* 1.0", "* 0.0", "+ 0.0", "- 0.0", "1.0 *"] {
+            // A literal ends where the next character is not part of a number.
+            let hit = code.match_indices(bad).any(|(i, _)| {
+                let next = code[i + bad.len()..].chars().next().unwrap_or(' ');
+                !(next.is_ascii_digit() || next == 'e' || next == '.')
+            });
+            assert!(!hit, "{}: emitted code contains `{bad}`", model.name());
         }
     }
 }

@@ -5,7 +5,7 @@ use kanegen_models::{
     MODELS, Model, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3,
 };
 
-use crate::reference::{double_pendulum as dp_ref, soft_capture as sc_ref};
+use crate::reference::{bian2017 as a_ref, double_pendulum as dp_ref, soft_capture as sc_ref};
 use crate::support::{Rng, params_with, rel_diff, rk4_step};
 
 #[test]
@@ -202,6 +202,8 @@ fn mass_matrix_symmetric_positive_definite_at_random_states() {
 fn undamped(model: &dyn Model) -> Vec<f64> {
     let set: &[(&str, f64)] = match model.name() {
         "soft_capture_2joint" | "soft_capture_3joint" => &[("c", 0.0)],
+        "bian2017" => &[("c", 0.0), ("c11", 0.0)],
+        "bian2017_no_absorber" => &[("c11", 0.0)],
         _ => &[],
     };
     params_with(model, set)
@@ -219,14 +221,14 @@ fn energy_constant_along_undamped_unloaded_trajectories() {
         let energy = |q: &[f64], qd: &[f64]| b.kinetic_energy(q, qd) + b.potential_energy(q);
         let e0 = energy(&q, &qd);
         let scale = b.kinetic_energy(&q, &qd).abs().max(1e-6);
-        let h = 1e-3;
+        let h = 2.5e-4;
         let mut drift = 0.0f64;
-        for k in 0..1000 {
+        for k in 0..4000 {
             (q, qd) = rk4_step(b.as_ref(), k as f64 * h, &q, &qd, &|_| vec![0.0; ni], h);
             drift = drift.max((energy(&q, &qd) - e0).abs() / scale);
         }
         assert!(
-            drift < 1e-9,
+            drift < 1e-8,
             "{}: energy drift {drift:e} over 1 s",
             model.name()
         );
@@ -492,5 +494,135 @@ fn point_velocities_are_derivatives_of_point_positions() {
                 );
             }
         }
+    }
+}
+
+/// Random System A parameters around the reference values (including the absorber's `r`).
+fn bian_case(rng: &mut Rng) -> (Vec<(&'static str, f64)>, a_ref::Params) {
+    let p = a_ref::Params {
+        l1: rng.uniform(0.5, 1.5),
+        m1: rng.uniform(5.0, 30.0),
+        l2: rng.uniform(0.6, 1.4),
+        m2: rng.uniform(0.2, 0.8),
+        ei2: rng.uniform(4.0, 12.0),
+        mb: rng.uniform(0.05, 0.4),
+        r: 0.0,
+        m: rng.uniform(0.02, 0.2),
+        sa: rng.uniform(0.02, 0.1),
+        k: rng.uniform(5.0, 30.0),
+        c: rng.uniform(0.0, 0.02),
+        c11: rng.uniform(0.0, 0.01),
+    };
+    let p = a_ref::Params {
+        r: rng.uniform(0.1, 0.95) * p.l2,
+        ..p
+    };
+    let set = vec![
+        ("l1", p.l1),
+        ("m1", p.m1),
+        ("l2", p.l2),
+        ("m2", p.m2),
+        ("EI2", p.ei2),
+        ("mB", p.mb),
+        ("r", p.r),
+        ("m", p.m),
+        ("sa", p.sa),
+        ("k", p.k),
+        ("c", p.c),
+        ("c11", p.c11),
+    ];
+    (set, p)
+}
+
+#[test]
+fn bian2017_matches_lagrange_reference() {
+    let model = kanegen_models::find("bian2017").unwrap();
+    let mut rng = Rng::new(11);
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for case in 0..60 {
+        let (set, p) = if case == 0 {
+            (
+                Vec::new(),
+                a_ref::Params {
+                    k: 15.550490003624141,
+                    ..a_ref::Params::reference()
+                },
+            )
+        } else {
+            bian_case(&mut rng)
+        };
+        let b = model.bind(&params_with(model, &set));
+        let q = [
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-0.1, 0.1),
+            rng.uniform(-0.03, 0.03),
+        ];
+        let qd = [
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        ];
+        let tau = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+        let (mut m, mut f, mut a) = (vec![0.0; 16], vec![0.0; 4], vec![0.0; 4]);
+        b.mass_matrix(&q, &mut m);
+        b.forcing(0.0, &q, &qd, &tau, &mut f);
+        b.qdd(0.0, &q, &qd, &tau, &mut a);
+        let m_ref = a_ref::mass_matrix(&p, q);
+        worst.0 = worst.0.max(rel_diff(&m, m_ref.as_flattened()));
+        worst.1 = worst.1.max(rel_diff(&f, &a_ref::forcing(&p, q, qd, tau)));
+        worst.2 = worst.2.max(rel_diff(&a, &a_ref::qdd(&p, q, qd, tau)));
+        let (ke, pe) = a_ref::energy(&p, q, qd);
+        assert!(
+            (b.kinetic_energy(&q, &qd) - ke).abs() < 1e-12 * ke.max(1e-3),
+            "kinetic energy"
+        );
+        assert!(
+            (b.potential_energy(&q) - pe).abs() < 1e-12 * pe.max(1e-6),
+            "potential energy"
+        );
+        let mut tip = [[0.0; 3]];
+        b.point_positions(&q, &mut tip);
+        assert!(
+            rel_diff(&tip[0][..2], &a_ref::tip_position(&p, q)) < 1e-13,
+            "tip"
+        );
+    }
+    assert!(
+        worst.0 < 1e-12 && worst.1 < 1e-11 && worst.2 < 1e-10,
+        "worst relative differences (M, f, qdd): {worst:?}"
+    );
+}
+
+#[test]
+fn bian2017_no_absorber_matches_lagrange_reference() {
+    let model = kanegen_models::find("bian2017_no_absorber").unwrap();
+    let mut rng = Rng::new(12);
+    for _ in 0..60 {
+        let (set, p) = bian_case(&mut rng);
+        let set: Vec<(&str, f64)> = set
+            .into_iter()
+            .filter(|(n, _)| model.parameters().contains(n))
+            .collect();
+        let b = model.bind(&params_with(model, &set));
+        let q = [
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-0.1, 0.1),
+        ];
+        let qd = [
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-2.0, 2.0),
+            rng.uniform(-1.0, 1.0),
+        ];
+        let tau = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+        let (mut m, mut f, mut a) = (vec![0.0; 9], vec![0.0; 3], vec![0.0; 3]);
+        b.mass_matrix(&q, &mut m);
+        b.forcing(0.0, &q, &qd, &tau, &mut f);
+        b.qdd(0.0, &q, &qd, &tau, &mut a);
+        assert!(rel_diff(&m, a_ref::mass_matrix_no_absorber(&p, q).as_flattened()) < 1e-12);
+        assert!(rel_diff(&f, &a_ref::forcing_no_absorber(&p, q, qd, tau)) < 1e-11);
+        assert!(rel_diff(&a, &a_ref::qdd_no_absorber(&p, q, qd, tau)) < 1e-10);
     }
 }

@@ -33,7 +33,10 @@ impl ExprArena {
         }
         let state = match &node {
             Node::Num(_) => false,
-            Node::Sym(s) => !matches!(self.symbols[s.index()].1, SymbolKind::Param(_)),
+            Node::Sym(s) => !matches!(
+                self.symbols[s.index()].1,
+                SymbolKind::Param(_) | SymbolKind::Derived(_)
+            ),
             Node::Add(c) | Node::Mul(c) => c.iter().any(|e| self.state[e.index()]),
             Node::Pow(b, _) | Node::Fn(_, b) => self.state[b.index()],
         };
@@ -331,8 +334,8 @@ impl ExprArena {
         if let Some(n) = self.as_num(x) {
             if n.is_zero() {
                 return match f {
-                    Func::Sin | Func::Tan | Func::Sqrt | Func::Atan => self.zero(),
-                    Func::Cos | Func::Exp => self.one(),
+                    Func::Sin | Func::Tan | Func::Sqrt | Func::Atan | Func::Sinh => self.zero(),
+                    Func::Cos | Func::Exp | Func::Cosh => self.one(),
                     Func::Ln => self.float(f64::NEG_INFINITY),
                 };
             }
@@ -345,10 +348,19 @@ impl ExprArena {
             return self.float(f.apply(n.to_f64()));
         }
         let (c, _) = self.split_coeff(x);
-        if c.is_negative() && matches!(f, Func::Sin | Func::Cos | Func::Tan | Func::Atan) {
+        if c.is_negative()
+            && matches!(
+                f,
+                Func::Sin | Func::Cos | Func::Tan | Func::Atan | Func::Sinh | Func::Cosh
+            )
+        {
             let pos = self.neg(x);
             let v = self.intern(Node::Fn(f, pos));
-            return if f == Func::Cos { v } else { self.neg(v) };
+            return if matches!(f, Func::Cos | Func::Cosh) {
+                v
+            } else {
+                self.neg(v)
+            };
         }
         match (f, self.node(x)) {
             (Func::Exp, Node::Fn(Func::Ln, y)) => *y,

@@ -67,6 +67,8 @@ impl ExprArena {
                             self.pow(den, -1)
                         }
                         Func::Exp => e,
+                        Func::Sinh => self.func(Func::Cosh, x),
+                        Func::Cosh => self.func(Func::Sinh, x),
                         Func::Ln => self.pow(x, -1),
                         Func::Atan => {
                             let one = self.one();

@@ -55,6 +55,12 @@ pub enum SymbolKind {
     Input(usize),
     /// Time `t`.
     Time,
+    /// A quantity computed from parameters when they are bound (a modal integral, a mode
+    /// shape value at a parameter position); its definition is kept by the model.
+    Derived(usize),
+    /// A function of the abscissa along a beam (`x`, `φ_i(x)`, `B_ij(x)`); it only
+    /// appears inside integrands and never in derived equations.
+    Field(usize),
     /// A free variable with no role in a model (tests, formula scratch work).
     Free,
 }
@@ -76,6 +82,10 @@ pub enum Func {
     Ln,
     /// Arc tangent.
     Atan,
+    /// Hyperbolic sine.
+    Sinh,
+    /// Hyperbolic cosine.
+    Cosh,
 }
 
 impl Func {
@@ -89,6 +99,8 @@ impl Func {
             Func::Exp => "exp",
             Func::Ln => "ln",
             Func::Atan => "atan",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
         }
     }
 
@@ -102,6 +114,8 @@ impl Func {
             Func::Exp => x.exp(),
             Func::Ln => x.ln(),
             Func::Atan => x.atan(),
+            Func::Sinh => x.sinh(),
+            Func::Cosh => x.cosh(),
         }
     }
 }

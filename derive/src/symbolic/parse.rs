@@ -218,12 +218,14 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
                         "exp" => Func::Exp,
                         "ln" | "log" => Func::Ln,
                         "atan" => Func::Atan,
+                        "sinh" => Func::Sinh,
+                        "cosh" => Func::Cosh,
                         _ => {
                             return Err(ParseError {
                                 offset: start,
                                 len: name.len(),
                                 message: format!(
-                                    "unknown function `{name}`; functions are: sin, cos, tan, sqrt, exp, ln, atan"
+                                    "unknown function `{name}`; functions are: sin, cos, tan, sqrt, exp, ln, atan, sinh, cosh"
                                 ),
                             });
                         }

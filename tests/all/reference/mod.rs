@@ -5,4 +5,5 @@
 pub mod double_pendulum;
 pub mod soft_capture;
 
+pub mod bian2017;
 mod dual;

@@ -1,0 +1,318 @@
+//! Sums over the mass of an [`Element`]: `∫ e dm`. For a point mass this is `m e`; for a
+//! beam the integrand is a polynomial in the field symbols (`x`, `φ_i(x)`, `B_ij(x)`)
+//! whose coefficients are expressions free of them, and each monomial integrates to a
+//! modal constant, `m l^(a−q) ∫₀¹ ξ^a Π Φ_i(ξ)^p Π C_ij(ξ)^q dξ` (a pure number computed
+//! now, times parameters). Modal constants get the names the literature gives them
+//! (`B2 = ∫ρφ²dx`, `B3 = ∫ρφx dx`, `B4 = ∫ρφ dx`) and are bound with the parameters.
+
+use std::rc::Rc;
+
+use rustc_hash::FxHashMap;
+
+use crate::model::{Beam, Derived, Element, FieldAtom};
+use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
+
+/// A monomial in field symbols: (field index, power), sorted.
+type Mono = Vec<(usize, u32)>;
+
+/// Integrates expressions over elements, caching expansions and modal constants.
+pub struct Integrator {
+    beams: Vec<Beam>,
+    /// Field index → (beam, atom).
+    fields: Vec<(usize, FieldAtom)>,
+    contains: FxHashMap<Expr, bool>,
+    expanded: FxHashMap<Expr, Rc<Vec<(Mono, Expr)>>>,
+    constants: FxHashMap<(usize, Mono), Expr>,
+    /// Derived symbols created here (modal constants), to be appended to the model's.
+    pub derived: Vec<Derived>,
+    first_derived: usize,
+}
+
+impl Integrator {
+    /// An integrator for a model's beams and field symbols; new derived symbols are
+    /// numbered from `first_derived`.
+    pub fn new(
+        beams: &[Beam],
+        fields: &[(usize, FieldAtom, Symbol)],
+        first_derived: usize,
+    ) -> Self {
+        Integrator {
+            beams: beams.to_vec(),
+            fields: fields.iter().map(|f| (f.0, f.1)).collect(),
+            contains: FxHashMap::default(),
+            expanded: FxHashMap::default(),
+            constants: FxHashMap::default(),
+            derived: Vec::new(),
+            first_derived,
+        }
+    }
+
+    /// `∫ e dm` over the element.
+    pub fn integrate(&mut self, a: &mut ExprArena, el: &Element, e: Expr) -> Expr {
+        let Some(beam) = el.beam else {
+            return a.mul(el.mass, e);
+        };
+        let terms = self.expand(a, e);
+        let mut out = Vec::with_capacity(terms.len());
+        for (mono, coeff) in terms.iter() {
+            let k = self.constant(a, beam, mono);
+            out.push(a.mul(*coeff, k));
+        }
+        a.add_all(&out)
+    }
+
+    /// `∫ v dm` for each component.
+    pub fn integrate3(&mut self, a: &mut ExprArena, el: &Element, v: &[Expr; 3]) -> [Expr; 3] {
+        [
+            self.integrate(a, el, v[0]),
+            self.integrate(a, el, v[1]),
+            self.integrate(a, el, v[2]),
+        ]
+    }
+
+    fn has_field(&mut self, a: &ExprArena, e: Expr) -> bool {
+        if let Some(&c) = self.contains.get(&e) {
+            return c;
+        }
+        let c = match a.node(e) {
+            Node::Num(_) => false,
+            Node::Sym(s) => matches!(a.symbol_kind(*s), SymbolKind::Field(_)),
+            Node::Add(c) | Node::Mul(c) => {
+                let c = c.clone();
+                c.iter().any(|&x| self.has_field(a, x))
+            }
+            Node::Pow(b, _) | Node::Fn(_, b) => {
+                let b = *b;
+                self.has_field(a, b)
+            }
+        };
+        self.contains.insert(e, c);
+        c
+    }
+
+    /// `e` as Σ coefficient × field monomial.
+    fn expand(&mut self, a: &mut ExprArena, e: Expr) -> Rc<Vec<(Mono, Expr)>> {
+        if let Some(r) = self.expanded.get(&e) {
+            return r.clone();
+        }
+        let out: Vec<(Mono, Expr)> = if !self.has_field(a, e) {
+            vec![(Vec::new(), e)]
+        } else {
+            match a.node(e).clone() {
+                Node::Sym(s) => {
+                    let SymbolKind::Field(f) = a.symbol_kind(s) else {
+                        unreachable!("checked: a field")
+                    };
+                    let one = a.one();
+                    vec![(vec![(f, 1)], one)]
+                }
+                Node::Add(terms) => {
+                    let mut acc: Vec<(Mono, Expr)> = Vec::new();
+                    for t in terms.iter() {
+                        acc.extend(self.expand(a, *t).iter().cloned());
+                    }
+                    collect(a, acc)
+                }
+                Node::Mul(factors) => {
+                    let mut plain = Vec::new();
+                    let mut acc: Vec<(Mono, Expr)> = vec![(Vec::new(), a.one())];
+                    for f in factors.iter() {
+                        if !self.has_field(a, *f) {
+                            plain.push(*f);
+                            continue;
+                        }
+                        let ex = self.expand(a, *f);
+                        acc = product(a, &acc, &ex);
+                    }
+                    let c = a.mul_all(&plain);
+                    acc.into_iter().map(|(m, x)| (m, a.mul(c, x))).collect()
+                }
+                Node::Pow(b, k) if k > 0 => {
+                    let ex = self.expand(a, b);
+                    let mut acc: Vec<(Mono, Expr)> = vec![(Vec::new(), a.one())];
+                    for _ in 0..k {
+                        acc = product(a, &acc, &ex);
+                    }
+                    acc
+                }
+                other => unreachable!(
+                    "beam integrands are polynomial in the field symbols, found {other:?}"
+                ),
+            }
+        };
+        let r = Rc::new(out);
+        self.expanded.insert(e, r.clone());
+        r
+    }
+
+    /// The modal constant `∫ Π atoms dm` over beam `beam`.
+    fn constant(&mut self, a: &mut ExprArena, beam: usize, mono: &Mono) -> Expr {
+        if let Some(&c) = self.constants.get(&(beam, mono.clone())) {
+            return c;
+        }
+        let bm = self.beams[beam].clone();
+        let (mut px, mut pfore) = (0i32, 0i32);
+        let mut atoms: Vec<(FieldAtom, u32)> = Vec::new();
+        for &(f, p) in mono {
+            let atom = self.fields[f].1;
+            match atom {
+                FieldAtom::X => px += p as i32,
+                FieldAtom::Fore(..) => pfore += p as i32,
+                FieldAtom::Phi(_) => {}
+            }
+            if atom != FieldAtom::X {
+                atoms.push((atom, p));
+            }
+        }
+        let lp = a.pow(bm.length, px - pfore);
+        let c = if atoms.is_empty() {
+            // ∫ m ξ^a dξ = m/(a+1), exact.
+            let r = a.num(Num::ratio(1, i128::from(px) + 1));
+            a.mul_all(&[r, bm.mass, lp])
+        } else {
+            let value = bm.modes.integrate(|t| {
+                let mut v = t.powi(px);
+                for &(atom, p) in &atoms {
+                    let f = match atom {
+                        FieldAtom::Phi(i) => bm.modes.shape(i, 0, t),
+                        FieldAtom::Fore(i, j) => bm.modes.foreshortening(i, j, t),
+                        FieldAtom::X => 1.0,
+                    };
+                    v *= f.powi(p as i32);
+                }
+                v
+            });
+            let n = a.num(Num::Float(value));
+            let def = a.mul_all(&[n, bm.mass, lp]);
+            let (name, meaning) = modal_name(&bm, px, &atoms);
+            let sym = a.symbol(
+                &name,
+                SymbolKind::Derived(self.first_derived + self.derived.len()),
+            );
+            self.derived.push(Derived {
+                sym,
+                name,
+                def,
+                meaning,
+            });
+            a.sym(sym)
+        };
+        self.constants.insert((beam, mono.clone()), c);
+        c
+    }
+}
+
+fn collect(a: &mut ExprArena, terms: Vec<(Mono, Expr)>) -> Vec<(Mono, Expr)> {
+    let mut by: Vec<(Mono, Vec<Expr>)> = Vec::new();
+    for (m, e) in terms {
+        match by.iter_mut().find(|(x, _)| *x == m) {
+            Some((_, v)) => v.push(e),
+            None => by.push((m, vec![e])),
+        }
+    }
+    by.sort_by(|x, y| x.0.cmp(&y.0));
+    let mut out = Vec::with_capacity(by.len());
+    for (m, v) in by {
+        let e = a.add_all(&v);
+        if !a.is_zero(e) {
+            out.push((m, e));
+        }
+    }
+    out
+}
+
+fn product(a: &mut ExprArena, x: &[(Mono, Expr)], y: &[(Mono, Expr)]) -> Vec<(Mono, Expr)> {
+    let mut out = Vec::with_capacity(x.len() * y.len());
+    for (m1, c1) in x {
+        for (m2, c2) in y {
+            let mut m = m1.clone();
+            for &(f, p) in m2 {
+                match m.iter_mut().find(|(g, _)| *g == f) {
+                    Some(slot) => slot.1 += p,
+                    None => m.push((f, p)),
+                }
+            }
+            m.sort();
+            out.push((m, a.mul(*c1, *c2)));
+        }
+    }
+    collect(a, out)
+}
+
+/// The literature's names for the common modal constants (`B2`, `B3`, `B4`), a
+/// descriptive one otherwise.
+fn modal_name(bm: &Beam, px: i32, atoms: &[(FieldAtom, u32)]) -> (String, String) {
+    let single = bm.modes.len() == 1;
+    let idx = |i: usize| {
+        if single {
+            String::new()
+        } else {
+            (i + 1).to_string()
+        }
+    };
+    match (px, atoms) {
+        (0, [(FieldAtom::Phi(i), 2)]) => (
+            format!(
+                "B2{}",
+                if single {
+                    String::new()
+                } else {
+                    format!("_{}{}", i + 1, i + 1)
+                }
+            ),
+            "∫ρφ²dx".into(),
+        ),
+        (0, [(FieldAtom::Phi(i), 1), (FieldAtom::Phi(j), 1)]) => (
+            format!("B2_{}{}", i + 1, j + 1),
+            format!("∫ρφ{}φ{}dx", i + 1, j + 1),
+        ),
+        (1, [(FieldAtom::Phi(i), 1)]) => (
+            format!(
+                "B3{}",
+                if single {
+                    String::new()
+                } else {
+                    format!("_{}", i + 1)
+                }
+            ),
+            format!("∫ρφ{} x dx", idx(*i)),
+        ),
+        (0, [(FieldAtom::Phi(i), 1)]) => (
+            format!(
+                "B4{}",
+                if single {
+                    String::new()
+                } else {
+                    format!("_{}", i + 1)
+                }
+            ),
+            format!("∫ρφ{} dx", idx(*i)),
+        ),
+        _ => {
+            let mut parts = Vec::new();
+            if px > 0 {
+                parts.push(if px == 1 {
+                    "x".to_owned()
+                } else {
+                    format!("x^{px}")
+                });
+            }
+            for &(atom, p) in atoms {
+                let base = match atom {
+                    FieldAtom::Phi(i) => format!("phi{}", idx(i)),
+                    FieldAtom::Fore(i, j) => {
+                        if single {
+                            "B1".to_owned()
+                        } else {
+                            format!("B{}{}", i + 1, j + 1)
+                        }
+                    }
+                    FieldAtom::X => "x".to_owned(),
+                };
+                parts.push(if p == 1 { base } else { format!("{base}^{p}") });
+            }
+            let body = parts.join("*");
+            (format!("I({body})"), format!("∫ρ {body} dx"))
+        }
+    }
+}
