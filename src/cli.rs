@@ -25,6 +25,7 @@ enum SolverArg {
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Format {
     Text,
+    Latex,
 }
 
 #[derive(Subcommand, Debug)]
@@ -62,6 +63,12 @@ enum Command {
         /// Print the operation counts of each emitted function instead.
         #[arg(long)]
         stats: bool,
+        /// Truncate in these small coordinates (and their rates), comma-separated.
+        #[arg(long, value_name = "COORDS")]
+        small: Option<String>,
+        /// Highest order kept in the small quantities (with --small).
+        #[arg(long, default_value_t = 1)]
+        order: u32,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -124,10 +131,16 @@ fn dispatch(cli: Cli) -> Result<String, String> {
         }
         Command::Derive {
             model,
-            format: Format::Text,
+            format,
             stats,
+            small,
+            order,
             json,
         } => {
+            let format = match format {
+                Format::Text => kanegen_derive::text::Format::Text,
+                Format::Latex => kanegen_derive::text::Format::Latex,
+            };
             let source = resolve(&model)?;
             let (text, origin) = (source.text(), source.origin());
             if stats {
@@ -175,7 +188,26 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                     json!({ "model": m.name, "coordinates": m.coords.iter().map(|c| c.name.clone()).collect::<Vec<_>>(), "equations": obj })
                 ));
             }
-            Ok(kanegen_derive::text::equations_text(&mut m, &eq))
+            if let Some(small) = small {
+                let mut idx = Vec::new();
+                for name in small.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+                    match m.coords.iter().position(|c| c.name == name) {
+                        Some(i) => idx.push(i),
+                        None => {
+                            let names: Vec<&str> =
+                                m.coords.iter().map(|c| c.name.as_str()).collect();
+                            return Err(format!(
+                                "--small: unknown coordinate `{name}`; coordinates: {}",
+                                names.join(", ")
+                            ));
+                        }
+                    }
+                }
+                return Ok(kanegen_derive::text::truncated_text(
+                    &mut m, &eq, &idx, order, format,
+                ));
+            }
+            Ok(kanegen_derive::text::equations(&mut m, &eq, format))
         }
         Command::List { json } => {
             let models = kanegen_models::MODELS;

@@ -2530,6 +2530,10 @@ impl Flex {
         a.sym(sym)
     }
 
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "i indexes modes, shapes and coordinates together"
+    )]
     /// Position (body coordinates) of the material point at abscissa `x0` of a beam, and
     /// the slope `Σ φ_i'(x0) u_i` there. `label` names the position in derived symbols.
     fn material_point(
@@ -2563,7 +2567,14 @@ impl Flex {
                     a.num(Num::Float(bm.modes.shape(i, 0, 1.0)))
                 };
                 let d = a.num(Num::Float(bm.modes.shape(i, 1, 1.0)));
-                (v, a.mul(d, inv_l))
+                let d = a.mul(d, inv_l);
+                let d = self.derived(
+                    a,
+                    format!("phi{k}'({label})"),
+                    d,
+                    format!("slope of mode shape {} at the tip", i + 1),
+                );
+                (v, d)
             } else {
                 let v = bm.modes.shape_expr(a, i, 0, xi);
                 let d0 = bm.modes.shape_expr(a, i, 1, xi);
@@ -2591,17 +2602,27 @@ impl Flex {
         if bm.foreshortening {
             for i in 0..n {
                 for j in i..n {
+                    let name = if single {
+                        format!("B1({label})")
+                    } else {
+                        format!("B{}{}({label})", i + 1, j + 1)
+                    };
                     let c = if at_tip {
                         let c = a.num(Num::Float(bm.modes.foreshortening(i, j, 1.0)));
-                        a.mul(c, inv_l)
+                        let c = a.mul(c, inv_l);
+                        self.derived(
+                            a,
+                            name,
+                            c,
+                            format!(
+                                "foreshortening integral of modes {} and {} over the beam",
+                                i + 1,
+                                j + 1
+                            ),
+                        )
                     } else {
                         let c0 = bm.modes.foreshortening_expr(a, i, j, xi);
                         let c = a.mul(c0, inv_l);
-                        let name = if single {
-                            format!("B1({label})")
-                        } else {
-                            format!("B{}{}({label})", i + 1, j + 1)
-                        };
                         self.derived(
                             a,
                             name,

@@ -252,7 +252,7 @@ mod tests {
     fn cantilever_roots_and_tip_normalization() {
         let m = Modes::new(Family::ClampedFree, Normalization::Tip, 3);
         assert!((m.beta[0] - 1.875_104_068_711_961_1).abs() < 1e-14);
-        assert!((m.beta[1] - 4.694_091_132_974_174_5).abs() < 1e-12);
+        assert!((m.beta[1] - 4.694_091_132_974_174).abs() < 1e-12);
         for k in 0..3 {
             assert!((m.shape(k, 0, 1.0) - 1.0).abs() < 1e-14);
             assert!(m.shape(k, 0, 0.0).abs() < 1e-14 && m.shape(k, 1, 0.0).abs() < 1e-13);

@@ -8,7 +8,8 @@ use rustc_hash::FxHashMap;
 
 use crate::kane::Equations;
 use crate::model::Model;
-use crate::symbolic::{Expr, ExprArena, Node};
+use crate::symbolic::expand::{Poly, Truncation};
+use crate::symbolic::{Expr, ExprArena, Node, Num};
 
 /// Largest expansion (in terms) printed in expanded form.
 pub const EXPAND_LIMIT: usize = 60;
@@ -110,6 +111,11 @@ fn small(a: &ExprArena, e: Expr) -> bool {
 
 /// The readable equations of a model.
 pub fn equations_text(model: &mut Model, eq: &Equations) -> String {
+    equations(model, eq, Format::Text)
+}
+
+/// The readable equations of a model in a format.
+pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
     let lines = coefficient_lines(model, eq);
     let a = &model.arena;
     let mut out = String::new();
@@ -153,6 +159,45 @@ pub fn equations_text(model: &mut Model, eq: &Equations) -> String {
         "equations: sum_j w_ij * qj'' = f_i (i, j = 1..{}; w_ij = w_ji)",
         model.n_q()
     );
+    // Constants bound with the parameters (modal integrals, mode shapes at positions).
+    let all: Vec<Expr> = lines.iter().map(|l| l.expr).collect();
+    let mut used: Vec<crate::symbolic::Symbol> =
+        all.iter().flat_map(|&e| a.free_symbols(e)).collect();
+    used.sort();
+    used.dedup();
+    let values = model.default_symbol_values();
+    let derived: Vec<&crate::model::Derived> = model
+        .derived
+        .iter()
+        .filter(|d| used.contains(&d.sym))
+        .collect();
+    if !derived.is_empty() {
+        let _ = writeln!(
+            out,
+            "\nconstants (computed from the parameters when they are bound)"
+        );
+        for d in derived {
+            let def = a.display(d.def).to_string();
+            let value = a.eval(d.def, &values);
+            if def.len() <= 48 {
+                let _ = writeln!(
+                    out,
+                    "  {} = {def}   ({}; {} at the defaults)",
+                    d.name,
+                    d.meaning,
+                    short(value)
+                );
+            } else {
+                let _ = writeln!(
+                    out,
+                    "  {}: {}; {} at the defaults",
+                    d.name,
+                    d.meaning,
+                    short(value)
+                );
+            }
+        }
+    }
     let roots: Vec<Expr> = lines
         .iter()
         .filter(|l| !l.expanded)
@@ -161,17 +206,393 @@ pub fn equations_text(model: &mut Model, eq: &Equations) -> String {
     let temps = shared_temporaries(a, &roots);
     let mut names: FxHashMap<Expr, String> = FxHashMap::default();
     for (k, &t) in temps.iter().enumerate() {
-        names.insert(t, format!("x{}", k + 1));
+        names.insert(
+            t,
+            if format == Format::Latex {
+                format!("x_{{{}}}", k + 1)
+            } else {
+                format!("x{}", k + 1)
+            },
+        );
     }
     if !temps.is_empty() {
         let _ = writeln!(out, "\nwhere");
         for &t in &temps {
-            let _ = writeln!(out, "  {} = {}", names[&t], a.display_with(t, &names));
+            let value = if format == Format::Latex {
+                latex_with(a, t, &names)
+            } else {
+                a.display_with(t, &names).to_string()
+            };
+            let _ = writeln!(out, "  {} = {}", names[&t], value);
         }
     }
     let _ = writeln!(out);
     for l in &lines {
-        let _ = writeln!(out, "{} = {}", l.label, a.display_with(l.expr, &names));
+        let value = if format == Format::Latex {
+            latex_with(a, l.expr, &names)
+        } else {
+            a.display_with(l.expr, &names).to_string()
+        };
+        let label = if format == Format::Latex {
+            format!("{}_{{{}}}", &l.label[..1], &l.label[1..])
+        } else {
+            l.label.clone()
+        };
+        let _ = writeln!(out, "{label} = {value}");
     }
     out
+}
+
+/// A number with 12 significant digits, without noise.
+fn short(x: f64) -> String {
+    format!("{:.12e}", x)
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |v| v.to_string())
+}
+
+/// Output format of readable equations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Plain text (`m2*l1*cos(q2)`).
+    Text,
+    /// LaTeX (`m_{2} l_{1} \cos q_{2}`).
+    Latex,
+}
+
+/// The equations truncated to `order` in the `small` coordinates and their rates (a rate
+/// counts like its coordinate), each `w_ij` and `f_i` expanded, the right-hand sides grouped
+/// by products of rates, as a paper prints them.
+pub fn truncated_text(
+    model: &mut Model,
+    eq: &Equations,
+    small: &[usize],
+    order: u32,
+    format: Format,
+) -> String {
+    let mut syms = Vec::new();
+    for &k in small {
+        syms.extend([model.coords[k].q, model.coords[k].u, model.coords[k].a]);
+    }
+    let speeds: Vec<crate::symbolic::Symbol> = model.coords.iter().map(|c| c.u).collect();
+    let t = Truncation {
+        small: &syms,
+        order,
+    };
+    let n = model.n_q();
+    let names: Vec<&str> = small
+        .iter()
+        .map(|&k| model.coords[k].name.as_str())
+        .collect();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "model {} ({}), truncated to order {order} in {} and their rates",
+        model.name,
+        model.origin,
+        names.join(", ")
+    );
+    let _ = writeln!(out, "equations: sum_j w_ij * qj'' = f_i");
+    let _ = writeln!(out);
+    let a = &mut model.arena;
+    for i in 0..n {
+        for j in i..n {
+            let label = format!("w{}", index_pair(i, j, n));
+            let text = match a.expand_truncated(eq.mass_matrix[i][j], &t, 4000) {
+                Some(p) => {
+                    let e = a.from_poly(&p);
+                    render(a, e, format)
+                }
+                None => "(too large to expand)".into(),
+            };
+            let _ = writeln!(out, "{label} = {text}");
+        }
+    }
+    for i in 0..n {
+        let text = match a.expand_truncated(eq.forcing[i], &t, 4000) {
+            Some(p) => grouped(a, &p, &speeds, format),
+            None => "(too large to expand)".into(),
+        };
+        let _ = writeln!(out, "f{} = {text}", i + 1);
+    }
+    out
+}
+
+/// A polynomial printed with its terms grouped by products of rates, recognising
+/// `(qi' + qj')^2` where the coefficients allow it.
+pub fn grouped(
+    a: &mut ExprArena,
+    p: &Poly,
+    speeds: &[crate::symbolic::Symbol],
+    format: Format,
+) -> String {
+    use std::collections::BTreeMap;
+    let speed_exprs: Vec<Expr> = speeds.iter().map(|&s| a.sym(s)).collect();
+    // rate monomial (as (speed index, power) list) → remaining polynomial
+    let mut groups: BTreeMap<Vec<(usize, i32)>, Poly> = BTreeMap::new();
+    for (m, c) in &p.terms {
+        let mut rates = Vec::new();
+        let mut rest = Vec::new();
+        for &(atom, k) in m {
+            match speed_exprs.iter().position(|&s| s == atom) {
+                Some(i) => rates.push((i, k)),
+                None => rest.push((atom, k)),
+            }
+        }
+        groups.entry(rates).or_default().terms.insert(rest, *c);
+    }
+    // (qi' + qj')^2: coefficient B of qj'^2 with 2B on qi'qj' and at least B on qi'^2.
+    let mut combined: Vec<((usize, usize), Poly)> = Vec::new();
+    for i in 0..speeds.len() {
+        for j in i + 1..speeds.len() {
+            let (Some(bjj), Some(bij)) = (
+                groups.get(&vec![(j, 2)]).cloned(),
+                groups.get(&vec![(i, 1), (j, 1)]).cloned(),
+            ) else {
+                continue;
+            };
+            let twice: Poly = Poly {
+                terms: bjj
+                    .terms
+                    .iter()
+                    .map(|(m, c)| (m.clone(), c.times(Num::int(2))))
+                    .collect(),
+            };
+            if twice != bij || !groups.contains_key(&vec![(i, 2)]) {
+                continue;
+            }
+            let bii = groups.remove(&vec![(i, 2)]).unwrap_or_default();
+            let mut left = bii.clone();
+            for (m, c) in &bjj.terms {
+                let e = left.terms.entry(m.clone()).or_insert(Num::ZERO);
+                *e = e.plus(c.negated());
+            }
+            left.terms.retain(|_, c| !c.is_zero());
+            groups.remove(&vec![(j, 2)]);
+            groups.remove(&vec![(i, 1), (j, 1)]);
+            if !left.terms.is_empty() {
+                groups.insert(vec![(i, 2)], left);
+            }
+            combined.push(((i, j), bjj));
+        }
+    }
+    let mut parts: Vec<String> = Vec::new();
+    let mut push_group = |a: &mut ExprArena, coeff: &Poly, rate: String| {
+        let e = a.from_poly(coeff);
+        let c = render(a, e, format);
+        let simple = matches!(a.node(e), Node::Sym(_) | Node::Num(_))
+            || (!c.contains(" + ") && !c[1..].contains(" - "));
+        let text = match (rate.is_empty(), simple, format) {
+            (true, _, _) => c,
+            (false, true, Format::Text) if c == "1" => rate,
+            (false, true, Format::Text) => format!("{c}*{rate}"),
+            (false, false, Format::Text) => format!("({c})*{rate}"),
+            (false, true, Format::Latex) => format!("{c}\\,{rate}"),
+            (false, false, Format::Latex) => format!("\\left({c}\\right){rate}"),
+        };
+        parts.push(text);
+    };
+    let speed_name = |i: usize, a: &ExprArena, format: Format| match format {
+        Format::Text => a.display(speed_exprs[i]).to_string(),
+        Format::Latex => latex(a, speed_exprs[i]),
+    };
+    for (rates, coeff) in &groups {
+        let rate: Vec<String> = rates
+            .iter()
+            .map(|&(i, k)| {
+                let n = speed_name(i, a, format);
+                if k == 1 {
+                    n
+                } else if format == Format::Text {
+                    format!("{n}^{k}")
+                } else {
+                    format!("{n}^{{{k}}}")
+                }
+            })
+            .collect();
+        let sep = if format == Format::Text { "*" } else { "\\," };
+        push_group(a, coeff, rate.join(sep));
+    }
+    for ((i, j), coeff) in &combined {
+        let (ni, nj) = (speed_name(*i, a, format), speed_name(*j, a, format));
+        let rate = if format == Format::Text {
+            format!("({ni} + {nj})^2")
+        } else {
+            format!("\\left({ni} + {nj}\\right)^{{2}}")
+        };
+        push_group(a, coeff, rate);
+    }
+    if parts.is_empty() {
+        return "0".into();
+    }
+    let mut s = parts[0].clone();
+    for p in &parts[1..] {
+        match p.strip_prefix('-') {
+            Some(rest) => s += &format!(" - {rest}"),
+            None => s += &format!(" + {p}"),
+        }
+    }
+    s
+}
+
+fn render(a: &ExprArena, e: Expr, format: Format) -> String {
+    match format {
+        Format::Text => a.display(e).to_string(),
+        Format::Latex => latex(a, e),
+    }
+}
+
+/// A name in LaTeX: `q1` → `q_{1}`, `phi'(r)` → `\phi'(r)`, `q1'` → `\dot{q}_{1}`.
+fn latex_name(name: &str) -> String {
+    const GREEK: &[&str] = &[
+        "alpha", "beta", "gamma", "delta", "epsilon", "theta", "lambda", "mu", "nu", "xi", "rho",
+        "sigma", "tau", "phi", "psi", "omega",
+    ];
+    if let Some(base) = name.strip_suffix("''") {
+        return format!("\\ddot{{{}}}", latex_name(base));
+    }
+    if let Some(base) = name.strip_suffix('\'')
+        && !base.contains('(')
+    {
+        return format!("\\dot{{{}}}", latex_name(base));
+    }
+    let (head, tail) = match name.find('(') {
+        Some(i) => (&name[..i], &name[i..]),
+        None => (name, ""),
+    };
+    let (head, prime) = match head.strip_suffix('\'') {
+        Some(h) => (h, "'"),
+        None => (head, ""),
+    };
+    let split = head
+        .find(|c: char| c.is_ascii_digit() || c == '_')
+        .unwrap_or(head.len());
+    let (base, sub) = head.split_at(split);
+    let sub = sub.trim_start_matches('_');
+    let base = if GREEK.contains(&base) {
+        format!("\\{base}")
+    } else if base.len() > 1 {
+        format!("\\mathrm{{{base}}}")
+    } else {
+        base.to_owned()
+    };
+    let tail = tail.replace('*', " ").replace("phi", "\\phi");
+    if sub.is_empty() {
+        format!("{base}{prime}{tail}")
+    } else {
+        format!("{base}_{{{sub}}}{prime}{tail}")
+    }
+}
+
+/// LaTeX of an expression.
+pub fn latex(a: &ExprArena, e: Expr) -> String {
+    latex_with(a, e, &FxHashMap::default())
+}
+
+/// LaTeX of an expression, printing the subexpressions in `names` by those names.
+pub fn latex_with(a: &ExprArena, e: Expr, names: &FxHashMap<Expr, String>) -> String {
+    fn term(a: &ExprArena, e: Expr, out: &mut String, nm: &FxHashMap<Expr, String>) {
+        if let Some(n) = nm.get(&e) {
+            out.push_str(n);
+            return;
+        }
+        let factors: Vec<Expr> = match a.node(e) {
+            Node::Mul(c) => c.to_vec(),
+            _ => vec![e],
+        };
+        let mut coeff = Num::ONE;
+        let (mut num, mut den) = (Vec::new(), Vec::new());
+        for f in factors {
+            match a.node(f) {
+                Node::Num(n) => coeff = *n,
+                Node::Pow(b, k) if *k < 0 => den.push(power(a, *b, -*k, nm)),
+                _ => num.push(factor(a, f, nm)),
+            }
+        }
+        let (sign, cn, cd) = match coeff {
+            Num::Rat(n, d) => (if n < 0 { "-" } else { "" }, Num::int(n.abs()), d),
+            Num::Float(x) => (if x < 0.0 { "-" } else { "" }, Num::float(x.abs()), 1),
+        };
+        out.push_str(sign);
+        let mut top: Vec<String> = Vec::new();
+        if !cn.is_one() || num.is_empty() {
+            top.push(cn.to_string());
+        }
+        top.extend(num);
+        let top = top.join(" ");
+        if cd == 1 && den.is_empty() {
+            out.push_str(&top);
+        } else {
+            let mut bottom: Vec<String> = Vec::new();
+            if cd != 1 {
+                bottom.push(cd.to_string());
+            }
+            bottom.extend(den);
+            out.push_str(&format!("\\frac{{{top}}}{{{}}}", bottom.join(" ")));
+        }
+    }
+    fn power(a: &ExprArena, b: Expr, k: i32, nm: &FxHashMap<Expr, String>) -> String {
+        let base = factor(a, b, nm);
+        if k == 1 {
+            base
+        } else {
+            format!("{base}^{{{k}}}")
+        }
+    }
+    fn factor(a: &ExprArena, e: Expr, nm: &FxHashMap<Expr, String>) -> String {
+        if let Some(n) = nm.get(&e) {
+            return n.clone();
+        }
+        match a.node(e) {
+            Node::Num(n) => n.to_string(),
+            Node::Sym(s) => latex_name(a.symbol_name(*s)),
+            Node::Add(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
+            Node::Mul(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
+            Node::Pow(b, k) => {
+                let base = match a.node(*b) {
+                    Node::Sym(_) | Node::Num(_) => factor(a, *b, nm),
+                    Node::Fn(..) => format!("\\left({}\\right)", factor(a, *b, nm)),
+                    _ => format!("\\left({}\\right)", latex_with(a, *b, nm)),
+                };
+                format!("{base}^{{{k}}}")
+            }
+            Node::Fn(f, x) => {
+                let name = match f {
+                    crate::symbolic::Func::Sqrt => {
+                        return format!("\\sqrt{{{}}}", latex_with(a, *x, nm));
+                    }
+                    other => other.name(),
+                };
+                format!("\\{name}\\left({}\\right)", latex_with(a, *x, nm))
+            }
+        }
+    }
+    match a.node(e) {
+        Node::Add(terms) => {
+            let mut out = String::new();
+            for (i, &t) in terms.iter().enumerate() {
+                let mut s = String::new();
+                term(a, t, &mut s, names);
+                if i == 0 {
+                    out.push_str(&s);
+                } else if let Some(rest) = s.strip_prefix('-') {
+                    out.push_str(&format!(" - {rest}"));
+                } else {
+                    out.push_str(&format!(" + {s}"));
+                }
+            }
+            out
+        }
+        _ => {
+            let mut s = String::new();
+            // The top-level expression is printed in full even when it has a name.
+            let none = FxHashMap::default();
+            term(
+                a,
+                e,
+                &mut s,
+                if names.contains_key(&e) { &none } else { names },
+            );
+            s
+        }
+    }
 }

@@ -3,6 +3,7 @@
 mod cli;
 mod codegen;
 mod errors;
+mod flexible;
 mod physics;
 mod reference;
 mod support;

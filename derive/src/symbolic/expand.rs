@@ -226,3 +226,179 @@ mod tests {
         assert!(a.expand(e, 50).is_none());
     }
 }
+
+/// Truncation of an expansion in small quantities: monomials whose total degree in the
+/// `small` symbols exceeds `order` are dropped, and functions of small quantities are
+/// replaced by their Taylor series (`sin`, `cos`) first.
+pub struct Truncation<'s> {
+    /// The small symbols (coordinates and their rates).
+    pub small: &'s [super::Symbol],
+    /// Highest degree kept.
+    pub order: u32,
+}
+
+impl Truncation<'_> {
+    fn degree(&self, a: &ExprArena, m: &Monomial) -> u32 {
+        m.iter()
+            .map(|&(e, k)| match a.node(e) {
+                Node::Sym(s) if self.small.contains(s) => k.max(0) as u32,
+                _ => 0,
+            })
+            .sum()
+    }
+
+    fn cut(&self, a: &ExprArena, mut p: Poly) -> Poly {
+        p.terms.retain(|m, _| self.degree(a, m) <= self.order);
+        p
+    }
+}
+
+impl ExprArena {
+    /// Expands `e` and truncates it to `t.order` in the small quantities (see
+    /// [`Truncation`]); `None` past `limit` terms.
+    pub fn expand_truncated(&mut self, e: Expr, t: &Truncation<'_>, limit: usize) -> Option<Poly> {
+        let p = self.trunc_rec(e, t, limit, &mut BTreeMap::new())?;
+        let p = self.reduce_trig(p, limit)?;
+        Some(t.cut(self, p))
+    }
+
+    fn contains_small(&self, e: Expr, t: &Truncation<'_>) -> bool {
+        self.free_symbols(e).iter().any(|s| t.small.contains(s))
+    }
+
+    fn trunc_rec(
+        &mut self,
+        e: Expr,
+        t: &Truncation<'_>,
+        limit: usize,
+        memo: &mut BTreeMap<Expr, Poly>,
+    ) -> Option<Poly> {
+        if let Some(p) = memo.get(&e) {
+            return Some(p.clone());
+        }
+        let p = match self.node(e).clone() {
+            Node::Num(n) => Poly::constant(n),
+            Node::Sym(_) => Poly::atom(e, 1),
+            Node::Fn(f @ (Func::Sin | Func::Cos), x) if self.contains_small(x, t) => {
+                // f(x0 + xs) with x0 free of small quantities: expand by the addition
+                // theorem, with the series of sin xs and cos xs.
+                let px = self.trunc_rec(x, t, limit, memo)?;
+                let (mut p0, mut ps) = (Poly::default(), Poly::default());
+                for (m, c) in px.terms {
+                    if t.degree(self, &m) == 0 {
+                        p0.add_term(m, c)
+                    } else {
+                        ps.add_term(m, c)
+                    }
+                }
+                let (sin_s, cos_s) = self.series(&ps, t, limit)?;
+                if p0.terms.is_empty() {
+                    if f == Func::Sin { sin_s } else { cos_s }
+                } else {
+                    let x0 = self.from_poly(&p0);
+                    let (s0, c0) = (self.sin(x0), self.cos(x0));
+                    let (s0, c0) = (Poly::atom(s0, 1), Poly::atom(c0, 1));
+                    let (a1, a2) = if f == Func::Sin {
+                        (s0.mul(&cos_s, limit)?, c0.mul(&sin_s, limit)?)
+                    } else {
+                        let mut neg = s0.mul(&sin_s, limit)?;
+                        for v in neg.terms.values_mut() {
+                            *v = v.negated();
+                        }
+                        (c0.mul(&cos_s, limit)?, neg)
+                    };
+                    a1.add(&a2)
+                }
+            }
+            Node::Fn(..) => Poly::atom(e, 1),
+            Node::Add(terms) => {
+                let mut acc = Poly::default();
+                for term in terms.iter() {
+                    acc = acc.add(&self.trunc_rec(*term, t, limit, memo)?);
+                    if acc.terms.len() > limit {
+                        return None;
+                    }
+                }
+                acc
+            }
+            Node::Mul(factors) => {
+                let mut acc = Poly::constant(Num::ONE);
+                for f in factors.iter() {
+                    let pf = self.trunc_rec(*f, t, limit, memo)?;
+                    acc = t.cut(self, acc.mul(&pf, limit)?);
+                }
+                acc
+            }
+            Node::Pow(b, k) if k > 0 => {
+                let base = self.trunc_rec(b, t, limit, memo)?;
+                let mut acc = Poly::constant(Num::ONE);
+                for _ in 0..k {
+                    acc = t.cut(self, acc.mul(&base, limit)?);
+                }
+                acc
+            }
+            Node::Pow(b, k) => match self.node(b) {
+                Node::Sym(_) | Node::Fn(..) => Poly::atom(b, k),
+                _ => Poly::atom(e, 1),
+            },
+        };
+        let p = t.cut(self, p);
+        memo.insert(e, p.clone());
+        Some(p)
+    }
+
+    /// Taylor series of `sin x` and `cos x` for a polynomial `x` of degree ≥ 1 in the
+    /// small quantities, up to the truncation order.
+    fn series(&mut self, x: &Poly, t: &Truncation<'_>, limit: usize) -> Option<(Poly, Poly)> {
+        let mut sin = Poly::default();
+        let mut cos = Poly::constant(Num::ONE);
+        let mut power = Poly::constant(Num::ONE);
+        let mut factorial: i128 = 1;
+        for k in 1..=t.order as i128 {
+            power = t.cut(self, power.mul(x, limit)?);
+            factorial *= k;
+            if power.terms.is_empty() {
+                break;
+            }
+            let sign = if (k / 2) % 2 == 0 { 1 } else { -1 };
+            let target = if k % 2 == 1 { &mut sin } else { &mut cos };
+            let c = Num::ratio(sign, factorial);
+            for (m, v) in &power.terms {
+                target.add_term(m.clone(), v.times(c));
+            }
+        }
+        Some((sin, cos))
+    }
+}
+
+#[cfg(test)]
+mod truncation_tests {
+    use crate::symbolic::ExprArena;
+    use crate::symbolic::expand::Truncation;
+
+    fn trunc(text: &str, small: &[&str], order: u32) -> String {
+        let mut a = ExprArena::default();
+        let e = a.parse_free(text).unwrap();
+        let small: Vec<_> = small.iter().map(|n| a.symbol_named(n).unwrap()).collect();
+        let p = a
+            .expand_truncated(
+                e,
+                &Truncation {
+                    small: &small,
+                    order,
+                },
+                1000,
+            )
+            .unwrap();
+        let r = a.from_poly(&p);
+        a.display(r).to_string()
+    }
+
+    #[test]
+    fn series_and_degree_cut() {
+        assert_eq!(trunc("sin(b*u)*m + m*u^2 + q", &["u"], 1), "q + b*u*m");
+        assert_eq!(trunc("cos(b*u)", &["u"], 2), "1 - b^2*u^2/2");
+        assert_eq!(trunc("sin(q + u)", &["u"], 1), "sin(q) + u*cos(q)");
+        assert_eq!(trunc("sin(u)", &["u"], 3), "u - u^3/6");
+    }
+}

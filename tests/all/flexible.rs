@@ -1,0 +1,205 @@
+//! Flexible links: natural frequencies against the exact beam theory, the paper's
+//! truncated absorber equation, and snapshots of System A's truncated coefficients.
+
+use kanegen_derive::symbolic::{Evaluator, ExprArena};
+use nalgebra::DMatrix;
+
+/// A cantilever clamped to the ground with a tip mass, `n` modes of a family.
+fn cantilever(n: usize, shapes: &str) -> String {
+    let coords: Vec<String> = (1..=n).map(|k| format!("u{k}")).collect();
+    format!(
+        "parameters:\n  l: 1.0\n  rho: 0.4065\n  EI: 7.9875\n  mt: 0.2\n\
+         bodies:\n  - name: beam\n    beam: {{length: l, mass_per_length: rho, EI: EI, modes: {n}, shapes: {shapes}, coordinates: [{}]}}\n\
+         \x20   point_masses:\n      - {{at: l, mass: mt}}\n\
+         joints:\n  - {{name: clamp, kind: fixed, parent: ground, child: beam}}\n",
+        coords.join(", ")
+    )
+}
+
+/// Natural frequencies (rad/s, ascending) of a model linearized about q = 0: M(0) and
+/// K = −∂f/∂q at rest, differentiated symbolically.
+fn frequencies(src: &str) -> Vec<f64> {
+    let mut m = kanegen_derive::model::load(src, "models/cantilever.yaml").unwrap();
+    let eq = kanegen_derive::kane::derive(&mut m);
+    let n = m.n_q();
+    let vals = m.default_symbol_values();
+    let qs: Vec<_> = m.coords.iter().map(|c| c.q).collect();
+    let a: &mut ExprArena = &mut m.arena;
+    let mut k = DMatrix::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            let d = a.diff(eq.forcing[i], qs[j]);
+            k[(i, j)] = -a.eval(d, &vals);
+        }
+    }
+    let mut ev = Evaluator::new(a, &vals);
+    let mm = DMatrix::from_fn(n, n, |i, j| ev.eval(eq.mass_matrix[i][j]));
+    // K x = ω² M x with M = L Lᵀ: eigenvalues of L⁻¹ K L⁻ᵀ.
+    let l = mm.cholesky().unwrap().l();
+    let li = l.try_inverse().unwrap();
+    let s = &li * k * li.transpose();
+    let s = (&s + s.transpose()) * 0.5;
+    let mut w: Vec<f64> = s
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|x| x.sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    w
+}
+
+/// First root of the exact frequency equation of a uniform clamped-free beam with a tip
+/// point mass: 1 + cos β cosh β + μ β (cos β sinh β − sin β cosh β) = 0, μ = m_t/(ρ l).
+fn exact_first_frequency(l: f64, rho: f64, ei: f64, mt: f64) -> f64 {
+    let mu = mt / (rho * l);
+    let f = |b: f64| 1.0 + b.cos() * b.cosh() + mu * b * (b.cos() * b.sinh() - b.sin() * b.cosh());
+    let (mut lo, mut hi) = (0.5, 1.875_104_068_711_961);
+    assert!(f(lo) * f(hi) < 0.0, "bracket");
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(lo) * f(mid) <= 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    let beta = 0.5 * (lo + hi);
+    beta * beta / (l * l) * (ei / rho).sqrt()
+}
+
+#[test]
+fn cantilever_with_tip_mass_frequency_converges_to_the_exact_one() {
+    let exact = exact_first_frequency(1.0, 0.4065, 7.9875, 0.2);
+    for shapes in ["clamped_free", "polynomial"] {
+        let e1 = (frequencies(&cantilever(1, shapes))[0] - exact) / exact;
+        let e3 = (frequencies(&cantilever(3, shapes))[0] - exact) / exact;
+        // Assumed modes are a Rayleigh-Ritz method: from above, and closer with more modes.
+        assert!(e1 > 0.0 && e3 > 0.0, "{shapes}: errors {e1:e}, {e3:e}");
+        assert!(e3 < e1 / 10.0, "{shapes}: 1 mode {e1:e}, 3 modes {e3:e}");
+        println!("{shapes}: 1 mode {e1:e}, 3 modes {e3:e}");
+        assert!(e3 < 1e-3, "{shapes}: 3 modes off by {e3:e}");
+    }
+}
+
+/// The one-mode, clamped-free model without tip mass reproduces the cantilever's first
+/// eigenvalue exactly (its shape is the exact mode): ω = β₁² √(EI/(ρ l⁴)).
+#[test]
+fn clamped_free_mode_is_exact_without_tip_mass() {
+    let src = cantilever(1, "clamped_free").replace("mt: 0.2", "mt: 1e-300");
+    let w = frequencies(&src)[0];
+    let exact = 1.875_104_068_711_961f64.powi(2) * (7.9875f64 / 0.4065).sqrt();
+    assert!((w - exact).abs() < 1e-10 * exact, "{w} vs {exact}");
+}
+
+fn bian() -> (
+    kanegen_derive::model::Model,
+    kanegen_derive::kane::Equations,
+) {
+    let src = kanegen_models::find("bian2017").unwrap().source();
+    let mut m = kanegen_derive::model::load(src, "models/bian2017.yaml").unwrap();
+    let eq = kanegen_derive::kane::derive(&mut m);
+    (m, eq)
+}
+
+/// The paper's absorber equation (6) term by term: our exact coefficients, truncated to
+/// first order in u1 and s (rates counting like their coordinates), are its printed
+/// w41..w44, and the right-hand side at second order contains its w45 u1'^2,
+/// w46 (q1'+q2')^2 and −w47 q1'^2 with the paper's coefficients.
+#[test]
+fn truncated_absorber_equation_is_the_papers() {
+    use kanegen_derive::symbolic::expand::Truncation;
+    let (mut m, eq) = bian();
+    let c = |m: &kanegen_derive::model::Model, name: &str| {
+        m.coords.iter().position(|c| c.name == name).unwrap()
+    };
+    let (u1, s) = (c(&m, "u1"), c(&m, "s"));
+    let small = [m.coords[u1].q, m.coords[u1].u, m.coords[s].q, m.coords[s].u];
+    let derived: Vec<(String, kanegen_derive::symbolic::Symbol)> =
+        m.derived.iter().map(|d| (d.name.clone(), d.sym)).collect();
+    let names: Vec<(String, kanegen_derive::symbolic::Symbol)> = m
+        .params
+        .iter()
+        .map(|p| (p.name.clone(), p.sym))
+        .chain(
+            m.coords
+                .iter()
+                .flat_map(|c| [(c.name.clone(), c.q), (format!("{}_d", c.name), c.u)]),
+        )
+        .chain(derived.iter().map(|(n, s)| {
+            (
+                n.replace("phi'(r)", "beta_r").replace("phi(r)", "phi_r"),
+                *s,
+            )
+        }))
+        .collect();
+    let a = &mut m.arena;
+    let mut paper = |text: &str| {
+        a.parse_with(text, |n: &str, a: &mut ExprArena| {
+            names.iter().find(|(k, _)| k == n).map(|(_, s)| a.sym(*s))
+        })
+        .unwrap_or_else(|e| panic!("{text}: {e:?}"))
+    };
+    let expected_lhs = [
+        paper("m*(r + l1*cos(q2)) - m*l1*beta_r*sin(q2)*u1"),
+        paper("m*r"),
+        paper("m*phi_r"),
+        paper("m"),
+    ];
+    // The right-hand side as the paper prints it, with its spring and damper moved over.
+    let expected_rhs =
+        paper("m*sa*beta_r^2*u1_d^2 + m*sa*(q1_d + q2_d)^2 - m*l1*sin(q2)*q1_d^2 - c*s_d - k*s");
+    let first = Truncation {
+        small: &small,
+        order: 1,
+    };
+    for (j, want) in expected_lhs.iter().enumerate() {
+        let got = a
+            .expand_truncated(eq.mass_matrix[s][j], &first, 1000)
+            .unwrap();
+        let want = a.expand_truncated(*want, &first, 1000).unwrap();
+        assert_eq!(got, want, "w4{}", j + 1);
+    }
+    // Order 2 keeps the paper's terms unchanged; what else it has, the paper dropped
+    // (terms of the same order as u1'^2, see docs/studies of System A).
+    let second = Truncation {
+        small: &small,
+        order: 2,
+    };
+    let got = a.expand_truncated(eq.forcing[s], &second, 1000).unwrap();
+    let want = a.expand_truncated(expected_rhs, &second, 1000).unwrap();
+    for (mono, coeff) in &want.terms {
+        assert_eq!(
+            got.terms.get(mono),
+            Some(coeff),
+            "paper term {mono:?} differs or is missing"
+        );
+    }
+    let dropped = got
+        .terms
+        .keys()
+        .filter(|mono| !want.terms.contains_key(*mono))
+        .count();
+    assert_eq!(
+        dropped, 19,
+        "terms of ours the paper's equation (6) does not print"
+    );
+}
+
+/// System A's coefficients truncated to first order in u1 and s, as `kanegen derive
+/// bian2017 --small u1,s --order 1` prints them.
+#[test]
+fn bian2017_first_order_snapshot() {
+    let (mut m, eq) = bian();
+    let small: Vec<usize> = ["u1", "s"]
+        .iter()
+        .map(|n| m.coords.iter().position(|c| c.name == *n).unwrap())
+        .collect();
+    insta::assert_snapshot!(kanegen_derive::text::truncated_text(
+        &mut m,
+        &eq,
+        &small,
+        1,
+        kanegen_derive::text::Format::Text
+    ));
+}
