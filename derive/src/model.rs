@@ -317,6 +317,8 @@ const BEAM_FIELDS: &[&str] = &[
     "length",
     "mass",
     "mass_per_length",
+    "density",
+    "area",
     "EI",
     "axis",
     "deflection",
@@ -2291,18 +2293,32 @@ fn read_beam(
         .and_then(|x| positive(b, &x, &format!("length of beam `{body_name}`")));
     let ei = formula(b, "EI")
         .and_then(|x| positive(b, &x, &format!("flexural rigidity of beam `{body_name}`")));
-    let mass = match (formula(b, "mass"), formula(b, "mass_per_length")) {
-        (Some(m), None) => positive(b, &m, &format!("mass of beam `{body_name}`")),
-        (None, Some(rho)) => {
+    let given = (
+        formula(b, "mass"),
+        formula(b, "mass_per_length"),
+        formula(b, "density"),
+        formula(b, "area"),
+    );
+    let mass = match given {
+        (Some(m), None, None, None) => positive(b, &m, &format!("mass of beam `{body_name}`")),
+        (None, Some(rho), None, None) => {
             let rho = positive(b, &rho, &format!("mass per length of beam `{body_name}`"));
             match (rho, length) {
                 (Some(rho), Some(l)) => Some(b.arena.mul(rho, l)),
                 _ => None,
             }
         }
+        (None, None, Some(d), Some(ar)) => {
+            let d = positive(b, &d, &format!("density of beam `{body_name}`"));
+            let ar = positive(b, &ar, &format!("section area of beam `{body_name}`"));
+            match (d, ar, length) {
+                (Some(d), Some(ar), Some(l)) => Some(b.arena.mul_all(&[d, ar, l])),
+                _ => None,
+            }
+        }
         _ => {
             b.err(ModelError::new(
-                format!("beam `{body_name}` needs exactly one of `mass` and `mass_per_length`"),
+                format!("beam `{body_name}` needs its mass as exactly one of `mass`, `mass_per_length`, or `density` with `area`"),
                 Some(y.span.start..y.span.start + 1),
                 path,
             ));

@@ -203,3 +203,115 @@ fn bian2017_first_order_snapshot() {
         kanegen_derive::text::Format::Text
     ));
 }
+
+/// `bian2017`'s default `k` is the 1:2 internal-resonance value: with the joints locked at
+/// rest, the (u1, s) subsystem's frequencies satisfy w2 = 2 w1 (the larger of the two
+/// roots, absorber mode above the beam mode). The value in the model file was computed by
+/// the independent reference; this checks it with the generated equations.
+#[test]
+fn bian2017_default_k_is_tuned_for_one_to_two_resonance() {
+    let (mut m, eq) = bian();
+    let vals = m.default_symbol_values();
+    let sub: Vec<usize> = ["u1", "s"]
+        .iter()
+        .map(|n| m.coords.iter().position(|c| c.name == *n).unwrap())
+        .collect();
+    let qs: Vec<_> = m.coords.iter().map(|c| c.q).collect();
+    let a = &mut m.arena;
+    let kk = DMatrix::from_fn(2, 2, |i, j| {
+        let d = a.diff(eq.forcing[sub[i]], qs[sub[j]]);
+        -a.eval(d, &vals)
+    });
+    let mm = DMatrix::from_fn(2, 2, |i, j| a.eval(eq.mass_matrix[sub[i]][sub[j]], &vals));
+    let li = mm.cholesky().unwrap().l().try_inverse().unwrap();
+    let s = &li * kk * li.transpose();
+    let mut w: Vec<f64> = ((&s + s.transpose()) * 0.5)
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|x| x.sqrt())
+        .collect();
+    w.sort_by(f64::total_cmp);
+    assert!((w[1] / w[0] - 2.0).abs() < 1e-9, "w = {w:?}");
+}
+
+#[test]
+fn beam_mass_by_density_and_section() {
+    let by_rho = cantilever(2, "clamped_free");
+    let by_density = by_rho.replace("mass_per_length: rho", "density: 2710, area: 0.003*0.05");
+    let w1 = frequencies(&by_rho);
+    let w2 = frequencies(&by_density);
+    assert!(
+        (w1[0] - w2[0]).abs() < 1e-12 * w1[0] && (w1[1] - w2[1]).abs() < 1e-12 * w1[1],
+        "{w1:?} {w2:?}"
+    );
+}
+
+#[test]
+fn bad_flexible_models_give_located_errors() {
+    let good = cantilever(1, "clamped_free");
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "modes: 1",
+            "modes: 0",
+            "`modes` must be a whole number from 1 to 12",
+        ),
+        (
+            "modes: 1",
+            "modes: 40",
+            "`modes` must be a whole number from 1 to 12",
+        ),
+        (
+            "{at: l, mass: mt}",
+            "{at: 1.5*l, mass: mt}",
+            "outside the beam",
+        ),
+        (
+            "{at: l, mass: mt}",
+            "{at: [1, 0, 0], mass: mt}",
+            "its abscissa along the beam",
+        ),
+        (
+            "shapes: clamped_free",
+            "shapes: sine",
+            "unknown mode shapes `sine`",
+        ),
+        (
+            "EI: EI",
+            "EI: -EI",
+            "flexural rigidity of beam `beam` is -7.9875",
+        ),
+        (
+            "mass_per_length: rho",
+            "mass_per_length: rho, mass: 1",
+            "exactly one of `mass`, `mass_per_length`",
+        ),
+        (
+            "coordinates: [u1]",
+            "coordinates: [u1, u2]",
+            "has 1 modes but 2 coordinate names",
+        ),
+        (
+            "modes: 1",
+            "modes: 1, deflect: y",
+            "unknown field `deflect`",
+        ),
+    ];
+    for (from, to, want) in cases {
+        assert!(good.contains(from), "case does not apply: {from}");
+        let src = good.replacen(from, to, 1);
+        let err = match kanegen_derive::generate(&src, "models/bad.yaml") {
+            Ok(_) => panic!("accepted: {to}"),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.contains(want), "expected `{want}` in:\n{err}");
+        assert!(err.contains("models/bad.yaml:"), "no location in:\n{err}");
+    }
+    let absorber = format!(
+        "{good}absorbers:\n  - {{name: a, body: beam, at: 2*l, mass: 0.1, coordinate: s}}\n"
+    );
+    let err = kanegen_derive::generate(&absorber, "models/bad.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("outside the beam"), "{err}");
+}
