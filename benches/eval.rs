@@ -6,7 +6,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kanegen_models::{
-    MODELS, double_pendulum as dp, soft_capture_2joint as sc2, soft_capture_3joint as sc3,
+    MODELS, bian2017 as ba, bian2017_no_absorber as bn, double_pendulum as dp,
+    soft_capture_2joint as sc2, soft_capture_3joint as sc3,
 };
 
 fn state(n: usize) -> (Vec<f64>, Vec<f64>) {
@@ -32,6 +33,8 @@ macro_rules! static_benches {
 }
 
 fn generated(c: &mut Criterion) {
+    static_benches!(c, "bian2017", ba);
+    static_benches!(c, "bian2017_no_absorber", bn);
     static_benches!(c, "double_pendulum", dp);
     static_benches!(c, "soft_capture_2joint", sc2);
     static_benches!(c, "soft_capture_3joint", sc3);

@@ -1,31 +1,34 @@
 //! Fixed-size dense linear algebra for the emitted code: allocation-free, with loops over
 //! const-generic sizes that the compiler unrolls for small models.
 
-/// Solves `M x = b` for a symmetric positive definite `M` by Cholesky factorization
-/// (`M = L Lᵀ`). Returns NaNs if `M` is not positive definite.
+/// Solves `M x = b` for a symmetric positive definite `M` by the square-root-free
+/// Cholesky factorization `M = L D Lᵀ` (unit lower `L`, diagonal `D > 0`: one division
+/// per column and no square roots). Returns NaNs if `M` is not positive definite.
 #[allow(
     clippy::needless_range_loop,
     reason = "index loops mirror the factorization formulas"
 )]
 pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
+    // l[i][k] for k < i holds L; ld[i][k] = L[i][k] * D[k] is kept to save products.
     let mut l = [[0.0; N]; N];
+    let mut ld = [[0.0; N]; N];
+    let mut inv_d = [0.0; N];
     for j in 0..N {
         let mut d = m[j][j];
         for k in 0..j {
-            d -= l[j][k] * l[j][k];
+            d -= l[j][k] * ld[j][k];
         }
-        if d <= 0.0 || !d.is_finite() {
+        if !(d > 0.0) || !d.is_finite() {
             return [f64::NAN; N];
         }
-        let d = d.sqrt();
-        l[j][j] = d;
-        let inv = 1.0 / d;
+        inv_d[j] = 1.0 / d;
         for i in j + 1..N {
             let mut s = m[i][j];
             for k in 0..j {
-                s -= l[i][k] * l[j][k];
+                s -= ld[i][k] * l[j][k];
             }
-            l[i][j] = s * inv;
+            ld[i][j] = s;
+            l[i][j] = s * inv_d[j];
         }
     }
     let mut y = [0.0; N];
@@ -34,15 +37,15 @@ pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
-        y[i] = s / l[i][i];
+        y[i] = s;
     }
     let mut x = [0.0; N];
     for i in (0..N).rev() {
-        let mut s = y[i];
+        let mut s = y[i] * inv_d[i];
         for k in i + 1..N {
             s -= l[k][i] * x[k];
         }
-        x[i] = s / l[i][i];
+        x[i] = s;
     }
     x
 }
@@ -60,6 +63,36 @@ mod tests {
         for i in 0..3 {
             assert!((got[i] - x[i]).abs() < 1e-14, "{got:?}");
         }
+    }
+
+    #[test]
+    fn solves_random_spd_systems_of_many_sizes() {
+        // M = A Aᵀ + I from a fixed pseudo-random A; compare M x with b.
+        fn check<const N: usize>(seed: u64) {
+            let mut state = seed;
+            let mut next = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            let a: [[f64; N]; N] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+            let m: [[f64; N]; N] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    (0..N).map(|k| a[i][k] * a[j][k]).sum::<f64>() + f64::from(u8::from(i == j))
+                })
+            });
+            let b: [f64; N] = std::array::from_fn(|_| next());
+            let x = solve_spd(&m, &b);
+            for i in 0..N {
+                let r: f64 = (0..N).map(|j| m[i][j] * x[j]).sum::<f64>() - b[i];
+                assert!(r.abs() < 1e-12, "N = {N}: residual {r}");
+            }
+        }
+        check::<1>(1);
+        check::<4>(2);
+        check::<14>(3);
+        check::<24>(4);
     }
 
     #[test]
