@@ -18,7 +18,7 @@ pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
         for k in 0..j {
             d -= l[j][k] * ld[j][k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
             return [f64::NAN; N];
         }
         inv_d[j] = 1.0 / d;

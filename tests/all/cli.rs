@@ -82,10 +82,10 @@ fn eval_sets_parameters_and_inputs() {
         "--set=c=0",
     ]));
     let a: Vec<f64> = serde_json::from_value(pushed["qdd"].clone()).unwrap();
-    assert!(
-        a[2] > 0.0,
-        "a force along the end frame's z (= N z at rest) accelerates z0: {a:?}"
-    );
+    // At rest, the last segment slides freely along z (sz2, spring at its rest length):
+    // the force accelerates it alone, sz2'' = Fz / ms = 50 / 4, and nothing else moves yet.
+    assert!((a[13] - 12.5).abs() < 1e-12, "{a:?}");
+    assert!(a[..13].iter().all(|x| x.abs() < 1e-12), "{a:?}");
 }
 
 #[test]
