@@ -248,6 +248,13 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let points: Vec<Expr> = eq.point_positions.iter().flatten().copied().collect();
     let point_vels: Vec<Expr> = eq.point_velocities.iter().flatten().copied().collect();
     let point_accs: Vec<Expr> = eq.point_accelerations.iter().flatten().copied().collect();
+    let rotations: Vec<Expr> = eq
+        .body_rotations
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
     let mut dyn_outputs = mm_flat.clone();
     dyn_outputs.extend_from_slice(&eq.forcing);
     let progs;
@@ -264,6 +271,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             ("point_positions", low.program(&points)),
             ("point_velocities", low.program(&point_vels)),
             ("point_accelerations", low.program(&point_accs)),
+            ("body_rotations", low.program(&rotations)),
         ];
         bind = low.bind_program();
         consts = low.consts.len();
@@ -289,6 +297,13 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let param_names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(|i| i.0.as_str()).collect();
     let point_names: Vec<&str> = model.points.iter().map(|p| p.name.as_str()).collect();
+    let body_names: Vec<&str> = model
+        .bodies
+        .iter()
+        .skip(1)
+        .map(|b| b.name.as_str())
+        .collect();
+    let nbodies = Literal::usize_unsuffixed(body_names.len());
     let fields = &em.params;
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.default)).collect();
     let field_idx: Vec<Literal> = (0..model.params.len())
@@ -403,6 +418,23 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     }
                 }
             }
+            "body_rotations" => {
+                let mats: Vec<TokenStream> = outs
+                    .chunks(9)
+                    .map(|m| {
+                        let rows: Vec<TokenStream> =
+                            m.chunks(3).map(|r| quote!([#(#r),*])).collect();
+                        quote!([#(#rows),*])
+                    })
+                    .collect();
+                quote! {
+                    #[doc = " Rotation `R_N←body` of each body of [`BODIES`] (maps body components to ground components)."]
+                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> [[[f64; 3]; 3]; NBODIES] {
+                        #stmts
+                        [#(#mats),*]
+                    }
+                }
+            }
             _ => unreachable!("every program has an emitter"),
         };
         fns.extend(item);
@@ -435,6 +467,10 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         pub const INPUTS: [&str; NI] = [#(#input_names),*];
         #[doc = " Named points, in the order of [`point_positions`]."]
         pub const POINTS: [&str; NPOINTS] = [#(#point_names),*];
+        #[doc = " Bodies (the ground excluded), in the order of [`body_rotations`]."]
+        pub const BODIES: [&str; NBODIES] = [#(#body_names),*];
+        #[doc = " Number of bodies (the ground excluded)."]
+        pub const NBODIES: usize = #nbodies;
 
         #[doc = " Parameters of the model, defaulting to the model file's values."]
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -505,6 +541,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             fn default_parameters(&self) -> Vec<f64> { Params::default().to_array().to_vec() }
             fn inputs(&self) -> &'static [&'static str] { &INPUTS }
             fn points(&self) -> &'static [&'static str] { &POINTS }
+            fn bodies(&self) -> &'static [&'static str] { &BODIES }
             fn bind(&self, params: &[f64]) -> Box<dyn BoundModel> {
                 Box::new(Bound::new(Params::from_array(crate::dynamic::fixed(params))))
             }
@@ -514,6 +551,11 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             fn model(&self) -> &'static dyn crate::Model { &MODEL }
             fn mass_matrix(&self, q: &[f64], out: &mut [f64]) {
                 crate::dynamic::matrix_out(&mass_matrix(self, crate::dynamic::fixed(q)), out);
+            }
+            fn dynamics(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m_out: &mut [f64], f_out: &mut [f64]) {
+                let (m, f) = dynamics(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(u));
+                crate::dynamic::matrix_out(&m, m_out);
+                f_out.copy_from_slice(&f);
             }
             fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
                 let f = forcing(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(u));
@@ -535,6 +577,9 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
                 out.copy_from_slice(&point_velocities(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd)));
             }
+            fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
+                out.copy_from_slice(&body_rotations(self, crate::dynamic::fixed(q)));
+            }
             fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
                 let a = point_accelerations(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd));
                 out.copy_from_slice(&a);
@@ -555,6 +600,9 @@ fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
     let a = &mut model.arena;
     let mut sub = |e: Expr| a.substitute(e, &map);
     let sub3 = |v: &[Expr; 3], sub: &mut dyn FnMut(Expr) -> Expr| [sub(v[0]), sub(v[1]), sub(v[2])];
+    let vecs = |vs: &[[Expr; 3]], sub: &mut dyn FnMut(Expr) -> Expr| -> Vec<[Expr; 3]> {
+        vs.iter().map(|v| sub3(v, sub)).collect()
+    };
     Equations {
         mass_matrix: eq
             .mass_matrix
@@ -564,20 +612,19 @@ fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
         forcing: eq.forcing.iter().map(|&e| sub(e)).collect(),
         kinetic_energy: sub(eq.kinetic_energy),
         potential_energy: sub(eq.potential_energy),
-        point_positions: eq
-            .point_positions
+        point_positions: vecs(&eq.point_positions, &mut sub),
+        point_velocities: vecs(&eq.point_velocities, &mut sub),
+        point_accelerations: vecs(&eq.point_accelerations, &mut sub),
+        body_rotations: eq
+            .body_rotations
             .iter()
-            .map(|v| sub3(v, &mut sub))
-            .collect(),
-        point_velocities: eq
-            .point_velocities
-            .iter()
-            .map(|v| sub3(v, &mut sub))
-            .collect(),
-        point_accelerations: eq
-            .point_accelerations
-            .iter()
-            .map(|v| sub3(v, &mut sub))
+            .map(|r| {
+                [
+                    sub3(&r[0], &mut sub),
+                    sub3(&r[1], &mut sub),
+                    sub3(&r[2], &mut sub),
+                ]
+            })
             .collect(),
     }
 }

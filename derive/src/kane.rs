@@ -38,6 +38,8 @@ pub struct Equations {
     pub point_velocities: Vec<Vec3>,
     /// Acceleration of each named point in `N`, in `N` coordinates, in terms of `q, q̇, q̈`.
     pub point_accelerations: Vec<Vec3>,
+    /// Rotation `R_N←body` of each body but the ground (body order), row-major.
+    pub body_rotations: Vec<[Vec3; 3]>,
 }
 
 /// `u × v`.
@@ -634,6 +636,11 @@ pub fn derive(model: &mut Model) -> Equations {
         }
     }
 
+    let mut body_rotations = Vec::new();
+    for body in model.bodies.iter().skip(1) {
+        let (r, _) = absolute(a, body.frame);
+        body_rotations.push(r);
+    }
     model.derived.append(&mut integ.derived);
     Equations {
         mass_matrix: mm,
@@ -643,5 +650,6 @@ pub fn derive(model: &mut Model) -> Equations {
         point_positions,
         point_velocities,
         point_accelerations,
+        body_rotations,
     }
 }

@@ -38,6 +38,8 @@ pub trait Model: Sync + Send {
     fn inputs(&self) -> &'static [&'static str];
     /// Named points.
     fn points(&self) -> &'static [&'static str];
+    /// Bodies, the ground excluded.
+    fn bodies(&self) -> &'static [&'static str];
     /// Binds parameter values (in [`Model::parameters`] order; panics on a wrong length).
     fn bind(&self, params: &[f64]) -> Box<dyn BoundModel>;
 }
@@ -49,6 +51,16 @@ pub trait BoundModel: Send + Sync {
     fn model(&self) -> &'static dyn Model;
     /// Mass matrix, row-major, `n_q × n_q`.
     fn mass_matrix(&self, q: &[f64], out: &mut [f64]);
+    /// Mass matrix (row-major) and forcing together, sharing their common terms.
+    fn dynamics(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+        m_out: &mut [f64],
+        f_out: &mut [f64],
+    );
     /// Forcing vector.
     fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
     /// Coordinate accelerations.
@@ -61,6 +73,8 @@ pub trait BoundModel: Send + Sync {
     fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]);
     /// Velocities of the named points in the ground frame.
     fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]);
+    /// Rotation matrices `R_N←body` of the bodies (ground excluded).
+    fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]);
     /// Accelerations of the named points in the ground frame, given `q̈`.
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]);
 }

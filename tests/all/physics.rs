@@ -626,3 +626,22 @@ fn bian2017_no_absorber_matches_lagrange_reference() {
         assert!(rel_diff(&a, &a_ref::qdd_no_absorber(&p, q, qd, tau)) < 1e-10);
     }
 }
+
+/// Body rotations against the spec's rotation sequence (System B) and the closed form
+/// (double pendulum).
+#[test]
+fn body_rotations_match_the_definitions() {
+    let mut rng = Rng::new(13);
+    let b = sc2::MODEL.bind(&sc2::MODEL.default_parameters());
+    let dp_b = dp::Bound::default();
+    for _ in 0..20 {
+        let q = rng.vec(14, -1.0, 1.0);
+        let mut r = vec![[[0.0; 3]; 3]; 3];
+        b.body_rotations(&q, &mut r);
+        let (r_ref, _) = two_joint_frames(&q);
+        assert!(rel_diff(r[2].as_flattened(), r_ref.as_flattened()) < 1e-14);
+        let qq = [q[0], q[1]];
+        let rd = dp::body_rotations(&dp_b, &qq)[1];
+        assert!(rel_diff(rd.as_flattened(), rz(qq[0] + qq[1]).as_flattened()) < 1e-14);
+    }
+}
