@@ -21,3 +21,4 @@ pub mod source;
 
 pub use kanegen_derive;
 pub use kanegen_models;
+pub mod sim;
