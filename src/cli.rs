@@ -73,6 +73,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a scenario: writes DIR/<stem>.csv and DIR/<stem>.svg, prints the summary.
+    Simulate {
+        /// Scenario file (or the stem of one in scenarios/).
+        scenario: String,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the built-in models with their coordinates, parameters and inputs.
     List {
         /// Print one JSON object.
@@ -209,6 +220,11 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             }
             Ok(kanegen_derive::text::equations(&mut m, &eq, format))
         }
+        Command::Simulate {
+            scenario,
+            out,
+            json,
+        } => simulate(&scenario, &out, json),
         Command::List { json } => {
             let models = kanegen_models::MODELS;
             if json {
@@ -265,5 +281,82 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             }
             Ok(out)
         }
+    }
+}
+
+fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
+    use crate::sim::{report, run, scenario};
+    let path = if std::path::Path::new(arg).exists() || arg.ends_with(".yaml") {
+        arg.to_owned()
+    } else {
+        format!("scenarios/{arg}.yaml")
+    };
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
+    let sc = scenario::load(&text, &path).map_err(|e| e.to_string())?;
+    let start = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} simulating [{bar:40}] t = {msg} s")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let duration = sc.duration;
+    let traj = run::run(&sc, &mut |t| {
+        if start.elapsed().as_millis() > 300 {
+            bar.set_position((t / duration * 1000.0) as u64);
+            bar.set_message(format!("{t:.2}"));
+        }
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let summary = run::summarize(&sc, &traj);
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{out}`: {e}"))?;
+    let csv_path = format!("{out}/{}.csv", sc.name);
+    let svg_path = format!("{out}/{}.svg", sc.name);
+    std::fs::write(&csv_path, report::csv(&traj))
+        .map_err(|e| format!("cannot write `{csv_path}`: {e}"))?;
+    std::fs::write(
+        &svg_path,
+        report::svg(
+            &traj,
+            &sc.plot,
+            &format!("{} ({})", sc.name, sc.model.name()),
+        ),
+    )
+    .map_err(|e| format!("cannot write `{svg_path}`: {e}"))?;
+    let text = if json {
+        let values: serde_json::Map<String, serde_json::Value> = summary
+            .iter()
+            .map(|v| (v.name.clone(), json!({"value": v.value, "at": v.at})))
+            .collect();
+        format!(
+            "{}\n",
+            json!({
+                "scenario": sc.name, "model": sc.model.name(), "csv": csv_path, "plot": svg_path,
+                "samples": traj.t.len(), "steps": traj.counts.accepted, "rejected": traj.counts.rejected,
+                "evaluations": traj.counts.evaluations, "wall_seconds": wall, "error": traj.error, "summary": values,
+            })
+        )
+    } else {
+        let mut s = format!(
+            "{} ({}): {} samples, {} steps ({} rejected), {:.3} s wall\n",
+            sc.name,
+            sc.model.name(),
+            traj.t.len(),
+            traj.counts.accepted,
+            traj.counts.rejected,
+            wall
+        );
+        if !summary.is_empty() {
+            s += "summary:\n";
+            s += &report::summary_text(&summary);
+        }
+        s += &format!("wrote {csv_path} and {svg_path}\n");
+        s
+    };
+    match &traj.error {
+        // Everything computed up to the failure is written; the run still fails.
+        Some(e) => Err(format!("{text}error: the run stopped at {e}")),
+        None => Ok(text),
     }
 }

@@ -49,18 +49,28 @@ enum StepKind<'a> {
     /// Dormand-Prince continuous extension coefficients.
     Dopri(&'a [Vec<f64>; 5]),
     /// Cubic Hermite between (y0, f0) and (y1, f1).
-    Hermite { y0: &'a [f64], f0: &'a [f64], y1: &'a [f64], f1: &'a [f64] },
+    Hermite {
+        y0: &'a [f64],
+        f0: &'a [f64],
+        y1: &'a [f64],
+        f1: &'a [f64],
+    },
 }
 
 impl Step<'_> {
     /// The solution at `t` (inside the step), written into `out`.
     pub fn sample(&self, t: f64, out: &mut [f64]) {
-        let th = if self.h == 0.0 { 1.0 } else { (t - self.t0) / self.h };
+        let th = if self.h == 0.0 {
+            1.0
+        } else {
+            (t - self.t0) / self.h
+        };
         match &self.kind {
             StepKind::Dopri(r) => {
                 let th1 = 1.0 - th;
                 for i in 0..out.len() {
-                    out[i] = r[0][i] + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
+                    out[i] =
+                        r[0][i] + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
                 }
             }
             StepKind::Hermite { y0, f0, y1, f1 } => {
@@ -71,7 +81,8 @@ impl Step<'_> {
                     th * th * (th - 1.0),
                 );
                 for i in 0..out.len() {
-                    out[i] = h00 * y0[i] + h10 * self.h * f0[i] + h01 * y1[i] + h11 * self.h * f1[i];
+                    out[i] =
+                        h00 * y0[i] + h10 * self.h * f0[i] + h01 * y1[i] + h11 * self.h * f1[i];
                 }
             }
         }
@@ -106,6 +117,7 @@ pub struct Counts {
     pub evaluations: usize,
 }
 
+#[allow(clippy::too_many_arguments, reason = "the integration's inputs and its outputs, each once")]
 /// Integrates `y` from `t0` to `t1` in place. `h0` is the first step to try (adaptive) and
 /// is updated with the last accepted step's successor; `on_step` sees every accepted step.
 pub fn integrate(
@@ -128,7 +140,10 @@ fn finite(y: &[f64]) -> bool {
     y.iter().all(|x| x.is_finite())
 }
 
-#[allow(clippy::too_many_arguments, reason = "the integrator's state, passed once")]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the integrator's state, passed once"
+)]
 fn rk4(
     rhs: &mut dyn Rhs,
     step: f64,
@@ -139,7 +154,13 @@ fn rk4(
     counts: &mut Counts,
 ) -> Result<(), Failure> {
     let n = y.len();
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
     let mut y0 = y.to_vec();
     let mut f1 = vec![0.0; n];
     let mut t = t0;
@@ -170,8 +191,21 @@ fn rk4(
             return Err(Failure::NonFinite { t: t + h });
         }
         rhs.eval(t + h, y, &mut f1);
-        on_step(&Step { t0: t, h, kind: StepKind::Hermite { y0: &y0, f0: &k1, y1: y, f1: &f1 } });
-        t = if k + 1 == steps { t1 } else { t0 + (k + 1) as f64 * step };
+        on_step(&Step {
+            t0: t,
+            h,
+            kind: StepKind::Hermite {
+                y0: &y0,
+                f0: &k1,
+                y1: y,
+                f1: &f1,
+            },
+        });
+        t = if k + 1 == steps {
+            t1
+        } else {
+            t0 + (k + 1) as f64 * step
+        };
     }
     Ok(())
 }
@@ -183,11 +217,40 @@ const A: [[f64; 6]; 7] = [
     [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
-const E: [f64; 7] = [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
 const D: [f64; 7] = [
     -12715105075.0 / 11282082432.0,
     0.0,
@@ -198,8 +261,14 @@ const D: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
-#[allow(clippy::too_many_arguments, reason = "the integrator's state, passed once")]
-#[allow(clippy::needless_range_loop, reason = "stage loops mirror the Butcher tableau")]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the integrator's state, passed once"
+)]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "stage loops mirror the Butcher tableau"
+)]
 fn dopri5(
     rhs: &mut dyn Rhs,
     rtol: f64,
@@ -223,7 +292,11 @@ fn dopri5(
     rhs.eval(t, y, &mut k[0]);
     counts.evaluations += 1;
     let span = t1 - t0;
-    let mut h = if *h0 > 0.0 { h0.min(span) } else { (span * 1e-3).min(1e-3) };
+    let mut h = if *h0 > 0.0 {
+        h0.min(span)
+    } else {
+        (span * 1e-3).min(1e-3)
+    };
     let h_min = 1e-14 * t1.abs().max(1.0);
     loop {
         let last = t + h >= t1 - 1e-12 * h;
@@ -283,7 +356,11 @@ fn dopri5(
             if !finite(y) {
                 return Err(Failure::NonFinite { t: t + h });
             }
-            on_step(&Step { t0: t, h, kind: StepKind::Dopri(&r) });
+            on_step(&Step {
+                t0: t,
+                h,
+                kind: StepKind::Dopri(&r),
+            });
             t += h;
             // First same as last: k7 is f at the new point.
             let k6 = std::mem::take(&mut k[6]);
@@ -319,8 +396,21 @@ mod tests {
         let mut y = [1.0, 0.0];
         let mut h0 = 0.0;
         let mut counts = Counts::default();
-        integrate(&mut f, method, 0.0, t1, &mut y, &mut h0, &mut |_| {}, &mut counts).unwrap();
-        (((y[0] - t1.cos()).powi(2) + (y[1] + t1.sin()).powi(2)).sqrt(), counts)
+        integrate(
+            &mut f,
+            method,
+            0.0,
+            t1,
+            &mut y,
+            &mut h0,
+            &mut |_| {},
+            &mut counts,
+        )
+        .unwrap();
+        (
+            ((y[0] - t1.cos()).powi(2) + (y[1] + t1.sin()).powi(2)).sqrt(),
+            counts,
+        )
     }
 
     #[test]
@@ -333,13 +423,36 @@ mod tests {
 
     #[test]
     fn dopri5_meets_its_tolerance_and_converges_with_order_five() {
-        let (e, _) = oscillator(Method::Dopri5 { rtol: 1e-10, atol: 1e-12 }, 10.0);
+        let (e, _) = oscillator(
+            Method::Dopri5 {
+                rtol: 1e-10,
+                atol: 1e-12,
+            },
+            10.0,
+        );
         assert!(e < 1e-8, "error {e}");
         // Order: error against the number of steps over tolerances.
-        let (e1, c1) = oscillator(Method::Dopri5 { rtol: 1e-6, atol: 1e-8 }, 10.0);
-        let (e2, c2) = oscillator(Method::Dopri5 { rtol: 1e-9, atol: 1e-11 }, 10.0);
+        let (e1, c1) = oscillator(
+            Method::Dopri5 {
+                rtol: 1e-6,
+                atol: 1e-8,
+            },
+            10.0,
+        );
+        let (e2, c2) = oscillator(
+            Method::Dopri5 {
+                rtol: 1e-9,
+                atol: 1e-11,
+            },
+            10.0,
+        );
         let order = (e1 / e2).ln() / (c2.accepted as f64 / c1.accepted as f64).ln();
-        assert!(order > 4.5 && order < 6.0, "order {order} ({e1:e} in {} steps, {e2:e} in {})", c1.accepted, c2.accepted);
+        assert!(
+            order > 4.5 && order < 6.0,
+            "order {order} ({e1:e} in {} steps, {e2:e} in {})",
+            c1.accepted,
+            c2.accepted
+        );
     }
 
     #[test]
@@ -353,14 +466,26 @@ mod tests {
         let mut worst = 0.0f64;
         let mut sample = [0.0; 2];
         let mut counts = Counts::default();
-        let method = Method::Dopri5 { rtol: 1e-10, atol: 1e-12 };
-        integrate(&mut f, method, 0.0, 5.0, &mut y, &mut h0, &mut |s: &Step<'_>| {
-            for j in 1..4 {
-                let t = s.t0 + s.h * j as f64 / 4.0;
-                s.sample(t, &mut sample);
-                worst = worst.max((sample[0] - t.cos()).abs());
-            }
-        }, &mut counts)
+        let method = Method::Dopri5 {
+            rtol: 1e-10,
+            atol: 1e-12,
+        };
+        integrate(
+            &mut f,
+            method,
+            0.0,
+            5.0,
+            &mut y,
+            &mut h0,
+            &mut |s: &Step<'_>| {
+                for j in 1..4 {
+                    let t = s.t0 + s.h * j as f64 / 4.0;
+                    s.sample(t, &mut sample);
+                    worst = worst.max((sample[0] - t.cos()).abs());
+                }
+            },
+            &mut counts,
+        )
         .unwrap();
         assert!(worst < 1e-8, "dense output error {worst}");
     }
@@ -372,11 +497,34 @@ mod tests {
         let mut y = [0.0];
         let mut h0 = 0.3;
         let mut counts = Counts::default();
-        integrate(&mut f, Method::Dopri5 { rtol: 1e-8, atol: 1e-10 }, 0.0, 1.0, &mut y, &mut h0, &mut |s: &Step<'_>| ends.push(s.t0 + s.h), &mut counts).unwrap();
+        integrate(
+            &mut f,
+            Method::Dopri5 {
+                rtol: 1e-8,
+                atol: 1e-10,
+            },
+            0.0,
+            1.0,
+            &mut y,
+            &mut h0,
+            &mut |s: &Step<'_>| ends.push(s.t0 + s.h),
+            &mut counts,
+        )
+        .unwrap();
         assert_eq!(*ends.last().unwrap(), 1.0);
         assert!((y[0] - 1.0).abs() < 1e-14);
         let mut y = [0.0];
-        integrate(&mut f, Method::Rk4 { step: 0.3 }, 0.0, 1.0, &mut y, &mut h0, &mut |_| {}, &mut counts).unwrap();
+        integrate(
+            &mut f,
+            Method::Rk4 { step: 0.3 },
+            0.0,
+            1.0,
+            &mut y,
+            &mut h0,
+            &mut |_| {},
+            &mut counts,
+        )
+        .unwrap();
         assert!((y[0] - 1.0).abs() < 1e-14);
     }
 
@@ -386,7 +534,19 @@ mod tests {
         let mut y = [1.0];
         let mut h0 = 0.0;
         let mut counts = Counts::default();
-        let r = integrate(&mut f, Method::Rk4 { step: 0.01 }, 0.0, 2.0, &mut y, &mut h0, &mut |_| {}, &mut counts);
-        assert!(matches!(r, Err(Failure::NonFinite { t }) if t > 0.9 && t < 1.1), "{r:?}");
+        let r = integrate(
+            &mut f,
+            Method::Rk4 { step: 0.01 },
+            0.0,
+            2.0,
+            &mut y,
+            &mut h0,
+            &mut |_| {},
+            &mut counts,
+        );
+        assert!(
+            matches!(r, Err(Failure::NonFinite { t }) if t > 0.9 && t < 1.1),
+            "{r:?}"
+        );
     }
 }

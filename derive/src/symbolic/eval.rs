@@ -66,3 +66,23 @@ impl ExprArena {
         Evaluator::new(self, symbols).eval(e)
     }
 }
+
+impl ExprArena {
+    /// Evaluates every node of the arena in order into `values` (resized), so that
+    /// `values[e.index()]` is the value of any `e`; no allocation once `values` has
+    /// grown. For small arenas evaluated often (formulas of a scenario).
+    pub fn eval_nodes(&self, symbols: &[f64], values: &mut Vec<f64>) {
+        values.resize(self.len(), 0.0);
+        for i in 0..self.len() {
+            let v = match self.node(Expr(i as u32)) {
+                Node::Num(n) => n.to_f64(),
+                Node::Sym(s) => symbols.get(s.index()).copied().unwrap_or(0.0),
+                Node::Add(c) => c.iter().map(|y| values[y.index()]).sum(),
+                Node::Mul(c) => c.iter().map(|y| values[y.index()]).product(),
+                Node::Pow(b, k) => values[b.index()].powi(*k),
+                Node::Fn(f, b) => f.apply(values[b.index()]),
+            };
+            values[i] = v;
+        }
+    }
+}

@@ -1,0 +1,452 @@
+//! Running a scenario: the free coordinates' equations with the driven ones prescribed,
+//! segments between events, impulses through the impulse-momentum equations, outputs
+//! sampled by dense output.
+
+use kanegen_models::BoundModel;
+
+use super::integrate::{Counts, Failure, Step, integrate};
+use super::scenario::{Event, Measure, Output, Scenario};
+
+/// The sampled outputs of a run.
+#[derive(Clone, Debug, Default)]
+pub struct Trajectory {
+    /// Output names (CSV header after `t`).
+    pub names: Vec<String>,
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// One row of outputs per sample.
+    pub rows: Vec<Vec<f64>>,
+    /// Why the run stopped early, if it did (time and cause).
+    pub error: Option<String>,
+    /// Integrator counters.
+    pub counts: Counts,
+}
+
+/// One measured summary value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SummaryValue {
+    /// Its name.
+    pub name: String,
+    /// The value (a time for settling/decay, the peak otherwise); `None` if never reached.
+    pub value: Option<f64>,
+    /// When the peak occurs (peaks only).
+    pub at: Option<f64>,
+}
+
+/// Dense LDLᵀ solve of `a x = b` (row-major `n × n`, SPD); `false` if not positive definite.
+fn solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k] * a[k * n + k];
+        }
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
+            return false;
+        }
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k] * a[k * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    for i in 0..n {
+        for k in 0..i {
+            b[i] -= a[i * n + k] * b[k];
+        }
+    }
+    for i in 0..n {
+        b[i] /= a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        for k in i + 1..n {
+            b[i] -= a[k * n + i] * b[k];
+        }
+    }
+    true
+}
+
+/// The equations of a scenario's free coordinates.
+struct System<'s> {
+    sc: &'s Scenario,
+    model: Box<dyn BoundModel>,
+    free: Vec<usize>,
+    n: usize,
+    m: Vec<f64>,
+    f: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    u: Vec<f64>,
+    red: Vec<f64>,
+    rhs: Vec<f64>,
+    drv: Vec<f64>,
+    inp: Vec<f64>,
+    /// Inputs held by the load pulses of the current segment.
+    held: Vec<(usize, f64)>,
+    /// Time at which the mass matrix was found not positive definite.
+    singular: Option<f64>,
+}
+
+impl System<'_> {
+    /// Full q, q̇ at `t` from the free state `y` and the driven formulas; also q̈ of the
+    /// driven coordinates, and the inputs.
+    fn state(&mut self, t: f64, y: &[f64]) {
+        let nf = self.free.len();
+        for (k, &i) in self.free.iter().enumerate() {
+            self.q[i] = y[k];
+            self.qd[i] = y[nf + k];
+        }
+        // Driven coordinates are functions of t only; inputs may use the whole state, so
+        // evaluate once for the driven values, then once more on the completed state.
+        self.sc
+            .formulas
+            .eval(t, &self.q, &self.qd, &mut self.drv, &mut self.inp);
+        for d in &self.sc.driven {
+            self.q[d.coord] = self.inp[d.exprs[0].index()];
+            self.qd[d.coord] = self.inp[d.exprs[1].index()];
+            self.qdd[d.coord] = self.inp[d.exprs[2].index()];
+        }
+        self.u.iter_mut().for_each(|x| *x = 0.0);
+        if !self.sc.inputs.is_empty() {
+            self.sc
+                .formulas
+                .eval(t, &self.q, &self.qd, &mut self.drv, &mut self.inp);
+            for &(i, e) in &self.sc.inputs {
+                self.u[i] = self.inp[e.index()];
+            }
+        }
+        for &(i, v) in &self.held {
+            self.u[i] = v;
+        }
+    }
+
+    /// Accelerations of the free coordinates at the current state (after `state`).
+    fn accelerations(&mut self, t: f64) {
+        let n = self.n;
+        self.model
+            .dynamics(t, &self.q, &self.qd, &self.u, &mut self.m, &mut self.f);
+        let nf = self.free.len();
+        self.red.resize(nf * nf, 0.0);
+        self.rhs.resize(nf, 0.0);
+        for (a, &i) in self.free.iter().enumerate() {
+            let mut r = self.f[i];
+            for d in &self.sc.driven {
+                r -= self.m[i * n + d.coord] * self.qdd[d.coord];
+            }
+            self.rhs[a] = r;
+            for (b, &j) in self.free.iter().enumerate() {
+                self.red[a * nf + b] = self.m[i * n + j];
+            }
+        }
+        if !solve_in_place(&mut self.red, &mut self.rhs, nf) {
+            self.singular.get_or_insert(t);
+            self.rhs.iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        for (a, &i) in self.free.iter().enumerate() {
+            self.qdd[i] = self.rhs[a];
+        }
+    }
+
+    fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let nf = self.free.len();
+        self.state(t, y);
+        self.accelerations(t);
+        for (k, &i) in self.free.iter().enumerate() {
+            dy[k] = self.qd[i];
+            dy[nf + k] = self.qdd[i];
+        }
+    }
+
+    /// The outputs at the current state (after `eval`).
+    fn outputs(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let np = self.sc.model.points().len();
+        let mut pos = vec![[0.0; 3]; np];
+        let mut vel = vec![[0.0; 3]; np];
+        if np > 0 {
+            self.model.point_positions(&self.q, &mut pos);
+            self.model.point_velocities(&self.q, &self.qd, &mut vel);
+        }
+        let n = self.n;
+        for (_, o) in &self.sc.outputs {
+            out.push(match *o {
+                Output::Coord(i) => self.q[i],
+                Output::Rate(i) => self.qd[i],
+                Output::Position(p, a) => pos[p][a],
+                Output::Velocity(p, a) => vel[p][a],
+                Output::Kinetic => self.model.kinetic_energy(&self.q, &self.qd),
+                Output::Potential => self.model.potential_energy(&self.q),
+                Output::Energy => {
+                    self.model.kinetic_energy(&self.q, &self.qd)
+                        + self.model.potential_energy(&self.q)
+                }
+                Output::Effort(i) => {
+                    (0..n).map(|j| self.m[i * n + j] * self.qdd[j]).sum::<f64>() - self.f[i]
+                }
+            });
+        }
+    }
+
+    /// Applies an impulse: only the free rates jump, `M_FF Δq̇_F = J_Fᵀ P`.
+    fn impulse(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        point: usize,
+        frame: Option<usize>,
+        direction: [f64; 3],
+        magnitude: f64,
+    ) -> bool {
+        self.state(t, y);
+        let n = self.n;
+        let mut rot = vec![[[0.0; 3]; 3]; self.sc.model.bodies().len()];
+        self.model.body_rotations(&self.q, &mut rot);
+        let d = match frame {
+            None => direction,
+            Some(b) => std::array::from_fn(|i| (0..3).map(|k| rot[b][i][k] * direction[k]).sum()),
+        };
+        let p: Vec<f64> = d.iter().map(|x| x * magnitude).collect();
+        let np = self.sc.model.points().len();
+        let mut v = vec![[0.0; 3]; np];
+        let nf = self.free.len();
+        let mut jump = vec![0.0; nf];
+        let mut unit = vec![0.0; n];
+        for (a, &k) in self.free.iter().enumerate() {
+            unit.iter_mut().for_each(|x| *x = 0.0);
+            unit[k] = 1.0;
+            self.model.point_velocities(&self.q, &unit, &mut v);
+            jump[a] = (0..3).map(|i| v[point][i] * p[i]).sum();
+        }
+        self.model.mass_matrix(&self.q, &mut self.m);
+        let mut red = vec![0.0; nf * nf];
+        for (a, &i) in self.free.iter().enumerate() {
+            for (b, &j) in self.free.iter().enumerate() {
+                red[a * nf + b] = self.m[i * n + j];
+            }
+        }
+        if !solve_in_place(&mut red, &mut jump, nf) {
+            return false;
+        }
+        for a in 0..nf {
+            y[nf + a] += jump[a];
+        }
+        true
+    }
+}
+
+/// Runs a scenario. `progress` is told the simulated time as it advances.
+pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
+    let model = sc.model.bind(&sc.params);
+    let n = sc.model.coordinates().len();
+    let free: Vec<usize> = (0..n)
+        .filter(|i| !sc.driven.iter().any(|d| d.coord == *i))
+        .collect();
+    let mut sys = System {
+        sc,
+        model,
+        free: free.clone(),
+        n,
+        m: vec![0.0; n * n],
+        f: vec![0.0; n],
+        q: sc.q0.clone(),
+        qd: sc.qd0.clone(),
+        qdd: vec![0.0; n],
+        u: vec![0.0; sc.model.inputs().len()],
+        red: Vec::new(),
+        rhs: Vec::new(),
+        drv: Vec::new(),
+        inp: Vec::new(),
+        held: Vec::new(),
+        singular: None,
+    };
+    let nf = free.len();
+    let mut y: Vec<f64> = free
+        .iter()
+        .map(|&i| sc.q0[i])
+        .chain(free.iter().map(|&i| sc.qd0[i]))
+        .collect();
+    let mut traj = Trajectory {
+        names: sc.outputs.iter().map(|o| o.0.clone()).collect(),
+        ..Trajectory::default()
+    };
+    // Breakpoints: events and the ends of pulses.
+    let mut cuts = vec![0.0, sc.duration];
+    for e in &sc.events {
+        match e {
+            Event::Impulse { t, .. } => cuts.push(*t),
+            Event::Pulse { t, duration, .. } => cuts.extend([*t, (t + duration).min(sc.duration)]),
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let n_samples = (sc.duration / sc.output_step + 1e-9).floor() as usize;
+    let mut next_sample = 0usize;
+    let mut h0 = 0.0;
+    let mut pending: Vec<(f64, Vec<f64>)> = Vec::new();
+    let mut row = Vec::new();
+    let mut dy = vec![0.0; 2 * nf];
+    let mut record =
+        |sys: &mut System<'_>, traj: &mut Trajectory, samples: &mut Vec<(f64, Vec<f64>)>| {
+            for (t, ys) in samples.drain(..) {
+                sys.eval(t, &ys, &mut dy);
+                sys.outputs(&mut row);
+                traj.t.push(t);
+                traj.rows.push(row.clone());
+            }
+        };
+    for w in cuts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        // Impulses at the start of this segment (the sample at `a` is the state before).
+        for e in &sc.events {
+            if let Event::Impulse {
+                t,
+                point,
+                frame,
+                direction,
+                magnitude,
+            } = e
+                && *t == a
+                && a > 0.0
+                && !sys.impulse(a, &mut y, *point, *frame, *direction, *magnitude)
+            {
+                traj.error = Some(format!(
+                    "t = {a}: the mass matrix is not positive definite at the impulse"
+                ));
+            }
+        }
+        if a == 0.0 {
+            for e in &sc.events {
+                if let Event::Impulse {
+                    t: 0.0,
+                    point,
+                    frame,
+                    direction,
+                    magnitude,
+                } = e
+                {
+                    sys.impulse(0.0, &mut y, *point, *frame, *direction, *magnitude);
+                }
+            }
+        }
+        sys.held = sc
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Pulse {
+                    t,
+                    duration,
+                    inputs,
+                } if *t <= a && a < t + duration => Some(inputs.clone()),
+                _ => None,
+            })
+            .flatten()
+            .collect();
+        if next_sample == 0 && a == 0.0 {
+            pending.push((0.0, y.clone()));
+            next_sample = 1;
+        }
+        let mut buf = vec![0.0; 2 * nf];
+        let mut on_step = |s: &Step<'_>| {
+            while next_sample <= n_samples {
+                let ts = next_sample as f64 * sc.output_step;
+                if ts > s.t0 + s.h + 1e-12 * s.h.abs().max(1e-300) || ts > b + 1e-12 {
+                    break;
+                }
+                s.sample(ts.min(s.t0 + s.h), &mut buf);
+                pending.push((ts, buf.clone()));
+                next_sample += 1;
+            }
+        };
+        let mut rhs = |t: f64, ys: &[f64], d: &mut [f64]| sys.eval(t, ys, d);
+        let result = integrate(
+            &mut rhs,
+            sc.method,
+            a,
+            b,
+            &mut y,
+            &mut h0,
+            &mut on_step,
+            &mut traj.counts,
+        );
+        record(&mut sys, &mut traj, &mut pending);
+        progress(b);
+        if let Err(failure) = result {
+            traj.error = Some(match (failure, sys.singular) {
+                (_, Some(ts)) => format!(
+                    "t = {ts}: the mass matrix is not positive definite (singular or indefinite)"
+                ),
+                (Failure::NonFinite { t }, None) => {
+                    format!("t = {t}: the state is no longer finite")
+                }
+                (Failure::StepTooSmall { t, h }, None) => {
+                    format!("t = {t}: the step size collapsed to {h:e}")
+                }
+            });
+            break;
+        }
+    }
+    traj
+}
+
+/// The summary measures of a run.
+pub fn summarize(sc: &Scenario, traj: &Trajectory) -> Vec<SummaryValue> {
+    sc.summary
+        .iter()
+        .map(|s| {
+            let pts: Vec<(f64, f64)> = traj
+                .t
+                .iter()
+                .zip(&traj.rows)
+                .filter(|(t, _)| **t >= s.from - 1e-12)
+                .map(|(t, r)| (*t, r[s.output].abs()))
+                .collect();
+            let (peak_t, peak) =
+                pts.iter().fold(
+                    (None, 0.0f64),
+                    |(at, p), &(t, v)| if v > p { (Some(t), v) } else { (at, p) },
+                );
+            match s.measure {
+                Measure::Peak => SummaryValue {
+                    name: s.name.clone(),
+                    value: Some(peak),
+                    at: peak_t,
+                },
+                Measure::Settling(threshold) => {
+                    // Last sample at or above the threshold; settled from the next one.
+                    let last = pts.iter().rposition(|&(_, v)| v >= threshold);
+                    let value = match last {
+                        None => Some(0.0),
+                        Some(i) if i + 1 < pts.len() => Some(pts[i + 1].0 - s.from),
+                        Some(_) => None,
+                    };
+                    SummaryValue {
+                        name: s.name.clone(),
+                        value,
+                        at: None,
+                    }
+                }
+                Measure::Decay(fraction) => {
+                    let mut env = vec![0.0; pts.len()];
+                    let mut run_max = 0.0f64;
+                    for i in (0..pts.len()).rev() {
+                        run_max = run_max.max(pts[i].1);
+                        env[i] = run_max;
+                    }
+                    let value = pts
+                        .iter()
+                        .zip(&env)
+                        .find(|(_, e)| **e < fraction * peak)
+                        .map(|((t, _), _)| t - s.from);
+                    SummaryValue {
+                        name: s.name.clone(),
+                        value,
+                        at: None,
+                    }
+                }
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,891 @@
+//! Scenario files (`scenarios/*.yaml`): which model, parameter overrides, initial state,
+//! driven coordinates (formulas of `t`), inputs (formulas of `t` and the state), events
+//! (impulses at named points, finite load pulses), duration, output step, integrator,
+//! outputs, summary measures and the plot. Errors are located like model errors.
+
+use kanegen_derive::diagnostics::{ModelError, ModelErrors, list};
+use kanegen_derive::schema::{Fields, Formula, Reader};
+use kanegen_derive::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
+use kanegen_derive::yaml::{self, Yaml};
+use kanegen_models::Model;
+
+use super::integrate::Method;
+
+/// Formulas of time and state, evaluated numerically.
+///
+/// Symbols are laid out as `t`, then each coordinate, then each rate (`NAME_d`), so an
+/// evaluation takes `[t, q…, q̇…]`.
+pub struct Formulas {
+    /// The expressions.
+    pub arena: ExprArena,
+    n_q: usize,
+}
+
+impl Formulas {
+    fn new(coords: &[&str]) -> Formulas {
+        let mut arena = ExprArena::new();
+        arena.symbol("t", SymbolKind::Time);
+        for (i, c) in coords.iter().enumerate() {
+            arena.symbol(c, SymbolKind::Coord(i));
+        }
+        for (i, c) in coords.iter().enumerate() {
+            arena.symbol(&format!("{c}_d"), SymbolKind::Speed(i));
+        }
+        Formulas {
+            arena,
+            n_q: coords.len(),
+        }
+    }
+
+    /// The time symbol.
+    pub fn time(&self) -> Symbol {
+        self.arena.symbol_named("t").expect("t is created first")
+    }
+
+    /// Evaluates every formula at `(t, q, q̇)`; read values with `values[e.index()]`.
+    /// `scratch` and `values` are reused buffers.
+    pub fn eval(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        scratch: &mut Vec<f64>,
+        values: &mut Vec<f64>,
+    ) {
+        scratch.clear();
+        scratch.push(t);
+        scratch.extend_from_slice(q);
+        scratch.extend_from_slice(qd);
+        debug_assert_eq!(scratch.len(), 1 + 2 * self.n_q, "state layout");
+        self.arena.eval_nodes(scratch, values);
+    }
+}
+
+/// A driven coordinate: its formula and the formula's first two time derivatives.
+#[derive(Clone, Copy, Debug)]
+pub struct Driven {
+    /// Coordinate index.
+    pub coord: usize,
+    /// q(t), q̇(t), q̈(t).
+    pub exprs: [Expr; 3],
+}
+
+/// An event.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// An instantaneous impulse at a named point.
+    Impulse {
+        /// Time.
+        t: f64,
+        /// Point index.
+        point: usize,
+        /// Body whose frame gives the direction (`None`: ground).
+        frame: Option<usize>,
+        /// Unit direction, in that frame.
+        direction: [f64; 3],
+        /// Momentum magnitude, N s.
+        magnitude: f64,
+    },
+    /// Inputs held at constant values during `[t, t + duration)`.
+    Pulse {
+        /// Start.
+        t: f64,
+        /// Duration.
+        duration: f64,
+        /// (input index, value).
+        inputs: Vec<(usize, f64)>,
+    },
+}
+
+/// A quantity written to the CSV.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Output {
+    /// A coordinate.
+    Coord(usize),
+    /// A coordinate rate.
+    Rate(usize),
+    /// A component of a named point's position (point, axis).
+    Position(usize, usize),
+    /// A component of a named point's velocity.
+    Velocity(usize, usize),
+    /// Kinetic energy.
+    Kinetic,
+    /// Potential energy.
+    Potential,
+    /// Kinetic plus potential energy.
+    Energy,
+    /// The generalized force a driven coordinate's drive supplies.
+    Effort(usize),
+}
+
+/// A summary measure over one output after a time.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Measure {
+    /// Largest |value| and when.
+    Peak,
+    /// Time (from `from`) after which |value| stays below the threshold.
+    Settling(f64),
+    /// Time (from `from`) at which the envelope max_{t'≥t}|value| first falls below the
+    /// fraction of the peak.
+    Decay(f64),
+}
+
+/// One summary entry.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Name in the report.
+    pub name: String,
+    /// Output index.
+    pub output: usize,
+    /// What to measure.
+    pub measure: Measure,
+    /// Measured from this time on.
+    pub from: f64,
+}
+
+/// A validated scenario.
+pub struct Scenario {
+    /// File stem.
+    pub name: String,
+    /// The model.
+    pub model: &'static dyn Model,
+    /// Parameter values (defaults with overrides).
+    pub params: Vec<f64>,
+    /// Initial coordinates (driven ones are overwritten by their formulas).
+    pub q0: Vec<f64>,
+    /// Initial rates.
+    pub qd0: Vec<f64>,
+    /// Formulas of driven coordinates and inputs.
+    pub formulas: Formulas,
+    /// Driven coordinates.
+    pub driven: Vec<Driven>,
+    /// Inputs given by formulas: (input index, formula).
+    pub inputs: Vec<(usize, Expr)>,
+    /// Events, by time.
+    pub events: Vec<Event>,
+    /// End time (start is 0).
+    pub duration: f64,
+    /// Output sampling step.
+    pub output_step: f64,
+    /// Integrator.
+    pub method: Method,
+    /// Outputs, with their CSV names.
+    pub outputs: Vec<(String, Output)>,
+    /// Summary measures.
+    pub summary: Vec<Summary>,
+    /// Outputs drawn in the plot (indices).
+    pub plot: Vec<usize>,
+}
+
+const FIELDS: &[&str] = &[
+    "description",
+    "model",
+    "parameters",
+    "initial",
+    "driven",
+    "inputs",
+    "events",
+    "duration",
+    "output_step",
+    "integrator",
+    "outputs",
+    "summary",
+    "plot",
+];
+
+struct Ctx {
+    r: Reader,
+    model: &'static dyn Model,
+}
+
+impl Ctx {
+    fn number(&mut self, y: &Yaml, path: &str) -> Option<f64> {
+        let f = self.r.formula(y, path)?;
+        let mut a = ExprArena::new();
+        match a.parse_with(&f.text, |_: &str, _: &mut ExprArena| None) {
+            Ok(e) => {
+                let v = a.eval(e, &[]);
+                if v.is_finite() {
+                    Some(v)
+                } else {
+                    self.r.error(ModelError::new(
+                        format!("`{}` is not finite", f.text),
+                        Some(f.span.clone()),
+                        path,
+                    ));
+                    None
+                }
+            }
+            Err(pe) => {
+                let at = f.span.start + f.text_offset + pe.offset;
+                self.r.error(
+                    ModelError::new(
+                        format!("`{}`: {}", f.text, pe.message),
+                        Some(at..at + pe.len),
+                        path,
+                    )
+                    .label("here"),
+                );
+                None
+            }
+        }
+    }
+
+    fn coord(&mut self, name: &str, y: &Yaml, path: &str) -> Option<usize> {
+        let i = self.model.coordinates().iter().position(|c| *c == name);
+        if i.is_none() {
+            self.r.error(
+                ModelError::new(
+                    format!(
+                        "`{name}` is not a coordinate of model `{}`",
+                        self.model.name()
+                    ),
+                    Some(y.span.clone()),
+                    path,
+                )
+                .help(format!("coordinates: {}", list(self.model.coordinates()))),
+            );
+        }
+        i
+    }
+}
+
+/// Reads a scenario file; `origin` names it in messages.
+pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
+    let fail = |errors: Vec<ModelError>| ModelErrors {
+        origin: origin.to_owned(),
+        source: src.to_owned(),
+        errors,
+    };
+    let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
+    let mut r = Reader::default();
+    let Some(top) = r.map(&root, "", FIELDS, &["model", "duration"]) else {
+        return Err(fail(r.errors));
+    };
+    let model = match top.get("model").and_then(|y| r.name(y, "model")) {
+        Some(n) => match kanegen_models::find(&n.text) {
+            Some(m) => m,
+            None => {
+                let names: Vec<&str> = kanegen_models::MODELS.iter().map(|m| m.name()).collect();
+                r.error(
+                    ModelError::new(
+                        format!("unknown model `{}`", n.text),
+                        Some(n.span.clone()),
+                        "model",
+                    )
+                    .help(format!("built-in models: {}", list(&names))),
+                );
+                return Err(fail(r.errors));
+            }
+        },
+        None => return Err(fail(r.errors)),
+    };
+    let mut cx = Ctx { r, model };
+    let scenario = read(&mut cx, &top, origin);
+    if !cx.r.errors.is_empty() {
+        let mut errors = cx.r.errors;
+        errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
+        return Err(fail(errors));
+    }
+    scenario.ok_or_else(|| {
+        fail(vec![ModelError::new(
+            "the scenario could not be read",
+            None,
+            "",
+        )])
+    })
+}
+
+fn stem(origin: &str) -> String {
+    let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
+    file.strip_suffix(".yaml")
+        .or_else(|| file.strip_suffix(".yml"))
+        .unwrap_or(file)
+        .to_owned()
+}
+
+#[allow(clippy::too_many_lines, reason = "one pass over the scenario's fields")]
+fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
+    let m = cx.model;
+    let n = m.coordinates().len();
+    let mut params = m.default_parameters();
+    if let Some(y) = top.get("parameters")
+        && let Some(entries) = cx.r.map_any(y, "parameters")
+    {
+        for (k, key, v) in entries {
+            let path = format!("parameters.{k}");
+            match m.parameters().iter().position(|p| *p == k) {
+                Some(i) => {
+                    if let Some(x) = cx.number(&v, &path) {
+                        params[i] = x;
+                    }
+                }
+                None => cx.r.error(
+                    ModelError::new(
+                        format!("`{k}` is not a parameter of model `{}`", m.name()),
+                        Some(key.span.clone()),
+                        path,
+                    )
+                    .help(format!("parameters: {}", list(m.parameters()))),
+                ),
+            }
+        }
+    }
+    let duration = top
+        .get("duration")
+        .and_then(|y| cx.number(y, "duration"))
+        .unwrap_or(0.0);
+    if duration <= 0.0 {
+        cx.r.error(ModelError::new(
+            "`duration` must be positive",
+            top.get("duration").map(|y| y.span.clone()),
+            "duration",
+        ));
+    }
+    let output_step = match top.get("output_step") {
+        Some(y) => cx.number(y, "output_step").unwrap_or(0.01),
+        None => 0.01,
+    };
+    if output_step <= 0.0 {
+        cx.r.error(ModelError::new(
+            "`output_step` must be positive",
+            top.get("output_step").map(|y| y.span.clone()),
+            "output_step",
+        ));
+    }
+    let (mut q0, mut qd0) = (vec![0.0; n], vec![0.0; n]);
+    if let Some(y) = top.get("initial")
+        && let Some(entries) = cx.r.map_any(y, "initial")
+    {
+        for (k, key, v) in entries {
+            let path = format!("initial.{k}");
+            let (name, rate) = match k.strip_suffix("_d") {
+                Some(base) if m.coordinates().contains(&base) => (base.to_owned(), true),
+                _ => (k.clone(), false),
+            };
+            if let Some(i) = cx.coord(&name, &key, &path)
+                && let Some(x) = cx.number(&v, &path)
+            {
+                if rate { qd0[i] = x } else { q0[i] = x }
+            }
+        }
+    }
+    // Formulas see t, the coordinates and rates, and the parameters as numbers.
+    let mut formulas = Formulas::new(m.coordinates());
+    let param_values: Vec<(String, f64)> = m
+        .parameters()
+        .iter()
+        .map(|s| (*s).to_owned())
+        .zip(params.iter().copied())
+        .collect();
+    let parse = |cx: &mut Ctx, formulas: &mut Formulas, f: &Formula| -> Option<Expr> {
+        let res = formulas
+            .arena
+            .parse_with(&f.text, |name: &str, a: &mut ExprArena| {
+                if let Some(s) = a.symbol_named(name) {
+                    return Some(a.sym(s));
+                }
+                param_values
+                    .iter()
+                    .find(|(p, _)| p == name)
+                    .map(|(_, v)| a.num(Num::Float(*v)))
+            });
+        match res {
+            Ok(e) => Some(e),
+            Err(pe) => {
+                let at = f.span.start + f.text_offset + pe.offset;
+                cx.r.error(
+                    ModelError::new(format!("in formula `{}`: {}", f.text, pe.message), Some(at..at + pe.len), f.path.clone())
+                        .label("here")
+                        .help("formulas may use `t`, the coordinates, their rates `NAME_d` and the parameters"),
+                );
+                None
+            }
+        }
+    };
+    let mut driven = Vec::new();
+    if let Some(y) = top.get("driven")
+        && let Some(entries) = cx.r.map_any(y, "driven")
+    {
+        let t = formulas.time();
+        for (k, key, v) in entries {
+            let path = format!("driven.{k}");
+            let Some(i) = cx.coord(&k, &key, &path) else {
+                continue;
+            };
+            let Some(f) = cx.r.formula(&v, &path) else {
+                continue;
+            };
+            let Some(e) = parse(cx, &mut formulas, &f) else {
+                continue;
+            };
+            let state: Vec<_> = formulas
+                .arena
+                .free_symbols(e)
+                .into_iter()
+                .filter(|&s| s != t)
+                .collect();
+            if !state.is_empty() {
+                cx.r.error(ModelError::new(
+                    format!(
+                        "a driven coordinate is a formula of `t` only; `{}` uses the state",
+                        f.text
+                    ),
+                    Some(f.span.clone()),
+                    path,
+                ));
+                continue;
+            }
+            let d1 = formulas.arena.diff(e, t);
+            let d2 = formulas.arena.diff(d1, t);
+            driven.push(Driven {
+                coord: i,
+                exprs: [e, d1, d2],
+            });
+        }
+    }
+    let mut inputs = Vec::new();
+    if let Some(y) = top.get("inputs")
+        && let Some(entries) = cx.r.map_any(y, "inputs")
+    {
+        for (k, key, v) in entries {
+            let path = format!("inputs.{k}");
+            let Some(i) = input_index(cx, &k, &key, &path) else {
+                continue;
+            };
+            if let Some(f) = cx.r.formula(&v, &path)
+                && let Some(e) = parse(cx, &mut formulas, &f)
+            {
+                inputs.push((i, e));
+            }
+        }
+    }
+    let mut events = Vec::new();
+    if let Some(y) = top.get("events")
+        && let Some(items) = cx.r.list(y, "events")
+    {
+        for (i, item) in items.iter().enumerate() {
+            if let Some(e) = read_event(cx, item, &format!("events[{i}]"), duration) {
+                events.push(e);
+            }
+        }
+    }
+    events.sort_by(|a, b| event_time(a).total_cmp(&event_time(b)));
+    let method = match top.get("integrator") {
+        None => Method::Dopri5 {
+            rtol: 1e-9,
+            atol: 1e-12,
+        },
+        Some(y) => read_method(cx, y)?,
+    };
+    let mut outputs: Vec<(String, Output)> = Vec::new();
+    match top.get("outputs").and_then(|y| cx.r.list(y, "outputs")) {
+        Some(items) => {
+            for (i, item) in items.iter().enumerate() {
+                let path = format!("outputs[{i}]");
+                if let Some(name) = cx.r.text(item, &path)
+                    && let Some(o) = parse_output(cx, &name, item, &path, &driven)
+                {
+                    outputs.push((name, o));
+                }
+            }
+        }
+        None => {
+            for (i, c) in m.coordinates().iter().enumerate() {
+                outputs.push(((*c).to_owned(), Output::Coord(i)));
+            }
+        }
+    }
+    let find_output =
+        |cx: &mut Ctx, name: &str, y: &Yaml, path: &str, outputs: &[(String, Output)]| {
+            let i = outputs.iter().position(|(n, _)| n == name);
+            if i.is_none() {
+                let names: Vec<&str> = outputs.iter().map(|(n, _)| n.as_str()).collect();
+                cx.r.error(
+                    ModelError::new(
+                        format!("`{name}` is not among the scenario's outputs"),
+                        Some(y.span.clone()),
+                        path,
+                    )
+                    .help(format!("outputs: {}", list(&names))),
+                );
+            }
+            i
+        };
+    let mut summary = Vec::new();
+    if let Some(y) = top.get("summary")
+        && let Some(items) = cx.r.list(y, "summary")
+    {
+        for (i, item) in items.iter().enumerate() {
+            let path = format!("summary[{i}]");
+            let Some(f) = cx.r.map(
+                item,
+                &path,
+                &["name", "output", "peak", "settling", "decay", "from"],
+                &["output"],
+            ) else {
+                continue;
+            };
+            let Some(oy) = f.get("output") else { continue };
+            let Some(oname) = cx.r.text(oy, &f.path("output")) else {
+                continue;
+            };
+            let Some(output) = find_output(cx, &oname, oy, &f.path("output"), &outputs) else {
+                continue;
+            };
+            let from = f
+                .get("from")
+                .and_then(|y| cx.number(y, &f.path("from")))
+                .unwrap_or(0.0);
+            let measure = match (f.get("peak"), f.get("settling"), f.get("decay")) {
+                (Some(_), None, None) => Measure::Peak,
+                (None, Some(y), None) => Measure::Settling(cx.number(y, &f.path("settling"))?),
+                (None, None, Some(y)) => Measure::Decay(cx.number(y, &f.path("decay"))?),
+                _ => {
+                    cx.r.error(ModelError::new("a summary entry is exactly one of `peak: true`, `settling: THRESHOLD` or `decay: FRACTION`", Some(item.span.clone()), path));
+                    continue;
+                }
+            };
+            let name = f
+                .get("name")
+                .and_then(|y| cx.r.text(y, &f.path("name")))
+                .unwrap_or_else(|| {
+                    format!(
+                        "{oname}_{}",
+                        match measure {
+                            Measure::Peak => "peak",
+                            Measure::Settling(_) => "settling",
+                            Measure::Decay(_) => "decay",
+                        }
+                    )
+                });
+            summary.push(Summary {
+                name,
+                output,
+                measure,
+                from,
+            });
+        }
+    }
+    let mut plot = Vec::new();
+    match top.get("plot").and_then(|y| cx.r.list(y, "plot")) {
+        Some(items) => {
+            for (i, item) in items.iter().enumerate() {
+                let path = format!("plot[{i}]");
+                if let Some(name) = cx.r.text(item, &path)
+                    && let Some(k) = find_output(cx, &name, item, &path, &outputs)
+                {
+                    plot.push(k);
+                }
+            }
+        }
+        None => plot = (0..outputs.len().min(4)).collect(),
+    }
+    Some(Scenario {
+        name: stem(origin),
+        model: m,
+        params,
+        q0,
+        qd0,
+        formulas,
+        driven,
+        inputs,
+        events,
+        duration,
+        output_step,
+        method,
+        outputs,
+        summary,
+        plot,
+    })
+}
+
+fn input_index(cx: &mut Ctx, name: &str, y: &Yaml, path: &str) -> Option<usize> {
+    let i = cx.model.inputs().iter().position(|n| *n == name);
+    if i.is_none() {
+        cx.r.error(
+            ModelError::new(
+                format!("`{name}` is not an input of model `{}`", cx.model.name()),
+                Some(y.span.clone()),
+                path,
+            )
+            .help(format!("inputs: {}", list(cx.model.inputs()))),
+        );
+    }
+    i
+}
+
+fn event_time(e: &Event) -> f64 {
+    match e {
+        Event::Impulse { t, .. } | Event::Pulse { t, .. } => *t,
+    }
+}
+
+fn read_event(cx: &mut Ctx, item: &Yaml, path: &str, duration: f64) -> Option<Event> {
+    let f =
+        cx.r.map(item, path, &["at", "duration", "impulse", "load"], &["at"])?;
+    let t = cx.number(f.get("at")?, &f.path("at"))?;
+    if !(0.0..=duration).contains(&t) {
+        cx.r.error(
+            ModelError::new(
+                format!("event at t = {t} is outside the simulated time 0..{duration}"),
+                f.get("at").map(|y| y.span.clone()),
+                f.path("at"),
+            )
+            .label("outside the run"),
+        );
+        return None;
+    }
+    match (f.get("impulse"), f.get("load")) {
+        (Some(y), None) => {
+            let p = f.path("impulse");
+            let g = cx.r.map(
+                y,
+                &p,
+                &["point", "frame", "direction", "magnitude"],
+                &["point", "direction", "magnitude"],
+            )?;
+            let pname = cx.r.name(g.get("point")?, &g.path("point"))?;
+            let Some(point) = cx.model.points().iter().position(|n| *n == pname.text) else {
+                cx.r.error(
+                    ModelError::new(
+                        format!(
+                            "`{}` is not a point of model `{}`",
+                            pname.text,
+                            cx.model.name()
+                        ),
+                        Some(pname.span.clone()),
+                        pname.path.clone(),
+                    )
+                    .help(format!("points: {}", list(cx.model.points()))),
+                );
+                return None;
+            };
+            let frame = match g.get("frame") {
+                None => None,
+                Some(fy) => {
+                    let fname = cx.r.name(fy, &g.path("frame"))?;
+                    if fname.text == "ground" {
+                        None
+                    } else {
+                        match cx.model.bodies().iter().position(|n| *n == fname.text) {
+                            Some(b) => Some(b),
+                            None => {
+                                cx.r.error(
+                                    ModelError::new(
+                                        format!(
+                                            "`{}` is not a body of model `{}`",
+                                            fname.text,
+                                            cx.model.name()
+                                        ),
+                                        Some(fname.span.clone()),
+                                        fname.path.clone(),
+                                    )
+                                    .help(format!("frames: `ground`, {}", list(cx.model.bodies()))),
+                                );
+                                return None;
+                            }
+                        }
+                    }
+                }
+            };
+            let dy = g.get("direction")?;
+            let fs = cx.r.formulas(dy, &g.path("direction"), 3)?;
+            let mut d = [0.0; 3];
+            for (k, fo) in fs.iter().enumerate() {
+                d[k] = cx.number(
+                    &Yaml {
+                        value: yaml::Value::Scalar {
+                            text: fo.text.clone(),
+                            quoted: false,
+                        },
+                        span: fo.span.clone(),
+                    },
+                    &fo.path,
+                )?;
+            }
+            let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if norm == 0.0 {
+                cx.r.error(ModelError::new(
+                    "the impulse direction is the zero vector",
+                    Some(dy.span.clone()),
+                    g.path("direction"),
+                ));
+                return None;
+            }
+            let magnitude = cx.number(g.get("magnitude")?, &g.path("magnitude"))?;
+            Some(Event::Impulse {
+                t,
+                point,
+                frame,
+                direction: d.map(|x| x / norm),
+                magnitude,
+            })
+        }
+        (None, Some(y)) => {
+            let dur = match f.get("duration") {
+                Some(dy) => cx.number(dy, &f.path("duration"))?,
+                None => {
+                    cx.r.error(ModelError::new(
+                        "a load pulse needs a `duration`",
+                        Some(item.span.clone()),
+                        f.path("duration"),
+                    ));
+                    return None;
+                }
+            };
+            if dur <= 0.0 {
+                cx.r.error(ModelError::new(
+                    "a load pulse's `duration` must be positive",
+                    f.get("duration").map(|y| y.span.clone()),
+                    f.path("duration"),
+                ));
+                return None;
+            }
+            let entries = cx.r.map_any(y, &f.path("load"))?;
+            let mut inputs = Vec::new();
+            for (k, key, v) in entries {
+                let p = format!("{}.{k}", f.path("load"));
+                if let Some(i) = input_index(cx, &k, &key, &p)
+                    && let Some(x) = cx.number(&v, &p)
+                {
+                    inputs.push((i, x));
+                }
+            }
+            Some(Event::Pulse {
+                t,
+                duration: dur,
+                inputs,
+            })
+        }
+        _ => {
+            cx.r.error(ModelError::new(
+                "an event is exactly one of `impulse` or `load`",
+                Some(item.span.clone()),
+                path,
+            ));
+            None
+        }
+    }
+}
+
+fn read_method(cx: &mut Ctx, y: &Yaml) -> Option<Method> {
+    let f = cx.r.map(
+        y,
+        "integrator",
+        &["method", "rtol", "atol", "step"],
+        &["method"],
+    )?;
+    let name = cx.r.name(f.get("method")?, "integrator.method")?;
+    match name.text.as_str() {
+        "dopri5" => {
+            let rtol = f
+                .get("rtol")
+                .and_then(|v| cx.number(v, "integrator.rtol"))
+                .unwrap_or(1e-9);
+            let atol = f
+                .get("atol")
+                .and_then(|v| cx.number(v, "integrator.atol"))
+                .unwrap_or(1e-12);
+            if rtol <= 0.0 || atol <= 0.0 {
+                cx.r.error(ModelError::new(
+                    "tolerances must be positive",
+                    Some(y.span.clone()),
+                    "integrator",
+                ));
+            }
+            Some(Method::Dopri5 { rtol, atol })
+        }
+        "rk4" => {
+            let Some(step) = f.get("step").and_then(|v| cx.number(v, "integrator.step")) else {
+                cx.r.error(ModelError::new(
+                    "`rk4` needs a `step`",
+                    Some(y.span.clone()),
+                    "integrator.step",
+                ));
+                return None;
+            };
+            if step <= 0.0 {
+                cx.r.error(ModelError::new(
+                    "`step` must be positive",
+                    f.get("step").map(|v| v.span.clone()),
+                    "integrator.step",
+                ));
+                return None;
+            }
+            Some(Method::Rk4 { step })
+        }
+        other => {
+            cx.r.error(
+                ModelError::new(
+                    format!("unknown integrator `{other}`"),
+                    Some(name.span.clone()),
+                    "integrator.method",
+                )
+                .help("`dopri5` (adaptive) or `rk4` (fixed step)"),
+            );
+            None
+        }
+    }
+}
+
+fn parse_output(
+    cx: &mut Ctx,
+    name: &str,
+    y: &Yaml,
+    path: &str,
+    driven: &[Driven],
+) -> Option<Output> {
+    let m = cx.model;
+    if let Some(i) = m.coordinates().iter().position(|c| *c == name) {
+        return Some(Output::Coord(i));
+    }
+    if let Some(base) = name.strip_suffix("_d")
+        && let Some(i) = m.coordinates().iter().position(|c| *c == base)
+    {
+        return Some(Output::Rate(i));
+    }
+    match name {
+        "kinetic_energy" => return Some(Output::Kinetic),
+        "potential_energy" => return Some(Output::Potential),
+        "energy" => return Some(Output::Energy),
+        _ => {}
+    }
+    if let Some(c) = name.strip_prefix("effort.") {
+        match m.coordinates().iter().position(|x| *x == c) {
+            Some(i) if driven.iter().any(|d| d.coord == i) => return Some(Output::Effort(i)),
+            _ => {
+                cx.r.error(ModelError::new(
+                    format!("`{name}`: efforts are reported for driven coordinates only"),
+                    Some(y.span.clone()),
+                    path,
+                ));
+                return None;
+            }
+        }
+    }
+    if let Some((p, comp)) = name.split_once('.')
+        && let Some(pi) = m.points().iter().position(|x| *x == p)
+    {
+        let axis = |c: &str| match c {
+            "x" => Some(0),
+            "y" => Some(1),
+            "z" => Some(2),
+            _ => None,
+        };
+        if let Some(a) = axis(comp) {
+            return Some(Output::Position(pi, a));
+        }
+        if let Some(a) = comp.strip_prefix('v').and_then(axis) {
+            return Some(Output::Velocity(pi, a));
+        }
+    }
+    cx.r.error(
+        ModelError::new(format!("unknown output `{name}`"), Some(y.span.clone()), path).help(format!(
+            "outputs are coordinates ({}), rates `NAME_d`, `POINT.x|y|z|vx|vy|vz` (points: {}), `kinetic_energy`, `potential_energy`, `energy`, `effort.COORD` of driven coordinates",
+            m.coordinates().join(", "),
+            if m.points().is_empty() { "none".to_owned() } else { m.points().join(", ") }
+        )),
+    );
+    None
+}
