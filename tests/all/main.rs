@@ -6,4 +6,5 @@ mod errors;
 mod flexible;
 mod physics;
 mod reference;
+mod simulate;
 mod support;

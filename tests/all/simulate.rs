@@ -1,0 +1,255 @@
+//! The simulator on the papers' studies: impulses change momentum by exactly the impulse,
+//! System B's decoupling, the drives' power balance, bad scenarios.
+
+use kanegen::sim::{run, scenario};
+
+use crate::reference::soft_capture as sc_ref;
+use crate::support::rel_diff;
+
+fn load(src: &str) -> scenario::Scenario {
+    match scenario::load(src, "scenarios/test.yaml") {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn column(traj: &run::Trajectory, name: &str) -> Vec<f64> {
+    let k = traj
+        .names
+        .iter()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no output {name}"));
+    traj.rows.iter().map(|r| r[k]).collect()
+}
+
+const COORDS: [&str; 14] = [
+    "x0", "y0", "z0", "a0", "b0", "c0", "ax1", "ay1", "az1", "sz1", "ax2", "ay2", "az2", "sz2",
+];
+
+fn outputs_q_qd() -> String {
+    let mut v: Vec<String> = COORDS.iter().map(|c| (*c).to_owned()).collect();
+    v.extend(COORDS.iter().map(|c| format!("{c}_d")));
+    v.extend(["end.x", "end.y", "end.z"].map(str::to_owned));
+    v.join(", ")
+}
+
+/// An impulse at the end point along the last segment's x (at a moving state) changes the
+/// linear momentum by exactly the impulse and the angular momentum about the centre of
+/// mass by its moment; the system is then free (internal dashpots keep both constant).
+#[test]
+fn impulse_changes_momentum_by_the_impulse() {
+    let src = format!(
+        "model: soft_capture_2joint\ninitial: {{ax1: 0.2, ay2: -0.3, sz1: 0.05, x0_d: 0.1, b0_d: 0.2, az1_d: 0.5}}\n\
+         events:\n  - {{at: 0.5, impulse: {{point: end, frame: seg2, direction: [1, 0, 0], magnitude: 2.0}}}}\n\
+         duration: 1.0\noutput_step: 0.5\nintegrator: {{method: dopri5, rtol: 1e-12, atol: 1e-14}}\noutputs: [{}]\n",
+        outputs_q_qd()
+    );
+    let sc = load(&src);
+    let traj = run::run(&sc, &mut |_| {});
+    assert!(traj.error.is_none(), "{:?}", traj.error);
+    let spec = sc_ref::Spec::two_joint();
+    let state = |i: usize| -> (Vec<f64>, Vec<f64>) {
+        (traj.rows[i][..14].to_vec(), traj.rows[i][14..28].to_vec())
+    };
+    let (q_before, qd_before) = state(1); // t = 0.5, before the jump
+    let (q_after, qd_after) = state(2); // t = 1.0, free motion since
+    let p0 = sc_ref::linear_momentum(&spec, &q_before, &qd_before);
+    let p1 = sc_ref::linear_momentum(&spec, &q_after, &qd_after);
+    // The impulse in N: the end frame's x axis at the impact.
+    let mut rot = vec![[[0.0; 3]; 3]; 3];
+    let bound = sc.model.bind(&sc.params);
+    bound.body_rotations(&q_before, &mut rot);
+    let impulse: Vec<f64> = (0..3).map(|i| 2.0 * rot[2][i][0]).collect();
+    let dp: Vec<f64> = (0..3).map(|i| p1[i] - p0[i]).collect();
+    assert!(rel_diff(&dp, &impulse) < 1e-9, "ΔP {dp:?} vs {impulse:?}");
+    let h0 = sc_ref::angular_momentum_about_com(&spec, &q_before, &qd_before);
+    let h1 = sc_ref::angular_momentum_about_com(&spec, &q_after, &qd_after);
+    let dh: Vec<f64> = (0..3).map(|i| h1[i] - h0[i]).collect();
+    // Moment of the impulse about the centre of mass at the impact.
+    let end = &traj.rows[1][28..31];
+    let g = com(&q_before);
+    let arm = [end[0] - g[0], end[1] - g[1], end[2] - g[2]];
+    let moment = [
+        arm[1] * impulse[2] - arm[2] * impulse[1],
+        arm[2] * impulse[0] - arm[0] * impulse[2],
+        arm[0] * impulse[1] - arm[1] * impulse[0],
+    ];
+    assert!(rel_diff(&dh, &moment) < 1e-8, "ΔH {dh:?} vs {moment:?}");
+}
+
+/// Centre of mass of the 2-joint instance (default parameters) from its kinematics.
+fn com(q: &[f64]) -> [f64; 3] {
+    let rot = |ax: usize, a: f64| -> [[f64; 3]; 3] {
+        let (c, s) = (a.cos(), a.sin());
+        match ax {
+            0 => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
+            1 => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
+            _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+        }
+    };
+    let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+    };
+    let app = |a: &[[f64; 3]; 3], v: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+    };
+    let mut r = mul(&mul(&rot(0, q[3]), &rot(1, q[4])), &rot(2, q[5]));
+    let mut o = [q[0], q[1], q[2]];
+    let mut g = o.map(|x| 200.0 * x);
+    for k in 0..2 {
+        let j = &q[6 + 4 * k..10 + 4 * k];
+        let off = app(&r, [0.0, 0.0, if k == 0 { 0.5 } else { 1.0 } + j[3]]);
+        o = [o[0] + off[0], o[1] + off[1], o[2] + off[2]];
+        r = mul(&r, &mul(&mul(&rot(0, j[0]), &rot(1, j[1])), &rot(2, j[2])));
+        let c = app(&r, [0.0, 0.0, 0.5]);
+        for i in 0..3 {
+            g[i] += 8.0 * (o[i] + c[i]);
+        }
+    }
+    g.map(|x| x / 216.0)
+}
+
+fn largest(traj: &run::Trajectory, name: &str) -> f64 {
+    column(traj, name)
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The paper's decoupling: an X-line force deforms the Y-angle DOFs (and, at second
+/// order, the Z-line ones) but never the X- or Z-angle DOFs; a Z-angle moment only the
+/// Z-angle DOFs. Checked on the shipped scenarios.
+#[test]
+fn soft_capture_decoupling() {
+    let run_file = |name: &str| {
+        let path = format!("{}/scenarios/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+        let sc = scenario::load(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        let sc = scenario::Scenario {
+            duration: 5.0,
+            ..sc
+        };
+        run::run(&sc, &mut |_| {})
+    };
+    let fx = run_file("soft_capture_fx");
+    let ay = largest(&fx, "ay1").max(largest(&fx, "ay2"));
+    assert!(ay > 1e-3, "Fx must bend the Y-angle DOFs ({ay})");
+    for c in ["ax1", "ax2", "az1", "az2"] {
+        assert!(
+            largest(&fx, c) < 1e-12 * ay,
+            "Fx moved {c}: {}",
+            largest(&fx, c)
+        );
+    }
+    assert!(
+        largest(&fx, "sz1") < 0.05 * ay,
+        "Z-line response is second order"
+    );
+    let mz = run_file("soft_capture_mz");
+    let az = largest(&mz, "az1");
+    assert!(az > 1e-3);
+    for c in ["ax1", "ax2", "ay1", "ay2", "sz1", "sz2"] {
+        assert!(
+            largest(&mz, c) < 1e-12 * az,
+            "Mz moved {c}: {}",
+            largest(&mz, c)
+        );
+    }
+}
+
+/// With driven joints and no dissipation, the energy the drives put in is the energy the
+/// arm gains: E(t) − E(0) = ∫ Σ effort_i q̇_i dt (Simpson's rule on the samples).
+#[test]
+fn drive_efforts_balance_the_energy() {
+    let src = "model: bian2017_no_absorber\nparameters: {c11: 0}\n\
+               driven: {q1: 0.15*sin(sqrt(2)*t/5), q2: 0.2*cos(pi*t/7)}\n\
+               initial: {u1: 0.01}\nduration: 5\noutput_step: 0.001\n\
+               integrator: {method: dopri5, rtol: 1e-11, atol: 1e-13}\n\
+               outputs: [energy, effort.q1, effort.q2, q1_d, q2_d]\n";
+    let traj = run::run(&load(src), &mut |_| {});
+    let (e, t1, t2, w1, w2) = (
+        column(&traj, "energy"),
+        column(&traj, "effort.q1"),
+        column(&traj, "effort.q2"),
+        column(&traj, "q1_d"),
+        column(&traj, "q2_d"),
+    );
+    let power: Vec<f64> = (0..e.len())
+        .map(|i| t1[i] * w1[i] + t2[i] * w2[i])
+        .collect();
+    // Simpson's rule over pairs of (uniform) sample intervals.
+    let mut work = 0.0;
+    let mut worst = 0.0f64;
+    for i in (2..e.len()).step_by(2) {
+        let h = traj.t[i] - traj.t[i - 1];
+        work += h / 3.0 * (power[i - 2] + 4.0 * power[i - 1] + power[i]);
+        worst = worst.max((e[i] - e[0] - work).abs());
+    }
+    let scale = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(
+        worst < 1e-9 * scale,
+        "energy balance off by {worst:e} (scale {scale:e})"
+    );
+}
+
+#[test]
+fn bad_scenarios_give_located_errors() {
+    let good = "model: bian2017\ndriven: {q1: 0.1*t}\nevents:\n  - {at: 1, impulse: {point: tip, frame: link2, direction: [0, 1, 0], magnitude: 0.04}}\nduration: 2\noutputs: [u1]\n";
+    load(good);
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "model: bian2017",
+            "model: bian2018",
+            "unknown model `bian2018`",
+        ),
+        (
+            "q1: 0.1*t",
+            "q9: 0.1*t",
+            "`q9` is not a coordinate of model `bian2017`",
+        ),
+        ("q1: 0.1*t", "q1: 0.1*u1", "formula of `t` only"),
+        ("q1: 0.1*t", "q1: 0.1*tt", "unknown name `tt`"),
+        ("at: 1,", "at: 5,", "outside the simulated time"),
+        ("point: tip", "point: top", "`top` is not a point"),
+        ("frame: link2", "frame: link3", "`link3` is not a body"),
+        ("outputs: [u1]", "outputs: [u2]", "unknown output `u2`"),
+        ("duration: 2", "duration: -2", "`duration` must be positive"),
+        (
+            "duration: 2",
+            "duration: 2\nintegrator: {method: euler}",
+            "unknown integrator `euler`",
+        ),
+        (
+            "duration: 2",
+            "duration: 2\nparameters: {mass: 1}",
+            "`mass` is not a parameter",
+        ),
+        ("duration: 2", "duraton: 2", "unknown field `duraton`"),
+    ];
+    for (from, to, want) in cases {
+        assert!(good.contains(from), "case does not apply: {from}");
+        let src = good.replacen(from, to, 1);
+        let err = match scenario::load(&src, "scenarios/bad.yaml") {
+            Ok(_) => panic!("accepted: {to}"),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.contains(want), "expected `{want}` in:\n{err}");
+        assert!(
+            err.contains("scenarios/bad.yaml:"),
+            "no location in:\n{err}"
+        );
+    }
+}
+
+/// A run that fails stops with the time and the cause, and keeps what it computed.
+#[test]
+fn a_failing_run_reports_time_and_cause() {
+    // A huge load makes the state leave the finite numbers within the fixed step.
+    let src = "model: double_pendulum\nevents:\n  - {at: 0.5, duration: 1, load: {tau1: 1e200}}\nduration: 2\noutput_step: 0.1\nintegrator: {method: rk4, step: 0.01}\noutputs: [q1]\n";
+    let traj = run::run(&load(src), &mut |_| {});
+    let e = traj.error.expect("the run must fail");
+    assert!(e.contains("t = ") && e.contains("finite"), "{e}");
+    assert!(
+        traj.t.len() >= 6,
+        "samples before the failure are kept: {}",
+        traj.t.len()
+    );
+}
