@@ -184,7 +184,10 @@ impl Integrator {
             });
             let n = a.num(Num::Float(value));
             let def = a.mul_all(&[n, bm.mass, lp]);
-            let (name, meaning) = modal_name(&bm, px, &atoms);
+            let (mut name, meaning) = modal_name(&bm, px, &atoms);
+            if self.beams.len() > 1 {
+                name = format!("{name}[{}]", bm.name);
+            }
             let sym = a.symbol(
                 &name,
                 SymbolKind::Derived(self.first_derived + self.derived.len()),

@@ -141,6 +141,8 @@ pub struct Load {
     pub force: Vec3,
     /// Torque components.
     pub torque: Vec3,
+    /// Where the load is written (for messages).
+    pub span: Span,
 }
 
 /// A named point of interest fixed in a body.
@@ -160,6 +162,8 @@ pub struct Point {
 pub struct Beam {
     /// The body.
     pub body: BodyId,
+    /// The body's name.
+    pub name: String,
     /// Length `l`.
     pub length: Expr,
     /// Total mass (`ρ l`).
@@ -1020,6 +1024,13 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             );
             continue;
         }
+        if flex.beams.iter().any(|bm| bm.body == parent) {
+            b.err(
+                ModelError::new(format!("joint `{}` hangs on the flexible body `{}`; joints on beams are not supported yet", j.name.text, bodies[parent].name), Some(j.parent.span.clone()), j.parent.path.clone())
+                    .label("a beam"),
+            );
+            continue;
+        }
         parent_of[child] = Some(ji);
         resolved.push((ji, parent, child));
     }
@@ -1266,6 +1277,11 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
             top.get("joints").map(|y| y.span.clone()),
             "joints",
         ));
+    }
+    for l in &loads {
+        if flex.beams.iter().any(|bm| bm.body == l.body) {
+            b.err(ModelError::new(format!("a load on the flexible body `{}` is not supported yet (it would miss the modal equations); use an impulse in a scenario, or a rigid body", bodies[l.body].name), Some(l.span.clone()), "forces"));
+        }
     }
     springs.append(&mut flex.springs);
     dampers.append(&mut flex.dampers);
@@ -2072,6 +2088,7 @@ fn read_force(
         frame,
         force,
         torque,
+        span: item.span.clone(),
     });
 }
 
@@ -2530,11 +2547,20 @@ struct Flex {
 impl Flex {
     /// A derived symbol named `name` with definition `def` (reused when it exists).
     fn derived(&mut self, a: &mut ExprArena, name: String, def: Expr, meaning: String) -> Expr {
-        if let Some(d) = self.derived.iter().find(|d| d.name == name) {
-            return a.sym(d.sym);
-        }
         if let Some(v) = a.as_num(def) {
             return a.num(v);
+        }
+        // The same name and definition is the same quantity; the same name for another
+        // definition (two beams, two positions written alike) gets a distinct name.
+        if let Some(d) = self.derived.iter().find(|d| d.name == name && d.def == def) {
+            return a.sym(d.sym);
+        }
+        let mut name = name;
+        let base = name.clone();
+        let mut k = 2;
+        while self.derived.iter().any(|d| d.name == name) {
+            name = format!("{base}[{k}]");
+            k += 1;
         }
         let sym = a.symbol(&name, SymbolKind::Derived(self.derived.len()));
         self.derived.push(Derived {
@@ -2701,16 +2727,13 @@ fn location(
                 );
                 return None;
             }
-            // A position written as a name (`r`) names the derived values there.
-            let label = if f
-                .text
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_')
-            {
-                f.text.clone()
-            } else {
+            // Derived values at the position are named after it as written (`phi(r)`).
+            let label = if f.text.trim().is_empty() {
                 label.to_owned()
+            } else {
+                f.text.trim().replace(' ', "")
             };
+
             Some(flex.material_point(&mut b.arena, beam, x0, &label, &b.coords))
         }
     }
@@ -2732,6 +2755,7 @@ fn build_flex(b: &mut Builder<'_>, bodies: &[Body], absorbers: Vec<AbsorberSpec>
         let name = bodies[spec.body].name.clone();
         flex.beams.push(Beam {
             body: spec.body,
+            name: name.clone(),
             length: spec.length,
             mass: spec.mass,
             ei: spec.ei,
@@ -2885,7 +2909,14 @@ fn build_flex(b: &mut Builder<'_>, bodies: &[Body], absorbers: Vec<AbsorberSpec>
             n[bm.deflection] = a.cos(slope);
             n
         } else {
-            let Some(y) = &spec.direction else { continue };
+            let Some(y) = &spec.direction else {
+                b.err(ModelError::new(
+                    "an absorber on a rigid body needs a `direction` (an axis of the body)",
+                    Some(spec.at.span.clone()),
+                    dir_path,
+                ));
+                continue;
+            };
             let Some(axis) = b.axis(y, &dir_path) else {
                 continue;
             };

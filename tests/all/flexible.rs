@@ -315,3 +315,61 @@ fn bad_flexible_models_give_located_errors() {
         .to_string();
     assert!(err.contains("outside the beam"), "{err}");
 }
+
+/// Values at two positions written as formulas keep apart (a regression: they once shared
+/// one derived name and the second position's foreshortening was wrong).
+#[test]
+fn derived_values_at_distinct_positions_stay_distinct() {
+    let src = cantilever(1, "clamped_free").replace(
+        "      - {at: l, mass: mt}\n",
+        "      - {at: 0.25*l, mass: mt}\n      - {at: 0.75*l, mass: mt}\n",
+    );
+    let mut m = kanegen_derive::model::load(&src, "models/two_masses.yaml").unwrap();
+    let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
+    assert!(
+        names.contains(&"B1(0.25*l)") && names.contains(&"B1(0.75*l)"),
+        "{names:?}"
+    );
+    // The modal mass is B2 + mt φ(l/4)² + mt φ(3l/4)², against the mode shape's numbers.
+    let eq = kanegen_derive::kane::derive(&mut m);
+    let vals = m.default_symbol_values();
+    let w = m.arena.eval(eq.mass_matrix[0][0], &vals);
+    let modes = kanegen_derive::modes::Modes::new(
+        kanegen_derive::modes::Family::ClampedFree,
+        kanegen_derive::modes::Normalization::Tip,
+        1,
+    );
+    let want = 0.4065 * modes.integrate(|x| modes.shape(0, 0, x).powi(2))
+        + 0.2 * (modes.shape(0, 0, 0.25).powi(2) + modes.shape(0, 0, 0.75).powi(2));
+    assert!((w - want).abs() < 1e-13 * want, "{w} vs {want}");
+}
+
+#[test]
+fn unsupported_flexible_combinations_are_refused() {
+    let good = cantilever(1, "clamped_free");
+    let load = format!("{good}forces:\n  - {{body: beam, at: [1, 0, 0], force: [0, 1, 0]}}\n");
+    let err = kanegen_derive::generate(&load, "models/bad.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("a load on the flexible body `beam` is not supported yet"),
+        "{err}"
+    );
+    let joint = good.replace("bodies:\n", "bodies:\n  - {name: tipbody, mass: 1}\n")
+        + "  - {name: on_beam, kind: revolute, parent: beam, child: tipbody, coordinate: th}\n";
+    let err = kanegen_derive::generate(&joint, "models/bad.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("joints on beams are not supported yet"),
+        "{err}"
+    );
+    let rigid = "bodies:\n  - {name: cart, mass: 1}\njoints:\n  - {name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x}\nabsorbers:\n  - {name: a, body: cart, at: [0, 0, 0], mass: 0.1, coordinate: s}\n";
+    let err = kanegen_derive::generate(rigid, "models/bad.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("an absorber on a rigid body needs a `direction`"),
+        "{err}"
+    );
+}
