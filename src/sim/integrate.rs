@@ -117,7 +117,10 @@ pub struct Counts {
     pub evaluations: usize,
 }
 
-#[allow(clippy::too_many_arguments, reason = "the integration's inputs and its outputs, each once")]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the integration's inputs and its outputs, each once"
+)]
 /// Integrates `y` from `t0` to `t1` in place. `h0` is the first step to try (adaptive) and
 /// is updated with the last accepted step's successor; `on_step` sees every accepted step.
 pub fn integrate(

@@ -408,44 +408,36 @@ pub fn summarize(sc: &Scenario, traj: &Trajectory) -> Vec<SummaryValue> {
                     (None, 0.0f64),
                     |(at, p), &(t, v)| if v > p { (Some(t), v) } else { (at, p) },
                 );
+            // Settled from the sample after the last one at or above the threshold; a
+            // signal still above it in the last 5 % of the window (at least one second) has
+            // not shown that it settled, and gets no value.
+            let settle = |threshold: f64| -> Option<f64> {
+                let (first, end) = (pts.first()?.0, pts.last()?.0);
+                let margin = (0.05 * (end - first)).max(1.0);
+                match pts.iter().rposition(|&(_, v)| v >= threshold) {
+                    None => Some(0.0),
+                    Some(i) if i + 1 < pts.len() && pts[i + 1].0 <= end - margin => {
+                        Some(pts[i + 1].0 - s.from)
+                    }
+                    Some(_) => None,
+                }
+            };
             match s.measure {
                 Measure::Peak => SummaryValue {
                     name: s.name.clone(),
                     value: Some(peak),
                     at: peak_t,
                 },
-                Measure::Settling(threshold) => {
-                    // Last sample at or above the threshold; settled from the next one.
-                    let last = pts.iter().rposition(|&(_, v)| v >= threshold);
-                    let value = match last {
-                        None => Some(0.0),
-                        Some(i) if i + 1 < pts.len() => Some(pts[i + 1].0 - s.from),
-                        Some(_) => None,
-                    };
-                    SummaryValue {
-                        name: s.name.clone(),
-                        value,
-                        at: None,
-                    }
-                }
-                Measure::Decay(fraction) => {
-                    let mut env = vec![0.0; pts.len()];
-                    let mut run_max = 0.0f64;
-                    for i in (0..pts.len()).rev() {
-                        run_max = run_max.max(pts[i].1);
-                        env[i] = run_max;
-                    }
-                    let value = pts
-                        .iter()
-                        .zip(&env)
-                        .find(|(_, e)| **e < fraction * peak)
-                        .map(|((t, _), _)| t - s.from);
-                    SummaryValue {
-                        name: s.name.clone(),
-                        value,
-                        at: None,
-                    }
-                }
+                Measure::Settling(threshold) => SummaryValue {
+                    name: s.name.clone(),
+                    value: settle(threshold),
+                    at: None,
+                },
+                Measure::Decay(fraction) => SummaryValue {
+                    name: s.name.clone(),
+                    value: settle(fraction * peak),
+                    at: None,
+                },
             }
         })
         .collect()

@@ -123,10 +123,11 @@ pub enum Output {
 pub enum Measure {
     /// Largest |value| and when.
     Peak,
-    /// Time (from `from`) after which |value| stays below the threshold.
+    /// Time (from `from`) after which |value| stays below the threshold until the end
+    /// (no value when it is still above in the last 5 % of the window, at least 1 s).
     Settling(f64),
-    /// Time (from `from`) at which the envelope max_{t'≥t}|value| first falls below the
-    /// fraction of the peak.
+    /// Time (from `from`) after which |value| stays below the fraction of its peak (the
+    /// envelope has decayed by `1 − fraction`).
     Decay(f64),
 }
 

@@ -253,3 +253,28 @@ fn a_failing_run_reports_time_and_cause() {
         traj.t.len()
     );
 }
+
+/// The first paper's impact studies as shipped: peak tip deflection after the impact and
+/// the decay and settling times (regression values, measured; docs/studies.md compares
+/// them with an independent simulation and with the paper).
+#[test]
+fn bian2017_impact_studies_regression() {
+    let mut report = String::new();
+    for name in [
+        "bian2017_impact_no_absorber",
+        "bian2017_impact_absorber",
+        "bian2017_impact_optimized",
+    ] {
+        let path = format!("{}/scenarios/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+        let sc = scenario::load(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        let traj = run::run(&sc, &mut |_| {});
+        assert!(traj.error.is_none(), "{name}: {:?}", traj.error);
+        report += &format!("{name}\n");
+        for v in run::summarize(&sc, &traj) {
+            let value = v.value.map_or("never".to_owned(), |x| format!("{x:.5}"));
+            let at = v.at.map_or(String::new(), |t| format!(" at t = {t:.2}"));
+            report += &format!("  {} = {value}{at}\n", v.name);
+        }
+    }
+    insta::assert_snapshot!(report);
+}
