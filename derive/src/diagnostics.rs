@@ -76,6 +76,18 @@ pub struct ModelErrors {
 }
 
 impl ModelErrors {
+    /// The errors of a file, in source order, each once (a value shared by several
+    /// fields, such as a joint's `spring`, is checked once per field).
+    pub fn new(origin: &str, source: &str, mut errors: Vec<ModelError>) -> ModelErrors {
+        errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
+        errors.dedup_by(|a, b| a.message == b.message && a.span == b.span);
+        ModelErrors {
+            origin: origin.to_owned(),
+            source: source.to_owned(),
+            errors,
+        }
+    }
+
     /// 1-based line and column of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.source.len());
@@ -194,4 +206,13 @@ pub fn list(names: impl IntoIterator<Item = impl AsRef<str>>) -> String {
     } else {
         v.join(", ")
     }
+}
+
+/// The file stem of a path as given (`models/x.yaml` → `x`).
+pub fn stem(origin: &str) -> String {
+    let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
+    file.strip_suffix(".yaml")
+        .or_else(|| file.strip_suffix(".yml"))
+        .unwrap_or(file)
+        .to_owned()
 }

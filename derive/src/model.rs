@@ -4,7 +4,7 @@
 
 use rustc_hash::FxHashMap;
 
-use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list};
+use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list, stem};
 use crate::modes::{Family, Modes, Normalization};
 use crate::schema::{Fields, Formula, Name, Reader, join};
 use crate::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
@@ -404,8 +404,7 @@ enum Amount {
     },
 }
 
-struct Builder<'s> {
-    src: &'s str,
+struct Builder {
     r: Reader,
     arena: ExprArena,
     params: Vec<Param>,
@@ -418,7 +417,7 @@ struct Builder<'s> {
     mass_specs: Vec<MassSpec>,
 }
 
-impl Builder<'_> {
+impl Builder {
     fn err(&mut self, e: ModelError) {
         self.r.error(e);
     }
@@ -595,14 +594,9 @@ impl Builder<'_> {
 
 /// Reads and validates a model file. `origin` names the file in messages.
 pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
-    let fail = |errors: Vec<ModelError>| ModelErrors {
-        origin: origin.to_owned(),
-        source: src.to_owned(),
-        errors,
-    };
+    let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut b = Builder {
-        src,
         r: Reader::default(),
         arena: ExprArena::new(),
         params: Vec::new(),
@@ -616,13 +610,9 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
     };
     let model = build(&mut b, &root, origin);
     if !b.r.errors.is_empty() {
-        let mut errors = std::mem::take(&mut b.r.errors);
-        errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
-        // A value shared by several DOFs (a joint's `spring`) is checked once per DOF.
-        errors.dedup_by(|a, b| a.message == b.message && a.span == b.span);
+        let errors = std::mem::take(&mut b.r.errors);
         return Err(fail(errors));
     }
-    let _ = b.src;
     model.ok_or_else(|| {
         fail(vec![ModelError::new(
             "the model could not be read",
@@ -632,15 +622,7 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
     })
 }
 
-fn stem(origin: &str) -> String {
-    let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
-    file.strip_suffix(".yaml")
-        .or_else(|| file.strip_suffix(".yml"))
-        .unwrap_or(file)
-        .to_owned()
-}
-
-fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
+fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
     let top = b.r.map(root, "", TOP_FIELDS, &["bodies", "joints"])?;
     let name = stem(origin);
     let description = top
@@ -648,7 +630,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
         .and_then(|y| b.r.text(y, "description"))
         .unwrap_or_default();
     let mut taken: FxHashMap<String, Span> = FxHashMap::default();
-    let mut claim = |b: &mut Builder<'_>, n: &Name, what: &str| -> bool {
+    let mut claim = |b: &mut Builder, n: &Name, what: &str| -> bool {
         if RESERVED.contains(&n.text.as_str()) {
             b.err(
                 ModelError::new(
@@ -964,7 +946,7 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
     let mut joints = Vec::new();
     let mut resolved = Vec::new();
     for (ji, j) in joint_specs.iter().enumerate() {
-        let find = |b: &mut Builder<'_>, n: &Name, role: &str| -> Option<BodyId> {
+        let find = |b: &mut Builder, n: &Name, role: &str| -> Option<BodyId> {
             match bodies.iter().position(|x| x.name == n.text) {
                 Some(i) => Some(i),
                 None => {
@@ -1312,9 +1294,9 @@ fn build(b: &mut Builder<'_>, root: &Yaml, origin: &str) -> Option<Model> {
 }
 
 fn read_parameters(
-    b: &mut Builder<'_>,
+    b: &mut Builder,
     y: &Yaml,
-    claim: &mut impl FnMut(&mut Builder<'_>, &Name, &str) -> bool,
+    claim: &mut impl FnMut(&mut Builder, &Name, &str) -> bool,
 ) {
     let Some(entries) = b.r.map_any(y, "parameters") else {
         return;
@@ -1358,7 +1340,7 @@ fn read_parameters(
     clippy::needless_range_loop,
     reason = "index loops mirror the matrix formulas"
 )]
-fn read_body(b: &mut Builder<'_>, f: &Fields<'_>, id: BodyId, body: &mut Body) {
+fn read_body(b: &mut Builder, f: &Fields<'_>, id: BodyId, body: &mut Body) {
     if let Some(y) = f.get("beam") {
         for k in ["mass", "com", "inertia"] {
             if f.get(k).is_some() {
@@ -1554,7 +1536,7 @@ struct JointSpec {
     coord_order: Option<Vec<String>>,
 }
 
-fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec> {
+fn read_joint(b: &mut Builder, item: &Yaml, path: &str) -> Option<JointSpec> {
     let f = b.r.map(
         item,
         path,
@@ -1648,7 +1630,7 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
             }
         }
     }
-    let spring_of = |b: &mut Builder<'_>, key: &str, dof: DofKind| -> Option<Formula> {
+    let spring_of = |b: &mut Builder, key: &str, dof: DofKind| -> Option<Formula> {
         let y = f.get(key)?;
         let p = f.path(key);
         if let yaml::Value::Map(_) = &y.value {
@@ -1664,48 +1646,46 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
         }
     };
     let rest = f.get("rest").and_then(|y| b.r.formula(y, &f.path("rest")));
-    let single = |b: &mut Builder<'_>,
-                  kind: DofKind,
-                  default_axis: Option<[f64; 3]>|
-     -> Option<MotionSpec> {
-        let axis = match f.get("axis") {
-            Some(y) => b.axis(y, &f.path("axis"))?,
-            None => match default_axis {
-                Some(a) => a,
-                None => {
-                    b.err(ModelError::new(
-                        format!("joint `{}` needs an `axis`", name.text),
-                        Some(item.span.start..item.span.start + 1),
-                        f.path("axis"),
-                    ));
-                    return None;
-                }
-            },
+    let single =
+        |b: &mut Builder, kind: DofKind, default_axis: Option<[f64; 3]>| -> Option<MotionSpec> {
+            let axis = match f.get("axis") {
+                Some(y) => b.axis(y, &f.path("axis"))?,
+                None => match default_axis {
+                    Some(a) => a,
+                    None => {
+                        b.err(ModelError::new(
+                            format!("joint `{}` needs an `axis`", name.text),
+                            Some(item.span.start..item.span.start + 1),
+                            f.path("axis"),
+                        ));
+                        return None;
+                    }
+                },
+            };
+            let Some(cy) = f.get("coordinate") else {
+                b.err(
+                    ModelError::new(
+                        format!("joint `{}` needs a `coordinate` name", name.text),
+                        Some(name.span.clone()),
+                        f.path("coordinate"),
+                    )
+                    .label("no coordinate"),
+                );
+                return None;
+            };
+            let cname = b.r.name(cy, &f.path("coordinate"))?;
+            Some(MotionSpec {
+                kind,
+                axis,
+                amount: Amount::Coord {
+                    name: cname,
+                    spring: spring_of(b, "spring", kind),
+                    damper: spring_of(b, "damper", kind),
+                    rest: rest.clone(),
+                },
+            })
         };
-        let Some(cy) = f.get("coordinate") else {
-            b.err(
-                ModelError::new(
-                    format!("joint `{}` needs a `coordinate` name", name.text),
-                    Some(name.span.clone()),
-                    f.path("coordinate"),
-                )
-                .label("no coordinate"),
-            );
-            return None;
-        };
-        let cname = b.r.name(cy, &f.path("coordinate"))?;
-        Some(MotionSpec {
-            kind,
-            axis,
-            amount: Amount::Coord {
-                name: cname,
-                spring: spring_of(b, "spring", kind),
-                damper: spring_of(b, "damper", kind),
-                rest: rest.clone(),
-            },
-        })
-    };
-    let names_list = |b: &mut Builder<'_>, n: usize| -> Option<Vec<Name>> {
+    let names_list = |b: &mut Builder, n: usize| -> Option<Vec<Name>> {
         let Some(y) = f.get("coordinates") else {
             b.err(ModelError::new(
                 format!("joint `{}` needs `coordinates` ({n} names)", name.text),
@@ -1733,7 +1713,7 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
             .map(|(i, it)| b.r.name(it, &format!("{}[{i}]", f.path("coordinates"))))
             .collect()
     };
-    let dof = |b: &mut Builder<'_>, kind: DofKind, axis: usize, n: Name| {
+    let dof = |b: &mut Builder, kind: DofKind, axis: usize, n: Name| {
         let mut a = [0.0; 3];
         a[axis] = 1.0;
         MotionSpec {
@@ -1839,7 +1819,7 @@ fn read_joint(b: &mut Builder<'_>, item: &Yaml, path: &str) -> Option<JointSpec>
     })
 }
 
-fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<Vec<MotionSpec>> {
+fn read_motion(b: &mut Builder, it: &Yaml, path: &str) -> Option<Vec<MotionSpec>> {
     let m = b.r.map(it, path, &["translate", "rotate"], &[])?;
     let written = matches!(&it.value, yaml::Value::Map(v) if !v.is_empty());
     if m.entries().is_empty() && written {
@@ -1950,7 +1930,7 @@ fn read_motion(b: &mut Builder<'_>, it: &Yaml, path: &str) -> Option<Vec<MotionS
 }
 
 fn read_force(
-    b: &mut Builder<'_>,
+    b: &mut Builder,
     item: &Yaml,
     path: &str,
     bodies: &[Body],
@@ -2092,7 +2072,7 @@ fn read_force(
     });
 }
 
-fn body_ref(b: &mut Builder<'_>, n: &Name, bodies: &[Body]) -> Option<BodyId> {
+fn body_ref(b: &mut Builder, n: &Name, bodies: &[Body]) -> Option<BodyId> {
     match bodies.iter().position(|x| x.name == n.text) {
         Some(i) => Some(i),
         None => {
@@ -2256,7 +2236,7 @@ struct AbsorberSpec {
     path: String,
 }
 
-fn axis_index(b: &mut Builder<'_>, y: &Yaml, path: &str) -> Option<usize> {
+fn axis_index(b: &mut Builder, y: &Yaml, path: &str) -> Option<usize> {
     let n = b.r.name(y, path)?;
     match n.text.as_str() {
         "x" => Some(0),
@@ -2276,7 +2256,7 @@ fn axis_index(b: &mut Builder<'_>, y: &Yaml, path: &str) -> Option<usize> {
     }
 }
 
-fn positive(b: &mut Builder<'_>, f: &Formula, what: &str) -> Option<Expr> {
+fn positive(b: &mut Builder, f: &Formula, what: &str) -> Option<Expr> {
     let e = b.value(f, Scope::Params)?;
     let v = b.default_of(e);
     if v <= 0.0 {
@@ -2297,7 +2277,7 @@ fn positive(b: &mut Builder<'_>, f: &Formula, what: &str) -> Option<Expr> {
 const MAX_MODES: usize = 12;
 
 fn read_beam(
-    b: &mut Builder<'_>,
+    b: &mut Builder,
     y: &Yaml,
     path: &str,
     body: BodyId,
@@ -2305,7 +2285,7 @@ fn read_beam(
 ) -> Option<BeamSpec> {
     let f = b.r.map(y, path, BEAM_FIELDS, &["length", "EI"])?;
     let formula =
-        |b: &mut Builder<'_>, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
+        |b: &mut Builder, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
     let length = formula(b, "length")
         .and_then(|x| positive(b, &x, &format!("length of beam `{body_name}`")));
     let ei = formula(b, "EI")
@@ -2477,12 +2457,7 @@ fn read_beam(
     })
 }
 
-fn read_absorber(
-    b: &mut Builder<'_>,
-    y: &Yaml,
-    path: &str,
-    bodies: &[Body],
-) -> Option<AbsorberSpec> {
+fn read_absorber(b: &mut Builder, y: &Yaml, path: &str, bodies: &[Body]) -> Option<AbsorberSpec> {
     let f = b.r.map(
         y,
         path,
@@ -2501,7 +2476,7 @@ fn read_absorber(
         return None;
     }
     let formula =
-        |b: &mut Builder<'_>, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
+        |b: &mut Builder, key: &str| f.get(key).and_then(|v| b.r.formula(v, &f.path(key)));
     Some(AbsorberSpec {
         body,
         at: f.get("at")?.clone(),
@@ -2694,7 +2669,7 @@ impl Flex {
 /// A position on a body: a vector in its frame for a rigid body, an abscissa along it for
 /// a beam. Returns the position (body coordinates) and the slope there (beams; zero else).
 fn location(
-    b: &mut Builder<'_>,
+    b: &mut Builder,
     flex: &mut Flex,
     y: &Yaml,
     path: &str,
@@ -2740,7 +2715,7 @@ fn location(
 }
 
 /// Beams, point masses and absorbers, once the coordinates exist.
-fn build_flex(b: &mut Builder<'_>, bodies: &[Body], absorbers: Vec<AbsorberSpec>) -> Flex {
+fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) -> Flex {
     let mut flex = Flex::default();
     for spec in std::mem::take(&mut b.beam_specs) {
         let Some(coords) = spec

@@ -3,7 +3,7 @@
 //! (impulses at named points, finite load pulses), duration, output step, integrator,
 //! outputs, summary measures and the plot. Errors are located like model errors.
 
-use kanegen_derive::diagnostics::{ModelError, ModelErrors, list};
+use kanegen_derive::diagnostics::{ModelError, ModelErrors, list, stem};
 use kanegen_derive::schema::{Fields, Formula, Reader};
 use kanegen_derive::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
 use kanegen_derive::yaml::{self, Yaml};
@@ -253,11 +253,7 @@ impl Ctx {
 
 /// Reads a scenario file; `origin` names it in messages.
 pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
-    let fail = |errors: Vec<ModelError>| ModelErrors {
-        origin: origin.to_owned(),
-        source: src.to_owned(),
-        errors,
-    };
+    let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut r = Reader::default();
     let Some(top) = r.map(&root, "", FIELDS, &["model", "duration"]) else {
@@ -284,9 +280,7 @@ pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
     let mut cx = Ctx { r, model };
     let scenario = read(&mut cx, &top, origin);
     if !cx.r.errors.is_empty() {
-        let mut errors = cx.r.errors;
-        errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
-        return Err(fail(errors));
+        return Err(fail(cx.r.errors));
     }
     scenario.ok_or_else(|| {
         fail(vec![ModelError::new(
@@ -295,14 +289,6 @@ pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
             "",
         )])
     })
-}
-
-fn stem(origin: &str) -> String {
-    let file = origin.rsplit(['/', '\\']).next().unwrap_or(origin);
-    file.strip_suffix(".yaml")
-        .or_else(|| file.strip_suffix(".yml"))
-        .unwrap_or(file)
-        .to_owned()
 }
 
 #[allow(clippy::too_many_lines, reason = "one pass over the scenario's fields")]
