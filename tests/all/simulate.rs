@@ -278,3 +278,69 @@ fn bian2017_impact_studies_regression() {
     }
     insta::assert_snapshot!(report);
 }
+
+/// The shipped impact studies against an independent simulation of the same specification
+/// (Lagrange equations with dual numbers and beam quadrature, tests/all/reference/bian2017.rs,
+/// driven by its own partition and impulse code, fixed-step RK4 at h = 1e-3 and 5e-4, which
+/// agree to 4e-10; run once outside the test suite because it takes minutes in a debug
+/// build). Values: u1 at t = 10.5, 20, 40, 80 and the peak |u1| after the impact.
+#[test]
+fn bian2017_impact_agrees_with_an_independent_simulation() {
+    let cases: [(&str, [f64; 4], f64); 3] = [
+        (
+            "bian2017_impact_no_absorber",
+            [
+                -1.468716010e-2,
+                7.740361052e-3,
+                1.281776393e-2,
+                -1.183678841e-2,
+            ],
+            1.5127824544e-2,
+        ),
+        (
+            "bian2017_impact_absorber",
+            [
+                -1.416020085e-2,
+                1.329909774e-2,
+                -1.008547352e-2,
+                7.716467034e-4,
+            ],
+            1.5035868694e-2,
+        ),
+        (
+            "bian2017_impact_optimized",
+            [
+                -9.751244865e-3,
+                1.206388972e-2,
+                -1.147568980e-2,
+                -9.186038178e-3,
+            ],
+            1.3649201656e-2,
+        ),
+    ];
+    for (name, u1, peak) in cases {
+        let path = format!("{}/scenarios/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+        let sc = scenario::load(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        let traj = run::run(&sc, &mut |_| {});
+        let col = column(&traj, "u1");
+        for (k, t) in [10.5, 20.0, 40.0, 80.0].iter().enumerate() {
+            let i = traj.t.iter().position(|x| (x - t).abs() < 1e-9).unwrap();
+            // 1e-7 m is 1e-5 of the vibration amplitude after 70 s of oscillation.
+            assert!(
+                (col[i] - u1[k]).abs() < 1e-7,
+                "{name}: u1({t}) = {} vs {}",
+                col[i],
+                u1[k]
+            );
+        }
+        let ours = run::summarize(&sc, &traj)
+            .iter()
+            .find(|v| v.name == "peak_u1")
+            .and_then(|v| v.value)
+            .unwrap();
+        assert!(
+            (ours - peak).abs() < 1e-6 * peak,
+            "{name}: peak {ours} vs {peak}"
+        );
+    }
+}
