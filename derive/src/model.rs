@@ -91,6 +91,12 @@ pub struct Frame {
     pub trans: Vec3,
     /// Its degree of freedom, if any.
     pub dof: Option<Dof>,
+    /// The parameter-only part of `rot`: `rot = fixed_rot · R(axis, q)` for a rotation DOF,
+    /// `rot = fixed_rot` otherwise.
+    pub fixed_rot: Mat3,
+    /// The parameter-only part of `trans`: `trans = fixed_trans + axis · q` for a
+    /// translation DOF, `trans = fixed_trans` otherwise.
+    pub fixed_trans: Vec3,
     /// The body whose frame this is, if any.
     pub body: Option<BodyId>,
     /// The joint that created it (`None` for the ground).
@@ -154,6 +160,8 @@ pub struct Point {
     pub body: BodyId,
     /// Position in the body frame.
     pub at: Vec3,
+    /// Where it is, as written.
+    pub location: Location,
 }
 
 /// A uniform Euler-Bernoulli beam body, lying along a body axis from the body frame's
@@ -196,6 +204,48 @@ pub struct Element {
     pub rho: Vec3,
     /// The beam it is distributed along, if any.
     pub beam: Option<usize>,
+}
+
+/// Where on a body something sits.
+#[derive(Clone, Debug)]
+pub enum Location {
+    /// A point fixed in a rigid body's frame.
+    Rigid(Vec3),
+    /// The material point at abscissa `x` of a beam (it moves with the deflection).
+    Material {
+        /// The beam.
+        beam: usize,
+        /// Its abscissa (parameters only).
+        x: Expr,
+    },
+}
+
+/// A point mass, as written (its [`Element`] carries the derived position).
+#[derive(Clone, Debug)]
+pub struct PointMass {
+    /// The body.
+    pub body: BodyId,
+    /// Mass.
+    pub mass: Expr,
+    /// Where.
+    pub at: Location,
+}
+
+/// A slider absorber, as written (its [`Element`] carries the derived position).
+#[derive(Clone, Debug)]
+pub struct Absorber {
+    /// The body.
+    pub body: BodyId,
+    /// Mass.
+    pub mass: Expr,
+    /// Attachment.
+    pub at: Location,
+    /// Equilibrium offset along the slider.
+    pub offset: Expr,
+    /// Fixed slider axis in the body frame, or `None` for the local normal of the beam.
+    pub axis: Option<[f64; 3]>,
+    /// Its coordinate.
+    pub coord: usize,
 }
 
 /// A named quantity computed from parameters at bind time.
@@ -268,6 +318,10 @@ pub struct Model {
     pub fields: Vec<(usize, FieldAtom, Symbol)>,
     /// Coupled linear stiffness `Σ_j K_ij q_j` (modal strain energy): `(i, j, K_ij)`.
     pub stiffness: Vec<(usize, usize, Expr)>,
+    /// Point masses, as written.
+    pub point_masses: Vec<PointMass>,
+    /// Absorbers, as written.
+    pub absorbers: Vec<Absorber>,
 }
 
 impl Model {
@@ -932,11 +986,14 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
     let mut flex = build_flex(b, &bodies, absorber_specs);
 
     // Tree: parents before children; each body has exactly one parent joint.
+    let ground_rot = ident(&mut b.arena);
     let mut frames = vec![Frame {
         parent: 0,
-        rot: ident(&mut b.arena),
+        rot: ground_rot,
         trans: [b.arena.zero(); 3],
         dof: None,
+        fixed_rot: ground_rot,
+        fixed_trans: [b.arena.zero(); 3],
         body: Some(0),
         joint: None,
     }];
@@ -1122,6 +1179,8 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                             rot: pend_r,
                             trans: pend_t,
                             dof: None,
+                            fixed_rot: pend_r,
+                            fixed_trans: pend_t,
                             body: None,
                             joint: Some(joint_index),
                         });
@@ -1140,6 +1199,8 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                             kind: DofKind::Translation,
                             axis: m.axis,
                         }),
+                        fixed_rot: rot,
+                        fixed_trans: pend_t,
                         body: None,
                         joint: Some(joint_index),
                     });
@@ -1160,6 +1221,8 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                             kind: DofKind::Rotation,
                             axis: m.axis,
                         }),
+                        fixed_rot: pend_r,
+                        fixed_trans: pend_t,
                         body: None,
                         joint: Some(joint_index),
                     });
@@ -1176,6 +1239,8 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                 rot: pend_r,
                 trans: pend_t,
                 dof: None,
+                fixed_rot: pend_r,
+                fixed_trans: pend_t,
                 body: None,
                 joint: Some(joint_index),
             });
@@ -1233,10 +1298,10 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                     body,
                     &name.as_ref().map_or(String::new(), |n| n.text.clone()),
                 )
-                .map(|(rho, _)| rho),
+                .map(|(rho, _, loc)| (rho, loc)),
                 _ => None,
             };
-            if let (Some(name), Some(body), Some(at)) = (name, body, at) {
+            if let (Some(name), Some(body), Some((at, location))) = (name, body, at) {
                 if points.iter().any(|p| p.name == name.text) {
                     b.err(ModelError::new(
                         format!("point `{}` is defined twice", name.text),
@@ -1249,6 +1314,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
                     name: name.text,
                     body,
                     at,
+                    location,
                 });
             }
         }
@@ -1290,6 +1356,8 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
         derived: flex.derived,
         fields: flex.fields,
         stiffness: flex.stiffness,
+        point_masses: flex.point_masses,
+        absorbers: flex.absorbers,
     })
 }
 
@@ -2517,6 +2585,8 @@ struct Flex {
     stiffness: Vec<(usize, usize, Expr)>,
     springs: Vec<Spring>,
     dampers: Vec<Damper>,
+    point_masses: Vec<PointMass>,
+    absorbers: Vec<Absorber>,
 }
 
 impl Flex {
@@ -2675,11 +2745,11 @@ fn location(
     path: &str,
     body: BodyId,
     label: &str,
-) -> Option<(Vec3, Expr)> {
+) -> Option<(Vec3, Expr, Location)> {
     match flex.beams.iter().position(|bm| bm.body == body) {
         None => {
             let v = b.vec3(y, path, Scope::Params)?;
-            Some((v, b.arena.zero()))
+            Some((v, b.arena.zero(), Location::Rigid(v)))
         }
         Some(beam) => {
             if matches!(y.value, yaml::Value::Seq(_)) {
@@ -2709,7 +2779,8 @@ fn location(
                 f.text.trim().replace(' ', "")
             };
 
-            Some(flex.material_point(&mut b.arena, beam, x0, &label, &b.coords))
+            let (rho, slope) = flex.material_point(&mut b.arena, beam, x0, &label, &b.coords);
+            Some((rho, slope, Location::Material { beam, x: x0 }))
         }
     }
 }
@@ -2818,7 +2889,7 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
         let Some(m) = positive(b, &spec.mass, "point mass") else {
             continue;
         };
-        let Some((rho, _)) = location(
+        let Some((rho, _, loc)) = location(
             b,
             &mut flex,
             &spec.at,
@@ -2834,12 +2905,17 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
             rho,
             beam: None,
         });
+        flex.point_masses.push(PointMass {
+            body: spec.body,
+            mass: m,
+            at: loc,
+        });
     }
     for spec in absorbers {
         let Some(m) = positive(b, &spec.mass, "absorber mass") else {
             continue;
         };
-        let Some((at, slope)) = location(
+        let Some((at, slope, loc)) = location(
             b,
             &mut flex,
             &spec.at,
@@ -2866,6 +2942,7 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
             Some(y) => matches!(&y.value, yaml::Value::Scalar { text, .. } if text == "normal"),
         };
         let a = &mut b.arena;
+        let mut fixed_axis = None;
         let direction: Vec3 = if normal {
             let Some(beam) = on_beam else {
                 b.err(ModelError::new(
@@ -2895,6 +2972,7 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
             let Some(axis) = b.axis(y, &dir_path) else {
                 continue;
             };
+            fixed_axis = Some(axis);
             let a = &mut b.arena;
             axis.map(|c| a.float(c))
         };
@@ -2911,6 +2989,14 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
             mass: m,
             rho,
             beam: None,
+        });
+        flex.absorbers.push(Absorber {
+            body: spec.body,
+            mass: m,
+            at: loc,
+            offset,
+            axis: fixed_axis,
+            coord: ci,
         });
         let zero = b.arena.zero();
         if let Some(f) = &spec.spring
