@@ -17,5 +17,5 @@ events:
 duration: 60
 output_step: 0.01
 integrator: {method: rk4, step: 0.01}
-outputs: [x0, y0, z0, a0, b0, c0, ax1, ay1, az1, sz1, ax2, ay2, az2, sz2, x0_d, y0_d, z0_d, a0_d, b0_d, c0_d, effort.ax1, effort.ay1, effort.az1, effort.sz1, effort.ax2, effort.ay2, effort.az2, effort.sz2]
-plot: [x0_d, y0_d, z0_d, a0_d, b0_d, c0_d]
+outputs: [x0, y0, z0, a0, b0, c0, ax1, ay1, az1, sz1, ax2, ay2, az2, sz2, x0_d, y0_d, z0_d, a0_d, b0_d, c0_d, base.wx, base.wy, base.wz, effort.ax1, effort.ay1, effort.az1, effort.sz1, effort.ax2, effort.ay2, effort.az2, effort.sz2]
+plot: [x0_d, y0_d, z0_d, base.wx, base.wy, base.wz]

@@ -255,6 +255,12 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         .flatten()
         .copied()
         .collect();
+    let omegas: Vec<Expr> = eq
+        .body_angular_velocities
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
     let mut dyn_outputs = mm_flat.clone();
     dyn_outputs.extend_from_slice(&eq.forcing);
     let progs;
@@ -272,6 +278,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             ("point_velocities", low.program(&point_vels)),
             ("point_accelerations", low.program(&point_accs)),
             ("body_rotations", low.program(&rotations)),
+            ("body_angular_velocities", low.program(&omegas)),
         ];
         bind = low.bind_program();
         consts = low.consts.len();
@@ -435,6 +442,16 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     }
                 }
             }
+            "body_angular_velocities" => {
+                let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
+                quote! {
+                    #[doc = " Angular velocity of each body of [`BODIES`] in the ground frame, ground coordinates."]
+                    pub fn #f(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]) -> [[f64; 3]; NBODIES] {
+                        #stmts
+                        [#(#rows),*]
+                    }
+                }
+            }
             _ => unreachable!("every program has an emitter"),
         };
         fns.extend(item);
@@ -577,6 +594,9 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
                 out.copy_from_slice(&point_velocities(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd)));
             }
+            fn body_angular_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+                out.copy_from_slice(&body_angular_velocities(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd)));
+            }
             fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
                 out.copy_from_slice(&body_rotations(self, crate::dynamic::fixed(q)));
             }
@@ -626,6 +646,7 @@ fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
                 ]
             })
             .collect(),
+        body_angular_velocities: vecs(&eq.body_angular_velocities, &mut sub),
     }
 }
 

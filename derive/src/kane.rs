@@ -40,6 +40,8 @@ pub struct Equations {
     pub point_accelerations: Vec<Vec3>,
     /// Rotation `R_N←body` of each body but the ground (body order), row-major.
     pub body_rotations: Vec<[Vec3; 3]>,
+    /// Angular velocity of each body but the ground in `N`, `N` coordinates.
+    pub body_angular_velocities: Vec<Vec3>,
 }
 
 /// `u × v`.
@@ -637,9 +639,11 @@ pub fn derive(model: &mut Model) -> Equations {
     }
 
     let mut body_rotations = Vec::new();
+    let mut body_angular_velocities = Vec::new();
     for body in model.bodies.iter().skip(1) {
         let (r, _) = absolute(a, body.frame);
         body_rotations.push(r);
+        body_angular_velocities.push(mat_vec(a, &r, &omega[body.frame]));
     }
     model.derived.append(&mut integ.derived);
     Equations {
@@ -651,5 +655,6 @@ pub fn derive(model: &mut Model) -> Equations {
         point_velocities,
         point_accelerations,
         body_rotations,
+        body_angular_velocities,
     }
 }

@@ -73,6 +73,8 @@ pub trait BoundModel: Send + Sync {
     fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]);
     /// Velocities of the named points in the ground frame.
     fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]);
+    /// Angular velocities of the bodies (ground excluded) in the ground frame.
+    fn body_angular_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]);
     /// Rotation matrices `R_N←body` of the bodies (ground excluded).
     fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]);
     /// Accelerations of the named points in the ground frame, given `q̈`.

@@ -170,6 +170,17 @@ impl System<'_> {
             self.model.point_positions(&self.q, &mut pos);
             self.model.point_velocities(&self.q, &self.qd, &mut vel);
         }
+        let nb = self.sc.model.bodies().len();
+        let mut omega = vec![[0.0; 3]; nb];
+        if self
+            .sc
+            .outputs
+            .iter()
+            .any(|o| matches!(o.1, Output::AngularVelocity(..)))
+        {
+            self.model
+                .body_angular_velocities(&self.q, &self.qd, &mut omega);
+        }
         let n = self.n;
         for (_, o) in &self.sc.outputs {
             out.push(match *o {
@@ -177,6 +188,7 @@ impl System<'_> {
                 Output::Rate(i) => self.qd[i],
                 Output::Position(p, a) => pos[p][a],
                 Output::Velocity(p, a) => vel[p][a],
+                Output::AngularVelocity(b, a) => omega[b][a],
                 Output::Kinetic => self.model.kinetic_energy(&self.q, &self.qd),
                 Output::Potential => self.model.potential_energy(&self.q),
                 Output::Energy => {
@@ -438,6 +450,34 @@ pub fn summarize(sc: &Scenario, traj: &Trajectory) -> Vec<SummaryValue> {
                     value: settle(fraction * peak),
                     at: None,
                 },
+                Measure::Steady(tol) => {
+                    // Settling of the distance to the final value (signed values here).
+                    let last = traj.rows.last().map_or(0.0, |r| r[s.output]);
+                    let dev: Vec<(f64, f64)> = traj
+                        .t
+                        .iter()
+                        .zip(&traj.rows)
+                        .filter(|(t, _)| **t >= s.from - 1e-12)
+                        .map(|(t, r)| (*t, (r[s.output] - last).abs()))
+                        .collect();
+                    let (first, end) = (
+                        dev.first().map_or(0.0, |p| p.0),
+                        dev.last().map_or(0.0, |p| p.0),
+                    );
+                    let margin = (0.05 * (end - first)).max(1.0);
+                    let value = match dev.iter().rposition(|&(_, v)| v >= tol) {
+                        None => Some(0.0),
+                        Some(i) if i + 1 < dev.len() && dev[i + 1].0 <= end - margin => {
+                            Some(dev[i + 1].0 - s.from)
+                        }
+                        Some(_) => None,
+                    };
+                    SummaryValue {
+                        name: s.name.clone(),
+                        value,
+                        at: None,
+                    }
+                }
             }
         })
         .collect()

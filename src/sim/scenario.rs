@@ -108,6 +108,8 @@ pub enum Output {
     Position(usize, usize),
     /// A component of a named point's velocity.
     Velocity(usize, usize),
+    /// A component of a body's angular velocity in the ground frame (body, axis).
+    AngularVelocity(usize, usize),
     /// Kinetic energy.
     Kinetic,
     /// Potential energy.
@@ -129,6 +131,9 @@ pub enum Measure {
     /// Time (from `from`) after which |value| stays below the fraction of its peak (the
     /// envelope has decayed by `1 − fraction`).
     Decay(f64),
+    /// Time (from `from`) after which the value stays within the tolerance of its final
+    /// value (a velocity that settles to a drift, such as a free base's).
+    Steady(f64),
 }
 
 /// One summary entry.
@@ -508,7 +513,9 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             let Some(f) = cx.r.map(
                 item,
                 &path,
-                &["name", "output", "peak", "settling", "decay", "from"],
+                &[
+                    "name", "output", "peak", "settling", "decay", "steady", "from",
+                ],
                 &["output"],
             ) else {
                 continue;
@@ -524,12 +531,24 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
                 .get("from")
                 .and_then(|y| cx.number(y, &f.path("from")))
                 .unwrap_or(0.0);
-            let measure = match (f.get("peak"), f.get("settling"), f.get("decay")) {
-                (Some(_), None, None) => Measure::Peak,
-                (None, Some(y), None) => Measure::Settling(cx.number(y, &f.path("settling"))?),
-                (None, None, Some(y)) => Measure::Decay(cx.number(y, &f.path("decay"))?),
+            let measure = match (
+                f.get("peak"),
+                f.get("settling"),
+                f.get("decay"),
+                f.get("steady"),
+            ) {
+                (Some(_), None, None, None) => Measure::Peak,
+                (None, Some(y), None, None) => {
+                    Measure::Settling(cx.number(y, &f.path("settling"))?)
+                }
+                (None, None, Some(y), None) => Measure::Decay(cx.number(y, &f.path("decay"))?),
+                (None, None, None, Some(y)) => Measure::Steady(cx.number(y, &f.path("steady"))?),
                 _ => {
-                    cx.r.error(ModelError::new("a summary entry is exactly one of `peak: true`, `settling: THRESHOLD` or `decay: FRACTION`", Some(item.span.clone()), path));
+                    cx.r.error(ModelError::new(
+                        "a summary entry is exactly one of `peak: true`, `settling: THRESHOLD`, `decay: FRACTION` or `steady: TOLERANCE`",
+                        Some(item.span.clone()),
+                        path,
+                    ));
                     continue;
                 }
             };
@@ -543,6 +562,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
                             Measure::Peak => "peak",
                             Measure::Settling(_) => "settling",
                             Measure::Decay(_) => "decay",
+                            Measure::Steady(_) => "steady",
                         }
                     )
                 });
@@ -851,6 +871,12 @@ fn parse_output(
             }
         }
     }
+    if let Some((body, comp)) = name.split_once('.')
+        && let Some(bi) = m.bodies().iter().position(|x| *x == body)
+        && let Some(a) = ["wx", "wy", "wz"].iter().position(|c| *c == comp)
+    {
+        return Some(Output::AngularVelocity(bi, a));
+    }
     if let Some((p, comp)) = name.split_once('.')
         && let Some(pi) = m.points().iter().position(|x| *x == p)
     {
@@ -869,7 +895,7 @@ fn parse_output(
     }
     cx.r.error(
         ModelError::new(format!("unknown output `{name}`"), Some(y.span.clone()), path).help(format!(
-            "outputs are coordinates ({}), rates `NAME_d`, `POINT.x|y|z|vx|vy|vz` (points: {}), `kinetic_energy`, `potential_energy`, `energy`, `effort.COORD` of driven coordinates",
+            "outputs are coordinates ({}), rates `NAME_d`, `POINT.x|y|z|vx|vy|vz` (points: {}), `BODY.wx|wy|wz` (angular velocity), `kinetic_energy`, `potential_energy`, `energy`, `effort.COORD` of driven coordinates",
             m.coordinates().join(", "),
             if m.points().is_empty() { "none".to_owned() } else { m.points().join(", ") }
         )),
