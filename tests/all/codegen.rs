@@ -78,3 +78,75 @@ fn operation_counts_stay_small() {
         );
     }
 }
+
+/// System B's general chain (all six DOFs per joint) with `n` joints, as the shipped
+/// `soft_capture_3joint` but any length.
+pub fn chain_model(n: usize) -> String {
+    let mut s = String::from(
+        "parameters: {k_rot: 40, k_lin: 40, c: 1.0, m0: 200, I0x: 53.3, I0y: 53.3, I0z: 66.7, ms: 8, Isx: 5, Isy: 5, Isz: 2.5, L: 1.0, d1: 0.5}\n\
+         inputs: [Fx, Fy, Fz, Mx, My, Mz]\nbodies:\n  - {name: base, mass: m0, inertia: [I0x, I0y, I0z]}\n",
+    );
+    for k in 1..=n {
+        s += &format!(
+            "  - {{name: seg{k}, mass: ms, com: [0, 0, L/2], inertia: [Isx, Isy, Isz]}}\n"
+        );
+    }
+    s += "joints:\n  - {name: float, kind: free, parent: ground, child: base, coordinates: [x0, y0, z0, a0, b0, c0]}\n";
+    for k in 1..=n {
+        let parent = if k == 1 {
+            "base".to_owned()
+        } else {
+            format!("seg{}", k - 1)
+        };
+        let origin = if k == 1 { "d1" } else { "L" };
+        s += &format!(
+            "  - {{name: joint{k}, kind: compliant, parent: {parent}, child: seg{k}, origin: [0, 0, {origin}], \
+             coordinates: {{sx: sx{k}, sy: sy{k}, sz: sz{k}, ax: ax{k}, ay: ay{k}, az: az{k}}}, \
+             spring: {{rotation: k_rot, translation: k_lin}}, damper: c}}\n"
+        );
+    }
+    s += &format!(
+        "forces:\n  - {{body: seg{n}, at: [0, 0, L], frame: seg{n}, force: [Fx, Fy, Fz], torque: [Mx, My, Mz]}}\n"
+    );
+    s
+}
+
+/// Operation counts of the emitted functions of the N-joint chain, N = 1..8: the mass
+/// matrix grows no faster than N² and the forcing about linearly (docs/performance.md
+/// has the table this test prints with `--nocapture`).
+#[test]
+fn chain_operation_counts_grow_as_promised() {
+    let mut rows = Vec::new();
+    for n in 1..=8 {
+        let (_, stats) =
+            kanegen_derive::generate_with_stats(&chain_model(n), &format!("models/chain{n}.yaml"))
+                .unwrap();
+        let get = |f: &str| {
+            stats
+                .functions
+                .iter()
+                .find(|(name, _)| name == f)
+                .map(|(_, c)| c.total())
+                .unwrap()
+        };
+        rows.push((n, get("mass_matrix"), get("forcing"), get("dynamics")));
+        println!(
+            "N = {n}: coordinates {}, mass_matrix {}, forcing {}, dynamics {}",
+            6 + 6 * n,
+            get("mass_matrix"),
+            get("forcing"),
+            get("dynamics")
+        );
+    }
+    let (m1, f1) = (rows[0].1 as f64, rows[0].2 as f64);
+    for &(n, m, f, _) in &rows {
+        let n = n as f64;
+        // Against N = 1: at most N² growth for M (coordinates grow with N too) and at most
+        // 1.5 N for the forcing.
+        assert!(
+            (m as f64) <= 1.2 * m1 * n * n,
+            "N = {n}: mass matrix {m} ops"
+        );
+        assert!((f as f64) <= 1.5 * f1 * n, "N = {n}: forcing {f} ops");
+    }
+}
