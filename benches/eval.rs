@@ -58,5 +58,23 @@ fn generator(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, generated, generator);
+/// The generic run-time solver on every model, at the same state as `generated`:
+/// `generic/NAME/qdd` (bound once, outside the timed loop).
+fn generic(c: &mut Criterion) {
+    let mut group = c.benchmark_group("generic");
+    for m in MODELS {
+        let model = kanegen_derive::model::load(m.source(), m.origin()).unwrap();
+        let mut g = kanegen::generic::GenericModel::new(&model, &m.default_parameters()).unwrap();
+        let n = g.n_q();
+        let (q, qd) = state(n);
+        let u = vec![0.0; g.n_inputs()];
+        let mut out = vec![0.0; n];
+        group.bench_function(format!("{}/qdd", m.name()), |bch| {
+            bch.iter(|| g.qdd(0.0, black_box(&q), black_box(&qd), &u, &mut out))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, generated, generator, generic);
 criterion_main!(benches);

@@ -49,9 +49,75 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     let source = resolve(&req.model)?;
     let model = match (&source, req.solver) {
         (_, Solver::Generic) => {
-            return Err(
-                "the generic solver is not built into this version of kanegen; use --solver generated".into()
-            );
+            // The model file read at run time, bound and evaluated numerically.
+            let model = kanegen_derive::model::load(source.text(), source.origin())
+                .map_err(|e| e.to_string())?;
+            let names: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
+            let n = names.len();
+            let q = vector_or_zeros(&req.q, n, "--q", &names)?;
+            let qd = vector_or_zeros(&req.qd, n, "--qd", &names)?;
+            let mut params: Vec<f64> = model.params.iter().map(|p| p.default).collect();
+            for (name, v) in &req.set {
+                match model.params.iter().position(|p| &p.name == name) {
+                    Some(i) => params[i] = *v,
+                    None => {
+                        let known: Vec<&str> =
+                            model.params.iter().map(|p| p.name.as_str()).collect();
+                        return Err(format!(
+                            "unknown parameter `{name}` of model `{}`; parameters: {}",
+                            model.name,
+                            if known.is_empty() {
+                                "(none)".to_owned()
+                            } else {
+                                known.join(", ")
+                            }
+                        ));
+                    }
+                }
+            }
+            let mut u = vec![0.0; model.inputs.len()];
+            for (name, v) in &req.inputs {
+                match model.inputs.iter().position(|(p, _)| p == name) {
+                    Some(i) => u[i] = *v,
+                    None => {
+                        let known: Vec<&str> =
+                            model.inputs.iter().map(|(p, _)| p.as_str()).collect();
+                        return Err(format!(
+                            "unknown input `{name}` of model `{}`; inputs: {}",
+                            model.name,
+                            if known.is_empty() {
+                                "(none)".to_owned()
+                            } else {
+                                known.join(", ")
+                            }
+                        ));
+                    }
+                }
+            }
+            if !req.t.is_finite()
+                || q.iter()
+                    .chain(&qd)
+                    .chain(&params)
+                    .chain(&u)
+                    .any(|x| !x.is_finite())
+            {
+                return Err("every value given must be a finite number".into());
+            }
+            let mut g = crate::generic::GenericModel::new(&model, &params)?;
+            let mut m = vec![0.0; n * n];
+            let mut f = vec![0.0; n];
+            let mut a = vec![0.0; n];
+            g.mass_matrix_and_forcing(req.t, &q, &qd, &u, &mut m, &mut f);
+            g.qdd(req.t, &q, &qd, &u, &mut a);
+            let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
+            return Ok(json!({
+                "model": model.name,
+                "solver": req.solver.name(),
+                "coordinates": names,
+                "mass_matrix": rows,
+                "forcing": f,
+                "qdd": a,
+            }));
         }
         (ModelSource::BuiltIn(m), Solver::Generated) => *m,
         (ModelSource::File { origin, text }, Solver::Generated) => {
@@ -60,8 +126,8 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
                 return Err(e.to_string());
             }
             return Err(format!(
-                "model file `{origin}` is not built in, so no generated code serves it: copy it into models/ and rebuild \
-                 (built-in models: {})",
+                "model file `{origin}` is not built in, so no generated code serves it: use `--solver generic`, or copy it \
+                 into models/ and rebuild (built-in models: {})",
                 crate::source::built_in_names().join(", ")
             ));
         }

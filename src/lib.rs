@@ -17,6 +17,7 @@
 
 pub mod cli;
 pub mod eval;
+pub mod generic;
 pub mod source;
 
 pub use kanegen_derive;

@@ -114,8 +114,41 @@ fn eval_errors_are_clear() {
         "double_pendulum",
         "--solver",
         "generic",
+        "--set",
+        "mass=2",
     ]));
-    assert!(e.contains("generic solver"), "{e}");
+    assert!(
+        e.contains("unknown parameter `mass`") && e.contains("m1, l1, m2, l2, g"),
+        "{e}"
+    );
+    // The generic solver gives the generated code's numbers.
+    let g = json_of(&kanegen(&[
+        "eval",
+        "double_pendulum",
+        "--solver",
+        "generic",
+        "--q=0.3,-0.2",
+        "--qd",
+        "1,2",
+    ]));
+    let v = json_of(&kanegen(&[
+        "eval",
+        "double_pendulum",
+        "--q=0.3,-0.2",
+        "--qd",
+        "1,2",
+    ]));
+    assert_eq!(g["solver"], "generic");
+    let (a, b): (Vec<f64>, Vec<f64>) = (
+        serde_json::from_value(g["qdd"].clone()).unwrap(),
+        serde_json::from_value(v["qdd"].clone()).unwrap(),
+    );
+    assert!(
+        a.iter()
+            .zip(&b)
+            .all(|(x, y)| (x - y).abs() < 1e-12 * y.abs().max(1.0)),
+        "{a:?} vs {b:?}"
+    );
 }
 
 #[test]
@@ -141,7 +174,19 @@ fn eval_of_a_yaml_path() {
     let other = dir.join("pendulum.yaml");
     std::fs::write(&other, "bodies:\n  - {name: a, mass: 1}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n").unwrap();
     let e = stderr(&kanegen(&["eval", other.to_str().unwrap()]));
-    assert!(e.contains("not built in"), "{e}");
+    assert!(
+        e.contains("not built in") && e.contains("--solver generic"),
+        "{e}"
+    );
+    let g = json_of(&kanegen(&[
+        "eval",
+        other.to_str().unwrap(),
+        "--solver",
+        "generic",
+        "--q",
+        "0.5",
+    ]));
+    assert_eq!(g["coordinates"], serde_json::json!(["q"]));
     std::fs::remove_dir_all(&dir).ok();
 }
 

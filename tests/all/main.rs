@@ -4,6 +4,7 @@ mod cli;
 mod codegen;
 mod errors;
 mod flexible;
+mod generic;
 mod physics;
 mod reference;
 mod simulate;

@@ -1,0 +1,623 @@
+//! Binding: every parameter-only quantity of a [`Model`] evaluated once (frame offsets
+//! and fixed rotations, inertias, spring constants, modal quantities of the beams), so that
+//! an evaluation never touches the model's expression arena.
+//!
+//! A beam is a set of weighted points. Its material point at abscissa `x` is
+//! `ρ(x) = (x − ½ Σ_ij B_ij(x) u_i u_j) e_axis + Σ_i φ_i(x) u_i e_defl`, which is linear
+//! in the *features* `f(x) = [1, x, φ_i(x), B_ij(x) (i ≤ j)]` with coefficients that
+//! depend on the state only; so are the partial velocities `∂ρ/∂u_k` and `ρ̈`. Every sum
+//! the equations take over the beam's mass (inertia, inertia wrenches, modal mass and
+//! bias rows, couplings) is a sum of products of two such linear quantities, i.e. it only
+//! needs the Gram matrix `G = ∫ f fᵀ dm`. `G` is computed by the composite Gauss-Legendre
+//! rule the generator uses for its modal integrals (16 panels × 20 nodes); a pivoted
+//! `L D Lᵀ` factorization `G = Σ_j d_j l_j l_jᵀ` then gives at most `dim f` weighted
+//! "feature points" `(d_j, l_j)` whose sums equal the 320-point sums to rounding (the
+//! constant feature of such a point, `s`, is not 1; the formulas carry it). Point masses
+//! on the beam are weighted points of the same features and join the same Gram matrix.
+//! With [`super::Options::compress_beams`] off, the 320 quadrature points and the point
+//! masses are used as they are.
+
+use kanegen_derive::model::{DofKind, Location, Model};
+use kanegen_derive::modes::{Modes, gauss_legendre};
+use kanegen_derive::symbolic::{Evaluator, Expr};
+
+use super::formulas::Formulas;
+use super::spatial::{Inertia, M3, Rot, V3};
+
+/// Panels × nodes of the composite rule (the generator's, `modes::integrate`).
+const PANELS: usize = 16;
+const NODES: usize = 20;
+/// Nodes of the rule for `C_ij(ξ)` at a parameter position (the generator's
+/// `foreshortening_expr`).
+const POINT_NODES: usize = NODES + 10;
+/// Pivots of the (unit-diagonal) scaled Gram matrix below this are rounding.
+const PIVOT_TOL: f64 = 1e-14;
+
+/// A joint degree of freedom of a frame.
+#[derive(Clone, Copy, Debug)]
+pub struct DofData {
+    pub coord: usize,
+    pub rotation: bool,
+    pub axis: V3,
+    /// `Some(k)` when the axis is the unit vector `e_k`.
+    pub unit: Option<usize>,
+}
+
+/// An elementary frame with its parameter-only parts.
+#[derive(Clone, Debug)]
+pub struct FrameData {
+    pub parent: usize,
+    pub dof: Option<DofData>,
+    pub fixed_rot: M3,
+    pub fixed_rot_identity: bool,
+    pub fixed_trans: V3,
+    /// `fixed_rot`, sparse when it is the identity.
+    pub base_rot: Rot,
+    /// Whether the origin never moves from the parent's (no offset, no translation).
+    pub at_origin: bool,
+}
+
+/// How the features of a beam point are laid out and used.
+#[derive(Clone, Debug)]
+pub struct BeamGeom {
+    /// Body axis the beam lies along.
+    pub axis: usize,
+    /// Body axis it deflects along.
+    pub defl: usize,
+    /// Modal coordinates (coordinate indices).
+    pub coords: Vec<usize>,
+    /// Whether the axial shortening is included (features `B_ij` exist).
+    pub fore: bool,
+    /// Feature index of `B_kj` at `[k * n + j]` (symmetric).
+    pub pair: Vec<usize>,
+    /// Features per point: `2 + n (+ n (n + 1) / 2)`.
+    pub stride: usize,
+}
+
+impl BeamGeom {
+    /// Number of modes.
+    pub fn n(&self) -> usize {
+        self.coords.len()
+    }
+}
+
+/// Where a slider absorber is attached.
+#[derive(Clone, Debug)]
+pub enum Base {
+    /// A point fixed in a rigid body's frame.
+    Rigid(V3),
+    /// A material point of a beam, by its features.
+    Beam { geom: BeamGeom, feat: Vec<f64> },
+}
+
+/// The slider's direction in the body frame.
+#[derive(Clone, Debug)]
+pub enum Direction {
+    /// A fixed axis.
+    Fixed(V3),
+    /// The local normal `−sin α e_axis + cos α e_defl` of the deflected beam,
+    /// `α = Σ slope_i u_i`.
+    Normal {
+        axis: usize,
+        defl: usize,
+        slope: Vec<f64>,
+    },
+}
+
+/// A mass that moves relative to its frame.
+#[derive(Clone, Debug)]
+pub enum Kind {
+    /// Weighted beam points: a beam (feature points or quadrature points) or a point mass
+    /// on a beam (one point).
+    Points {
+        geom: BeamGeom,
+        weights: Vec<f64>,
+        /// `weights.len() × geom.stride` features, row by row.
+        feats: Vec<f64>,
+    },
+    /// A slider absorber.
+    Slider {
+        mass: f64,
+        base: Base,
+        offset: f64,
+        dir: Direction,
+        coord: usize,
+    },
+}
+
+/// An element with its frame and the coordinates its position depends on.
+#[derive(Clone, Debug)]
+pub struct Element {
+    pub frame: usize,
+    /// Coordinate indices, in the order of the element's partial velocities.
+    pub local: Vec<usize>,
+    pub kind: Kind,
+}
+
+/// A force and torque on a body.
+#[derive(Clone, Debug)]
+pub struct LoadData {
+    /// Frame of the body.
+    pub frame: usize,
+    /// Application point, body coordinates.
+    pub at: V3,
+    /// Frame the components are given in, when not the body's own.
+    pub components_in: Option<usize>,
+    /// Formula handles of the force and torque components.
+    pub force: [usize; 3],
+    pub torque: [usize; 3],
+}
+
+/// Everything an evaluation reads.
+pub struct Data {
+    pub n_q: usize,
+    pub n_inputs: usize,
+    pub frames: Vec<FrameData>,
+    /// Rigid inertia of each frame (bodies and point masses fixed in them).
+    pub rigid: Vec<Inertia>,
+    /// Gravitational acceleration in ground coordinates (zero without gravity).
+    pub gravity: V3,
+    /// `(coordinate, k, rest)`.
+    pub springs: Vec<(usize, f64, f64)>,
+    /// `(coordinate, c)`.
+    pub dampers: Vec<(usize, f64)>,
+    /// Modal stiffness `(i, j, K_ij)`.
+    pub stiffness: Vec<(usize, usize, f64)>,
+    /// `(coordinate, formula)`.
+    pub gen_forces: Vec<(usize, usize)>,
+    pub loads: Vec<LoadData>,
+    /// Whether some load needs absolute rotations.
+    pub need_abs: bool,
+    pub elements: Vec<Element>,
+    /// Whether a frame carries any mass (else its inertia wrench is zero).
+    pub massive: Vec<bool>,
+    /// Largest number of local coordinates of an element.
+    pub max_local: usize,
+    /// Largest number of modes of a beam.
+    pub max_modes: usize,
+}
+
+/// Binds `params` (model order) to `model`.
+pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Formulas), String> {
+    if params.len() != model.params.len() {
+        return Err(format!(
+            "model `{}` has {} parameters, {} values were given",
+            model.name,
+            model.params.len(),
+            params.len()
+        ));
+    }
+    let mut values = model.default_symbol_values();
+    for (p, v) in model.params.iter().zip(params) {
+        values[p.sym.index()] = *v;
+    }
+    model.fill_derived(&mut values);
+    let mut ev = Evaluator::new(&model.arena, &values);
+
+    let frames: Vec<FrameData> = model
+        .frames
+        .iter()
+        .map(|f| {
+            let mut r = M3::ZERO;
+            for i in 0..3 {
+                for j in 0..3 {
+                    r.0[i][j] = ev.eval(f.fixed_rot[i][j]);
+                }
+            }
+            let dof = f.dof.as_ref().map(|d| {
+                let unit = (0..3)
+                    .find(|&k| d.axis[k] == 1.0 && (0..3).all(|j| j == k || d.axis[j] == 0.0));
+                DofData {
+                    coord: d.coord,
+                    rotation: d.kind == DofKind::Rotation,
+                    axis: V3(d.axis),
+                    unit,
+                }
+            });
+            let fixed_trans = vec3(&mut ev, &f.fixed_trans);
+            let translates = dof.is_some_and(|d| !d.rotation);
+            FrameData {
+                parent: f.parent,
+                dof,
+                fixed_rot: r,
+                fixed_rot_identity: r == M3::IDENTITY,
+                fixed_trans,
+                base_rot: if r == M3::IDENTITY {
+                    Rot::Identity
+                } else {
+                    Rot::General(r)
+                },
+                at_origin: fixed_trans == V3::ZERO && !translates,
+            }
+        })
+        .collect();
+
+    // Rigid bodies about their frame origins: I_o = I_c + m (|c|² 1 − c cᵀ), h = m c.
+    let mut rigid = vec![Inertia::ZERO; frames.len()];
+    for body in model.bodies.iter().skip(1) {
+        let m = ev.eval(body.mass);
+        let c = vec3(&mut ev, &body.com);
+        let mut own = Inertia::ZERO;
+        own.add_point(m, 1.0, c);
+        for i in 0..3 {
+            for j in 0..3 {
+                own.i.0[i][j] += ev.eval(body.inertia[i][j]);
+            }
+        }
+        rigid[body.frame].add(&own);
+    }
+
+    let gravity = model.gravity.map_or(V3::ZERO, |g| vec3(&mut ev, &g));
+    let springs = model
+        .springs
+        .iter()
+        .map(|s| (s.coord, ev.eval(s.k), ev.eval(s.rest)))
+        .collect();
+    let dampers = model
+        .dampers
+        .iter()
+        .map(|d| (d.coord, ev.eval(d.c)))
+        .collect();
+
+    // Beams: geometry, quadrature (or feature) points, modal stiffness.
+    let n_elements = model.beams.len() + model.point_masses.len() + model.absorbers.len();
+    if model.elements.len() != n_elements {
+        return Err(format!(
+            "model `{}` has {} moving masses but the generic solver knows {n_elements} \
+             (beams, point masses, absorbers)",
+            model.name,
+            model.elements.len()
+        ));
+    }
+    let mut geoms = Vec::new();
+    let mut elements = Vec::new();
+    let mut stiffness = Vec::new();
+    for bm in &model.beams {
+        let n = bm.modes.len();
+        let fore = bm.foreshortening;
+        let mut pair = vec![0; n * n];
+        let mut next = 2 + n;
+        if fore {
+            for i in 0..n {
+                for j in i..n {
+                    pair[i * n + j] = next;
+                    pair[j * n + i] = next;
+                    next += 1;
+                }
+            }
+        }
+        let geom = BeamGeom {
+            axis: bm.axis,
+            defl: bm.deflection,
+            coords: bm.coords.clone(),
+            fore,
+            pair,
+            stride: next,
+        };
+        let (l, m, ei) = (ev.eval(bm.length), ev.eval(bm.mass), ev.eval(bm.ei));
+        let (weights, feats) = beam_points(&bm.modes, &geom, l, m);
+        elements.push(Element {
+            frame: model.bodies[bm.body].frame,
+            local: geom.coords.clone(),
+            kind: Kind::Points {
+                geom: geom.clone(),
+                weights,
+                feats,
+            },
+        });
+        // K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ, with the generator's rule for dropping
+        // off-diagonal entries that are rounding.
+        let modes = &bm.modes;
+        for i in 0..n {
+            for j in 0..n {
+                let kij = modes.integrate(|t| modes.shape(i, 2, t) * modes.shape(j, 2, t));
+                let kii = modes.integrate(|t| modes.shape(i, 2, t).powi(2));
+                if i != j && kij.abs() < 1e-12 * kii {
+                    continue;
+                }
+                stiffness.push((bm.coords[i], bm.coords[j], ei / l.powi(3) * kij));
+            }
+        }
+        geoms.push(geom);
+    }
+
+    // Point masses on a beam are more weighted points of the same features: with
+    // compression they join the beam's Gram matrix (element `beam`, pushed above).
+    for pm in &model.point_masses {
+        let frame = model.bodies[pm.body].frame;
+        let m = ev.eval(pm.mass);
+        match &pm.at {
+            Location::Rigid(at) => {
+                let at = vec3(&mut ev, at);
+                rigid[frame].add_point(m, 1.0, at);
+            }
+            Location::Material { beam, x } => {
+                let (geom, feat, _) = material(model, &geoms, &mut ev, *beam, *x);
+                if compress {
+                    if let Kind::Points { weights, feats, .. } = &mut elements[*beam].kind {
+                        weights.push(m);
+                        feats.extend_from_slice(&feat);
+                    }
+                } else {
+                    elements.push(Element {
+                        frame,
+                        local: geom.coords.clone(),
+                        kind: Kind::Points {
+                            geom,
+                            weights: vec![m],
+                            feats: feat,
+                        },
+                    });
+                }
+            }
+        }
+    }
+    if compress {
+        for el in &mut elements[..model.beams.len()] {
+            if let Kind::Points {
+                geom,
+                weights,
+                feats,
+            } = &mut el.kind
+            {
+                (*weights, *feats) = feature_points(weights, feats, geom.stride);
+            }
+        }
+    }
+
+    for ab in &model.absorbers {
+        let frame = model.bodies[ab.body].frame;
+        let mass = ev.eval(ab.mass);
+        let offset = ev.eval(ab.offset);
+        let (base, slope, mut local) = match &ab.at {
+            Location::Rigid(at) => (Base::Rigid(vec3(&mut ev, at)), None, Vec::new()),
+            Location::Material { beam, x } => {
+                let (geom, feat, slope) = material(model, &geoms, &mut ev, *beam, *x);
+                let local = geom.coords.clone();
+                let bm = &model.beams[*beam];
+                (
+                    Base::Beam { geom, feat },
+                    Some((bm.axis, bm.deflection, slope)),
+                    local,
+                )
+            }
+        };
+        let dir = match (ab.axis, slope) {
+            (Some(axis), _) => Direction::Fixed(V3(axis)),
+            (None, Some((axis, defl, slope))) => Direction::Normal { axis, defl, slope },
+            (None, None) => {
+                return Err(format!(
+                    "an absorber of model `{}` slides along the normal of a rigid body",
+                    model.name
+                ));
+            }
+        };
+        local.push(ab.coord);
+        elements.push(Element {
+            frame,
+            local,
+            kind: Kind::Slider {
+                mass,
+                base,
+                offset,
+                dir,
+                coord: ab.coord,
+            },
+        });
+    }
+
+    // State formulas: generalized forces and load components.
+    let mut formulas = Formulas::new(model);
+    let mut gen_forces = Vec::new();
+    for &(c, e) in &model.gen_forces {
+        gen_forces.push((c, formulas.add(model, &values, e)?));
+    }
+    let mut loads = Vec::new();
+    for ld in &model.loads {
+        let mut force = [0; 3];
+        let mut torque = [0; 3];
+        for k in 0..3 {
+            force[k] = formulas.add(model, &values, ld.force[k])?;
+            torque[k] = formulas.add(model, &values, ld.torque[k])?;
+        }
+        loads.push(LoadData {
+            frame: model.bodies[ld.body].frame,
+            at: vec3(&mut ev, &ld.at),
+            components_in: (ld.frame != ld.body).then(|| model.bodies[ld.frame].frame),
+            force,
+            torque,
+        });
+    }
+    let need_abs = loads.iter().any(|l| l.components_in.is_some());
+    let mut massive: Vec<bool> = rigid.iter().map(|r| *r != Inertia::ZERO).collect();
+    for el in &elements {
+        massive[el.frame] = true;
+    }
+    let max_local = elements.iter().map(|e| e.local.len()).max().unwrap_or(0);
+    let max_modes = model.beams.iter().map(|b| b.modes.len()).max().unwrap_or(0);
+    Ok((
+        Data {
+            n_q: model.n_q(),
+            n_inputs: model.inputs.len(),
+            frames,
+            rigid,
+            gravity,
+            springs,
+            dampers,
+            stiffness,
+            gen_forces,
+            loads,
+            need_abs,
+            elements,
+            massive,
+            max_local,
+            max_modes,
+        },
+        formulas,
+    ))
+}
+
+/// The material point of beam `beam` at abscissa `x` as the generator writes it: its
+/// features and the slopes `φ_i'(x)`.
+fn material(
+    model: &Model,
+    geoms: &[BeamGeom],
+    ev: &mut Evaluator<'_>,
+    beam: usize,
+    x: Expr,
+) -> (BeamGeom, Vec<f64>, Vec<f64>) {
+    let bm = &model.beams[beam];
+    let geom = &geoms[beam];
+    let modes = &bm.modes;
+    let n = modes.len();
+    let l = ev.eval(bm.length);
+    let x0 = ev.eval(x);
+    let mut feat = vec![0.0; geom.stride];
+    feat[0] = 1.0;
+    feat[1] = x0;
+    let mut slope = vec![0.0; n];
+    if x == bm.length {
+        // At the tip, as the generator writes it: tip-normalized shapes are exactly 1.
+        for i in 0..n {
+            feat[2 + i] = match modes.normalization {
+                kanegen_derive::modes::Normalization::Tip => 1.0,
+                kanegen_derive::modes::Normalization::Mass => modes.shape(i, 0, 1.0),
+            };
+            slope[i] = modes.shape(i, 1, 1.0) / l;
+        }
+        if geom.fore {
+            for i in 0..n {
+                for j in i..n {
+                    feat[geom.pair[i * n + j]] = modes.foreshortening(i, j, 1.0) / l;
+                }
+            }
+        }
+    } else {
+        let xi = x0 / l;
+        for i in 0..n {
+            feat[2 + i] = modes.shape(i, 0, xi);
+            slope[i] = modes.shape(i, 1, xi) / l;
+        }
+        if geom.fore {
+            let rule = gauss_legendre(POINT_NODES);
+            for i in 0..n {
+                for j in i..n {
+                    let c: f64 = rule
+                        .iter()
+                        .map(|&(t, w)| {
+                            w * xi * modes.shape(i, 1, t * xi) * modes.shape(j, 1, t * xi)
+                        })
+                        .sum();
+                    feat[geom.pair[i * n + j]] = c / l;
+                }
+            }
+        }
+    }
+    (geom.clone(), feat, slope)
+}
+
+/// The composite-rule points of a beam of length `l` and mass `m`: weights and features
+/// in physical units.
+fn beam_points(modes: &Modes, geom: &BeamGeom, l: f64, m: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = modes.len();
+    let stride = geom.stride;
+    let rule = gauss_legendre(NODES);
+    let h = 1.0 / PANELS as f64;
+    // Dimensionless features [1, ξ, Φ_i(ξ), C_ij(ξ)] at the nodes, with weights h w.
+    let mut weights = Vec::with_capacity(PANELS * NODES);
+    let mut feats = Vec::with_capacity(PANELS * NODES * stride);
+    let mut slopes = vec![0.0; n * NODES];
+    for p in 0..PANELS {
+        for &(t, w) in &rule {
+            let xi = (p as f64 + t) * h;
+            weights.push(h * w);
+            feats.push(1.0);
+            feats.push(xi);
+            for i in 0..n {
+                feats.push(modes.shape(i, 0, xi));
+            }
+            if geom.fore {
+                // C_ij(ξ) = ∫₀^ξ Φ_i' Φ_j', exactly as `Modes::foreshortening` sums it.
+                for (g, &(tg, _)) in rule.iter().enumerate() {
+                    for i in 0..n {
+                        slopes[i * NODES + g] = modes.shape(i, 1, xi * tg);
+                    }
+                }
+                for i in 0..n {
+                    for j in i..n {
+                        let c: f64 = rule
+                            .iter()
+                            .enumerate()
+                            .map(|(g, &(_, wg))| {
+                                wg * xi * slopes[i * NODES + g] * slopes[j * NODES + g]
+                            })
+                            .sum();
+                        feats.push(c);
+                    }
+                }
+            }
+        }
+    }
+    debug_assert_eq!(feats.len(), weights.len() * stride);
+    // To physical units: x = l ξ, B_ij = C_ij / l, weights times the mass.
+    for w in &mut weights {
+        *w *= m;
+    }
+    for row in feats.chunks_mut(stride) {
+        row[1] *= l;
+        for c in &mut row[2 + n..] {
+            *c /= l;
+        }
+    }
+    (weights, feats)
+}
+
+/// Weighted points `(d_j, f_j)` with `Σ_j d_j f_j f_jᵀ = Σ_k w_k f_k f_kᵀ` (to rounding),
+/// by the diagonally pivoted `L D Lᵀ` of the unit-diagonal scaled Gram matrix.
+fn feature_points(weights: &[f64], feats: &[f64], stride: usize) -> (Vec<f64>, Vec<f64>) {
+    let f = stride;
+    let mut g = vec![0.0; f * f];
+    for (w, row) in weights.iter().zip(feats.chunks(f)) {
+        for a in 0..f {
+            for b in 0..f {
+                g[a * f + b] += w * row[a] * row[b];
+            }
+        }
+    }
+    let scale: Vec<f64> = (0..f).map(|a| g[a * f + a].sqrt()).collect();
+    for a in 0..f {
+        for b in 0..f {
+            let s = scale[a] * scale[b];
+            g[a * f + b] = if s > 0.0 { g[a * f + b] / s } else { 0.0 };
+        }
+    }
+    let mut out_w = Vec::new();
+    let mut out_f = Vec::new();
+    let mut col = vec![0.0; f];
+    for _ in 0..f {
+        let (p, d) = (0..f)
+            .map(|a| (a, g[a * f + a]))
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |best, x| if x.1 > best.1 { x } else { best },
+            );
+        if d <= PIVOT_TOL {
+            break;
+        }
+        for a in 0..f {
+            col[a] = g[a * f + p] / d;
+        }
+        for a in 0..f {
+            for b in 0..f {
+                g[a * f + b] -= d * col[a] * col[b];
+            }
+        }
+        out_w.push(d);
+        out_f.extend((0..f).map(|a| scale[a] * col[a]));
+    }
+    (out_w, out_f)
+}
+
+fn vec3(ev: &mut Evaluator<'_>, e: &[Expr; 3]) -> V3 {
+    V3([ev.eval(e[0]), ev.eval(e[1]), ev.eval(e[2])])
+}

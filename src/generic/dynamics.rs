@@ -1,0 +1,477 @@
+//! One evaluation of `M(q)` and `f(t, q, q̇)`: the recursions of `kanegen_derive::kane`,
+//! on numbers.
+//!
+//! Forward pass from the ground: angular velocity `ω`, bias angular acceleration `α` and
+//! bias origin acceleration `a` (`q̈ = 0`) of every frame, each in its own coordinates,
+//! with gravity as an upward acceleration of the ground. Elements (beam points, point
+//! masses on beams, absorbers) join their frame's inertia at their current position `ρ`
+//! and add the inertia forces of their motion relative to the frame, `2 ω × ρ̇ + ρ̈`;
+//! their own coordinates get the rows `M_kl = Σ m ∂ρ/∂q_k · ∂ρ/∂q_l` and
+//! `Σ m ∂ρ/∂q_k · a_ρ` (bias), and their couplings with the joints below them through the
+//! wrench of a unit local acceleration carried down to the ground. Backward pass: inertia
+//! wrenches (Newton-Euler) less the loads, projected on each joint axis (bias forces), and
+//! composite inertias, whose unit-motion wrenches carried down the tree give the joint
+//! block of `M` (Featherstone, 2008).
+
+use super::bind::{Base, BeamGeom, Data, Direction, Kind};
+use super::formulas::Formulas;
+use super::spatial::{Inertia, M3, Rot, V3, wrench_to_parent};
+
+/// Buffers of one evaluation, sized at bind time.
+pub struct Work {
+    /// Rotation frame → parent.
+    rot: Vec<Rot>,
+    /// Origin offset from the parent's, parent coordinates.
+    trans: Vec<V3>,
+    /// Rotation frame → ground (only when a load needs it).
+    abs_rot: Vec<M3>,
+    /// Angular velocity in the ground frame, own coordinates.
+    omega: Vec<V3>,
+    /// Bias angular acceleration, own coordinates.
+    alpha: Vec<V3>,
+    /// Bias acceleration of the origin (gravity included), own coordinates.
+    acc: Vec<V3>,
+    /// Inertia of each frame, then composite inertia (backward pass).
+    inertia: Vec<Inertia>,
+    /// Bias wrench (moment about the origin, force) of each frame's subtree.
+    wn: Vec<V3>,
+    wf: Vec<V3>,
+    /// Bias generalized forces.
+    bias: Vec<f64>,
+    /// Partial velocities `∂ρ/∂q_k` of one element point.
+    d: Vec<V3>,
+    /// Per local coordinate of one element: `Σ m ∂ρ/∂q_k` and `Σ m ρ × ∂ρ/∂q_k`.
+    cf: Vec<V3>,
+    cn: Vec<V3>,
+    /// Modal coordinates and rates of one beam, `B u` and `B u̇`.
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    bu: Vec<f64>,
+    bud: Vec<f64>,
+}
+
+impl Work {
+    /// Buffers for `data`.
+    pub fn new(data: &Data) -> Work {
+        let nf = data.frames.len();
+        let z = vec![V3::ZERO; nf];
+        let nl = data.max_local;
+        let nm = data.max_modes;
+        Work {
+            rot: vec![Rot::Identity; nf],
+            trans: z.clone(),
+            abs_rot: vec![M3::IDENTITY; if data.need_abs { nf } else { 0 }],
+            omega: z.clone(),
+            alpha: z.clone(),
+            acc: z.clone(),
+            inertia: vec![Inertia::ZERO; nf],
+            wn: z.clone(),
+            wf: z,
+            bias: vec![0.0; data.n_q],
+            d: vec![V3::ZERO; nl],
+            cf: vec![V3::ZERO; nl],
+            cn: vec![V3::ZERO; nl],
+            u: vec![0.0; nm],
+            ud: vec![0.0; nm],
+            bu: vec![0.0; nm],
+            bud: vec![0.0; nm],
+        }
+    }
+}
+
+/// The frame kinematics of the current state, shared by the element terms.
+struct FrameState<'a> {
+    omega: V3,
+    alpha: V3,
+    acc: V3,
+    qd: &'a [f64],
+}
+
+/// `M` (row-major) and `f` at one state.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the state and the outputs of one evaluation"
+)]
+pub fn evaluate(
+    data: &Data,
+    w: &mut Work,
+    formulas: &mut Formulas,
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    u: &[f64],
+    m: &mut [f64],
+    f: &mut [f64],
+) {
+    let n = data.n_q;
+    let nf = data.frames.len();
+    formulas.eval(t, q, qd, u);
+
+    // Forward pass.
+    w.omega[0] = V3::ZERO;
+    w.alpha[0] = V3::ZERO;
+    w.acc[0] = -data.gravity;
+    for i in 1..nf {
+        let fr = &data.frames[i];
+        let (rot, d) = match fr.dof {
+            Some(dof) if dof.rotation => {
+                let r = match (fr.fixed_rot_identity, dof.unit) {
+                    (true, Some(k)) => {
+                        let (s, c) = q[dof.coord].sin_cos();
+                        Rot::axis(k, c, s)
+                    }
+                    (true, None) => Rot::General(M3::rotation(dof.axis, None, q[dof.coord])),
+                    (false, _) => {
+                        let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
+                        Rot::General(fr.fixed_rot.mul_mat(&r))
+                    }
+                };
+                (r, fr.fixed_trans)
+            }
+            Some(dof) => (fr.base_rot, fr.fixed_trans + q[dof.coord] * dof.axis),
+            None => (fr.base_rot, fr.fixed_trans),
+        };
+        w.rot[i] = rot;
+        w.trans[i] = d;
+        let p = fr.parent;
+        let (wp, ap, lp) = (w.omega[p], w.alpha[p], w.acc[p]);
+        let mut at = if fr.at_origin {
+            lp
+        } else {
+            lp + ap.cross(d) + wp.cross(wp.cross(d))
+        };
+        let mut om = rot.tr_mul_vec(wp);
+        let mut al = rot.tr_mul_vec(ap);
+        if let Some(dof) = fr.dof {
+            let rate = qd[dof.coord] * dof.axis;
+            if dof.rotation {
+                al += om.cross(rate);
+                om += rate;
+            } else {
+                at += 2.0 * wp.cross(rate);
+            }
+        }
+        w.omega[i] = om;
+        w.alpha[i] = al;
+        w.acc[i] = rot.tr_mul_vec(at);
+    }
+    if data.need_abs {
+        w.abs_rot[0] = M3::IDENTITY;
+        for i in 1..nf {
+            w.abs_rot[i] = w.rot[i].left_mul(&w.abs_rot[data.frames[i].parent]);
+        }
+    }
+
+    w.inertia.copy_from_slice(&data.rigid);
+    w.wn.fill(V3::ZERO);
+    w.wf.fill(V3::ZERO);
+    w.bias.fill(0.0);
+    m.fill(0.0);
+
+    // Elements: inertia at their current position, relative-motion wrenches, own rows
+    // and couplings.
+    for el in &data.elements {
+        let fi = el.frame;
+        let nl = el.local.len();
+        let fs = FrameState {
+            omega: w.omega[fi],
+            alpha: w.alpha[fi],
+            acc: w.acc[fi],
+            qd,
+        };
+        w.cf[..nl].fill(V3::ZERO);
+        w.cn[..nl].fill(V3::ZERO);
+        let mut acc = Acc {
+            inertia: &mut w.inertia[fi],
+            ext_n: V3::ZERO,
+            ext_f: V3::ZERO,
+            bias: &mut w.bias,
+            m: &mut *m,
+            n,
+            cf: &mut w.cf[..nl],
+            cn: &mut w.cn[..nl],
+        };
+        match &el.kind {
+            Kind::Points {
+                geom,
+                weights,
+                feats,
+            } => {
+                gather(geom, q, qd, &mut w.u, &mut w.ud);
+                for (k, &wt) in weights.iter().enumerate() {
+                    let feat = &feats[k * geom.stride..(k + 1) * geom.stride];
+                    let (s, rho, rdd) =
+                        beam_point(geom, feat, &w.u, &w.ud, &mut w.bu, &mut w.bud, &mut w.d);
+                    acc.point(&fs, wt, s, rho, rdd, &w.d[..nl], &el.local);
+                }
+            }
+            Kind::Slider {
+                mass,
+                base,
+                offset,
+                dir,
+                coord,
+            } => {
+                let (rho0, rdd0, nb) = match base {
+                    Base::Rigid(r) => (*r, V3::ZERO, 0),
+                    Base::Beam { geom, feat } => {
+                        gather(geom, q, qd, &mut w.u, &mut w.ud);
+                        let (_, rho, rdd) =
+                            beam_point(geom, feat, &w.u, &w.ud, &mut w.bu, &mut w.bud, &mut w.d);
+                        (rho, rdd, geom.n())
+                    }
+                };
+                let tau = offset + q[*coord];
+                let (rho, rdd) = match dir {
+                    Direction::Fixed(e) => {
+                        w.d[nb] = *e;
+                        (rho0 + tau * *e, rdd0)
+                    }
+                    Direction::Normal { axis, defl, slope } => {
+                        // n(α) = −sin α e_a + cos α e_d, n' = dn/dα, n'' = −n.
+                        let (mut a, mut ad) = (0.0, 0.0);
+                        for (k, s) in slope.iter().enumerate() {
+                            a += s * w.u[k];
+                            ad += s * w.ud[k];
+                        }
+                        let (sa, ca) = a.sin_cos();
+                        let mut nrm = V3::ZERO;
+                        nrm[*axis] = -sa;
+                        nrm[*defl] = ca;
+                        let mut dn = V3::ZERO;
+                        dn[*axis] = -ca;
+                        dn[*defl] = -sa;
+                        for (k, s) in slope.iter().enumerate() {
+                            w.d[k] += (tau * s) * dn;
+                        }
+                        w.d[nb] = nrm;
+                        let sd = qd[*coord];
+                        (
+                            rho0 + tau * nrm,
+                            rdd0 - (tau * ad * ad) * nrm + (2.0 * sd * ad) * dn,
+                        )
+                    }
+                };
+                acc.point(&fs, *mass, 1.0, rho, rdd, &w.d[..nl], &el.local);
+            }
+        }
+        let (ext_n, ext_f) = (acc.ext_n, acc.ext_f);
+        w.wn[fi] += ext_n;
+        w.wf[fi] += ext_f;
+        // Couplings with the joints below: the wrench of a unit local acceleration.
+        for (j, &k) in el.local.iter().enumerate() {
+            let (mut cn, mut cf) = (w.cn[j], w.cf[j]);
+            let mut fr = fi;
+            loop {
+                let frame = &data.frames[fr];
+                if let Some(dof) = frame.dof {
+                    let x = dof.axis.dot(if dof.rotation { cn } else { cf });
+                    m[dof.coord * n + k] += x;
+                    m[k * n + dof.coord] += x;
+                }
+                if fr == 0 || frame.parent == 0 {
+                    break;
+                }
+                (cn, cf) = wrench_to_parent(&w.rot[fr], w.trans[fr], frame.at_origin, cn, cf);
+                fr = frame.parent;
+            }
+        }
+    }
+
+    // Inertia wrenches of the frames (about their origins) at the bias accelerations.
+    for i in 1..nf {
+        if !data.massive[i] {
+            continue;
+        }
+        let ine = &w.inertia[i];
+        let (om, al, a) = (w.omega[i], w.alpha[i], w.acc[i]);
+        w.wf[i] += ine.m * a + al.cross(ine.h) + om.cross(om.cross(ine.h));
+        w.wn[i] += ine.i.mul_vec(al) + om.cross(ine.i.mul_vec(om)) + ine.h.cross(a);
+    }
+    // Applied loads enter with the opposite sign.
+    for ld in &data.loads {
+        let get = |h: &[usize; 3]| V3([formulas.get(h[0]), formulas.get(h[1]), formulas.get(h[2])]);
+        let (mut force, mut torque) = (get(&ld.force), get(&ld.torque));
+        if let Some(c) = ld.components_in {
+            let (rb, rl) = (&w.abs_rot[ld.frame], &w.abs_rot[c]);
+            force = rb.tr_mul_vec(rl.mul_vec(force));
+            torque = rb.tr_mul_vec(rl.mul_vec(torque));
+        }
+        w.wf[ld.frame] -= force;
+        w.wn[ld.frame] -= torque + ld.at.cross(force);
+    }
+
+    // Backward pass: bias forces of the joints, composite inertias.
+    for i in (1..nf).rev() {
+        let fr = &data.frames[i];
+        if let Some(dof) = fr.dof {
+            w.bias[dof.coord] += dof.axis.dot(if dof.rotation { w.wn[i] } else { w.wf[i] });
+        }
+        let p = fr.parent;
+        if p != 0 {
+            let (dn, df) = wrench_to_parent(&w.rot[i], w.trans[i], fr.at_origin, w.wn[i], w.wf[i]);
+            w.wn[p] += dn;
+            w.wf[p] += df;
+            let moved = w.inertia[i].to_parent(&w.rot[i], w.trans[i], fr.at_origin);
+            w.inertia[p].add(&moved);
+        }
+    }
+
+    // Joint block of M: each DOF's unit-motion wrench of its composite inertia, carried
+    // down the tree and projected on every DOF below.
+    for i in 1..nf {
+        let Some(dof) = data.frames[i].dof else {
+            continue;
+        };
+        let ci = dof.coord;
+        let ine = &w.inertia[i];
+        let (mut wn, mut wf) = if dof.rotation {
+            (ine.i.mul_vec(dof.axis), dof.axis.cross(ine.h))
+        } else {
+            (ine.h.cross(dof.axis), ine.m * dof.axis)
+        };
+        m[ci * n + ci] += dof.axis.dot(if dof.rotation { wn } else { wf });
+        let mut k = i;
+        while data.frames[k].parent != 0 {
+            (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], data.frames[k].at_origin, wn, wf);
+            k = data.frames[k].parent;
+            if let Some(dk) = data.frames[k].dof {
+                let x = dk.axis.dot(if dk.rotation { wn } else { wf });
+                m[dk.coord * n + ci] += x;
+                if dk.coord != ci {
+                    m[ci * n + dk.coord] += x;
+                }
+            }
+        }
+    }
+
+    // Generalized active forces, and f = active − bias.
+    for (fi, b) in f.iter_mut().zip(&w.bias) {
+        *fi = -b;
+    }
+    for &(c, k, rest) in &data.springs {
+        f[c] -= k * (q[c] - rest);
+    }
+    for &(c, cd) in &data.dampers {
+        f[c] -= cd * qd[c];
+    }
+    for &(c, h) in &data.gen_forces {
+        f[c] += formulas.get(h);
+    }
+    for &(i, j, k) in &data.stiffness {
+        f[i] -= k * q[j];
+    }
+}
+
+/// Modal coordinates and rates of a beam.
+#[inline]
+fn gather(g: &BeamGeom, q: &[f64], qd: &[f64], u: &mut [f64], ud: &mut [f64]) {
+    for (k, &c) in g.coords.iter().enumerate() {
+        u[k] = q[c];
+        ud[k] = qd[c];
+    }
+}
+
+/// A beam point from its features: the constant feature `s`, the position `ρ` and the
+/// bias relative acceleration `ρ̈` (q̈ = 0); the partial velocities `∂ρ/∂u_k` go to `d`.
+#[inline]
+fn beam_point(
+    g: &BeamGeom,
+    feat: &[f64],
+    u: &[f64],
+    ud: &[f64],
+    bu: &mut [f64],
+    bud: &mut [f64],
+    d: &mut [V3],
+) -> (f64, V3, V3) {
+    let n = g.n();
+    let phi = &feat[2..2 + n];
+    let mut rho = V3::ZERO;
+    let mut rdd = V3::ZERO;
+    let mut p = 0.0;
+    for k in 0..n {
+        p += phi[k] * u[k];
+    }
+    let mut axial = feat[1];
+    if g.fore {
+        // ρ_a = x − ½ uᵀ B u, ∂ρ_a/∂u_k = −(B u)_k, ρ̈_a = −u̇ᵀ B u̇.
+        let (mut quad, mut quad_d) = (0.0, 0.0);
+        for k in 0..n {
+            let (mut a, mut b) = (0.0, 0.0);
+            for j in 0..n {
+                let bkj = feat[g.pair[k * n + j]];
+                a += bkj * u[j];
+                b += bkj * ud[j];
+            }
+            bu[k] = a;
+            bud[k] = b;
+            quad += a * u[k];
+            quad_d += b * ud[k];
+        }
+        axial -= 0.5 * quad;
+        rdd[g.axis] = -quad_d;
+    }
+    rho[g.axis] = axial;
+    rho[g.defl] = p;
+    for k in 0..n {
+        let mut dk = V3::ZERO;
+        if g.fore {
+            dk[g.axis] = -bu[k];
+        }
+        dk[g.defl] = phi[k];
+        d[k] = dk;
+    }
+    (feat[0], rho, rdd)
+}
+
+/// Where the terms of an element's points go.
+struct Acc<'a> {
+    inertia: &'a mut Inertia,
+    ext_n: V3,
+    ext_f: V3,
+    bias: &'a mut [f64],
+    m: &'a mut [f64],
+    n: usize,
+    cf: &'a mut [V3],
+    cn: &'a mut [V3],
+}
+
+impl Acc<'_> {
+    /// One point of weight `w`, constant feature `s`, at `rho` with bias relative
+    /// acceleration `rdd` and partial velocities `d` (of the coordinates `local`).
+    #[allow(clippy::too_many_arguments, reason = "one point's kinematics")]
+    #[inline]
+    fn point(
+        &mut self,
+        fs: &FrameState<'_>,
+        w: f64,
+        s: f64,
+        rho: V3,
+        rdd: V3,
+        d: &[V3],
+        local: &[usize],
+    ) {
+        let mut rd = V3::ZERO;
+        for (dk, &k) in d.iter().zip(local) {
+            rd += fs.qd[k] * *dk;
+        }
+        let e = 2.0 * fs.omega.cross(rd) + rdd;
+        self.inertia.add_point(w, s, rho);
+        self.ext_f += (w * s) * e;
+        self.ext_n += w * rho.cross(e);
+        let ab = s * fs.acc + fs.alpha.cross(rho) + fs.omega.cross(fs.omega.cross(rho)) + e;
+        let n = self.n;
+        for (j, &kj) in local.iter().enumerate() {
+            let wd = w * d[j];
+            self.bias[kj] += wd.dot(ab);
+            self.m[kj * n + kj] += wd.dot(d[j]);
+            for l in j + 1..local.len() {
+                let x = wd.dot(d[l]);
+                self.m[kj * n + local[l]] += x;
+                self.m[local[l] * n + kj] += x;
+            }
+            self.cf[j] += s * wd;
+            self.cn[j] += rho.cross(wd);
+        }
+    }
+}

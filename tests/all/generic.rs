@@ -1,0 +1,517 @@
+//! The generic run-time solver against the generated code (every built-in model, so a new
+//! file in `models/` is covered with no new test), against the generator's symbolic
+//! equations evaluated numerically (models written here that exercise what `models/`
+//! does not), against closed forms, and through `kanegen eval --solver generic`.
+
+use std::process::Command;
+
+use kanegen::generic::{GenericModel, Options};
+use kanegen_derive::model::Model;
+use kanegen_derive::symbolic::Evaluator;
+use kanegen_models::MODELS;
+use serde_json::Value;
+
+use crate::support::{Rng, rel_diff};
+
+/// Random states and parameter sets per built-in model.
+const CASES: usize = 1000;
+
+/// Coordinates that must stay small for the state to be physical: modal coordinates of
+/// beams and absorber displacements.
+fn small_coordinates(model: &Model) -> Vec<bool> {
+    let mut small = vec![false; model.n_q()];
+    for b in &model.beams {
+        for &c in &b.coords {
+            small[c] = true;
+        }
+    }
+    for a in &model.absorbers {
+        small[a.coord] = true;
+    }
+    small
+}
+
+/// A random state: `q` in [-1, 1] ([-0.05, 0.05] for small coordinates), `q̇` in [-1, 1],
+/// inputs in [-5, 5], time in [0, 10].
+#[allow(clippy::type_complexity, reason = "a test helper's tuple of the state")]
+fn random_state(rng: &mut Rng, small: &[bool], n_in: usize) -> (f64, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let q = small
+        .iter()
+        .map(|&s| {
+            if s {
+                rng.uniform(-0.05, 0.05)
+            } else {
+                rng.uniform(-1.0, 1.0)
+            }
+        })
+        .collect();
+    let qd = rng.vec(small.len(), -1.0, 1.0);
+    let u = rng.vec(n_in, -5.0, 5.0);
+    (rng.uniform(0.0, 10.0), q, qd, u)
+}
+
+/// Defaults perturbed multiplicatively by factors in [0.8, 1.2].
+fn random_params(rng: &mut Rng, defaults: &[f64]) -> Vec<f64> {
+    defaults.iter().map(|d| d * rng.uniform(0.8, 1.2)).collect()
+}
+
+/// Worst relative differences (M, f, q̈) over the cases.
+#[derive(Default, Debug)]
+struct Worst {
+    m: f64,
+    f: f64,
+    qdd: f64,
+}
+
+impl Worst {
+    fn update(&mut self, m: f64, f: f64, qdd: f64) {
+        self.m = self.m.max(m);
+        self.f = self.f.max(f);
+        self.qdd = self.qdd.max(qdd);
+    }
+}
+
+#[test]
+fn generic_agrees_with_generated_code_for_every_built_in_model() {
+    for (k, gm) in MODELS.iter().enumerate() {
+        let model = kanegen_derive::model::load(gm.source(), gm.origin()).unwrap();
+        let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, gm.parameters(), "{}: parameter order", gm.name());
+        let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(coords, gm.coordinates(), "{}: coordinate order", gm.name());
+        let n = model.n_q();
+        let small = small_coordinates(&model);
+        let defaults = gm.default_parameters();
+        let mut rng = Rng::new(0x6e6e_7269_6300 + k as u64);
+        let mut worst = Worst::default();
+        let (mut m1, mut m2) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut f1, mut f2) = (vec![0.0; n], vec![0.0; n]);
+        let (mut a1, mut a2) = (vec![0.0; n], vec![0.0; n]);
+        for case in 0..CASES {
+            let params = random_params(&mut rng, &defaults);
+            let (t, q, qd, u) = random_state(&mut rng, &small, gm.inputs().len());
+            let generated = gm.bind(&params);
+            generated.dynamics(t, &q, &qd, &u, &mut m1, &mut f1);
+            generated.qdd(t, &q, &qd, &u, &mut a1);
+            let mut generic = GenericModel::new(&model, &params).unwrap();
+            generic.mass_matrix_and_forcing(t, &q, &qd, &u, &mut m2, &mut f2);
+            generic.qdd(t, &q, &qd, &u, &mut a2);
+            let (dm, df, da) = (rel_diff(&m2, &m1), rel_diff(&f2, &f1), rel_diff(&a2, &a1));
+            assert!(
+                dm < 1e-10 && df < 1e-10 && da < 1e-9,
+                "{} case {case}: M {dm:e}, f {df:e}, qdd {da:e}\nq {q:?}\nqd {qd:?}\nparams {params:?}\n\
+                 generated qdd {a1:?}\ngeneric qdd {a2:?}",
+                gm.name()
+            );
+            worst.update(dm, df, da);
+        }
+        println!(
+            "{}: worst relative difference over {CASES} cases: M {:.1e}, f {:.1e}, qdd {:.1e}",
+            gm.name(),
+            worst.m,
+            worst.f,
+            worst.qdd
+        );
+    }
+}
+
+#[test]
+fn generic_beam_feature_points_equal_the_quadrature_points() {
+    for gm in MODELS {
+        let model = kanegen_derive::model::load(gm.source(), gm.origin()).unwrap();
+        if model.beams.is_empty() {
+            continue;
+        }
+        let n = model.n_q();
+        let small = small_coordinates(&model);
+        let mut rng = Rng::new(7);
+        for _ in 0..20 {
+            let params = random_params(&mut rng, &gm.default_parameters());
+            let (t, q, qd, u) = random_state(&mut rng, &small, gm.inputs().len());
+            let mut fast = GenericModel::new(&model, &params).unwrap();
+            let mut full = GenericModel::with_options(
+                &model,
+                &params,
+                Options {
+                    compress_beams: false,
+                },
+            )
+            .unwrap();
+            assert!(fast.n_beam_points() < full.n_beam_points());
+            let (mut m1, mut m2) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let (mut f1, mut f2) = (vec![0.0; n], vec![0.0; n]);
+            fast.mass_matrix_and_forcing(t, &q, &qd, &u, &mut m1, &mut f1);
+            full.mass_matrix_and_forcing(t, &q, &qd, &u, &mut m2, &mut f2);
+            assert!(rel_diff(&m1, &m2) < 1e-13, "{}", gm.name());
+            assert!(rel_diff(&f1, &f2) < 1e-12, "{}", gm.name());
+        }
+    }
+}
+
+/// Beams of every kind on a rotating hub under gravity: three clamped-free modes with
+/// foreshortening, two mass-normalized polynomial modes without, point masses at the tip
+/// and inside, absorbers along a fixed axis and along the normal (inside and at a tip),
+/// a custom joint with a fixed rotation and a skew axis, a spring with a rest value,
+/// state-dependent formulas and a load in ground axes.
+const FLEXIBLE: &str = "\
+description: test model, beams of every kind
+parameters:
+  m0: 3.0
+  I0: 0.4
+  l: 1.2
+  mb: 0.8
+  EI: 12.0
+  mt: 0.3
+  mm: 0.15
+  r1: 0.4
+  r2: 0.9
+  ma: 0.07
+  mn: 0.05
+  ka: 20.0
+  kn: 15.0
+  ca: 0.01
+  g: 9.81
+  l2: 0.7
+  mb2: 0.5
+  EI2: 6.0
+  d0: 0.3
+  kq: 2.0
+inputs: [tau]
+gravity: [0, -g, 0]
+bodies:
+  - name: hub
+    mass: m0
+    com: [0.1, 0.05, 0]
+    inertia: [I0, 1.5*I0, 2*I0]
+  - name: arm
+    beam:
+      length: l
+      mass: mb
+      EI: EI
+      axis: x
+      deflection: y
+      modes: 3
+      shapes: clamped_free
+      normalization: tip
+      coordinates: [w1, w2, w3]
+      damping: [0.01, 0.02, 0.03]
+    point_masses:
+      - {at: l, mass: mt}
+      - {at: r1, mass: mm}
+  - name: fin
+    beam:
+      length: l2
+      mass: mb2
+      EI: EI2
+      axis: z
+      deflection: x
+      modes: 2
+      shapes: polynomial
+      normalization: mass
+      coordinates: [v1, v2]
+      foreshortening: false
+joints:
+  - {name: j0, kind: revolute, parent: ground, child: hub, axis: z, coordinate: q0, spring: kq, rest: 0.1}
+  - {name: j1, kind: revolute, parent: hub, child: arm, origin: [d0, 0, 0], axis: z, coordinate: q1}
+  - name: j2
+    kind: custom
+    parent: hub
+    child: fin
+    origin: [0, d0, 0]
+    motions:
+      - rotate: {axis: x, angle: 0.3}
+      - rotate: {axis: [0, 1, 1], coordinate: q2}
+absorbers:
+  - {name: a1, body: arm, at: r2, mass: ma, offset: 0.02, direction: y, coordinate: s1, spring: ka, damper: ca}
+  - {name: a2, body: arm, at: r1, mass: mn, offset: 0.05, coordinate: s2, spring: kn}
+  - {name: a3, body: fin, at: l2, mass: ma, direction: normal, coordinate: s3, spring: kn}
+forces:
+  - {coordinate: q1, value: tau - 0.3*q1_d*cos(q0) + 0.1*t}
+  - {body: hub, at: [0.2, 0, 0], frame: ground, force: [0.5*sin(t), tau, 0], torque: [0, 0, 0.2*q0]}
+";
+
+/// Rigid bodies in 3D: a prismatic joint after a fixed rotation, a gimbal with a locked
+/// angle, a welded body, a hinge about a skew axis, a full inertia tensor, gravity off the axes, a rigid-body
+/// absorber along a skew axis, loads in ground and in another body's axes, formulas of
+/// coordinates, rates, inputs and time.
+const RIGID: &str = "\
+description: test model, rigid bodies in 3D
+parameters:
+  mc: 2.0
+  mp: 0.7
+  lp: 0.8
+  ma: 0.2
+  ka: 30
+  ca: 0.3
+  th0: 0.4
+  g: 9.81
+  kx: 5
+  h: 0.1
+inputs: [F, T]
+gravity: [0.5, -g, 0.8]
+locked: {b1: 0.2}
+bodies:
+  - {name: cart, mass: mc, inertia: [0.1, 0.2, 0.25]}
+  - name: bob
+    mass: mp
+    com: [0, -lp/2, 0.05]
+    inertia: [[0.05, 0.01, -0.005], [0.01, 0.04, 0.002], [-0.005, 0.002, 0.06]]
+  - {name: tip, mass: 0.1, com: [0.02, 0, 0], inertia: [0.001, 0.002, 0.002]}
+  - {name: flap, mass: 0.3, com: [0.1, 0.02, 0], inertia: [0.002, 0.01, 0.011]}
+joints:
+  - {name: rail, kind: prismatic, parent: ground, child: cart, rotation: [{axis: z, angle: th0}], axis: x, coordinate: x, spring: kx, rest: 0.05}
+  - {name: swing, kind: gimbal, parent: cart, child: bob, origin: [0, h, 0], coordinates: [a1, b1, c1], damper: 0.05}
+  - {name: weld, kind: fixed, parent: bob, child: tip, origin: [0, -lp, 0], rotation: [{axis: y, angle: 0.5}]}
+  - {name: hinge, kind: revolute, parent: cart, child: flap, origin: [0.2, 0, 0], axis: [1, 0, 1], coordinate: p, spring: 1.5, rest: -0.2}
+absorbers:
+  - {name: tmd, body: cart, at: [0, h, 0.1], mass: ma, direction: [0, 1, 1], coordinate: z, spring: ka, damper: ca}
+forces:
+  - {coordinate: x, value: F - 0.2*x_d^3}
+  - {coordinate: a1, value: T*cos(a1) + sin(t)*c1_d}
+  - {body: bob, at: [0, -lp, 0], frame: ground, force: [F, 0, 0.3*sin(t)], torque: [0, T, 0]}
+  - {body: tip, at: [0.1, 0, 0.05], frame: cart, force: [F*z, 0.2, -0.1], torque: [0.1*a1_d, 0, 0]}
+";
+
+/// `M` (row-major) and `f` of the generator's symbolic equations, evaluated numerically.
+struct Symbolic {
+    model: Model,
+    eq: kanegen_derive::kane::Equations,
+}
+
+impl Symbolic {
+    fn new(src: &str) -> Symbolic {
+        let mut model = kanegen_derive::model::load(src, "tests/generic.yaml").unwrap();
+        let eq = kanegen_derive::kane::derive(&mut model);
+        Symbolic { model, eq }
+    }
+
+    fn eval(
+        &self,
+        params: &[f64],
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let m = &self.model;
+        let mut v = m.default_symbol_values();
+        for (p, x) in m.params.iter().zip(params) {
+            v[p.sym.index()] = *x;
+        }
+        m.fill_derived(&mut v);
+        for (i, c) in m.coords.iter().enumerate() {
+            v[c.q.index()] = q[i];
+            v[c.u.index()] = qd[i];
+        }
+        for (i, (_, s)) in m.inputs.iter().enumerate() {
+            v[s.index()] = u[i];
+        }
+        v[m.time.index()] = t;
+        let mut ev = Evaluator::new(&m.arena, &v);
+        let mm = self
+            .eq
+            .mass_matrix
+            .iter()
+            .flatten()
+            .map(|&e| ev.eval(e))
+            .collect();
+        let f = self.eq.forcing.iter().map(|&e| ev.eval(e)).collect();
+        (mm, f)
+    }
+}
+
+fn agrees_with_symbolic(src: &str, seed: u64) -> Worst {
+    let sym = Symbolic::new(src);
+    let model = kanegen_derive::model::load(src, "tests/generic.yaml").unwrap();
+    let n = model.n_q();
+    let small = small_coordinates(&model);
+    let defaults: Vec<f64> = model.params.iter().map(|p| p.default).collect();
+    let mut rng = Rng::new(seed);
+    let mut worst = Worst::default();
+    for case in 0..100 {
+        let params = random_params(&mut rng, &defaults);
+        let (t, q, qd, u) = random_state(&mut rng, &small, model.inputs.len());
+        let (m1, f1) = sym.eval(&params, t, &q, &qd, &u);
+        let mut g = GenericModel::new(&model, &params).unwrap();
+        let (mut m2, mut f2) = (vec![0.0; n * n], vec![0.0; n]);
+        g.mass_matrix_and_forcing(t, &q, &qd, &u, &mut m2, &mut f2);
+        let (dm, df) = (rel_diff(&m2, &m1), rel_diff(&f2, &f1));
+        assert!(
+            dm < 1e-11 && df < 1e-11,
+            "case {case}: M {dm:e}, f {df:e}\nsymbolic M {m1:?}\ngeneric M {m2:?}\n\
+             symbolic f {f1:?}\ngeneric f {f2:?}"
+        );
+        worst.update(dm, df, 0.0);
+    }
+    worst
+}
+
+#[test]
+fn generic_agrees_with_the_symbolic_equations_of_flexible_models() {
+    let m = kanegen_derive::model::load(FLEXIBLE, "tests/generic.yaml").unwrap();
+    let counts = (
+        m.beams.len(),
+        m.point_masses.len(),
+        m.absorbers.len(),
+        m.n_q(),
+    );
+    assert_eq!(
+        counts,
+        (2, 2, 3, 11),
+        "what the test model is meant to exercise"
+    );
+    let w = agrees_with_symbolic(FLEXIBLE, 11);
+    println!("flexible test model: M {:.1e}, f {:.1e}", w.m, w.f);
+}
+
+#[test]
+fn generic_agrees_with_the_symbolic_equations_of_rigid_3d_models() {
+    let m = kanegen_derive::model::load(RIGID, "tests/generic.yaml").unwrap();
+    let coords: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(coords, ["x", "a1", "c1", "p", "z"], "b1 is locked");
+    assert_eq!((m.absorbers.len(), m.loads.len()), (1, 2));
+    let w = agrees_with_symbolic(RIGID, 12);
+    println!("rigid 3D test model: M {:.1e}, f {:.1e}", w.m, w.f);
+}
+
+/// A cart (mass `M`, spring `k` to its rest position) on a rail along x, with a uniform
+/// rod (mass `m`, length `l`) pinned to it about z under gravity −y, a dashpot `c` on the
+/// pin and a force `F` on the cart.
+const CART_PENDULUM: &str = "\
+description: cart-pendulum, written by the generic solver's test
+parameters:
+  M: 2.0
+  m: 0.5
+  l: 0.8
+  g: 9.81
+  k: 3.0
+  c: 0.1
+inputs: [F]
+gravity: [0, -g, 0]
+bodies:
+  - {name: cart, mass: M, inertia: [0.1, 0.1, 0.1]}
+  - {name: rod, mass: m, com: [l/2, 0, 0], inertia: [0, m*l^2/12, m*l^2/12]}
+joints:
+  - {name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x, spring: k}
+  - {name: pivot, kind: revolute, parent: cart, child: rod, axis: z, coordinate: th, damper: c}
+forces:
+  - {coordinate: x, value: F}
+";
+
+#[test]
+fn generic_eval_of_a_yaml_file_matches_the_closed_form() {
+    let dir = std::env::temp_dir().join(format!("kanegen-generic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("cart_pendulum.yaml");
+    std::fs::write(&path, CART_PENDULUM).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args([
+            "eval",
+            path.to_str().unwrap(),
+            "--solver",
+            "generic",
+            "--t",
+            "0.2",
+            "--q=0.3,0.7",
+            "--qd=-0.4,1.1",
+            "--input",
+            "F=1.5",
+            "--set",
+            "k=4",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["model"], "cart_pendulum");
+    assert_eq!(v["solver"], "generic");
+    assert_eq!(v["coordinates"], serde_json::json!(["x", "th"]));
+    let mm: Vec<Vec<f64>> = serde_json::from_value(v["mass_matrix"].clone()).unwrap();
+    let f: Vec<f64> = serde_json::from_value(v["forcing"].clone()).unwrap();
+    let a: Vec<f64> = serde_json::from_value(v["qdd"].clone()).unwrap();
+
+    // Lagrange: with the rod's centre at (x + l/2 cos th, l/2 sin th),
+    // M = [[M + m, −m l/2 sin th], [−m l/2 sin th, m l²/3]],
+    // f = [F − k x + m l/2 cos th th'², −m g l/2 cos th − c th'].
+    let (cm, m, l, g, k, c, force) = (2.0, 0.5, 0.8, 9.81, 4.0, 0.1, 1.5);
+    let (x, th, xd, thd) = (0.3f64, 0.7f64, -0.4, 1.1f64);
+    let h = l / 2.0;
+    let want_m = [
+        [cm + m, -m * h * th.sin()],
+        [-m * h * th.sin(), m * l * l / 3.0],
+    ];
+    let want_f = [
+        force - k * x + m * h * th.cos() * thd * thd,
+        -m * g * h * th.cos() - c * thd,
+    ];
+    let _ = xd;
+    for i in 0..2 {
+        for j in 0..2 {
+            assert!((mm[i][j] - want_m[i][j]).abs() < 1e-14, "M {mm:?}");
+        }
+        assert!((f[i] - want_f[i]).abs() < 1e-13, "f {f:?} want {want_f:?}");
+        let r: f64 = (0..2).map(|j| mm[i][j] * a[j]).sum::<f64>() - f[i];
+        assert!(r.abs() < 1e-13, "M qdd != f: {r}");
+    }
+    // q̈ from the 2×2 closed form.
+    let det = want_m[0][0] * want_m[1][1] - want_m[0][1] * want_m[1][0];
+    let want_a = [
+        (want_m[1][1] * want_f[0] - want_m[0][1] * want_f[1]) / det,
+        (want_m[0][0] * want_f[1] - want_m[1][0] * want_f[0]) / det,
+    ];
+    assert!(rel_diff(&a, &want_a) < 1e-13, "qdd {a:?} want {want_a:?}");
+
+    // The file is not built in: the generated solver refuses it, the generic one reports
+    // unknown names clearly.
+    let e = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args([
+            "eval",
+            path.to_str().unwrap(),
+            "--solver",
+            "generic",
+            "--set",
+            "mass=1",
+        ])
+        .output()
+        .unwrap();
+    assert!(!e.status.success());
+    let msg = String::from_utf8_lossy(&e.stderr);
+    assert!(
+        msg.contains("unknown parameter `mass` of model `cart_pendulum`")
+            && msg.contains("M, m, l, g, k, c"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn generic_eval_serves_built_in_models_like_the_generated_solver() {
+    use kanegen::eval::{EvalRequest, Solver, evaluate};
+    for gm in MODELS {
+        let n = gm.coordinates().len();
+        let req = EvalRequest {
+            model: gm.name().into(),
+            t: 0.3,
+            q: (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect(),
+            qd: (0..n).map(|i| 0.02 * (i as f64 - 1.0)).collect(),
+            solver: Solver::Generic,
+            ..Default::default()
+        };
+        let generic = evaluate(&req).unwrap();
+        let generated = evaluate(&EvalRequest {
+            solver: Solver::Generated,
+            ..req.clone()
+        })
+        .unwrap();
+        assert_eq!(generic["solver"], "generic");
+        assert_eq!(generic["model"], generated["model"]);
+        assert_eq!(generic["coordinates"], generated["coordinates"]);
+        let a: Vec<f64> = serde_json::from_value(generic["qdd"].clone()).unwrap();
+        let b: Vec<f64> = serde_json::from_value(generated["qdd"].clone()).unwrap();
+        assert!(rel_diff(&a, &b) < 1e-9, "{}: {a:?} vs {b:?}", gm.name());
+    }
+}
