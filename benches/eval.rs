@@ -76,5 +76,33 @@ fn generic(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, generated, generator, generic);
+/// One fixed-step RK4 step of the free motion (four `qdd` evaluations plus the state
+/// update), as the simulator takes it, per model.
+fn integration_step(c: &mut Criterion) {
+    use kanegen::sim::integrate::{Counts, Method, integrate};
+    for m in MODELS {
+        let b = m.bind(&m.default_parameters());
+        let n = m.coordinates().len();
+        let (q, qd) = state(n);
+        let u = vec![0.0; m.inputs().len()];
+        let mut a = vec![0.0; n];
+        let mut rhs = |t: f64, y: &[f64], dy: &mut [f64]| {
+            b.qdd(t, &y[..n], &y[n..], &u, &mut a);
+            dy[..n].copy_from_slice(&y[n..]);
+            dy[n..].copy_from_slice(&a);
+        };
+        let y0: Vec<f64> = q.iter().chain(&qd).copied().collect();
+        let mut y = y0.clone();
+        let mut counts = Counts::default();
+        c.bench_function(&format!("{}/rk4_step", m.name()), |bch| {
+            bch.iter(|| {
+                y.copy_from_slice(&y0);
+                let mut h0 = 0.0;
+                integrate(&mut rhs, Method::Rk4 { step: 0.01 }, 0.0, 0.01, black_box(&mut y), &mut h0, &mut |_| {}, &mut counts)
+            })
+        });
+    }
+}
+
+criterion_group!(benches, generated, generator, generic, integration_step);
 criterion_main!(benches);
