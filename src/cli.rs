@@ -186,6 +186,15 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                 }
                 return Ok(out);
             }
+            if small.is_none() && order != 1 {
+                return Err(
+                    "--order applies to a truncation: give the small coordinates with --small"
+                        .into(),
+                );
+            }
+            if json && (small.is_some() || matches!(format, kanegen_derive::text::Format::Latex)) {
+                return Err("--json prints the exact equations as text; it does not combine with --small or --format latex".into());
+            }
             let mut m = kanegen_derive::model::load(text, origin).map_err(|e| e.to_string())?;
             let eq = kanegen_derive::kane::derive(&mut m);
             if json {
