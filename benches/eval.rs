@@ -98,7 +98,16 @@ fn integration_step(c: &mut Criterion) {
             bch.iter(|| {
                 y.copy_from_slice(&y0);
                 let mut h0 = 0.0;
-                integrate(&mut rhs, Method::Rk4 { step: 0.01 }, 0.0, 0.01, black_box(&mut y), &mut h0, &mut |_| {}, &mut counts)
+                integrate(
+                    &mut rhs,
+                    Method::Rk4 { step: 0.01 },
+                    0.0,
+                    0.01,
+                    black_box(&mut y),
+                    &mut h0,
+                    &mut |_| {},
+                    &mut counts,
+                )
             })
         });
     }
