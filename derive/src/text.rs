@@ -447,13 +447,22 @@ fn latex_name(name: &str) -> String {
         "alpha", "beta", "gamma", "delta", "epsilon", "theta", "lambda", "mu", "nu", "xi", "rho",
         "sigma", "tau", "phi", "psi", "omega",
     ];
+    // Rates and accelerations of coordinates: the accent goes on the letter, the index
+    // stays a subscript (`q1'` → `\dot{q}_{1}`).
+    let accent = |base: &str, cmd: &str| {
+        let plain = latex_name(base);
+        match plain.split_once('_') {
+            Some((letter, sub)) => format!("\\{cmd}{{{letter}}}_{sub}"),
+            None => format!("\\{cmd}{{{plain}}}"),
+        }
+    };
     if let Some(base) = name.strip_suffix("''") {
-        return format!("\\ddot{{{}}}", latex_name(base));
+        return accent(base, "ddot");
     }
     if let Some(base) = name.strip_suffix('\'')
         && !base.contains('(')
     {
-        return format!("\\dot{{{}}}", latex_name(base));
+        return accent(base, "dot");
     }
     let (head, tail) = match name.find('(') {
         Some(i) => (&name[..i], &name[i..]),

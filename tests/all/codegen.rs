@@ -150,3 +150,19 @@ fn chain_operation_counts_grow_as_promised() {
         assert!((f as f64) <= 1.5 * f1 * n, "N = {n}: forcing {f} ops");
     }
 }
+
+/// `kanegen derive --format latex`: the double pendulum's equations as LaTeX.
+#[test]
+fn latex_equations() {
+    let m = kanegen_models::find("double_pendulum").unwrap();
+    let mut model = kanegen_derive::model::load(m.source(), m.origin()).unwrap();
+    let eq = kanegen_derive::kane::derive(&mut model);
+    let text =
+        kanegen_derive::text::equations(&mut model, &eq, kanegen_derive::text::Format::Latex);
+    assert!(text.contains(r"w_{11} = \frac{m_{1} l_{1}^{2}}{3} + \frac{m_{2} l_{2}^{2}}{3} + l_{1} m_{2} l_{2} \cos\left(q_{2}\right) + l_{1}^{2} m_{2}"), "{text}");
+    assert!(
+        text.contains(r"\sin\left(q_{2}\right) \dot{q}_{1} \dot{q}_{2}"),
+        "{text}"
+    );
+    assert!(text.contains(r"f_{2} = \tau_{2}"), "{text}");
+}
