@@ -90,7 +90,7 @@ impl ModelErrors {
 
     /// 1-based line and column of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let offset = offset.min(self.source.len());
+        let offset = floor_char(&self.source, offset);
         let before = &self.source[..offset];
         let line = before.matches('\n').count() + 1;
         let col = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
@@ -121,11 +121,14 @@ impl fmt::Display for ModelErrors {
             let mut d = Diagnostic::error().with_message(&e.message);
             let mut labels = Vec::new();
             if let Some(span) = &e.span {
-                let s = span.start.min(self.source.len())..span.end.min(self.source.len());
+                let start = floor_char(&self.source, span.start);
+                let s = start..floor_char(&self.source, span.end).max(start);
                 labels.push(Label::primary((), s).with_message(&e.label));
             }
             for (span, msg) in &e.secondary {
-                labels.push(Label::secondary((), span.clone()).with_message(msg));
+                let start = floor_char(&self.source, span.start);
+                let span = start..floor_char(&self.source, span.end).max(start);
+                labels.push(Label::secondary((), span).with_message(msg));
             }
             d = d.with_labels(labels);
             let mut notes = Vec::new();
@@ -215,4 +218,14 @@ pub fn stem(origin: &str) -> String {
         .or_else(|| file.strip_suffix(".yml"))
         .unwrap_or(file)
         .to_owned()
+}
+
+/// The largest char boundary of `s` at or below `offset` (spans computed from unescaped
+/// text may land inside a multi-byte character).
+fn floor_char(s: &str, offset: usize) -> usize {
+    let mut o = offset.min(s.len());
+    while !s.is_char_boundary(o) {
+        o -= 1;
+    }
+    o
 }

@@ -526,6 +526,17 @@ impl Builder {
                 None
             });
         match result {
+            Ok(e) if self.arena.has_non_finite(e) => {
+                self.err(
+                    ModelError::new(
+                        format!("formula `{}` has a constant that is not finite", f.text),
+                        Some(f.span.clone()),
+                        f.path.clone(),
+                    )
+                    .label("not finite"),
+                );
+                None
+            }
             Ok(e) => Some(e),
             Err(pe) => {
                 let start = f.span.start + f.text_offset + pe.offset;

@@ -215,6 +215,17 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
             Some(0),
         );
     }
+    // A byte-order mark is not part of the document: parse what follows and keep the
+    // spans in the file's bytes.
+    if let Some(rest) = src.strip_prefix('\u{feff}') {
+        let by = src.len() - rest.len();
+        let mut y = parse(rest).map_err(|mut e| {
+            e.span = e.span.map(|s| s.start + by..s.end + by);
+            e
+        })?;
+        shift(&mut y, by);
+        return Ok(y);
+    }
     let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
     let mut b = Builder {
         src,
@@ -243,5 +254,18 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
             "the file is empty: a model needs at least `bodies` and `joints`".into(),
             None,
         ),
+    }
+}
+
+/// Moves every span of a tree by `by` bytes.
+fn shift(y: &mut Yaml, by: usize) {
+    y.span = y.span.start + by..y.span.end + by;
+    match &mut y.value {
+        Value::Scalar { .. } => {}
+        Value::Seq(v) => v.iter_mut().for_each(|x| shift(x, by)),
+        Value::Map(v) => v.iter_mut().for_each(|(k, x)| {
+            shift(k, by);
+            shift(x, by);
+        }),
     }
 }

@@ -2,10 +2,13 @@
 
 mod cli;
 mod codegen;
+mod corpus;
 mod errors;
 mod flexible;
+mod fuzz;
 mod generic;
 mod physics;
+mod properties;
 mod reference;
 mod simulate;
 mod support;

@@ -261,7 +261,8 @@ impl ExprArena {
         let mut merged: Vec<(Expr, i32)> = Vec::with_capacity(factors.len());
         for (base, k) in factors {
             match merged.last_mut() {
-                Some(last) if last.0 == base => last.1 += k,
+                // An exponent that would overflow stays a separate factor (hostile input only).
+                Some(last) if last.0 == base && last.1.checked_add(k).is_some() => last.1 += k,
                 _ => merged.push((base, k)),
             }
         }
@@ -416,6 +417,24 @@ impl ExprArena {
         };
         memo.insert(e, r);
         r
+    }
+
+    /// Whether a constant of `e` is NaN or infinite.
+    pub fn has_non_finite(&self, e: Expr) -> bool {
+        let mut seen = vec![false; e.index() + 1];
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            if std::mem::replace(&mut seen[x.index()], true) {
+                continue;
+            }
+            match self.node(x) {
+                Node::Num(n) if !n.to_f64().is_finite() => return true,
+                Node::Num(_) | Node::Sym(_) => {}
+                Node::Add(c) | Node::Mul(c) => stack.extend_from_slice(c),
+                Node::Pow(b, _) | Node::Fn(_, b) => stack.push(*b),
+            }
+        }
+        false
     }
 
     /// Every symbol that `e` depends on, sorted.

@@ -41,7 +41,7 @@ impl ExprArena {
                     self.zero()
                 } else {
                     let kn = self.int(i64::from(k));
-                    let p = self.pow(b, k - 1);
+                    let p = self.pow(b, k.saturating_sub(1));
                     self.mul_all(&[kn, p, db])
                 }
             }

@@ -80,6 +80,10 @@ impl Num {
             return None;
         }
         let float: f64 = text.parse().ok()?;
+        // Exponents beyond any f64 are not worth an exact attempt (and would overflow).
+        if !(-400..=400).contains(&exp) || frac_part.len() > 400 {
+            return Some(Num::Float(float));
+        }
         let digits = format!("{int_part}{frac_part}");
         let scale = exp - i32::try_from(frac_part.len()).ok()?;
         let exact = (|| {

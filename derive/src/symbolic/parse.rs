@@ -163,9 +163,23 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
             }
             Tok::Op('+') => {
                 self.advance()?;
-                self.unary(a)
+                self.depth += 1;
+                if self.depth > MAX_DEPTH {
+                    return self.err("formula is nested too deeply");
+                }
+                let e = self.unary(a)?;
+                self.depth -= 1;
+                Ok(e)
             }
-            _ => self.power(a),
+            _ => {
+                self.depth += 1;
+                if self.depth > MAX_DEPTH {
+                    return self.err("formula is nested too deeply");
+                }
+                let e = self.power(a)?;
+                self.depth -= 1;
+                Ok(e)
+            }
         }
     }
 
@@ -184,7 +198,10 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
         };
         match a.as_num(exp) {
             Some(Num::Rat(n, 1)) => {
-                let k = i32::try_from(n).map_err(|_| bad("exponent is too large"))?;
+                let k = i32::try_from(n)
+                    .ok()
+                    .filter(|k| k.unsigned_abs() <= 10_000)
+                    .ok_or_else(|| bad("exponent is too large (at most 10000)"))?;
                 if a.is_zero(base) && k < 0 {
                     return Err(bad("division by zero (zero to a negative power)"));
                 }

@@ -1,0 +1,3 @@
+# expect: `the file` must be a mapping, found a list
+- bodies
+- joints

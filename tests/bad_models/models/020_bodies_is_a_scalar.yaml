@@ -1,0 +1,3 @@
+# expect: `bodies` must be a list, found a scalar
+bodies: arm
+joints: []

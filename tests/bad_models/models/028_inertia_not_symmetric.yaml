@@ -1,0 +1,21 @@
+# expect: is not symmetric
+# at: 11:14
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]
+joints:
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

@@ -1,0 +1,21 @@
+# expect: `.` is not a number
+# FIXME: YAML's `.nan`/`.inf` is read as the formula `.nan`, so the message is about `.`; it should say the value is not finite
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [.NaN, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

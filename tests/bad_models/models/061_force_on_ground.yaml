@@ -1,0 +1,21 @@
+# expect: a force on `ground` does nothing
+# at: 19:12
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {body: ground, force: [tau, 0, 0]}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

@@ -1,0 +1,23 @@
+# expect: joint `pin` is defined twice
+# at: 15:11
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+  - {name: arm2, mass: 1}
+joints:
+  - {name: pin, kind: revolute, parent: arm, child: arm2, coordinate: q2}
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

@@ -1,0 +1,20 @@
+# expect: a `gimbal` joint has 3 coordinates, found 2
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: gimbal
+    parent: ground
+    child: arm
+    coordinates: [a, b]
+forces:
+  - {coordinate: a, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

@@ -1,0 +1,22 @@
+# expect: needs a degree of freedom
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: custom
+    parent: ground
+    child: arm
+    motions:
+      - rotate: {axis: z, angle: 0.1, spring: 3}
+      - rotate: {axis: z, coordinate: q}
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}

@@ -1,0 +1,22 @@
+# expect: locked coordinate `q7` is not a coordinate of any joint
+# at: 7:10
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+locked: {q7: 0}
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}
