@@ -23,6 +23,32 @@ pub fn generate(yaml: &str, origin: &str) -> Result<String, ModelErrors> {
 pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::Stats), ModelErrors> {
     let mut model = model::load(yaml, origin)?;
     let eq = kane::derive(&mut model);
+    // Finite inputs can still overflow while the equations are formed (1e200 squared):
+    // refuse the model rather than emit infinities.
+    let mut roots: Vec<symbolic::Expr> = eq.mass_matrix.iter().flatten().copied().collect();
+    roots.extend(eq.forcing.iter().copied());
+    roots.extend([eq.kinetic_energy, eq.potential_energy]);
+    roots.extend(
+        eq.point_positions
+            .iter()
+            .chain(&eq.point_velocities)
+            .chain(&eq.point_accelerations)
+            .flatten()
+            .copied(),
+    );
+    roots.extend(model.derived.iter().map(|d| d.def));
+    if roots.iter().any(|&e| model.arena.has_non_finite(e)) {
+        return Err(ModelErrors::new(
+            origin,
+            yaml,
+            vec![ModelError::new(
+                "a constant of the derived equations overflows to infinity: some values of the model are too large",
+                None,
+                "",
+            )
+            .help("use units in which masses, lengths and inertias are of moderate size")],
+        ));
+    }
     let (tokens, stats) = emit::module(&mut model, &eq);
     Ok((emit::render(origin, tokens), stats))
 }

@@ -92,6 +92,10 @@ const TOKENS: &[&str] = &[
     "-1",
     "1e309",
     "-1e309",
+    "1e200",
+    "1e300",
+    "^8192",
+    "^32",
     "1e-400",
     ".nan",
     ".inf",
@@ -652,9 +656,9 @@ mod regressions {
         base.replace("    value: tau1\n", &format!("    value: \"{value}\"\n"))
     }
 
-    /// FIXME: `Num::parse_decimal` (`derive/src/symbolic/num.rs`, lines 84 and 91)
-    /// overflows on an exponent near `i32::MIN`: "attempt to subtract with overflow",
-    /// "attempt to negate with overflow" (debug builds and build scripts).
+    /// `Num::parse_decimal` (`derive/src/symbolic/num.rs`) overflowed on an exponent near
+    /// `i32::MIN`: "attempt to subtract with overflow", "attempt to negate with overflow"
+    /// (debug builds and build scripts). Found by both fuzzers.
     #[test]
     fn decimal_with_an_exponent_near_i32_min() {
         for text in ["1.5e-2147483648", "1e-2147483648", "0.5e-2147483647"] {
@@ -665,30 +669,42 @@ mod regressions {
         no_panic(Loader::Scenario, scenario);
     }
 
-    /// FIXME: integer exponents overflow `i32` when products collect powers
-    /// (`derive/src/symbolic/arena.rs:264`, `last.1 += k`), and `x^-2147483648` overflows
-    /// wherever the exponent is negated or decremented (printing, `diff`, the code
-    /// generator at `derive/src/cse.rs:277`).
+    /// Integer exponents overflowed `i32` when products collect powers
+    /// (`derive/src/symbolic/arena.rs`, `last.1 += k`), and `x^-2147483648` wherever the
+    /// exponent is negated or decremented (printing, `diff`, `derive/src/cse.rs`).
+    ///
+    /// FIXME (still failing): powers of powers multiply their exponents
+    /// (`ExprArena::pow`, `j.checked_mul(k)`), which reaches `i32::MIN` within the limit
+    /// of 10000 per written exponent: `((x^-8192)^8192)^32` has the exponent -2^31, and
+    /// printing it panics ("attempt to negate with overflow",
+    /// `derive/src/symbolic/print.rs:70` and `:120`), as does `generate`
+    /// (`derive/src/cse.rs:277`); `((x^8192)^8192)^32*x^2` overflows when expanded
+    /// (`mul_monomials`, `derive/src/symbolic/expand.rs:77`), so `kanegen derive` panics
+    /// on a model with it.
     #[test]
     fn exponents_that_overflow_i32() {
         for text in [
             "x^2147483647*x",
             "x^2000000000*x^2000000000",
             "x^-2147483648",
+            "((x^-8192)^8192)^32",
+            "((x^8192)^8192)^32*x^2",
         ] {
-            // `x^-2147483648` parses; printing it (`derive/src/symbolic/print.rs:70`) and
-            // differentiating it (`k - 1` in `derive/src/symbolic/diff.rs`) overflow.
             assert_eq!(exercise_formula(text), Ok(()), "on {text:?}");
         }
-        for value in ["tau1*q1^2000000000*q1^2000000000", "tau1*q1^-2147483648"] {
+        for value in [
+            "tau1*q1^2000000000*q1^2000000000",
+            "tau1*q1^-2147483648",
+            "tau1*((q1^-8192)^8192)^32",
+        ] {
             no_panic(Loader::Model, &double_pendulum_with_force(value));
         }
     }
 
-    /// FIXME: a non-finite constant in a formula of the state (`forces[*].value`, `force`,
-    /// `torque`) is not checked at load (only parameter formulas are), and reaches
-    /// `proc_macro2::Literal::f64_unsuffixed` through `emit::lit` (`derive/src/emit.rs:44`):
-    /// "assertion failed: f.is_finite()". It should be a located model error.
+    /// A non-finite constant in a formula of the state (`forces[*].value`, `force`,
+    /// `torque`) was not checked at load (only parameter formulas were), and reached
+    /// `proc_macro2::Literal::f64_unsuffixed` through `emit::lit` (`derive/src/emit.rs`):
+    /// "assertion failed: f.is_finite()". Found by the mutation fuzzer (`value: 1e309`).
     #[test]
     fn a_non_finite_constant_in_a_force_formula_is_an_error() {
         for value in [
@@ -706,28 +722,68 @@ mod regressions {
         }
     }
 
-    /// FIXME: after a U+0085 (NEL) inside a folded block scalar, every later span is one
-    /// character too far (`derive/src/yaml.rs`, `byte_index` of yaml-rust2's marker), so
-    /// a span can start inside a multi-byte character, and `ModelErrors::short`
-    /// (`line_col`, `derive/src/diagnostics.rs:94`) panics: "byte index … is not a char
-    /// boundary". Found by the mutation fuzzer in `models/bian2017.yaml`.
+    /// After a U+0085 (NEL) or U+FEFF (BOM) inside a folded block scalar, later spans
+    /// are off (`derive/src/yaml.rs`, `byte_index` of yaml-rust2's marker). Found by the
+    /// mutation fuzzer in `models/bian2017.yaml`, where such a span started inside a
+    /// multi-byte character and `ModelErrors::short` panicked ("byte index … is not a
+    /// char boundary"); spans are now floored to a character boundary, so no panic.
+    ///
+    /// FIXME: the location is still wrong: `mm` starts at 4:21, but the error is reported
+    /// at 4:22 after a NEL and at 4:23 after a BOM. This asserts today's answer.
     #[test]
-    fn a_next_line_character_in_a_block_scalar() {
-        let src = "description: >\n  a\u{85}b\nbodies:\n  - {name: a, mass: m\u{1f600}}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n";
-        match no_panic(Loader::Model, src) {
-            Outcome::Refused { short, .. } => {
-                assert!(short.contains("models/probe.yaml:4:"), "{short}")
+    fn a_next_line_or_bom_character_in_a_block_scalar() {
+        for (special, today) in [("\u{85}", "4:22"), ("\u{feff}", "4:23")] {
+            let src = format!(
+                "description: >\n  a{special}b\nbodies:\n  - {{name: a, mass: mm}}\njoints:\n  - {{name: j, kind: revolute, parent: ground, child: a, coordinate: q}}\n"
+            );
+            match no_panic(Loader::Model, &src) {
+                Outcome::Refused { short, .. } => assert!(
+                    short.contains(&format!("models/probe.yaml:{today}: in formula `mm`")),
+                    "{special:?}: {short}"
+                ),
+                other => panic!("{other:?}"),
             }
-            other => panic!("{other:?}"),
+            // Without the special character the location is right.
+            let plain = src.replace(special, "");
+            match no_panic(Loader::Model, &plain) {
+                Outcome::Refused { short, .. } => assert!(
+                    short.contains("models/probe.yaml:4:21: in formula `mm`"),
+                    "{short}"
+                ),
+                other => panic!("{other:?}"),
+            }
         }
     }
 
-    /// FIXME: the formula parser bounds nesting by parentheses, functions and unary
-    /// minus (200 levels), but not by unary plus or chains of `^`, which recurse without
-    /// a count (`unary` and `power` in `derive/src/symbolic/parse.rs`): 100,000 `+` or
-    /// 10,000 `^1` overflow an 8 MiB stack (a build script's main thread) and abort the
-    /// process. Run in a child process, so that the abort is reported instead of killing
-    /// this test binary.
+    /// FIXME (still failing): finite constants whose products overflow during the
+    /// derivation (a centre of mass at 1e200, a point mass at 1e200, gravity 1e300 with an
+    /// offset of 1e10) fold to an infinite constant in the equations, and `generate`
+    /// panics in `emit::lit` (`derive/src/emit.rs:44`): "assertion failed:
+    /// f.is_finite()". They should be refused with a model error.
+    #[test]
+    fn constants_that_overflow_in_the_derivation_are_an_error() {
+        let pend = include_str!("../bad_models/models/022_negative_mass.yaml")
+            .replace("    mass: -m\n", "    mass: m\n");
+        let cases = [
+            pend.replace("[l/2, 0, 0]", "[1e200, 1e200, 0]"),
+            pend.replace(
+                "    inertia: [0, m*l^2/12, m*l^2/12]\n",
+                "    inertia: [0, m*l^2/12, m*l^2/12]\n    point_masses:\n      - {at: [1e200, 0, 0], mass: 1}\n",
+            ),
+            pend.replace("inputs: [tau]\n", "inputs: [tau]\ngravity: [0, -1e300, 0]\n")
+                .replace("[l/2, 0, 0]", "[1e10, 0, 0]"),
+        ];
+        for src in cases {
+            let o = no_panic(Loader::Model, &src);
+            assert!(matches!(o, Outcome::Refused { .. }), "{o:?} on:\n{src}");
+        }
+    }
+
+    /// The formula parser bounded nesting by parentheses, functions and unary minus (200
+    /// levels), but not unary plus or chains of `^`, which recursed without a count
+    /// (`derive/src/symbolic/parse.rs`): 100,000 `+` or 10,000 `^1` overflowed an 8 MiB
+    /// stack (a build script's main thread) and aborted the process. Run in a child
+    /// process, so that an abort is reported instead of killing this test binary.
     #[test]
     fn deep_unary_plus_and_power_chains_do_not_overflow_the_stack() {
         const CHILD: &str = "KANEGEN_FUZZ_DEEP_CHILD";
@@ -780,8 +836,8 @@ mod regressions {
         assert!(failed.is_empty(), "{}", failed.join("\n"));
     }
 
-    /// FIXME: a UTF-8 byte order mark at the start of the file (legal YAML, written by
-    /// some editors) becomes part of the first key: "unknown field `\u{feff}description`".
+    /// A UTF-8 byte order mark at the start of the file (legal YAML, written by some
+    /// editors) became part of the first key: "unknown field `\u{feff}description`".
     #[test]
     fn a_leading_byte_order_mark_is_ignored() {
         let src = format!(

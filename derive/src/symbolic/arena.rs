@@ -4,6 +4,10 @@ use rustc_hash::FxHashMap;
 
 use super::{Expr, Func, Node, Num, Symbol, SymbolKind};
 
+/// Largest exponent magnitude formed by merging powers; beyond it powers stay nested, so
+/// no exponent ever nears `i32::MIN` (whose negation overflows).
+const MAX_EXPONENT: u32 = 1 << 20;
+
 /// The store of all expressions of one derivation.
 ///
 /// Nodes are kept in creation order, so `Expr(i)` indexes `nodes` and every child has a
@@ -262,7 +266,15 @@ impl ExprArena {
         for (base, k) in factors {
             match merged.last_mut() {
                 // An exponent that would overflow stays a separate factor (hostile input only).
-                Some(last) if last.0 == base && last.1.checked_add(k).is_some() => last.1 += k,
+                Some(last)
+                    if last.0 == base
+                        && last
+                            .1
+                            .checked_add(k)
+                            .is_some_and(|x| x.unsigned_abs() <= MAX_EXPONENT) =>
+                {
+                    last.1 += k
+                }
                 _ => merged.push((base, k)),
             }
         }
@@ -309,8 +321,8 @@ impl ExprArena {
                 self.num(v)
             }
             Node::Pow(b, j) => match j.checked_mul(k) {
-                Some(jk) => self.pow(b, jk),
-                None => self.intern(Node::Pow(base, k)),
+                Some(jk) if jk.unsigned_abs() <= MAX_EXPONENT => self.pow(b, jk),
+                _ => self.intern(Node::Pow(base, k)),
             },
             Node::Fn(Func::Sqrt, x) if k % 2 == 0 => self.pow(x, k / 2),
             Node::Mul(children) => {

@@ -74,7 +74,7 @@ fn mul_monomials(a: &Monomial, b: &Monomial) -> Monomial {
             j += 1;
             x
         } else {
-            let x = (a[i].0, a[i].1 + b[j].1);
+            let x = (a[i].0, a[i].1.saturating_add(b[j].1));
             i += 1;
             j += 1;
             x
@@ -123,6 +123,9 @@ impl ExprArena {
                 }
                 acc
             }
+            // High powers stay atoms: expanding them is slow and their products' exponents
+            // could overflow.
+            Node::Pow(_, k) if k > 64 => Poly::atom(e, 1),
             Node::Pow(b, k) if k > 0 => {
                 let base = self.expand_rec(b, limit, memo)?;
                 let mut acc = Poly::constant(Num::ONE);
@@ -329,6 +332,9 @@ impl ExprArena {
                 }
                 acc
             }
+            // High powers stay atoms: expanding them is slow and their products' exponents
+            // could overflow.
+            Node::Pow(_, k) if k > 64 => Poly::atom(e, 1),
             Node::Pow(b, k) if k > 0 => {
                 let base = self.trunc_rec(b, t, limit, memo)?;
                 let mut acc = Poly::constant(Num::ONE);
