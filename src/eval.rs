@@ -44,123 +44,51 @@ pub struct EvalRequest {
     pub solver: Solver,
 }
 
-/// Evaluates a model; the error is a message for the user.
-pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
-    let source = resolve(&req.model)?;
-    let model = match (&source, req.solver) {
-        (_, Solver::Generic) => {
-            // The model file read at run time, bound and evaluated numerically.
-            let model = kanegen_derive::model::load(source.text(), source.origin())
-                .map_err(|e| e.to_string())?;
-            let names: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
-            let n = names.len();
-            let q = vector_or_zeros(&req.q, n, "--q", &names)?;
-            let qd = vector_or_zeros(&req.qd, n, "--qd", &names)?;
-            let mut params: Vec<f64> = model.params.iter().map(|p| p.default).collect();
-            for (name, v) in &req.set {
-                match model.params.iter().position(|p| &p.name == name) {
-                    Some(i) => params[i] = *v,
-                    None => {
-                        let known: Vec<&str> =
-                            model.params.iter().map(|p| p.name.as_str()).collect();
-                        return Err(format!(
-                            "unknown parameter `{name}` of model `{}`; parameters: {}",
-                            model.name,
-                            if known.is_empty() {
-                                "(none)".to_owned()
-                            } else {
-                                known.join(", ")
-                            }
-                        ));
-                    }
-                }
-            }
-            let mut u = vec![0.0; model.inputs.len()];
-            for (name, v) in &req.inputs {
-                match model.inputs.iter().position(|(p, _)| p == name) {
-                    Some(i) => u[i] = *v,
-                    None => {
-                        let known: Vec<&str> =
-                            model.inputs.iter().map(|(p, _)| p.as_str()).collect();
-                        return Err(format!(
-                            "unknown input `{name}` of model `{}`; inputs: {}",
-                            model.name,
-                            if known.is_empty() {
-                                "(none)".to_owned()
-                            } else {
-                                known.join(", ")
-                            }
-                        ));
-                    }
-                }
-            }
-            if !req.t.is_finite()
-                || q.iter()
-                    .chain(&qd)
-                    .chain(&params)
-                    .chain(&u)
-                    .any(|x| !x.is_finite())
-            {
-                return Err("every value given must be a finite number".into());
-            }
-            let mut g = crate::generic::GenericModel::new(&model, &params)?;
-            let mut m = vec![0.0; n * n];
-            let mut f = vec![0.0; n];
-            let mut a = vec![0.0; n];
-            g.mass_matrix_and_forcing(req.t, &q, &qd, &u, &mut m, &mut f);
-            g.qdd(req.t, &q, &qd, &u, &mut a);
-            let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
-            return Ok(json!({
-                "model": model.name,
-                "solver": req.solver.name(),
-                "coordinates": names,
-                "mass_matrix": rows,
-                "forcing": f,
-                "qdd": a,
-            }));
-        }
-        (ModelSource::BuiltIn(m), Solver::Generated) => *m,
-        (ModelSource::File { origin, text }, Solver::Generated) => {
-            // Say what is wrong with the file first, if anything.
-            if let Err(e) = kanegen_derive::model::load(text, origin) {
-                return Err(e.to_string());
-            }
-            return Err(format!(
-                "model file `{origin}` is not built in, so no generated code serves it: use `--solver generic`, or copy it \
-                 into models/ and rebuild (built-in models: {})",
-                crate::source::built_in_names().join(", ")
-            ));
+/// What a request is checked against: the model's names and default parameters.
+struct Interface<'a> {
+    model: &'a str,
+    coordinates: Vec<&'a str>,
+    parameters: Vec<&'a str>,
+    defaults: Vec<f64>,
+    inputs: Vec<&'a str>,
+}
+
+/// The evaluation point of a request: `(q, q̇, parameters, inputs)`, every name checked.
+type Point = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+fn point_of(req: &EvalRequest, i: &Interface<'_>) -> Result<Point, String> {
+    let n = i.coordinates.len();
+    let q = vector_or_zeros(&req.q, n, "--q", &i.coordinates)?;
+    let qd = vector_or_zeros(&req.qd, n, "--qd", &i.coordinates)?;
+    let known = |names: &[&str]| {
+        if names.is_empty() {
+            "(none)".to_owned()
+        } else {
+            names.join(", ")
         }
     };
-    let n = model.coordinates().len();
-    let q = vector_or_zeros(&req.q, n, "--q", model.coordinates())?;
-    let qd = vector_or_zeros(&req.qd, n, "--qd", model.coordinates())?;
-    let mut params = model.default_parameters();
+    let mut params = i.defaults.clone();
     for (name, v) in &req.set {
-        match model.parameters().iter().position(|p| p == name) {
-            Some(i) => params[i] = *v,
+        match i.parameters.iter().position(|p| p == name) {
+            Some(k) => params[k] = *v,
             None => {
                 return Err(format!(
                     "unknown parameter `{name}` of model `{}`; parameters: {}",
-                    model.name(),
-                    model.parameters().join(", ")
+                    i.model,
+                    known(&i.parameters)
                 ));
             }
         }
     }
-    let mut u = vec![0.0; model.inputs().len()];
+    let mut u = vec![0.0; i.inputs.len()];
     for (name, v) in &req.inputs {
-        match model.inputs().iter().position(|p| p == name) {
-            Some(i) => u[i] = *v,
+        match i.inputs.iter().position(|p| p == name) {
+            Some(k) => u[k] = *v,
             None => {
-                let known = if model.inputs().is_empty() {
-                    "(none)".to_owned()
-                } else {
-                    model.inputs().join(", ")
-                };
                 return Err(format!(
-                    "unknown input `{name}` of model `{}`; inputs: {known}",
-                    model.name()
+                    "unknown input `{name}` of model `{}`; inputs: {}",
+                    i.model,
+                    known(&i.inputs)
                 ));
             }
         }
@@ -174,18 +102,77 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     {
         return Err("every value given must be a finite number".into());
     }
-    let bound = model.bind(&params);
-    let mut m = vec![0.0; n * n];
-    let mut f = vec![0.0; n];
-    let mut a = vec![0.0; n];
-    bound.mass_matrix(&q, &mut m);
-    bound.forcing(req.t, &q, &qd, &u, &mut f);
-    bound.qdd(req.t, &q, &qd, &u, &mut a);
-    let rows: Vec<Vec<f64>> = m.chunks(n).map(<[f64]>::to_vec).collect();
+    Ok((q, qd, params, u))
+}
+
+/// Evaluates a model; the error is a message for the user.
+pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
+    let source = resolve(&req.model)?;
+    let (interface_owned, mut m, mut f, mut a);
+    match (&source, req.solver) {
+        (_, Solver::Generic) => {
+            // The model file read at run time, bound and evaluated numerically.
+            let model = kanegen_derive::model::load(source.text(), source.origin())
+                .map_err(|e| e.to_string())?;
+            let i = Interface {
+                model: &model.name,
+                coordinates: model.coords.iter().map(|c| c.name.as_str()).collect(),
+                parameters: model.params.iter().map(|p| p.name.as_str()).collect(),
+                defaults: model.params.iter().map(|p| p.default).collect(),
+                inputs: model.inputs.iter().map(|(p, _)| p.as_str()).collect(),
+            };
+            let (q, qd, params, u) = point_of(req, &i)?;
+            let n = q.len();
+            (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+            let mut g = crate::generic::GenericModel::new(&model, &params)?;
+            g.mass_matrix_and_forcing(req.t, &q, &qd, &u, &mut m, &mut f);
+            g.qdd(req.t, &q, &qd, &u, &mut a);
+            interface_owned = (
+                model.name.clone(),
+                i.coordinates
+                    .iter()
+                    .map(|c| (*c).to_owned())
+                    .collect::<Vec<_>>(),
+            );
+        }
+        (ModelSource::BuiltIn(model), Solver::Generated) => {
+            let i = Interface {
+                model: model.name(),
+                coordinates: model.coordinates().to_vec(),
+                parameters: model.parameters().to_vec(),
+                defaults: model.default_parameters(),
+                inputs: model.inputs().to_vec(),
+            };
+            let (q, qd, params, u) = point_of(req, &i)?;
+            let n = q.len();
+            (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+            let bound = model.bind(&params);
+            bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
+            bound.qdd(req.t, &q, &qd, &u, &mut a);
+            interface_owned = (
+                model.name().to_owned(),
+                i.coordinates.iter().map(|c| (*c).to_owned()).collect(),
+            );
+        }
+        (ModelSource::File { origin, text }, Solver::Generated) => {
+            // Say what is wrong with the file first, if anything.
+            if let Err(e) = kanegen_derive::model::load(text, origin) {
+                return Err(e.to_string());
+            }
+            return Err(format!(
+                "model file `{origin}` is not built in, so no generated code serves it: use `--solver generic`, or copy it \
+                 into models/ and rebuild (built-in models: {})",
+                crate::source::built_in_names().join(", ")
+            ));
+        }
+    }
+    let (name, coordinates) = interface_owned;
+    let n = coordinates.len();
+    let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
     Ok(json!({
-        "model": model.name(),
+        "model": name,
         "solver": req.solver.name(),
-        "coordinates": model.coordinates(),
+        "coordinates": coordinates,
         "mass_matrix": rows,
         "forcing": f,
         "qdd": a,
