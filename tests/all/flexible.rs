@@ -34,9 +34,13 @@ fn frequencies(src: &str) -> Vec<f64> {
     }
     let mut ev = Evaluator::new(a, &vals);
     let mm = DMatrix::from_fn(n, n, |i, j| ev.eval(eq.mass_matrix[i][j]));
-    // K x = ω² M x with M = L Lᵀ: eigenvalues of L⁻¹ K L⁻ᵀ.
-    let l = mm.cholesky().unwrap().l();
-    let li = l.try_inverse().unwrap();
+    natural_frequencies(mm, k)
+}
+
+/// Natural frequencies (ascending) of K x = ω² M x, with M = L Lᵀ: the square roots of
+/// the eigenvalues of L⁻¹ K L⁻ᵀ.
+fn natural_frequencies(mm: DMatrix<f64>, k: DMatrix<f64>) -> Vec<f64> {
+    let li = mm.cholesky().unwrap().l().try_inverse().unwrap();
     let s = &li * k * li.transpose();
     let s = (&s + s.transpose()) * 0.5;
     let mut w: Vec<f64> = s
@@ -223,15 +227,7 @@ fn bian2017_default_k_is_tuned_for_one_to_two_resonance() {
         -a.eval(d, &vals)
     });
     let mm = DMatrix::from_fn(2, 2, |i, j| a.eval(eq.mass_matrix[sub[i]][sub[j]], &vals));
-    let li = mm.cholesky().unwrap().l().try_inverse().unwrap();
-    let s = &li * kk * li.transpose();
-    let mut w: Vec<f64> = ((&s + s.transpose()) * 0.5)
-        .symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .map(|x| x.sqrt())
-        .collect();
-    w.sort_by(f64::total_cmp);
+    let w = natural_frequencies(mm, kk);
     assert!((w[1] / w[0] - 2.0).abs() < 1e-9, "w = {w:?}");
 }
 
