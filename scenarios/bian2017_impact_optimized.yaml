@@ -9,7 +9,9 @@ parameters:
   sa: 0.060
   c: 0.012
   r: 0.797
-  k: 17.344819434443796   # 1:2 internal resonance at these parameters
+# k: the 1:2 internal resonance of the (u1, s) subsystem at these parameters (the spec's
+# System A: the larger of the two values; joints locked, being without stiffness).
+tune: {parameter: k, ratio: "1:2"}
 driven:
   q1: 0.15*sin(sqrt(2)*t/5)
   q2: 0.2*cos(pi*t/7)

@@ -1,4 +1,5 @@
-//! The `kanegen` command line: `eval`, `derive`, `list`.
+//! The `kanegen` command line: `eval`, `derive`, `simulate`, `modes`, `tune`, `optimize`,
+//! `sweep`, `list`.
 
 use std::process::ExitCode;
 
@@ -26,6 +27,44 @@ enum SolverArg {
 enum Format {
     Text,
     Latex,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum RootArg {
+    Largest,
+    Smallest,
+}
+
+/// The state, locks and values shared by `modes` and `tune`.
+#[derive(clap::Args, Debug)]
+struct SetupArgs {
+    /// State: NAME=VALUE of coordinates and rates (NAME_d), comma-separated (others 0).
+    #[arg(long, value_name = "STATE", allow_hyphen_values = true)]
+    at: Vec<String>,
+    /// Coordinates held fixed, comma-separated, or `none` (default: those without stiffness).
+    #[arg(long, value_name = "COORDS")]
+    lock: Option<String>,
+    /// Parameter override NAME=VALUE (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    set: Vec<String>,
+    /// Input value NAME=VALUE (repeatable; unset inputs are zero).
+    #[arg(long = "input", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    input: Vec<String>,
+    /// Time.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    t: f64,
+}
+
+impl SetupArgs {
+    fn setup(self) -> crate::analysis::commands::Setup {
+        crate::analysis::commands::Setup {
+            at: self.at,
+            lock: self.lock,
+            set: self.set,
+            inputs: self.input,
+            t: self.t,
+        }
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -83,6 +122,99 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+    },
+    /// Linearize about a state: M, C, K, natural frequencies, damping ratios, mode shapes.
+    Modes {
+        /// Model name or path of a model YAML file.
+        model: String,
+        #[command(flatten)]
+        setup: SetupArgs,
+        /// Also print the matrices M, C and K.
+        #[arg(long)]
+        matrices: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Find the parameter value that puts two natural frequencies in a ratio (internal resonance).
+    Tune {
+        /// Model name or path of a model YAML file.
+        model: String,
+        /// The ratio p:q of the two frequencies (w_i : w_j), e.g. 1:2 for w2 = 2 w1.
+        #[arg(long)]
+        ratio: String,
+        /// The parameter to tune.
+        #[arg(long)]
+        param: String,
+        /// Which two frequencies, 1-based in ascending order (default 1,2).
+        #[arg(long)]
+        pair: Option<String>,
+        /// Allowed range LO..HI of the parameter (default: 1/1000 to 1000 times its value).
+        #[arg(long, allow_hyphen_values = true)]
+        range: Option<String>,
+        /// Which value when several achieve the ratio.
+        #[arg(long, value_enum, default_value = "largest")]
+        root: RootArg,
+        #[command(flatten)]
+        setup: SetupArgs,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Search a scenario's parameters by particle swarm to minimize one of its summary entries.
+    Optimize {
+        /// Scenario file (or the stem of one in scenarios/).
+        scenario: String,
+        /// A searched parameter NAME=LO..HI (repeatable; default: the scenario's `optimize` section).
+        #[arg(long = "param", value_name = "NAME=LO..HI", allow_hyphen_values = true)]
+        params: Vec<String>,
+        /// The summary entry to minimize (default: the section's `objective`).
+        #[arg(long)]
+        objective: Option<String>,
+        /// Particles in the swarm (default: the section's, else 20).
+        #[arg(long)]
+        swarm: Option<usize>,
+        /// Iterations after the initial swarm (default: the section's, else 30).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Random seed (default: the section's, else 1).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder (convergence history CSV and plot).
+        #[arg(long, default_value = "out")]
+        out: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a scenario over a grid of parameter values, in parallel: one CSV row per run.
+    Sweep {
+        /// Scenario file (or the stem of one in scenarios/).
+        scenario: String,
+        /// A swept parameter NAME=LO..HI:N (N values, ends included) or NAME=VALUE (repeatable).
+        #[arg(
+            long = "param",
+            value_name = "NAME=LO..HI:N",
+            allow_hyphen_values = true
+        )]
+        params: Vec<String>,
+        /// Run only the K-th of N equal parts of the grid (e.g. a job array's task).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: String,
+        /// Output file (default DIR/<stem>_sweep.csv, or DIR/<stem>_sweep_K_of_N.csv).
+        #[arg(long)]
+        file: Option<String>,
+    },
+    /// Join the shard files of one sweep into one file, checking that every run is there once.
+    Merge {
+        /// The shard files.
+        files: Vec<String>,
+        /// The merged file.
+        #[arg(long)]
+        out: String,
     },
     /// List the built-in models with their coordinates, parameters and inputs.
     List {
@@ -234,6 +366,69 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             out,
             json,
         } => simulate(&scenario, &out, json),
+        Command::Modes {
+            model,
+            setup,
+            matrices,
+            json,
+        } => crate::analysis::commands::modes_command(&model, &setup.setup(), matrices, json),
+        Command::Tune {
+            model,
+            ratio,
+            param,
+            pair,
+            range,
+            root,
+            setup,
+            json,
+        } => {
+            let args = crate::analysis::commands::TuneArgs {
+                param,
+                ratio,
+                pair,
+                range,
+                root: match root {
+                    RootArg::Largest => crate::analysis::tune::Root::Largest,
+                    RootArg::Smallest => crate::analysis::tune::Root::Smallest,
+                },
+            };
+            crate::analysis::commands::tune_command(&model, &setup.setup(), &args, json)
+        }
+        Command::Optimize {
+            scenario,
+            params,
+            objective,
+            swarm,
+            iterations,
+            seed,
+            out,
+            json,
+        } => {
+            crate::analysis::optimize::optimize_command(&crate::analysis::optimize::OptimizeArgs {
+                scenario,
+                params,
+                objective,
+                swarm,
+                iterations,
+                seed,
+                out,
+                json,
+            })
+        }
+        Command::Sweep {
+            scenario,
+            params,
+            shard,
+            out,
+            file,
+        } => crate::analysis::sweep::sweep_command(&crate::analysis::sweep::SweepArgs {
+            scenario,
+            params,
+            shard,
+            out,
+            file,
+        }),
+        Command::Merge { files, out } => crate::analysis::sweep::merge_command(&files, &out),
         Command::List { json } => {
             let models = kanegen_models::MODELS;
             if json {
@@ -347,7 +542,11 @@ fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
             })
         )
     } else {
-        let mut s = format!(
+        let mut s = String::new();
+        if let Some((i, v)) = sc.tuned {
+            s += &format!("{} tuned to {v}\n", sc.model.parameters()[i]);
+        }
+        s += &format!(
             "{} ({}): {} samples, {} steps ({} rejected), {:.3} s wall\n",
             sc.name,
             sc.model.name(),

@@ -15,6 +15,7 @@
 //! assert_eq!(out["coordinates"], serde_json::json!(["q1", "q2"]));
 //! ```
 
+pub mod analysis;
 pub mod cli;
 pub mod eval;
 pub mod generic;

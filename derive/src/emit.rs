@@ -69,16 +69,73 @@ struct Body<'p> {
     inline: Vec<bool>,
     names: Vec<Option<Ident>>,
     ctx: Ctx,
+    /// Split programs only: the part that computes each temporary, and the slot of the
+    /// scratch array `w` through which later parts read it.
+    part: Vec<usize>,
+    slot: Vec<Option<usize>>,
+    /// The part being emitted (`usize::MAX`: the calling function, which reads `w`).
+    current: std::cell::Cell<usize>,
+}
+
+/// Named temporaries per part of a split function. Functions of many thousands of
+/// statements overflow rustc's stack in debug builds and take minutes to optimize
+/// (superlinear in LLVM), so big programs become a sequence of part functions.
+const PART_SIZE: usize = 1000;
+
+/// The arguments of an emitted evaluation function: declarations and the call forwarding
+/// them (for part functions).
+struct Args {
+    decl: TokenStream,
+    call: TokenStream,
+}
+
+fn args_of(fname: &str) -> Args {
+    let names: &[&str] = match fname {
+        "mass_matrix" | "potential_energy" | "point_positions" | "body_rotations" => &["q"],
+        "forcing" | "dynamics" => &["t", "q", "qd", "u"],
+        "kinetic_energy" | "point_velocities" | "body_angular_velocities" => &["q", "qd"],
+        "point_accelerations" => &["q", "qd", "qdd"],
+        "linearization" => &["t", "q", "qd", "qdd", "u"],
+        other => unreachable!("no argument list for {other}"),
+    };
+    let mut decl = quote!(b: &Bound);
+    let mut call = quote!(b);
+    for n in names {
+        let id = format_ident!("{}", n);
+        let ty = match *n {
+            "t" => quote!(f64),
+            "u" => quote!(&[f64; NI]),
+            _ => quote!(&[f64; NQ]),
+        };
+        decl.extend(quote!(, #id: #ty));
+        call.extend(quote!(, #id));
+    }
+    Args { decl, call }
+}
+
+fn operands(inst: &Inst) -> impl Iterator<Item = &Operand> {
+    let (a, b): (&[Operand], &[Operand]) = match inst {
+        Inst::Add { plus, minus } => (plus, minus),
+        Inst::Mul { num, den, .. } => (num, den),
+        Inst::Powi(x, _) | Inst::Call(_, x) => (std::slice::from_ref(x), &[]),
+    };
+    a.iter().chain(b)
 }
 
 impl Emitter<'_> {
     fn operand(&self, body: &Body<'_>, o: Operand) -> (TokenStream, Prec) {
         match o {
             Operand::Temp(t) if body.inline[t] => self.inst(body, t),
-            Operand::Temp(t) => {
-                let n = body.names[t].as_ref().expect("named temporary");
-                (quote!(#n), 3)
-            }
+            Operand::Temp(t) => match body.slot[t] {
+                Some(k) if body.part[t] < body.current.get() => {
+                    let k = Literal::usize_unsuffixed(k);
+                    (quote!(w[#k]), 3)
+                }
+                _ => {
+                    let n = body.names[t].as_ref().expect("named temporary");
+                    (quote!(#n), 3)
+                }
+            },
             Operand::Lit(x) => (lit(x), 3),
             Operand::Param(i) => {
                 let n = &self.params[i];
@@ -195,22 +252,39 @@ impl Emitter<'_> {
         }
     }
 
-    /// The statements of a program (its `let`s) and a closure to emit its outputs.
+    /// The statements of a program (its `let`s) and the part functions it calls when it is
+    /// split; its outputs are then emitted with [`Emitter::operand`].
     #[allow(
         clippy::needless_range_loop,
         reason = "k indexes the instructions and their use counts together"
     )]
-    fn body<'p>(&self, prog: &'p Program, ctx: Ctx) -> (Body<'p>, TokenStream) {
+    fn body<'p>(
+        &self,
+        prog: &'p Program,
+        ctx: Ctx,
+        fname: &str,
+    ) -> (Body<'p>, TokenStream, TokenStream) {
+        let n = prog.insts.len();
         let uses = prog.uses();
+        // Outputs get names: one huge return expression overflows rustc's stack.
+        let mut is_output = vec![false; n];
+        for o in &prog.outputs {
+            if let Operand::Temp(t) = o {
+                is_output[*t] = true;
+            }
+        }
         let mut body = Body {
             prog,
-            inline: vec![false; prog.insts.len()],
-            names: vec![None; prog.insts.len()],
+            inline: vec![false; n],
+            names: vec![None; n],
             ctx,
+            part: vec![0; n],
+            slot: vec![None; n],
+            current: std::cell::Cell::new(0),
         };
-        let mut stmts = TokenStream::new();
         let mut n_temp = 0usize;
-        for k in 0..prog.insts.len() {
+        let mut named = Vec::new();
+        for k in 0..n {
             // sin/cos of a coordinate get names from the model (`s_q1`, `c_q1`).
             let trig_name = match &prog.insts[k] {
                 Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => Some(format_ident!(
@@ -220,19 +294,104 @@ impl Emitter<'_> {
                 )),
                 _ => None,
             };
-            if trig_name.is_none() && uses[k] <= 1 {
+            if trig_name.is_none() && uses[k] <= 1 && !is_output[k] {
                 body.inline[k] = true;
                 continue;
             }
-            let name = trig_name.unwrap_or_else(|| {
+            body.names[k] = Some(trig_name.unwrap_or_else(|| {
                 n_temp += 1;
                 format_ident!("t{}", n_temp - 1)
-            });
-            let (value, _) = self.inst(&body, k);
-            stmts.extend(quote!(let #name = #value;));
-            body.names[k] = Some(name);
+            }));
+            named.push(k);
         }
-        (body, stmts)
+        let split = ctx == Ctx::Eval && named.len() > PART_SIZE;
+        if !split {
+            let mut stmts = TokenStream::new();
+            for &k in &named {
+                let (value, _) = self.inst(&body, k);
+                let name = body.names[k].as_ref().expect("named");
+                stmts.extend(quote!(let #name = #value;));
+            }
+            return (body, stmts, TokenStream::new());
+        }
+        // Parts: named temporaries in order, PART_SIZE a part; an inlined instruction
+        // belongs to the part of its one consumer.
+        let mut consumer = vec![usize::MAX; n];
+        for j in 0..n {
+            for o in operands(&prog.insts[j]) {
+                if let Operand::Temp(t) = *o {
+                    if body.inline[t] {
+                        consumer[t] = j;
+                    }
+                }
+            }
+        }
+        let mut rank = vec![0; n];
+        for (r, &k) in named.iter().enumerate() {
+            rank[k] = r;
+        }
+        for k in (0..n).rev() {
+            body.part[k] = if !body.inline[k] {
+                rank[k] / PART_SIZE
+            } else if consumer[k] == usize::MAX {
+                0
+            } else {
+                body.part[consumer[k]]
+            };
+        }
+        let mut n_slot = 0;
+        let mut export = |body: &mut Body<'_>, t: usize| {
+            if body.slot[t].is_none() {
+                body.slot[t] = Some(n_slot);
+                n_slot += 1;
+            }
+        };
+        for j in 0..n {
+            for o in operands(&prog.insts[j]) {
+                if let Operand::Temp(t) = *o {
+                    if !body.inline[t] && body.part[j] > body.part[t] {
+                        export(&mut body, t);
+                    }
+                }
+            }
+        }
+        for &k in &named {
+            if is_output[k] {
+                export(&mut body, k);
+            }
+        }
+        let nw = Literal::usize_unsuffixed(n_slot.max(1));
+        let args = args_of(fname);
+        let decl = &args.decl;
+        let call = &args.call;
+        let mut parts = TokenStream::new();
+        let mut stmts = quote!(let mut w = [0.0f64; #nw];);
+        for (p, chunk) in named.chunks(PART_SIZE).enumerate() {
+            body.current.set(p);
+            let mut part_stmts = TokenStream::new();
+            for &k in chunk {
+                let (value, _) = self.inst(&body, k);
+                let name = body.names[k].as_ref().expect("named");
+                part_stmts.extend(quote!(let #name = #value;));
+                if let Some(slot) = body.slot[k] {
+                    let slot = Literal::usize_unsuffixed(slot);
+                    part_stmts.extend(quote!(w[#slot] = #name;));
+                }
+            }
+            let part_fn = format_ident!("{}_part{}", fname, p);
+            let doc = format!(" Part {p} of [`{fname}`] (split to keep functions small).");
+            parts.extend(quote! {
+                #[doc = #doc]
+                #[inline(never)]
+                #[allow(unused_variables, reason = "a part need not read every argument")]
+                fn #part_fn(#decl, w: &mut [f64; #nw]) {
+                    #part_stmts
+                }
+            });
+            stmts.extend(quote!(#part_fn(#call, &mut w);));
+        }
+        body.current.set(usize::MAX);
+        (body, stmts, parts)
     }
 }
 
@@ -261,6 +420,9 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         .flatten()
         .copied()
         .collect();
+    let jac = crate::linearize::jacobians(model, eq);
+    let mut lin_outputs = jac.stiffness.clone();
+    lin_outputs.extend_from_slice(&jac.damping);
     let mut dyn_outputs = mm_flat.clone();
     dyn_outputs.extend_from_slice(&eq.forcing);
     let progs;
@@ -279,6 +441,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             ("point_accelerations", low.program(&point_accs)),
             ("body_rotations", low.program(&rotations)),
             ("body_angular_velocities", low.program(&omegas)),
+            ("linearization", low.program(&lin_outputs)),
         ];
         bind = low.bind_program();
         consts = low.consts.len();
@@ -322,7 +485,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         .map(|p| format!(" `{}` (default {}).", p.name, p.default))
         .collect();
 
-    let (bind_body, bind_stmts) = em.body(&bind, Ctx::Bind);
+    let (bind_body, bind_stmts, _) = em.body(&bind, Ctx::Bind, "bind");
     let bind_outs: Vec<TokenStream> = bind
         .outputs
         .iter()
@@ -332,7 +495,8 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
     let mut fns = TokenStream::new();
     let sig_doc = |s: &str| format!(" {s}");
     for (fname, prog) in &progs {
-        let (body, stmts) = em.body(prog, Ctx::Eval);
+        let (body, stmts, parts) = em.body(prog, Ctx::Eval, fname);
+        fns.extend(parts);
         let outs: Vec<TokenStream> = prog
             .outputs
             .iter()
@@ -449,6 +613,27 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     pub fn #f(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]) -> [[f64; 3]; NBODIES] {
                         #stmts
                         [#(#rows),*]
+                    }
+                }
+            }
+            "linearization" => {
+                let k_rows: Vec<TokenStream> = outs[..n_q * n_q]
+                    .chunks(n_q.max(1))
+                    .map(|r| quote!([#(#r),*]))
+                    .collect();
+                let c_rows: Vec<TokenStream> = outs[n_q * n_q..]
+                    .chunks(n_q.max(1))
+                    .map(|r| quote!([#(#r),*]))
+                    .collect();
+                let doc = sig_doc(
+                    "Jacobians `(K, C)` of the residual `r = M(q) q̈ − f(q, q̇, t, u)`: `K = ∂r/∂q` (with the `∂M/∂q · q̈` part) and `C = ∂r/∂q̇`, at the given state and accelerations; small motions obey `M δq̈ + C δq̇ + K δq = 0`.",
+                );
+                quote! {
+                    #[doc = #doc]
+                    #[allow(unused_variables, reason = "a model's Jacobians need not depend on every argument")]
+                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], qdd: &[f64; NQ], u: &[f64; NI]) -> ([[f64; NQ]; NQ], [[f64; NQ]; NQ]) {
+                        #stmts
+                        ([#(#k_rows),*], [#(#c_rows),*])
                     }
                 }
             }
@@ -599,6 +784,11 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             }
             fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
                 out.copy_from_slice(&body_rotations(self, crate::dynamic::fixed(q)));
+            }
+            fn linearization(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], u: &[f64], k_out: &mut [f64], c_out: &mut [f64]) {
+                let (k, c) = linearization(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd), crate::dynamic::fixed(u));
+                crate::dynamic::matrix_out(&k, k_out);
+                crate::dynamic::matrix_out(&c, c_out);
             }
             fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
                 let a = point_accelerations(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd));

@@ -5,6 +5,7 @@ pub mod cse;
 pub mod diagnostics;
 pub mod emit;
 pub mod kane;
+pub mod linearize;
 pub mod model;
 pub mod schema;
 pub mod symbolic;

@@ -79,6 +79,23 @@ pub trait BoundModel: Send + Sync {
     fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]);
     /// Accelerations of the named points in the ground frame, given `q̈`.
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]);
+    /// Jacobians of the residual `r = M(q) q̈ − f(q, q̇, t, u)` at a state and accelerations:
+    /// `K = ∂r/∂q` and `C = ∂r/∂q̇`, row-major `n_q × n_q` each. Small motions about the
+    /// state obey `M δq̈ + C δq̇ + K δq = 0`.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state, its accelerations and two outputs"
+    )]
+    fn linearization(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k_out: &mut [f64],
+        c_out: &mut [f64],
+    );
 }
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -47,6 +47,11 @@ fn fmt_tick(x: f64) -> String {
 
 /// An SVG line chart of the outputs `which` versus time.
 pub fn svg(traj: &Trajectory, which: &[usize], title: &str) -> String {
+    svg_versus(traj, which, title, "t (s)")
+}
+
+/// An SVG line chart of the outputs `which` versus the `t` column, labelled `x_label`.
+pub fn svg_versus(traj: &Trajectory, which: &[usize], title: &str, x_label: &str) -> String {
     let (w, h) = (900.0, 420.0);
     let (left, right, top, bottom) = (70.0, 20.0, 40.0, 50.0);
     let colors = [
@@ -114,7 +119,7 @@ pub fn svg(traj: &Trajectory, which: &[usize], title: &str) -> String {
     );
     let _ = writeln!(
         s,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">t (s)</text>"#,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{x_label}</text>"#,
         (left + w - right) / 2.0,
         h - 12.0
     );

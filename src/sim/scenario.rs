@@ -6,7 +6,7 @@
 use kanegen_derive::diagnostics::{ModelError, ModelErrors, list, stem};
 use kanegen_derive::schema::{Fields, Formula, Reader};
 use kanegen_derive::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
-use kanegen_derive::yaml::{self, Yaml};
+use kanegen_derive::yaml::{self, Value, Yaml};
 use kanegen_models::Model;
 
 use super::integrate::Method;
@@ -181,6 +181,34 @@ pub struct Scenario {
     pub summary: Vec<Summary>,
     /// Outputs drawn in the plot (indices).
     pub plot: Vec<usize>,
+    /// The parameter tuned by the `tune` section and its value.
+    pub tuned: Option<(usize, f64)>,
+    /// The `optimize` section.
+    pub optimize: Option<OptimizeSpec>,
+}
+
+/// The `tune` section: a parameter set for an internal resonance before the run.
+#[derive(Clone, Debug)]
+pub struct TuneSpec {
+    /// The tuning problem.
+    pub request: crate::analysis::tune::Request,
+    /// Locked coordinates (`None`: those without stiffness).
+    pub lock: Option<Vec<usize>>,
+}
+
+/// The `optimize` section: the search that `kanegen optimize` runs by default.
+#[derive(Clone, Debug, Default)]
+pub struct OptimizeSpec {
+    /// Parameters searched, with their bounds.
+    pub parameters: Vec<(String, f64, f64)>,
+    /// The summary entry minimized.
+    pub objective: Option<String>,
+    /// Swarm size.
+    pub swarm: Option<usize>,
+    /// Iterations.
+    pub iterations: Option<usize>,
+    /// Random seed.
+    pub seed: Option<u64>,
 }
 
 const FIELDS: &[&str] = &[
@@ -197,11 +225,14 @@ const FIELDS: &[&str] = &[
     "outputs",
     "summary",
     "plot",
+    "tune",
+    "optimize",
 ];
 
 struct Ctx {
     r: Reader,
     model: &'static dyn Model,
+    overrides: Vec<(String, f64)>,
 }
 
 impl Ctx {
@@ -258,6 +289,16 @@ impl Ctx {
 
 /// Reads a scenario file; `origin` names it in messages.
 pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
+    load_with(src, origin, &[])
+}
+
+/// Reads a scenario file with parameter values overriding the file's (for optimization
+/// and sweeps: formulas and tuning see the overridden values).
+pub fn load_with(
+    src: &str,
+    origin: &str,
+    overrides: &[(String, f64)],
+) -> Result<Scenario, ModelErrors> {
     let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut r = Reader::default();
@@ -282,7 +323,11 @@ pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
         },
         None => return Err(fail(r.errors)),
     };
-    let mut cx = Ctx { r, model };
+    let mut cx = Ctx {
+        r,
+        model,
+        overrides: overrides.to_vec(),
+    };
     let scenario = read(&mut cx, &top, origin);
     if !cx.r.errors.is_empty() {
         return Err(fail(cx.r.errors));
@@ -323,6 +368,42 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             }
         }
     }
+    let mut set_in_file = Vec::new();
+    if let Some(y) = top.get("parameters")
+        && let Value::Map(entries) = &y.value
+    {
+        for (k, _) in entries {
+            if let Value::Scalar { text, .. } = &k.value {
+                set_in_file.push(text.clone());
+            }
+        }
+    }
+    for (name, v) in cx.overrides.clone() {
+        match m.parameters().iter().position(|p| *p == name) {
+            Some(i) if v.is_finite() => params[i] = v,
+            Some(_) => cx.r.error(ModelError::new(
+                format!("the value of parameter `{name}` is not finite"),
+                None,
+                "parameters",
+            )),
+            None => cx.r.error(
+                ModelError::new(
+                    format!("`{name}` is not a parameter of model `{}`", m.name()),
+                    None,
+                    "parameters",
+                )
+                .help(format!("parameters: {}", list(m.parameters()))),
+            ),
+        }
+    }
+    let tuned = match top.get("tune") {
+        Some(y) => read_tune(cx, y, &params, &set_in_file),
+        None => None,
+    };
+    if let Some((i, v)) = tuned {
+        params[i] = v;
+    }
+    let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
     let duration = top
         .get("duration")
         .and_then(|y| cx.number(y, "duration"))
@@ -604,7 +685,228 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         outputs,
         summary,
         plot,
+        tuned,
+        optimize,
     })
+}
+
+/// Reads the `tune` section and tunes: the parameter and its value.
+fn read_tune(
+    cx: &mut Ctx,
+    y: &Yaml,
+    params: &[f64],
+    set_in_file: &[String],
+) -> Option<(usize, f64)> {
+    use crate::analysis::tune::{Request, Root, parse_ratio, tune_model};
+    let m = cx.model;
+    let f = cx.r.map(
+        y,
+        "tune",
+        &["parameter", "ratio", "lock", "pair", "range", "root"],
+        &["parameter", "ratio"],
+    )?;
+    let pname = cx.r.name(f.get("parameter")?, "tune.parameter")?;
+    let Some(param) = m.parameters().iter().position(|p| *p == pname.text) else {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "`{}` is not a parameter of model `{}`",
+                    pname.text,
+                    m.name()
+                ),
+                Some(pname.span.clone()),
+                "tune.parameter",
+            )
+            .help(format!("parameters: {}", list(m.parameters()))),
+        );
+        return None;
+    };
+    if set_in_file.contains(&pname.text) || cx.overrides.iter().any(|o| o.0 == pname.text) {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "`{}` is tuned here, so it cannot also be given a value",
+                    pname.text
+                ),
+                Some(pname.span.clone()),
+                "tune.parameter",
+            )
+            .help(
+                "remove it from `parameters` (or from the searched parameters), or remove `tune`",
+            ),
+        );
+        return None;
+    }
+    let ry = f.get("ratio")?;
+    let rtext = cx.r.text(ry, "tune.ratio")?;
+    let ratio = match parse_ratio(&rtext) {
+        Ok(r) => r,
+        Err(e) => {
+            cx.r.error(ModelError::new(e, Some(ry.span.clone()), "tune.ratio"));
+            return None;
+        }
+    };
+    let lock = match f.get("lock") {
+        None => None,
+        Some(ly) => {
+            let items = cx.r.list(ly, "tune.lock")?;
+            let mut idx = Vec::new();
+            for (i, item) in items.iter().enumerate() {
+                let path = format!("tune.lock[{i}]");
+                let n = cx.r.name(item, &path)?;
+                idx.push(cx.coord(&n.text, item, &path)?);
+            }
+            Some(idx)
+        }
+    };
+    let pair = match f.get("pair") {
+        None => (0, 1),
+        Some(py) => {
+            let v = cx.r.formulas(py, "tune.pair", 2)?;
+            let mut k = [0usize; 2];
+            for (i, fm) in v.iter().enumerate() {
+                match fm.text.trim().parse::<usize>() {
+                    Ok(x) if x >= 1 => k[i] = x - 1,
+                    _ => {
+                        cx.r.error(ModelError::new(
+                            format!("`{}` is not a mode number (1, 2, …)", fm.text),
+                            Some(fm.span.clone()),
+                            "tune.pair",
+                        ));
+                        return None;
+                    }
+                }
+            }
+            (k[0], k[1])
+        }
+    };
+    let range = match f.get("range") {
+        None => None,
+        Some(ry) => {
+            let v = cx.r.formulas(ry, "tune.range", 2)?;
+            let lo = cx.number(seq_item(ry, 0)?, "tune.range[0]")?;
+            let hi = cx.number(seq_item(ry, 1)?, "tune.range[1]")?;
+            if lo >= hi {
+                cx.r.error(ModelError::new(
+                    "`tune.range` must be [LO, HI] with LO < HI",
+                    Some(v[0].span.start..v[1].span.end),
+                    "tune.range",
+                ));
+                return None;
+            }
+            Some((lo, hi))
+        }
+    };
+    let root = match f.get("root") {
+        None => Root::Largest,
+        Some(ry) => match cx.r.text(ry, "tune.root")?.as_str() {
+            "largest" => Root::Largest,
+            "smallest" => Root::Smallest,
+            other => {
+                cx.r.error(
+                    ModelError::new(
+                        format!("unknown root choice `{other}`"),
+                        Some(ry.span.clone()),
+                        "tune.root",
+                    )
+                    .help("use `largest` or `smallest`"),
+                );
+                return None;
+            }
+        },
+    };
+    let req = Request {
+        param,
+        ratio,
+        pair,
+        range,
+        root,
+    };
+    let n = m.coordinates().len();
+    let at = crate::analysis::linear::OperatingPoint {
+        t: 0.0,
+        q: vec![0.0; n],
+        qd: vec![0.0; n],
+        u: vec![0.0; m.inputs().len()],
+    };
+    match tune_model(m, params, &req, &at, lock.as_deref()) {
+        Ok((t, _)) => Some((param, t.value)),
+        Err(e) => {
+            cx.r.error(ModelError::new(
+                format!("cannot tune `{}`: {e}", pname.text),
+                Some(y.span.clone()),
+                "tune",
+            ));
+            None
+        }
+    }
+}
+
+/// Reads the `optimize` section.
+fn read_optimize(cx: &mut Ctx, y: &Yaml) -> Option<OptimizeSpec> {
+    let m = cx.model;
+    let f = cx.r.map(
+        y,
+        "optimize",
+        &["parameters", "objective", "swarm", "iterations", "seed"],
+        &[],
+    )?;
+    let mut spec = OptimizeSpec::default();
+    if let Some(py) = f.get("parameters") {
+        for (k, key, v) in cx.r.map_any(py, "optimize.parameters")? {
+            let path = format!("optimize.parameters.{k}");
+            if !m.parameters().contains(&k.as_str()) {
+                cx.r.error(
+                    ModelError::new(
+                        format!("`{k}` is not a parameter of model `{}`", m.name()),
+                        Some(key.span.clone()),
+                        path,
+                    )
+                    .help(format!("parameters: {}", list(m.parameters()))),
+                );
+                continue;
+            }
+            if cx.r.formulas(&v, &path, 2).is_none() {
+                continue;
+            }
+            let (Some(lo), Some(hi)) = (
+                seq_item(&v, 0).and_then(|e| cx.number(e, &format!("{path}[0]"))),
+                seq_item(&v, 1).and_then(|e| cx.number(e, &format!("{path}[1]"))),
+            ) else {
+                continue;
+            };
+            if lo >= hi {
+                cx.r.error(ModelError::new(
+                    format!("bounds of `{k}` must be [LO, HI] with LO < HI"),
+                    Some(v.span.clone()),
+                    path,
+                ));
+                continue;
+            }
+            spec.parameters.push((k, lo, hi));
+        }
+    }
+    if let Some(oy) = f.get("objective") {
+        spec.objective = Some(cx.r.text(oy, "optimize.objective")?);
+    }
+    let count = |cx: &mut Ctx, key: &str| -> Option<u64> {
+        let y = f.get(key)?;
+        let path = format!("optimize.{key}");
+        let x = cx.number(y, &path)?;
+        if x < 1.0 || x.fract() != 0.0 || x > 1e9 {
+            cx.r.error(ModelError::new(
+                format!("`{path}` must be a whole number from 1 to 1e9"),
+                Some(y.span.clone()),
+                path,
+            ));
+            return None;
+        }
+        Some(x as u64)
+    };
+    spec.swarm = count(cx, "swarm").map(|x| x as usize);
+    spec.iterations = count(cx, "iterations").map(|x| x as usize);
+    spec.seed = count(cx, "seed");
+    Some(spec)
 }
 
 fn input_index(cx: &mut Ctx, name: &str, y: &Yaml, path: &str) -> Option<usize> {
@@ -901,4 +1203,11 @@ fn parse_output(
         )),
     );
     None
+}
+
+fn seq_item(y: &Yaml, i: usize) -> Option<&Yaml> {
+    match &y.value {
+        Value::Seq(v) => v.get(i),
+        _ => None,
+    }
 }

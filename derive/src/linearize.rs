@@ -1,0 +1,43 @@
+//! Linearization: the Jacobians of the residual `r(q, q̇, q̈) = M(q) q̈ − f(q, q̇, t, u)`
+//! with respect to the coordinates and their rates, formed symbolically.
+//!
+//! About a state `(q₀, q̇₀)` with accelerations `q̈₀` (zero at an equilibrium), small
+//! motions `δq` obey `M(q₀) δq̈ + C δq̇ + K δq = 0` with `C = ∂r/∂q̇` and `K = ∂r/∂q`
+//! evaluated there. The `∂M/∂q · q̈₀` part of `K` is kept, so the same code serves states
+//! that are not equilibria (a steadily spinning hub, a driven trajectory).
+
+use crate::kane::Equations;
+use crate::model::Model;
+use crate::symbolic::Expr;
+
+/// `K = ∂r/∂q` and `C = ∂r/∂q̇`, each row-major `n_q × n_q`.
+pub struct Jacobians {
+    /// `∂r_i/∂q_k` at `[i * n_q + k]`.
+    pub stiffness: Vec<Expr>,
+    /// `∂r_i/∂q̇_k` at `[i * n_q + k]`.
+    pub damping: Vec<Expr>,
+}
+
+/// The residual's Jacobians of derived equations (in the model's arena).
+pub fn jacobians(model: &mut Model, eq: &Equations) -> Jacobians {
+    let n = model.n_q();
+    let a = &mut model.arena;
+    let acc: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
+    let mut stiffness = Vec::with_capacity(n * n);
+    let mut damping = Vec::with_capacity(n * n);
+    for i in 0..n {
+        let mut terms: Vec<Expr> = (0..n)
+            .map(|j| a.mul(eq.mass_matrix[i][j], acc[j]))
+            .collect();
+        terms.push(a.neg(eq.forcing[i]));
+        let r = a.add_all(&terms);
+        for c in &model.coords {
+            stiffness.push(a.diff(r, c.q));
+        }
+        for k in 0..n {
+            let d = a.diff(eq.forcing[i], model.coords[k].u);
+            damping.push(a.neg(d));
+        }
+    }
+    Jacobians { stiffness, damping }
+}

@@ -1,0 +1,356 @@
+//! Linearization about a state and the modes of the linearized system.
+//!
+//! The residual of the equations of motion is `r(q, q̇, q̈) = M(q) q̈ − f(q, q̇, t, u)`.
+//! About a state `(q₀, q̇₀)` with accelerations `q̈₀`, small motions obey
+//! `M δq̈ + C δq̇ + K δq = 0` with `M = M(q₀)`, `C = ∂r/∂q̇` and `K = ∂r/∂q` there. Built-in
+//! models get `K` and `C` from their generated `linearization` function (the symbolic
+//! Jacobians emitted as code); a model file that is not built in gets them from the generic
+//! solver by central differences (said in the output).
+//!
+//! Locked coordinates are held at their values (their accelerations are zero) and leave
+//! the system; the others are free. By default the coordinates without any stiffness (a
+//! zero row and column of `K`, e.g. joints with neither spring nor gravity) are locked:
+//! they would only add zero frequencies, and a structure's modes are those with its
+//! drives held.
+
+use kanegen_models::BoundModel;
+use nalgebra::DMatrix;
+
+use crate::generic::GenericModel;
+
+/// A model at bound parameters that gives `M`, `f` and the residual's Jacobians.
+pub trait Linearize {
+    /// Number of coordinates.
+    fn n_q(&self) -> usize;
+    /// `M` (row-major) and `f` at a state.
+    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]);
+    /// `K = ∂r/∂q` and `C = ∂r/∂q̇` (row-major) at a state and accelerations.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state, its accelerations and two outputs"
+    )]
+    fn jacobians(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k: &mut [f64],
+        c: &mut [f64],
+    );
+    /// How the Jacobians are formed (for the report).
+    fn method(&self) -> &'static str;
+}
+
+impl Linearize for Box<dyn BoundModel> {
+    fn n_q(&self) -> usize {
+        self.model().coordinates().len()
+    }
+    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]) {
+        BoundModel::dynamics(self.as_ref(), t, q, qd, u, m, f);
+    }
+    fn jacobians(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k: &mut [f64],
+        c: &mut [f64],
+    ) {
+        self.linearization(t, q, qd, qdd, u, k, c);
+    }
+    fn method(&self) -> &'static str {
+        "generated (symbolic Jacobians)"
+    }
+}
+
+impl Linearize for GenericModel {
+    fn n_q(&self) -> usize {
+        GenericModel::n_q(self)
+    }
+    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]) {
+        self.mass_matrix_and_forcing(t, q, qd, u, m, f);
+    }
+    fn jacobians(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k: &mut [f64],
+        c: &mut [f64],
+    ) {
+        let n = q.len();
+        let mut m = vec![0.0; n * n];
+        let mut f = vec![0.0; n];
+        let mut residual = |s: &mut GenericModel, q: &[f64], qd: &[f64], out: &mut [f64]| {
+            s.mass_matrix_and_forcing(t, q, qd, u, &mut m, &mut f);
+            for i in 0..n {
+                out[i] = (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i];
+            }
+        };
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        for (which, out) in [(0, &mut *k), (1, &mut *c)] {
+            for col in 0..n {
+                let base = if which == 0 { q[col] } else { qd[col] };
+                let h = 1e-6 * base.abs().max(1.0);
+                let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
+                let x = if which == 0 { &mut qp } else { &mut qdp };
+                x[col] = base + h;
+                residual(self, &qp, &qdp, &mut rp);
+                let x = if which == 0 { &mut qp } else { &mut qdp };
+                x[col] = base - h;
+                residual(self, &qp, &qdp, &mut rm);
+                for row in 0..n {
+                    out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
+                }
+            }
+        }
+    }
+    fn method(&self) -> &'static str {
+        "numerical (central differences of the generic solver; the model is not built in)"
+    }
+}
+
+/// A state to linearize about.
+#[derive(Clone, Debug, Default)]
+pub struct OperatingPoint {
+    /// Time.
+    pub t: f64,
+    /// Coordinates.
+    pub q: Vec<f64>,
+    /// Rates.
+    pub qd: Vec<f64>,
+    /// Inputs.
+    pub u: Vec<f64>,
+}
+
+/// The linearized equations of the free coordinates: `M δq̈ + C δq̇ + K δq = 0`.
+#[derive(Clone, Debug)]
+pub struct Linearized {
+    /// Indices of the free coordinates (model order).
+    pub free: Vec<usize>,
+    /// Indices of the locked coordinates.
+    pub locked: Vec<usize>,
+    /// Mass matrix of the free coordinates.
+    pub mass: DMatrix<f64>,
+    /// Damping matrix `∂r/∂q̇` of the free coordinates.
+    pub damping: DMatrix<f64>,
+    /// Stiffness matrix `∂r/∂q` of the free coordinates.
+    pub stiffness: DMatrix<f64>,
+    /// Accelerations of the free coordinates at the state (zero at an equilibrium).
+    pub accelerations: Vec<f64>,
+    /// How the Jacobians were formed.
+    pub method: &'static str,
+}
+
+/// `M`, `K`, `C` (full, row-major) and the accelerations.
+type Full = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// `M`, `K`, `C` (full, row-major) and the accelerations with the locked coordinates held.
+fn full(sys: &mut dyn Linearize, at: &OperatingPoint, free: &[usize]) -> Result<Full, String> {
+    let n = sys.n_q();
+    let mut m = vec![0.0; n * n];
+    let mut f = vec![0.0; n];
+    sys.dynamics(at.t, &at.q, &at.qd, &at.u, &mut m, &mut f);
+    let nf = free.len();
+    let mut qdd = vec![0.0; n];
+    if nf > 0 {
+        let mff = DMatrix::from_fn(nf, nf, |i, j| m[free[i] * n + free[j]]);
+        let ff = nalgebra::DVector::from_fn(nf, |i, _| f[free[i]]);
+        let chol = mff.cholesky().ok_or(
+            "the mass matrix of the free coordinates is not positive definite at this state",
+        )?;
+        let a = chol.solve(&ff);
+        for (i, &c) in free.iter().enumerate() {
+            qdd[c] = a[i];
+        }
+    }
+    let mut k = vec![0.0; n * n];
+    let mut c = vec![0.0; n * n];
+    sys.jacobians(at.t, &at.q, &at.qd, &qdd, &at.u, &mut k, &mut c);
+    if m.iter().chain(&k).chain(&c).any(|x| !x.is_finite()) {
+        return Err("the equations are not finite at this state".into());
+    }
+    Ok((m, k, c, qdd))
+}
+
+/// The coordinates with no stiffness: zero row and column of `K` at the state, all
+/// coordinates free.
+pub fn without_stiffness(
+    sys: &mut dyn Linearize,
+    at: &OperatingPoint,
+) -> Result<Vec<usize>, String> {
+    let n = sys.n_q();
+    let all: Vec<usize> = (0..n).collect();
+    let (_, k, _, _) = full(sys, at, &all)?;
+    let scale = k.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
+    Ok((0..n)
+        .filter(|&i| (0..n).all(|j| k[i * n + j].abs() <= tol && k[j * n + i].abs() <= tol))
+        .collect())
+}
+
+/// Linearizes about a state with the coordinates `locked` held.
+pub fn linearize(
+    sys: &mut dyn Linearize,
+    at: &OperatingPoint,
+    locked: &[usize],
+) -> Result<Linearized, String> {
+    let n = sys.n_q();
+    let free: Vec<usize> = (0..n).filter(|i| !locked.contains(i)).collect();
+    let (m, k, c, qdd) = full(sys, at, &free)?;
+    let nf = free.len();
+    let block = |x: &[f64]| DMatrix::from_fn(nf, nf, |i, j| x[free[i] * n + free[j]]);
+    Ok(Linearized {
+        mass: block(&m),
+        damping: block(&c),
+        stiffness: block(&k),
+        accelerations: free.iter().map(|&i| qdd[i]).collect(),
+        locked: locked.to_vec(),
+        free,
+        method: sys.method(),
+    })
+}
+
+/// An undamped mode: `K φ = ω² M φ`.
+#[derive(Clone, Debug)]
+pub struct Mode {
+    /// `ω²` (negative: the state is statically unstable in this mode).
+    pub omega_squared: f64,
+    /// `ω` in rad/s (`None` when `ω² < 0`).
+    pub omega: Option<f64>,
+    /// Shape over the free coordinates, scaled so that its largest component is +1.
+    pub shape: Vec<f64>,
+}
+
+/// An eigenvalue `λ` of the damped system (`Im λ ≥ 0`), with its natural frequency
+/// `|λ|` and damping ratio `−Re λ / |λ|`.
+#[derive(Clone, Debug)]
+pub struct Eigenvalue {
+    /// `Re λ` (1/s).
+    pub re: f64,
+    /// `Im λ`, the damped frequency (rad/s).
+    pub im: f64,
+}
+
+impl Eigenvalue {
+    /// `|λ|`, rad/s.
+    pub fn omega_n(&self) -> f64 {
+        self.re.hypot(self.im)
+    }
+    /// `−Re λ / |λ|` (NaN for λ = 0).
+    pub fn zeta(&self) -> f64 {
+        -self.re / self.omega_n()
+    }
+}
+
+/// Modes of a linearized system.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// Undamped modes, by ascending `ω²`.
+    pub undamped: Vec<Mode>,
+    /// Eigenvalues of the damped system with `Im λ ≥ 0`, by ascending `|λ|`.
+    pub damped: Vec<Eigenvalue>,
+    /// Largest `|K − Kᵀ|` relative to `|K|`: non-zero for circulatory or gyroscopic
+    /// terms, which the undamped modes (of the symmetric part) leave out.
+    pub asymmetry: f64,
+}
+
+/// Undamped modes of `K φ = ω² M φ` with `M = L Lᵀ`: eigenvalues and vectors of the
+/// symmetric `L⁻¹ K_s L⁻ᵀ`, `K_s` the symmetric part of `K`.
+pub fn undamped(mass: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Vec<Mode>, String> {
+    let n = mass.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let chol = mass
+        .clone()
+        .cholesky()
+        .ok_or("the mass matrix is not positive definite")?;
+    let l = chol.l();
+    let li = l
+        .clone()
+        .try_inverse()
+        .ok_or("the mass matrix is singular")?;
+    let ks = (stiffness + stiffness.transpose()) * 0.5;
+    let s = &li * ks * li.transpose();
+    let s = (&s + s.transpose()) * 0.5;
+    let eig = s.symmetric_eigen();
+    let lit = li.transpose();
+    let mut modes: Vec<Mode> = (0..n)
+        .map(|i| {
+            let w2 = eig.eigenvalues[i];
+            let phi = &lit * eig.eigenvectors.column(i);
+            let (mut big, mut at) = (0.0f64, 0);
+            for (j, x) in phi.iter().enumerate() {
+                if x.abs() > big {
+                    (big, at) = (x.abs(), j);
+                }
+            }
+            let scale = if big > 0.0 { phi[at] } else { 1.0 };
+            Mode {
+                omega_squared: w2,
+                omega: (w2 >= 0.0).then(|| w2.sqrt()),
+                shape: phi.iter().map(|x| x / scale).collect(),
+            }
+        })
+        .collect();
+    modes.sort_by(|a, b| a.omega_squared.total_cmp(&b.omega_squared));
+    Ok(modes)
+}
+
+/// Modes of a linearized system: undamped modes and the damped system's eigenvalues (of
+/// the first-order form `[0 I; −M⁻¹K −M⁻¹C]`).
+pub fn modes(lin: &Linearized) -> Result<Modes, String> {
+    let n = lin.mass.nrows();
+    let undamped = undamped(&lin.mass, &lin.stiffness)?;
+    let mut damped = Vec::new();
+    if n > 0 {
+        let chol = lin
+            .mass
+            .clone()
+            .cholesky()
+            .ok_or("the mass matrix is not positive definite")?;
+        let mk = chol.solve(&lin.stiffness);
+        let mc = chol.solve(&lin.damping);
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            for j in 0..n {
+                a[(n + i, j)] = -mk[(i, j)];
+                a[(n + i, n + j)] = -mc[(i, j)];
+            }
+        }
+        for l in a.complex_eigenvalues().iter() {
+            if l.im >= 0.0 {
+                damped.push(Eigenvalue { re: l.re, im: l.im });
+            }
+        }
+        damped.sort_by(|x, y| x.omega_n().total_cmp(&y.omega_n()));
+    }
+    let norm = lin.stiffness.amax();
+    let asymmetry = if norm > 0.0 {
+        (&lin.stiffness - lin.stiffness.transpose()).amax() / norm
+    } else {
+        0.0
+    };
+    Ok(Modes {
+        undamped,
+        damped,
+        asymmetry,
+    })
+}
+
+/// Undamped natural frequencies (rad/s, ascending; NaN for `ω² < 0`) of the linearized
+/// system.
+pub fn frequencies(lin: &Linearized) -> Result<Vec<f64>, String> {
+    Ok(undamped(&lin.mass, &lin.stiffness)?
+        .iter()
+        .map(|m| m.omega.unwrap_or(f64::NAN))
+        .collect())
+}

@@ -1,0 +1,143 @@
+//! Runs of one scenario at other parameter values: what `optimize` and `sweep` evaluate.
+//!
+//! Each run reloads the scenario with the values as overrides, so formulas that use a
+//! parameter and the scenario's `tune` section see them (a tuned spring is tuned anew for
+//! every candidate absorber), then simulates and summarizes.
+
+use crate::sim::run::{self, SummaryValue, Trajectory};
+use crate::sim::scenario::{self, Measure, Scenario};
+
+/// A scenario file read once.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The file's text.
+    pub src: String,
+    /// Its path as given.
+    pub origin: String,
+}
+
+/// One run's result.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// The tuned parameter's value, if the scenario tunes one.
+    pub tuned: Option<f64>,
+    /// The summary values.
+    pub summary: Vec<SummaryValue>,
+    /// Why the run failed, if it did (tuning, integration).
+    pub error: Option<String>,
+    /// The objective, if one was asked for (`+∞` for a failed run).
+    pub objective: f64,
+}
+
+impl Study {
+    /// Reads a scenario argument (a path, or the stem of a file in `scenarios/`) and checks
+    /// that it loads.
+    pub fn open(arg: &str) -> Result<(Study, Scenario), String> {
+        let path = if std::path::Path::new(arg).exists() || arg.ends_with(".yaml") {
+            arg.to_owned()
+        } else {
+            format!("scenarios/{arg}.yaml")
+        };
+        let src = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
+        let sc = scenario::load(&src, &path).map_err(|e| e.to_string())?;
+        Ok((Study { src, origin: path }, sc))
+    }
+
+    /// Loads the scenario with overrides (errors as text).
+    pub fn load(&self, overrides: &[(String, f64)]) -> Result<Scenario, String> {
+        scenario::load_with(&self.src, &self.origin, overrides).map_err(|e| {
+            let values: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
+            format!("at {}: {e}", values.join(", "))
+        })
+    }
+
+    /// Runs at the given values; `objective` names a summary entry.
+    pub fn run(&self, overrides: &[(String, f64)], objective: Option<&str>) -> RunResult {
+        let sc = match self.load(overrides) {
+            Ok(sc) => sc,
+            Err(e) => {
+                return RunResult {
+                    tuned: None,
+                    summary: Vec::new(),
+                    error: Some(e.lines().next().unwrap_or("").to_owned()),
+                    objective: f64::INFINITY,
+                };
+            }
+        };
+        let traj = run::run(&sc, &mut |_| {});
+        let summary = run::summarize(&sc, &traj);
+        let objective = match (&traj.error, objective) {
+            (Some(_), _) => f64::INFINITY,
+            (None, Some(name)) => {
+                objective_value(&sc, &traj, &summary, name).unwrap_or(f64::INFINITY)
+            }
+            (None, None) => f64::NAN,
+        };
+        RunResult {
+            tuned: sc.tuned.map(|t| t.1),
+            summary,
+            error: traj.error.clone(),
+            objective,
+        }
+    }
+}
+
+/// Checks that `name` is a summary entry of the scenario.
+pub fn check_objective(sc: &Scenario, name: &str) -> Result<usize, String> {
+    sc.summary.iter().position(|s| s.name == name).ok_or_else(|| {
+        let names: Vec<&str> = sc.summary.iter().map(|s| s.name.as_str()).collect();
+        format!(
+            "the objective `{name}` is not a summary entry of scenario `{}`; summary entries: {}",
+            sc.name,
+            if names.is_empty() {
+                "(none: add a `summary` to the scenario)".to_owned()
+            } else {
+                names.join(", ")
+            }
+        )
+    })
+}
+
+/// The value of a summary entry as an objective to minimize. A time measure that has no
+/// value (the output has not settled within the record) counts as the window's length
+/// times the ratio of the output's largest value in the window's last 5 % (at least 1 s)
+/// to the threshold: at least the window, growing with what is left, and equal to the
+/// window where it just settles, so the search sees a slope instead of a plateau.
+pub fn objective_value(
+    sc: &Scenario,
+    traj: &Trajectory,
+    summary: &[SummaryValue],
+    name: &str,
+) -> Result<f64, String> {
+    let k = check_objective(sc, name)?;
+    if let Some(v) = summary[k].value {
+        return Ok(v);
+    }
+    let s = &sc.summary[k];
+    let end = traj.t.last().copied().unwrap_or(s.from);
+    let window = (end - s.from).max(0.0);
+    let margin = (0.05 * window).max(1.0);
+    let after = |t: f64| t >= s.from - 1e-12;
+    let peak = traj
+        .t
+        .iter()
+        .zip(&traj.rows)
+        .filter(|(t, _)| after(**t))
+        .fold(0.0f64, |p, (_, r)| p.max(r[s.output].abs()));
+    let last = traj.rows.last().map_or(0.0, |r| r[s.output]);
+    let tail = |f: &dyn Fn(f64) -> f64| {
+        traj.t
+            .iter()
+            .zip(&traj.rows)
+            .filter(|(t, _)| after(**t) && **t >= end - margin)
+            .fold(0.0f64, |p, (_, r)| p.max(f(r[s.output])))
+    };
+    let ratio = match s.measure {
+        Measure::Peak => return Ok(peak),
+        Measure::Settling(threshold) => tail(&|v| v.abs()) / threshold,
+        Measure::Decay(fraction) => tail(&|v| v.abs()) / (fraction * peak),
+        Measure::Steady(tol) => tail(&|v| (v - last).abs()) / tol,
+    };
+    Ok(window * ratio.max(1.0))
+}

@@ -1,0 +1,301 @@
+//! `kanegen sweep`: a scenario run over a grid of parameter values, in parallel, one CSV
+//! row per run; `--shard K/N` runs only the K-th of N equal parts of the grid (for a
+//! cluster's job array), and `kanegen merge` joins the parts into the file one unsharded
+//! sweep writes.
+//!
+//! Run `r` of the grid is numbered in row-major order, the first parameter slowest. Shard
+//! `K` of `N` takes runs `⌊(K−1)T/N⌋ .. ⌊KT/N⌋` of `T`. Each file starts with a comment
+//! line naming the scenario, the grid and the shard, then a header:
+//! `run, <parameters…>, [<tuned parameter>,] <summary entries…>, error`.
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+
+use super::study::Study;
+
+/// One swept parameter: `NAME=LO..HI:N` (N values, ends included) or `NAME=V` (one).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// Parameter name.
+    pub name: String,
+    /// Its values.
+    pub values: Vec<f64>,
+    /// As written (for the file's comment).
+    pub text: String,
+}
+
+/// Parses `NAME=LO..HI:N` or `NAME=V`.
+pub fn parse_axis(text: &str) -> Result<Axis, String> {
+    let bad = || format!("`{text}` is not NAME=LO..HI:N (N values from LO to HI) or NAME=VALUE");
+    let (name, spec) = text.split_once('=').ok_or_else(bad)?;
+    let name = name.trim().to_owned();
+    let values = match spec.split_once(':') {
+        Some((range, n)) => {
+            let (lo, hi) = super::commands::parse_range(range)?;
+            let n: usize = n.trim().parse().map_err(|_| bad())?;
+            if n < 2 {
+                return Err(format!("`{text}`: a range needs N ≥ 2 values"));
+            }
+            (0..n)
+                .map(|i| {
+                    if i + 1 == n {
+                        hi
+                    } else {
+                        lo + (hi - lo) * i as f64 / (n - 1) as f64
+                    }
+                })
+                .collect()
+        }
+        None => {
+            let v: f64 = spec.trim().parse().map_err(|_| bad())?;
+            if !v.is_finite() {
+                return Err(bad());
+            }
+            vec![v]
+        }
+    };
+    Ok(Axis {
+        name,
+        values,
+        text: text.trim().to_owned(),
+    })
+}
+
+/// Parses `K/N` (1 ≤ K ≤ N).
+pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--shard `{text}` is not K/N with 1 ≤ K ≤ N (e.g. 3/10)");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let k: usize = k.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if k == 0 || n == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// The runs of shard `k` of `n` (1-based) among `total`.
+pub fn shard_range(total: usize, k: usize, n: usize) -> std::ops::Range<usize> {
+    (k - 1) * total / n..k * total / n
+}
+
+/// The parameter values of run `r`.
+pub fn grid_point(axes: &[Axis], mut r: usize) -> Vec<f64> {
+    let mut out = vec![0.0; axes.len()];
+    for (i, a) in axes.iter().enumerate().rev() {
+        out[i] = a.values[r % a.values.len()];
+        r /= a.values.len();
+    }
+    out
+}
+
+/// Options of `kanegen sweep`.
+#[derive(Clone, Debug, Default)]
+pub struct SweepArgs {
+    /// Scenario path or stem.
+    pub scenario: String,
+    /// The axes, `NAME=LO..HI:N`.
+    pub params: Vec<String>,
+    /// `K/N`.
+    pub shard: Option<String>,
+    /// Output folder.
+    pub out: String,
+    /// Output file (default `DIR/<stem>_sweep.csv`, or `…_sweep_K_of_N.csv` for a shard).
+    pub file: Option<String>,
+}
+
+fn fmt_value(v: Option<f64>) -> String {
+    v.map(|x| format!("{x}")).unwrap_or_default()
+}
+
+/// Runs the sweep (or one shard of it) and writes its CSV.
+pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
+    let (study, sc) = Study::open(&args.scenario)?;
+    if args.params.is_empty() {
+        return Err("nothing to sweep: give --param NAME=LO..HI:N (repeatable)".into());
+    }
+    let axes: Vec<Axis> = args
+        .params
+        .iter()
+        .map(|p| parse_axis(p).map_err(|e| format!("--param: {e}")))
+        .collect::<Result<_, _>>()?;
+    for a in &axes {
+        if !sc.model.parameters().contains(&a.name.as_str()) {
+            return Err(format!(
+                "`{}` is not a parameter of model `{}`; parameters: {}",
+                a.name,
+                sc.model.name(),
+                sc.model.parameters().join(", ")
+            ));
+        }
+        if axes.iter().filter(|b| b.name == a.name).count() > 1 {
+            return Err(format!("`{}` is swept twice", a.name));
+        }
+    }
+    let total = axes
+        .iter()
+        .try_fold(1usize, |t, a| t.checked_mul(a.values.len()))
+        .filter(|&t| t <= 100_000_000)
+        .ok_or("the grid has more than 10^8 runs")?;
+    let (k, n) = match &args.shard {
+        Some(s) => parse_shard(s)?,
+        None => (1, 1),
+    };
+    let runs = shard_range(total, k, n);
+    let names: Vec<String> = axes.iter().map(|a| a.name.clone()).collect();
+    let overrides = |r: usize| -> Vec<(String, f64)> {
+        names.iter().cloned().zip(grid_point(&axes, r)).collect()
+    };
+    // Fail early with the file's message if the first point does not load.
+    study.load(&overrides(runs.start.min(total.saturating_sub(1))))?;
+
+    let start = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::new(runs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} sweeping [{bar:40}] {pos}/{len} runs, {elapsed} ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let results: Vec<_> = runs
+        .clone()
+        .into_par_iter()
+        .map(|r| {
+            let res = study.run(&overrides(r), None);
+            bar.inc(1);
+            res
+        })
+        .collect();
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+
+    let tuned_name = sc.tuned.map(|(i, _)| sc.model.parameters()[i]);
+    let mut csv = String::new();
+    let grid: Vec<&str> = axes.iter().map(|a| a.text.as_str()).collect();
+    let _ = writeln!(
+        csv,
+        "# kanegen sweep of {}: {total} runs over {}; shard {k}/{n}",
+        study.origin,
+        grid.join(" ")
+    );
+    let mut header = vec!["run".to_owned()];
+    header.extend(names.iter().cloned());
+    header.extend(tuned_name.map(str::to_owned));
+    header.extend(sc.summary.iter().map(|s| s.name.clone()));
+    header.push("error".into());
+    let _ = writeln!(csv, "{}", header.join(","));
+    let mut failed = 0;
+    for (r, res) in runs.clone().zip(&results) {
+        let mut row = vec![r.to_string()];
+        row.extend(grid_point(&axes, r).iter().map(|x| format!("{x}")));
+        if tuned_name.is_some() {
+            row.push(fmt_value(res.tuned));
+        }
+        for (i, _) in sc.summary.iter().enumerate() {
+            row.push(fmt_value(res.summary.get(i).and_then(|v| v.value)));
+        }
+        row.push(match &res.error {
+            Some(e) => {
+                failed += 1;
+                format!("\"{}\"", e.replace('"', "'"))
+            }
+            None => String::new(),
+        });
+        let _ = writeln!(csv, "{}", row.join(","));
+    }
+    let path = match &args.file {
+        Some(f) => f.clone(),
+        None if n == 1 => format!("{}/{}_sweep.csv", args.out, sc.name),
+        None => format!("{}/{}_sweep_{k}_of_{n}.csv", args.out, sc.name),
+    };
+    if let Some(dir) = std::path::Path::new(&path).parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    }
+    std::fs::write(&path, csv).map_err(|e| format!("cannot write `{path}`: {e}"))?;
+    Ok(format!(
+        "{}: runs {}..{} of {total} (shard {k}/{n}), {} failed, {wall:.1} s wall\nwrote {path}\n",
+        sc.name, runs.start, runs.end, failed
+    ))
+}
+
+/// `kanegen merge`: joins shard files of one sweep into the file the unsharded sweep
+/// writes, checking that they belong together and cover every run once.
+pub fn merge_command(files: &[String], out: &str) -> Result<String, String> {
+    if files.is_empty() {
+        return Err("give the shard files to merge".into());
+    }
+    let mut grid: Option<(String, String, usize)> = None;
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f).map_err(|e| format!("cannot read `{f}`: {e}"))?;
+        let mut lines = text.lines();
+        let comment = lines.next().unwrap_or("");
+        let header = lines.next().unwrap_or("");
+        let bad = || format!("`{f}` is not a file written by `kanegen sweep`");
+        let body = comment
+            .strip_prefix("# kanegen sweep of ")
+            .ok_or_else(bad)?;
+        let (what, _shard) = body.rsplit_once("; shard ").ok_or_else(bad)?;
+        let total: usize = what
+            .split_once(": ")
+            .and_then(|(_, r)| r.split_once(" runs"))
+            .and_then(|(t, _)| t.parse().ok())
+            .ok_or_else(bad)?;
+        match &grid {
+            None => grid = Some((what.to_owned(), header.to_owned(), total)),
+            Some((w, h, _)) if w == what && h == header => {}
+            Some((w, _, _)) => {
+                return Err(format!(
+                    "`{f}` belongs to another sweep: `{what}` (the first file: `{w}`)"
+                ));
+            }
+        }
+        for line in lines.filter(|l| !l.is_empty()) {
+            let r: usize = line
+                .split(',')
+                .next()
+                .and_then(|x| x.parse().ok())
+                .ok_or_else(|| format!("`{f}`: a row without a run number: `{line}`"))?;
+            rows.push((r, line.to_owned()));
+        }
+    }
+    let (what, header, total) = grid.expect("one file at least");
+    rows.sort_by_key(|r| r.0);
+    for w in rows.windows(2) {
+        if w[0].0 == w[1].0 {
+            return Err(format!("run {} is in more than one file", w[0].0));
+        }
+    }
+    let missing: Vec<usize> = {
+        let have: std::collections::HashSet<usize> = rows.iter().map(|r| r.0).collect();
+        (0..total).filter(|r| !have.contains(r)).collect()
+    };
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(|r| r.to_string()).collect();
+        return Err(format!(
+            "{} of {total} runs are missing (runs {}{}): is a shard file left out?",
+            missing.len(),
+            shown.join(", "),
+            if missing.len() > 10 { ", …" } else { "" }
+        ));
+    }
+    let mut csv = format!("# kanegen sweep of {what}; shard 1/1\n{header}\n");
+    for (_, line) in &rows {
+        csv.push_str(line);
+        csv.push('\n');
+    }
+    if let Some(dir) = std::path::Path::new(out).parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
+    }
+    std::fs::write(out, csv).map_err(|e| format!("cannot write `{out}`: {e}"))?;
+    Ok(format!(
+        "merged {} files: {total} runs\nwrote {out}\n",
+        files.len()
+    ))
+}
