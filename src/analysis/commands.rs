@@ -319,13 +319,21 @@ pub fn modes_command(
         "  {:>4} {:>16} {:>12} {:>16}\n",
         "", "wn rad/s", "zeta", "wd rad/s"
     );
+    // A zero shown as -0.000000 reads as a sign: round-off below the printed digits is 0.
+    let clean = |x: f64, digits: i32| {
+        if x.abs() < 0.5 * 10f64.powi(-digits) {
+            0.0
+        } else {
+            x
+        }
+    };
     for (k, e) in modes.damped.iter().enumerate() {
         out += &format!(
             "  {:>4} {:>16.9} {:>12.6} {:>16.9}\n",
             k + 1,
             e.omega_n(),
-            e.zeta(),
-            e.im
+            clean(e.zeta(), 6),
+            clean(e.im, 9)
         );
     }
     Ok(out)

@@ -1,5 +1,6 @@
 //! Integration tests of kanegen, one binary with topic modules (links faster than many).
 
+mod analysis;
 mod cli;
 mod codegen;
 mod corpus;
