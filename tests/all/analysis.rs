@@ -35,14 +35,6 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("an array")
-        .iter()
-        .map(|x| x.as_f64().expect("a number"))
-        .collect()
-}
-
 /// A fresh folder under the target directory.
 fn scratch(name: &str) -> std::path::PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
@@ -56,7 +48,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 /// rates, accelerations and inputs.
 #[test]
 fn emitted_jacobians_match_finite_differences_of_the_dynamics() {
-    let mut rng = Rng::new(0x11ea_12);
+    let mut rng = Rng::new(0x0011_ea12);
     for model in kanegen_models::MODELS {
         let n = model.coordinates().len();
         let ni = model.inputs().len();
