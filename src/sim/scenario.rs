@@ -229,6 +229,11 @@ const FIELDS: &[&str] = &[
     "optimize",
 ];
 
+/// Most output samples a run may write.
+const MAX_SAMPLES: f64 = 1e7;
+/// Most fixed steps a run may take.
+const MAX_RK4_STEPS: f64 = 1e8;
+
 struct Ctx {
     r: Reader,
     model: &'static dyn Model,
@@ -551,6 +556,36 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         },
         Some(y) => read_method(cx, y)?,
     };
+    // Bounded work: a step of 1e-300 would never finish.
+    if duration > 0.0 && output_step > 0.0 && duration / output_step > MAX_SAMPLES {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "`output_step` {output_step:e} gives {:.3e} samples over the duration {duration}; at most {MAX_SAMPLES:e}",
+                    duration / output_step
+                ),
+                top.get("output_step").map(|y| y.span.clone()),
+                "output_step",
+            )
+            .help("a larger output step (the integrator's own steps do not depend on it)"),
+        );
+    }
+    if let Method::Rk4 { step } = method
+        && duration > 0.0
+        && duration / step > MAX_RK4_STEPS
+    {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "the rk4 `step` {step:e} gives {:.3e} steps over the duration {duration}; at most {MAX_RK4_STEPS:e}",
+                    duration / step
+                ),
+                top.get("integrator").map(|y| y.span.clone()),
+                "integrator.step",
+            )
+            .help("a larger step, or `dopri5`, which chooses its steps"),
+        );
+    }
     let mut outputs: Vec<(String, Output)> = Vec::new();
     match top.get("outputs").and_then(|y| cx.r.list(y, "outputs")) {
         Some(items) => {
