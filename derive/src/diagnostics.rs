@@ -1,6 +1,7 @@
 //! User errors in model files: collected (all of them), located by byte span and field
 //! path, rendered with codespan-reporting as `error: …  ┌─ file:line:col …`.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::ops::Range;
 
@@ -88,20 +89,26 @@ impl ModelErrors {
         }
     }
 
-    /// 1-based line and column of a byte offset.
+    /// 1-based line and column (in bytes) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        self.line_col_in(&line_starts(&self.source), offset)
+    }
+
+    /// [`Self::line_col`] with the [`line_starts`] of the source.
+    fn line_col_in(&self, starts: &[usize], offset: usize) -> (usize, usize) {
         let offset = floor_char(&self.source, offset);
-        let before = &self.source[..offset];
-        let line = before.matches('\n').count() + 1;
-        let col = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
-        (line, col)
+        let line = starts.partition_point(|&s| s <= offset);
+        (line, offset - starts[line - 1] + 1)
     }
 
     /// One line per error: `file:line:col: message (field path)`.
     pub fn short(&self) -> String {
+        // Once for all errors: counting lines again for each made many errors quadratic.
+        let starts = line_starts(&self.source);
         let mut out = String::new();
         for e in &self.errors {
-            let (l, c) = e.span.as_ref().map_or((1, 1), |s| self.line_col(s.start));
+            let at = |s: &Span| self.line_col_in(&starts, s.start);
+            let (l, c) = e.span.as_ref().map_or((1, 1), at);
             out += &format!("{}:{l}:{c}: {}", self.origin, e.message);
             if let Some(p) = &e.path {
                 out += &format!(" (field `{p}`)");
@@ -114,7 +121,17 @@ impl ModelErrors {
 
 impl fmt::Display for ModelErrors {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let file = SimpleFile::new(self.origin.as_str(), self.source.as_str());
+        // The file is shown as written, but for control characters (refused by the YAML
+        // reader, so only ever in that error's snippet): a `?` of the same byte length
+        // keeps the spans and the caret, and no escape sequence reaches the terminal.
+        let shown: Cow<'_, str> = if self.source.bytes().any(is_hidden_control) {
+            let b = self.source.bytes();
+            let b = b.map(|b| if is_hidden_control(b) { b'?' } else { b });
+            Cow::Owned(String::from_utf8(b.collect()).expect("only ASCII bytes are replaced"))
+        } else {
+            Cow::Borrowed(&self.source)
+        };
+        let file = SimpleFile::new(self.origin.as_str(), shown.as_ref());
         let config = Config::default();
         let mut out = NoColor::new(Vec::<u8>::new());
         for e in &self.errors {
@@ -151,6 +168,12 @@ impl fmt::Display for ModelErrors {
 }
 
 impl std::error::Error for ModelErrors {}
+
+/// Whether `b` is a control character that a source snippet must not show as is (all C0
+/// controls but tab and line ends, and DEL).
+fn is_hidden_control(b: u8) -> bool {
+    (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || b == 0x7f
+}
 
 /// The closest of `candidates` to `word` (for "did you mean"), if any is close.
 pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
@@ -220,6 +243,13 @@ pub fn stem(origin: &str) -> String {
         .to_owned()
 }
 
+/// The byte offset of each line of `s`: 0, then one past each line feed.
+fn line_starts(s: &str) -> Vec<usize> {
+    std::iter::once(0)
+        .chain(s.match_indices('\n').map(|(i, _)| i + 1))
+        .collect()
+}
+
 /// The largest char boundary of `s` at or below `offset` (spans computed from unescaped
 /// text may land inside a multi-byte character).
 fn floor_char(s: &str, offset: usize) -> usize {
@@ -228,4 +258,36 @@ fn floor_char(s: &str, offset: usize) -> usize {
         o -= 1;
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_lines_and_bytes() {
+        let errs = ModelErrors::new("f.yaml", "ab\nc\n\né", Vec::new());
+        let want = [
+            (0, (1, 1)),
+            (2, (1, 3)),
+            (3, (2, 1)),
+            (5, (3, 1)),
+            (6, (4, 1)),
+        ];
+        for (offset, lc) in want {
+            assert_eq!(errs.line_col(offset), lc, "offset {offset}");
+        }
+        // Inside `é`: its first byte; past the end: the end.
+        assert_eq!(errs.line_col(7), (4, 1));
+        assert_eq!(errs.line_col(99), (4, 3));
+    }
+
+    #[test]
+    fn control_characters_are_not_echoed_in_snippets() {
+        let e = ModelError::new("bad", Some(4..5), "").label("here");
+        let text = ModelErrors::new("f.yaml", "a: x\u{1b}[31my\0\n", vec![e]).to_string();
+        assert!(text.contains("a: x?[31my?"), "{text}");
+        assert!(!text.contains(['\u{1b}', '\0']), "{text}");
+        assert!(text.contains("^ here"), "{text}");
+    }
 }

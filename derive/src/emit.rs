@@ -176,18 +176,18 @@ impl Emitter<'_> {
     fn inst(&self, body: &Body<'_>, k: usize) -> (TokenStream, Prec) {
         match &body.prog.insts[k] {
             Inst::Add { plus, minus } => {
+                // Extended in place: rebuilding `#out + #t` per term is quadratic in the
+                // width of a sum.
                 let mut out = TokenStream::new();
                 for (i, &o) in plus.iter().enumerate() {
-                    let t = self.at_least(body, o, 1);
-                    out = if i == 0 { t } else { quote!(#out + #t) };
+                    if i > 0 {
+                        out.extend(quote!(+));
+                    }
+                    out.extend(self.at_least(body, o, 1));
                 }
-                for (i, &o) in minus.iter().enumerate() {
-                    let t = self.at_least(body, o, 2);
-                    out = if i == 0 && plus.is_empty() {
-                        quote!(-#t)
-                    } else {
-                        quote!(#out - #t)
-                    };
+                for &o in minus {
+                    out.extend(quote!(-));
+                    out.extend(self.at_least(body, o, 2));
                 }
                 (
                     out,
@@ -211,15 +211,19 @@ impl Emitter<'_> {
                         first = false;
                         continue;
                     }
-                    let t = self.at_least(body, o, 2);
-                    out = if first { t } else { quote!(#out * #t) };
+                    if !first {
+                        out.extend(quote!(*));
+                    }
+                    out.extend(self.at_least(body, o, 2));
                     first = false;
                 }
                 if !den.is_empty() {
                     let mut d = TokenStream::new();
                     for (i, &o) in den.iter().enumerate() {
-                        let t = self.at_least(body, o, if den.len() == 1 { 3 } else { 2 });
-                        d = if i == 0 { t } else { quote!(#d * #t) };
+                        if i > 0 {
+                            d.extend(quote!(*));
+                        }
+                        d.extend(self.at_least(body, o, if den.len() == 1 { 3 } else { 2 }));
                     }
                     out = if den.len() == 1 {
                         quote!(#out / #d)

@@ -23,6 +23,8 @@ pub struct Integrator {
     contains: FxHashMap<Expr, bool>,
     expanded: FxHashMap<Expr, Rc<Vec<(Mono, Expr)>>>,
     constants: FxHashMap<(usize, Mono), Expr>,
+    /// Values of a beam's field atoms at the nodes of the composite rule.
+    node_values: FxHashMap<(usize, FieldAtom), Rc<Vec<f64>>>,
     /// Derived symbols created here (modal constants), to be appended to the model's.
     pub derived: Vec<Derived>,
     first_derived: usize,
@@ -42,6 +44,7 @@ impl Integrator {
             contains: FxHashMap::default(),
             expanded: FxHashMap::default(),
             constants: FxHashMap::default(),
+            node_values: FxHashMap::default(),
             derived: Vec::new(),
             first_derived,
         }
@@ -170,18 +173,40 @@ impl Integrator {
             let r = a.num(Num::ratio(1, i128::from(px) + 1));
             a.mul_all(&[r, bm.mass, lp])
         } else {
-            let value = bm.modes.integrate(|t| {
-                let mut v = t.powi(px);
-                for &(atom, p) in &atoms {
-                    let f = match atom {
-                        FieldAtom::Phi(i) => bm.modes.shape(i, 0, t),
-                        FieldAtom::Fore(i, j) => bm.modes.foreshortening(i, j, t),
-                        FieldAtom::X => 1.0,
-                    };
-                    v *= f.powi(p as i32);
-                }
-                v
-            });
+            // The atoms' values at the rule's nodes are computed once per beam and atom.
+            let rule = crate::modes::Modes::composite_rule();
+            let tables: Vec<(Rc<Vec<f64>>, i32)> = atoms
+                .iter()
+                .map(|&(atom, p)| {
+                    let table = self
+                        .node_values
+                        .entry((beam, atom))
+                        .or_insert_with(|| {
+                            Rc::new(
+                                rule.iter()
+                                    .map(|&(t, _)| match atom {
+                                        FieldAtom::Phi(i) => bm.modes.shape(i, 0, t),
+                                        FieldAtom::Fore(i, j) => bm.modes.foreshortening(i, j, t),
+                                        FieldAtom::X => 1.0,
+                                    })
+                                    .collect(),
+                            )
+                        })
+                        .clone();
+                    (table, p as i32)
+                })
+                .collect();
+            let value: f64 = rule
+                .iter()
+                .enumerate()
+                .map(|(k, &(t, w))| {
+                    let mut v = w * t.powi(px);
+                    for (table, p) in &tables {
+                        v *= table[k].powi(*p);
+                    }
+                    v
+                })
+                .sum();
             let n = a.num(Num::Float(value));
             let def = a.mul_all(&[n, bm.mass, lp]);
             let (mut name, meaning) = modal_name(&bm, px, &atoms);

@@ -2,12 +2,12 @@
 //! kinematic tree flattened into elementary frames (one per joint motion), parents
 //! before children.
 
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list, stem};
 use crate::modes::{Family, Modes, Normalization};
 use crate::schema::{Fields, Formula, Name, Reader, join};
-use crate::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
+use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
 use crate::yaml::{self, Yaml};
 
 /// Index of a body; 0 is the ground (inertial frame `N`).
@@ -262,7 +262,7 @@ pub struct Derived {
 }
 
 /// A function of the abscissa along a beam, as it appears in integrands.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FieldAtom {
     /// The abscissa `x` itself.
     X,
@@ -462,8 +462,14 @@ struct Builder {
     r: Reader,
     arena: ExprArena,
     params: Vec<Param>,
+    /// The symbol of each parameter by name, kept with `params` (formulas look names up
+    /// here: rebuilding maps per formula made reading many parameters quadratic).
+    param_syms: FxHashMap<String, Symbol>,
     inputs: Vec<(String, Symbol)>,
+    /// The symbol of each input by name, kept with `inputs`.
+    input_syms: FxHashMap<String, Symbol>,
     coords: Vec<Coord>,
+    /// The index in `coords` of each coordinate by name.
     coord_index: FxHashMap<String, usize>,
     locked: FxHashMap<String, Expr>,
     defaults: Vec<f64>,
@@ -477,17 +483,10 @@ impl Builder {
     }
 
     fn parse(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
-        let params: FxHashMap<String, Symbol> = self
-            .params
-            .iter()
-            .map(|p| (p.name.clone(), p.sym))
-            .collect();
-        let inputs: FxHashMap<String, Symbol> = self.inputs.iter().cloned().collect();
-        let coords: FxHashMap<String, (Symbol, Symbol)> = self
-            .coords
-            .iter()
-            .map(|c| (c.name.clone(), (c.q, c.u)))
-            .collect();
+        let params = &self.param_syms;
+        let inputs = &self.input_syms;
+        let coord_index = &self.coord_index;
+        let coords = |name: &str| coord_index.get(name).map(|&i| &self.coords[i]);
         let locked = &self.locked;
         let mut unknown_kind = None;
         let result = self
@@ -509,24 +508,24 @@ impl Builder {
                         let s = a.symbol("t", SymbolKind::Time);
                         return Some(a.sym(s));
                     }
-                    if let Some(&(q, _)) = coords.get(name) {
-                        return Some(a.sym(q));
+                    if let Some(c) = coords(name) {
+                        return Some(a.sym(c.q));
                     }
                     if let Some(&e) = locked.get(name) {
                         return Some(e);
                     }
                     if let Some(base) = name.strip_suffix("_d")
-                        && let Some(&(_, u)) = coords.get(base)
+                        && let Some(c) = coords(base)
                     {
-                        return Some(a.sym(u));
+                        return Some(a.sym(c.u));
                     }
-                } else if inputs.contains_key(name) || coords.contains_key(name) || name == "t" {
+                } else if inputs.contains_key(name) || coords(name).is_some() || name == "t" {
                     unknown_kind = Some("only parameters may appear here");
                 }
                 None
             });
         match result {
-            Ok(e) if self.arena.has_non_finite(e) => {
+            Ok(e) if has_non_finite(&self.arena, e) => {
                 self.err(
                     ModelError::new(
                         format!("formula `{}` has a constant that is not finite", f.text),
@@ -567,7 +566,7 @@ impl Builder {
     fn value(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
         let e = self.parse(f, scope)?;
         if scope != Scope::State {
-            let v = self.arena.eval(e, &self.defaults_padded());
+            let v = self.default_of(e);
             if !v.is_finite() {
                 self.err(
                     ModelError::new(
@@ -586,14 +585,9 @@ impl Builder {
         Some(e)
     }
 
-    fn defaults_padded(&self) -> Vec<f64> {
-        let mut v = self.defaults.clone();
-        v.resize(self.arena.n_symbols(), 0.0);
-        v
-    }
-
+    /// The value of `e` at the default parameters (every other symbol zero).
     fn default_of(&self, e: Expr) -> f64 {
-        self.arena.eval(e, &self.defaults_padded())
+        eval_at(&self.arena, e, &self.defaults)
     }
 
     fn vec3(&mut self, y: &Yaml, path: &str, scope: Scope) -> Option<Vec3> {
@@ -665,7 +659,9 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
         r: Reader::default(),
         arena: ExprArena::new(),
         params: Vec::new(),
+        param_syms: FxHashMap::default(),
         inputs: Vec::new(),
+        input_syms: FxHashMap::default(),
         coords: Vec::new(),
         coord_index: FxHashMap::default(),
         locked: FxHashMap::default(),
@@ -737,6 +733,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
             {
                 let s = b.arena.symbol(&n.text, SymbolKind::Input(b.inputs.len()));
                 b.inputs.push((n.text.clone(), s));
+                b.input_syms.insert(n.text.clone(), s);
             }
         }
     }
@@ -1394,7 +1391,7 @@ fn read_parameters(
         let Some(e) = b.parse(&f, Scope::Const) else {
             continue;
         };
-        let value = b.arena.eval(e, &[]);
+        let value = eval_at(&b.arena, e, &[]);
         if !value.is_finite() {
             b.err(
                 ModelError::new(
@@ -1407,6 +1404,7 @@ fn read_parameters(
             continue;
         }
         let sym = b.arena.symbol(&k, SymbolKind::Param(b.params.len()));
+        b.param_syms.insert(k.clone(), sym);
         b.params.push(Param {
             name: k,
             default: value,
@@ -2171,6 +2169,63 @@ fn body_ref(b: &mut Builder, n: &Name, bodies: &[Body]) -> Option<BodyId> {
             None
         }
     }
+}
+
+/// The nodes `e` depends on, itself included, children before parents.
+fn subtree(a: &ExprArena, e: Expr) -> Vec<Expr> {
+    let mut seen: FxHashSet<Expr> = FxHashSet::default();
+    let mut stack = vec![e];
+    let mut out = Vec::new();
+    while let Some(x) = stack.pop() {
+        if !seen.insert(x) {
+            continue;
+        }
+        out.push(x);
+        match a.node(x) {
+            Node::Num(_) | Node::Sym(_) => {}
+            Node::Add(c) | Node::Mul(c) => stack.extend_from_slice(c),
+            Node::Pow(b, _) | Node::Fn(_, b) => stack.push(*b),
+        }
+    }
+    // Children are created before their parents.
+    out.sort_unstable();
+    out
+}
+
+/// The value of `e` with `symbols[s.index()]` for each symbol (zero past the end),
+/// computed as [`ExprArena::eval`] does but visiting only the nodes `e` depends on: the
+/// arena's evaluator sets up a memo as long as the whole arena, which made reading `n`
+/// parameters (one evaluation each, the arena growing with each) cost `n²`.
+fn eval_at(a: &ExprArena, e: Expr, symbols: &[f64]) -> f64 {
+    if let Some(n) = a.as_num(e) {
+        return n.to_f64();
+    }
+    let mut memo: FxHashMap<Expr, f64> = FxHashMap::default();
+    for x in subtree(a, e) {
+        let value = |y: &Expr| memo[y];
+        let v = match a.node(x) {
+            Node::Num(n) => n.to_f64(),
+            Node::Sym(s) => symbols.get(s.index()).copied().unwrap_or(0.0),
+            Node::Add(c) => c.iter().map(value).sum(),
+            Node::Mul(c) => c.iter().map(value).product(),
+            Node::Pow(b, k) => value(b).powi(*k),
+            Node::Fn(f, b) => f.apply(value(b)),
+        };
+        memo.insert(x, v);
+    }
+    memo[&e]
+}
+
+/// Whether a constant of `e` is NaN or infinite: [`ExprArena::has_non_finite`], visiting
+/// only the nodes `e` depends on (that one marks nodes in a table as long as the arena up
+/// to `e`, which made checking each of many formulas quadratic).
+fn has_non_finite(a: &ExprArena, e: Expr) -> bool {
+    if let Some(n) = a.as_num(e) {
+        return !n.to_f64().is_finite();
+    }
+    subtree(a, e)
+        .into_iter()
+        .any(|x| matches!(a.node(x), Node::Num(n) if !n.to_f64().is_finite()))
 }
 
 fn is_identity(a: &ExprArena, m: &Mat3) -> bool {

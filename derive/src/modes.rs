@@ -69,6 +69,23 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
     out
 }
 
+/// [`gauss_legendre`], computed once per `n` for the life of the process (the beam
+/// integrals ask for the same rule at every quadrature point of every integral).
+fn nodes(n: usize) -> &'static [(f64, f64)] {
+    type Rules = Vec<(usize, &'static [(f64, f64)])>;
+    static CACHE: std::sync::Mutex<Rules> = std::sync::Mutex::new(Vec::new());
+    let mut cache = CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(&(_, rule)) = cache.iter().find(|(k, _)| *k == n) {
+        return rule;
+    }
+    // A handful of sizes are ever used: leaking them is bounded.
+    let rule: &'static [(f64, f64)] = Box::leak(gauss_legendre(n).into_boxed_slice());
+    cache.push((n, rule));
+    rule
+}
+
 /// Roots `β_k` of `cos β cosh β = −1`, k = 1..n.
 fn cantilever_betas(n: usize) -> Vec<f64> {
     (0..n)
@@ -167,19 +184,34 @@ impl Modes {
 
     /// `C_ij(ξ) = ∫₀^ξ Φ_i' Φ_j'`.
     pub fn foreshortening(&self, i: usize, j: usize, x: f64) -> f64 {
-        gauss_legendre(NODES)
+        nodes(NODES)
             .iter()
             .map(|&(t, w)| w * x * self.shape(i, 1, x * t) * self.shape(j, 1, x * t))
             .sum()
     }
 
+    /// The composite rule of [`Modes::integrate`]: nodes `ξ` in `[0, 1]` and weights.
+    pub fn composite_rule() -> &'static [(f64, f64)] {
+        static RULE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+        RULE.get_or_init(|| {
+            let h = 1.0 / PANELS as f64;
+            (0..PANELS)
+                .flat_map(|p| {
+                    nodes(NODES)
+                        .iter()
+                        .map(move |&(t, w)| ((p as f64 + t) * h, h * w))
+                })
+                .collect()
+        })
+    }
+
     /// `∫₀¹ f(ξ) dξ` by the composite rule.
     pub fn integrate(&self, f: impl Fn(f64) -> f64) -> f64 {
-        let g = gauss_legendre(NODES);
+        let g = nodes(NODES);
         let h = 1.0 / PANELS as f64;
         let mut sum = 0.0;
         for p in 0..PANELS {
-            for &(t, w) in &g {
+            for &(t, w) in g {
                 sum += h * w * f((p as f64 + t) * h);
             }
         }
@@ -232,7 +264,7 @@ impl Modes {
     /// symbolic integrand (exact to rounding for the smooth shapes used here).
     pub fn foreshortening_expr(&self, a: &mut ExprArena, i: usize, j: usize, xi: Expr) -> Expr {
         let mut terms = Vec::new();
-        for (t, w) in gauss_legendre(NODES + 10) {
+        for &(t, w) in nodes(NODES + 10) {
             let tn = a.num(Num::Float(t));
             let at = a.mul(tn, xi);
             let di = self.shape_expr(a, i, 1, at);

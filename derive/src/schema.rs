@@ -2,6 +2,8 @@
 //! with a "did you mean"), names, formulas and vectors, each carrying its span and
 //! field path. The model format itself is documented in `docs/model-format.md`.
 
+use rustc_hash::FxHashMap;
+
 use crate::diagnostics::{ModelError, Span, closest, list};
 use crate::yaml::{Value, Yaml};
 
@@ -69,6 +71,8 @@ pub fn join(parent: &str, key: &str) -> String {
 pub struct Reader {
     /// Every error so far.
     pub errors: Vec<ModelError>,
+    /// What the top level is called in messages (`the model` when empty).
+    pub top: &'static str,
 }
 
 impl Reader {
@@ -155,7 +159,12 @@ impl Reader {
         for r in required {
             if !out.iter().any(|e| e.0 == *r) {
                 let what = if path.is_empty() {
-                    "the model".to_owned()
+                    if self.top.is_empty() {
+                        "the model"
+                    } else {
+                        self.top
+                    }
+                    .to_owned()
                 } else {
                     format!("`{path}`")
                 };
@@ -185,7 +194,10 @@ impl Reader {
             self.wrong_type(y, path, "a mapping");
             return None;
         };
-        let mut out: Vec<(String, Yaml, Yaml)> = Vec::new();
+        let mut out: Vec<(String, Yaml, Yaml)> = Vec::with_capacity(entries.len());
+        // Where each key was first written: a lookup per key, as a linear scan of `out`
+        // made reading many parameters quadratic.
+        let mut first: FxHashMap<&str, &Span> = FxHashMap::default();
         for (k, v) in entries {
             let Value::Scalar { text, .. } = &k.value else {
                 self.error(ModelError::new(
@@ -195,7 +207,7 @@ impl Reader {
                 ));
                 continue;
             };
-            if let Some(first) = out.iter().find(|e| e.0 == *text) {
+            if let Some(&at) = first.get(text.as_str()) {
                 self.error(
                     ModelError::new(
                         format!("`{text}` is given twice in `{path}`"),
@@ -203,10 +215,11 @@ impl Reader {
                         join(path, text),
                     )
                     .label("second time")
-                    .also(first.1.span.clone(), "first time"),
+                    .also(at.clone(), "first time"),
                 );
                 continue;
             }
+            first.insert(text, &k.span);
             out.push((text.clone(), k.clone(), v.clone()));
         }
         Some(out)

@@ -2,6 +2,7 @@
 //! file into a tree of [`Yaml`] nodes with byte spans, within fixed limits on size,
 //! nesting depth and alias expansion (so hostile files cost bounded time and memory).
 
+use rustc_hash::FxHashMap;
 use yaml_rust2::parser::{Event, MarkedEventReceiver, Parser};
 use yaml_rust2::scanner::{Marker, TScalarStyle};
 
@@ -64,7 +65,9 @@ enum Frame {
 struct Builder<'s> {
     src: &'s str,
     stack: Vec<Frame>,
-    anchors: Vec<(usize, Yaml, usize)>,
+    /// Each anchored value by anchor id, with its node count (a lookup per alias: a
+    /// linear search made many aliases of many anchors quadratic).
+    anchors: FxHashMap<usize, (Yaml, usize)>,
     root: Option<Yaml>,
     nodes: usize,
     error: Option<ModelError>,
@@ -91,7 +94,7 @@ impl Builder<'_> {
     fn push_value(&mut self, y: Yaml, anchor: usize) {
         if anchor > 0 {
             let n = count(&y);
-            self.anchors.push((anchor, y.clone(), n));
+            self.anchors.insert(anchor, (y.clone(), n));
         }
         match self.stack.last_mut() {
             None => self.root = Some(y),
@@ -180,7 +183,7 @@ impl MarkedEventReceiver for Builder<'_> {
                 }
             }
             Event::Alias(id) => {
-                let Some((_, y, n)) = self.anchors.iter().rev().find(|a| a.0 == id).cloned() else {
+                let Some((y, n)) = self.anchors.get(&id).cloned() else {
                     return self.fail("alias to an unknown anchor", at);
                 };
                 self.nodes += n;
@@ -226,11 +229,29 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
         shift(&mut y, by);
         return Ok(y);
     }
+    // The YAML reader takes a NUL for the end of the text and would silently drop the
+    // rest of the file; refuse it, and the other C0 controls YAML forbids, up front.
+    if let Some(at) = src.bytes().position(is_forbidden_control) {
+        let b = src.as_bytes()[at];
+        let message = if b == 0 {
+            "the file contains a NUL byte (U+0000), which YAML does not allow".to_owned()
+        } else {
+            format!("the file contains a control character (U+{b:04X}), which YAML does not allow")
+        };
+        let e = ModelError::new(message, Some(at..at + 1), "").label("here");
+        return Err(Box::new(if b == 0 {
+            e.help("remove it; NUL bytes often mean the file is not UTF-8 text (UTF-16, or binary)")
+        } else {
+            e.help(format!(
+                "remove it, or write it as the escape `\\u{b:04X}` in a double-quoted string"
+            ))
+        }));
+    }
     let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
     let mut b = Builder {
         src,
         stack: Vec::new(),
-        anchors: Vec::new(),
+        anchors: FxHashMap::default(),
         root: None,
         nodes: 0,
         error: None,
@@ -257,6 +278,12 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
     }
 }
 
+/// Whether `b` is a C0 control character that YAML does not allow (all but tab, line
+/// feed and carriage return). In UTF-8 these bytes never occur inside a longer character.
+fn is_forbidden_control(b: u8) -> bool {
+    b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')
+}
+
 /// Moves every span of a tree by `by` bytes.
 fn shift(y: &mut Yaml, by: usize) {
     y.span = y.span.start + by..y.span.end + by;
@@ -267,5 +294,52 @@ fn shift(y: &mut Yaml, by: usize) {
             shift(k, by);
             shift(x, by);
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error_at(src: &str) -> (String, usize) {
+        let e = parse(src).expect_err("must be refused");
+        (e.message, e.span.expect("located").start)
+    }
+
+    #[test]
+    fn a_nul_byte_is_refused_where_it_is() {
+        // Without the check the reader stops at the NUL and `b` is silently lost.
+        let (msg, at) = error_at("a: 1\0\nb: [2\n");
+        assert_eq!(
+            msg,
+            "the file contains a NUL byte (U+0000), which YAML does not allow"
+        );
+        assert_eq!(at, 4);
+        for src in ["a: 1 # \0\n", "a: \"x\0\"\n", "a: |\n  x\0\n", "\0"] {
+            assert!(error_at(src).0.contains("NUL byte"), "{src:?}");
+        }
+    }
+
+    #[test]
+    fn other_c0_controls_are_refused_but_tab_lf_cr_are_not() {
+        for b in (0x01..0x20u8).filter(|b| !matches!(b, b'\t' | b'\n' | b'\r')) {
+            let src = format!("a: x{}y\n", char::from(b));
+            let (msg, at) = error_at(&src);
+            assert_eq!(
+                msg,
+                format!(
+                    "the file contains a control character (U+{b:04X}), which YAML does not allow"
+                )
+            );
+            assert_eq!(at, 4);
+        }
+        assert!(parse("a: \"x\ty\"\r\nb: 2\n").is_ok());
+    }
+
+    #[test]
+    fn a_control_after_a_byte_order_mark_is_located_in_the_file() {
+        let (msg, at) = error_at("\u{feff}a: é\u{7}\n");
+        assert!(msg.contains("U+0007"), "{msg}");
+        assert_eq!(at, 3 + 3 + 2);
     }
 }

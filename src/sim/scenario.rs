@@ -243,6 +243,19 @@ struct Ctx {
 impl Ctx {
     fn number(&mut self, y: &Yaml, path: &str) -> Option<f64> {
         let f = self.r.formula(y, path)?;
+        // YAML's special floats: say what they are instead of failing to parse `.`.
+        let special = f.text.trim_start_matches(['+', '-']).to_ascii_lowercase();
+        if matches!(special.as_str(), ".nan" | ".inf") {
+            self.r.error(
+                ModelError::new(
+                    format!("`{}` is not a finite number", f.text),
+                    Some(f.span.clone()),
+                    path,
+                )
+                .help("give a finite number"),
+            );
+            return None;
+        }
         let mut a = ExprArena::new();
         match a.parse_with(&f.text, |_: &str, _: &mut ExprArena| None) {
             Ok(e) => {
@@ -305,8 +318,21 @@ pub fn load_with(
     overrides: &[(String, f64)],
 ) -> Result<Scenario, ModelErrors> {
     let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
-    let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
-    let mut r = Reader::default();
+    let root = yaml::parse(src).map_err(|e| {
+        if e.message.starts_with("the file is empty") {
+            fail(vec![ModelError::new(
+                "the file is empty: a scenario needs at least `model` and `duration`",
+                None,
+                "",
+            )])
+        } else {
+            fail(vec![*e])
+        }
+    })?;
+    let mut r = Reader {
+        top: "the scenario",
+        ..Reader::default()
+    };
     let Some(top) = r.map(&root, "", FIELDS, &["model", "duration"]) else {
         return Err(fail(r.errors));
     };
@@ -409,17 +435,20 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         params[i] = v;
     }
     let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
-    let duration = top
-        .get("duration")
-        .and_then(|y| cx.number(y, "duration"))
-        .unwrap_or(0.0);
-    if duration <= 0.0 {
+    // A missing or unreadable duration has its own error; checks that depend on it are
+    // skipped rather than repeated as consequences.
+    let duration_read = top.get("duration").and_then(|y| cx.number(y, "duration"));
+    if let Some(d) = duration_read
+        && d <= 0.0
+    {
         cx.r.error(ModelError::new(
             "`duration` must be positive",
             top.get("duration").map(|y| y.span.clone()),
             "duration",
         ));
     }
+    let duration = duration_read.unwrap_or(0.0);
+    let event_window = duration_read.filter(|d| *d > 0.0).unwrap_or(f64::INFINITY);
     let output_step = match top.get("output_step") {
         Some(y) => cx.number(y, "output_step").unwrap_or(0.01),
         None => 0.01,
@@ -543,7 +572,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         && let Some(items) = cx.r.list(y, "events")
     {
         for (i, item) in items.iter().enumerate() {
-            if let Some(e) = read_event(cx, item, &format!("events[{i}]"), duration) {
+            if let Some(e) = read_event(cx, item, &format!("events[{i}]"), event_window) {
                 events.push(e);
             }
         }

@@ -271,27 +271,36 @@ fn a_file_over_the_size_limit_is_refused() {
     }
 }
 
-/// Many parameters with an error at the very end: read in bounded time, and the error
-/// is still found and located.
+/// Many parameters with an error at the very end, filling the 1 MiB limit (about 58,000
+/// parameters): read in bounded time, and the error is still found and located.
 ///
-/// FIXME: the real bound is a file just under the 1 MiB limit (about 58,000 parameters),
-/// but reading parameters is quadratic today (`Builder::parse` in `derive/src/model.rs`
-/// rebuilds its name maps for every formula; `Reader::map_any` looks for duplicates
-/// linearly): 5,000 take 2.7 s, 10,000 take 11 s and 20,000 take 49 s (debug build),
-/// so the whole file would take minutes. Raise `N` to fill the limit once that is fixed.
+/// Reading parameters was quadratic (`Builder::parse` in `derive/src/model.rs` rebuilt its
+/// name maps for every formula, each default was evaluated and checked with tables as
+/// long as the whole expression arena, and `Reader::map_any` looked for duplicates
+/// linearly): 2,500 parameters took 0.18 s, 5,000 0.7 s, 10,000 3.2 s and 20,000 17 s
+/// (release; 21 to 49 s in debug builds), so this file would have taken minutes. It is
+/// linear now: 2,500 take 5 ms, 5,000 10 ms, 10,000 24 ms, 20,000 50 ms, 40,000 90 ms and
+/// this file 0.15 s (release; about 1.5 times that in debug builds, which optimize
+/// `kanegen-derive`).
 #[test]
 fn many_parameters_are_read_in_bounded_time() {
-    const N: usize = 2_000;
+    let tail = "bodies: [{name: a, mass: 1}]\njoints: [{name: j, kind: revolute, parent: ground, child: a, coordinate: qq}]\nforces: [{coordinate: q, value: 1}]\n";
     let mut src = String::from("parameters:\n");
-    for i in 0..N {
-        src += &format!("  p{i}: {i}.5\n");
+    let mut n = 0;
+    loop {
+        let line = format!("  p{n}: {n}.5\n");
+        if src.len() + line.len() + tail.len() > kanegen_derive::yaml::MAX_FILE_BYTES {
+            break;
+        }
+        src += &line;
+        n += 1;
     }
-    src += "bodies: [{name: a, mass: 1}]\njoints: [{name: j, kind: revolute, parent: ground, child: a, coordinate: qq}]\nforces: [{coordinate: q, value: 1}]\n";
-    assert!(src.len() <= kanegen_derive::yaml::MAX_FILE_BYTES);
+    src += tail;
+    assert!(n > 50_000, "only {n} parameters fit");
     let h = Header {
         expect: "unknown coordinate `q`".into(),
         whole_file: false,
-        at: Some(format!("{}:23", N + 4)),
+        at: Some(format!("{}:23", n + 4)),
     };
     if let Some(why) = check(
         Loader::Model,

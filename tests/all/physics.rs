@@ -221,9 +221,25 @@ fn energy_constant_along_undamped_unloaded_trajectories() {
         let energy = |q: &[f64], qd: &[f64]| b.kinetic_energy(q, qd) + b.potential_energy(q);
         let e0 = energy(&q, &qd);
         let scale = b.kinetic_energy(&q, &qd).abs().max(1e-6);
-        let h = 2.5e-4;
+        // A step that resolves the highest natural frequency (at q = 0) keeps RK4's own
+        // energy error below the bound: h ω_max ≤ 0.005.
+        let mut lin = model.bind(&undamped(*model));
+        let at = kanegen::analysis::linear::OperatingPoint {
+            t: 0.0,
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            u: vec![0.0; ni],
+        };
+        let lin = kanegen::analysis::linear::linearize(&mut lin, &at, &[]).unwrap();
+        let w_max = kanegen::analysis::linear::frequencies(&lin)
+            .unwrap()
+            .into_iter()
+            .filter(|w| w.is_finite())
+            .fold(0.0f64, f64::max);
+        let h = 2.5e-4f64.min(0.005 / w_max);
+        let steps = (1.0 / h).ceil() as usize;
         let mut drift = 0.0f64;
-        for k in 0..4000 {
+        for k in 0..steps {
             (q, qd) = rk4_step(b.as_ref(), k as f64 * h, &q, &qd, &|_| vec![0.0; ni], h);
             drift = drift.max((energy(&q, &qd) - e0).abs() / scale);
         }

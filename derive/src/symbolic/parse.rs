@@ -218,6 +218,23 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
         match self.tok {
             Tok::Num(text) => {
                 let Some(n) = Num::parse_decimal(text) else {
+                    // YAML's special floats arrive as text: `.nan`, `.inf`, `-.inf`.
+                    let rest = &self.text[self.tok_start..];
+                    let word: String = rest
+                        .chars()
+                        .take(4)
+                        .collect::<String>()
+                        .to_ascii_lowercase();
+                    if word == ".nan" || word == ".inf" {
+                        return Err(ParseError {
+                            offset: self.tok_start,
+                            len: 4,
+                            message: format!(
+                                "`{}` is not a finite number: values must be finite",
+                                &rest[..4]
+                            ),
+                        });
+                    }
                     return self.err(format!("`{text}` is not a number"));
                 };
                 self.advance()?;

@@ -1,5 +1,4 @@
-# expect: `.` is not a number
-# FIXME: YAML's `.nan`/`.inf` is read as the formula `.nan`, so the message is about `.`; it should say the value is not finite
+# expect: `.NaN` is not a finite number
 parameters:
   m: 1.0
   l: 2.0

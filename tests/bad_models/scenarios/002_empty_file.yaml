@@ -1,3 +1,2 @@
-# expect: the file is empty
+# expect: the file is empty: a scenario needs at least `model` and `duration`
 # whole-file
-# FIXME: the message speaks of a model (`a model needs at least `bodies` and `joints``), not a scenario

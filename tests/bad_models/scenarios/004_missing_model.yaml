@@ -1,5 +1,4 @@
-# expect: missing the field `model`
-# FIXME: says `the model is missing the field` in a scenario file
+# expect: the scenario is missing the field `model`
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}
 inputs:

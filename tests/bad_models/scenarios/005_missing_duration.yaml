@@ -1,5 +1,4 @@
-# expect: missing the field `duration`
-# FIXME: says `the model is missing`, and every event is also reported outside `0..0`
+# expect: the scenario is missing the field `duration`
 model: double_pendulum
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}

@@ -1,6 +1,5 @@
 # expect: `duration` must be positive
-# FIXME: every event is also reported outside the simulated time `0..-5`
-# at: 13:11
+# at: 12:11
 model: double_pendulum
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}

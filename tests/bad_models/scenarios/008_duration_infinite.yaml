@@ -1,5 +1,4 @@
 # expect: is not finite
-# FIXME: also reports `duration` must be positive, and every event outside `0..0`
 model: double_pendulum
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}

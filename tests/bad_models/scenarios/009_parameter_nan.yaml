@@ -1,5 +1,4 @@
-# expect: `.` is not a number
-# FIXME: YAML's `.nan`/`.inf` is read as the formula `.nan`, so the message is about `.`; it should say the value is not finite
+# expect: `.nan` is not a finite number
 model: double_pendulum
 parameters: {m1: .nan}
 initial: {q1: 0.1, q2_d: 0.2}

@@ -1,0 +1,22 @@
+# expect: the file contains a control character (U+0007), which YAML does not allow
+# at: 3:30
+description: a pendulum, ring the bell
+parameters:
+  m: 1.0
+  l: 2.0
+inputs: [tau]
+bodies:
+  - name: arm
+    mass: m
+    com: [l/2, 0, 0]
+    inertia: [0, m*l^2/12, m*l^2/12]
+joints:
+  - name: pin
+    kind: revolute
+    parent: ground
+    child: arm
+    coordinate: q
+forces:
+  - {coordinate: q, value: tau}
+points:
+  - {name: tip, body: arm, at: [l, 0, 0]}
