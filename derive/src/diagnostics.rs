@@ -82,6 +82,16 @@ impl ModelErrors {
     pub fn new(origin: &str, source: &str, mut errors: Vec<ModelError>) -> ModelErrors {
         errors.sort_by_key(|e| e.span.as_ref().map_or(usize::MAX, |s| s.start));
         errors.dedup_by(|a, b| a.message == b.message && a.span == b.span);
+        // Thousands of errors help nobody and cost time to render: the first ones are shown.
+        if errors.len() > MAX_SHOWN {
+            let more = errors.len() - MAX_SHOWN;
+            errors.truncate(MAX_SHOWN);
+            errors.push(ModelError::new(
+                format!("… and {more} more errors (the first {MAX_SHOWN} are shown)"),
+                None,
+                "",
+            ));
+        }
         ModelErrors {
             origin: origin.to_owned(),
             source: source.to_owned(),
@@ -223,16 +233,28 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// `` `a`, `b`, `c` `` for a help line.
 pub fn list(names: impl IntoIterator<Item = impl AsRef<str>>) -> String {
-    let v: Vec<String> = names
-        .into_iter()
-        .map(|n| format!("`{}`", n.as_ref()))
-        .collect();
+    let mut count = 0usize;
+    let mut v: Vec<String> = Vec::new();
+    for n in names {
+        if count < MAX_LISTED {
+            v.push(format!("`{}`", n.as_ref()));
+        }
+        count += 1;
+    }
     if v.is_empty() {
         "(none)".to_owned()
+    } else if count > MAX_LISTED {
+        format!("{}, … ({count} in all)", v.join(", "))
     } else {
         v.join(", ")
     }
 }
+
+/// Most names a help line lists.
+const MAX_LISTED: usize = 40;
+
+/// Most errors a report shows.
+pub const MAX_SHOWN: usize = 200;
 
 /// The file stem of a path as given (`models/x.yaml` → `x`).
 pub fn stem(origin: &str) -> String {

@@ -547,7 +547,11 @@ impl Builder {
                 }
                 let mut e = ModelError::new(message, Some(start..start + pe.len), f.path.clone())
                     .label("here");
-                if pe.message.starts_with("unknown name") && scope != Scope::Const {
+                // Suggestions cost a scan of every parameter: only for errors that will be shown.
+                if pe.message.starts_with("unknown name")
+                    && scope != Scope::Const
+                    && self.r.errors.len() < crate::diagnostics::MAX_SHOWN
+                {
                     let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
                     let word = &f.text
                         [pe.offset.min(f.text.len())..(pe.offset + pe.len).min(f.text.len())];

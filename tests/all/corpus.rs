@@ -312,6 +312,34 @@ fn many_parameters_are_read_in_bounded_time() {
     }
 }
 
+/// Many errors: 5,000 parameters and 5,000 forces naming unknown parameters. Each error
+/// searched every parameter for a suggestion and listed them all (25 s and 92 MB of text
+/// for 10,000 of each); now the first 200 errors are shown, suggestions are made for
+/// those only, and help lines list at most 40 names.
+#[test]
+fn many_errors_are_reported_in_bounded_time_and_size() {
+    let n = 5000;
+    let mut src = String::from("parameters:\n");
+    for i in 0..n {
+        src += &format!("  p{i}: 1.0\n");
+    }
+    src += "bodies: [{name: a, mass: 1, inertia: [1, 1, 1]}]\njoints: [{name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}]\nforces:\n";
+    for i in 0..n {
+        src += &format!("  - {{coordinate: q, value: zz{i}}}\n");
+    }
+    let start = std::time::Instant::now();
+    let e = kanegen_derive::generate(&src, "models/many_errors.yaml").unwrap_err();
+    let text = e.to_string();
+    assert!(start.elapsed() < TIME_LIMIT, "took {:?}", start.elapsed());
+    assert!(
+        text.contains("unknown name `zz0`"),
+        "{}",
+        &text[..500.min(text.len())]
+    );
+    assert!(text.contains("and 4800 more errors (the first 200 are shown)"));
+    assert!(text.len() < 200_000, "{} bytes of errors", text.len());
+}
+
 #[test]
 fn location_pattern() {
     assert!(has_location("  ┌─ a/b.yaml:12:3\n", "a/b.yaml"));
