@@ -528,7 +528,7 @@ impl Builder {
             Ok(e) if has_non_finite(&self.arena, e) => {
                 self.err(
                     ModelError::new(
-                        format!("formula `{}` has a constant that is not finite", f.text),
+                        format!("formula `{}` has a constant that is not finite", f.shown()),
                         Some(f.span.clone()),
                         f.path.clone(),
                     )
@@ -538,15 +538,14 @@ impl Builder {
             }
             Ok(e) => Some(e),
             Err(pe) => {
-                let start = f.span.start + f.text_offset + pe.offset;
-                let mut message = format!("in formula `{}`: {}", f.text, pe.message);
+                let at = f.span_at(pe.offset, pe.len);
+                let mut message = format!("in formula `{}`: {}", f.shown(), pe.message);
                 if let Some(k) = unknown_kind
                     && pe.message.starts_with("unknown name")
                 {
                     message = format!("{message} ({k})");
                 }
-                let mut e = ModelError::new(message, Some(start..start + pe.len), f.path.clone())
-                    .label("here");
+                let mut e = ModelError::new(message, Some(at), f.path.clone()).label("here");
                 // Suggestions cost a scan of every parameter: only for errors that will be shown.
                 if pe.message.starts_with("unknown name")
                     && scope != Scope::Const
@@ -576,7 +575,7 @@ impl Builder {
                     ModelError::new(
                         format!(
                             "formula `{}` is not finite at the default parameters ({v})",
-                            f.text
+                            f.shown()
                         ),
                         Some(f.span.clone()),
                         f.path.clone(),

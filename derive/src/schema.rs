@@ -31,6 +31,25 @@ pub struct Formula {
     pub text_offset: usize,
 }
 
+impl Formula {
+    /// The text for messages: on one line, runs of white space (folded lines) as one space.
+    pub fn shown(&self) -> String {
+        self.text.split_whitespace().collect::<Vec<_>>().join(" ")
+    }
+
+    /// The source span of `len` bytes at `offset` in the text; the whole scalar's span
+    /// when the text is not verbatim in the source (escapes, folded lines, block scalars).
+    pub fn span_at(&self, offset: usize, len: usize) -> Span {
+        let exact = self.span.len() == self.text.len() + 2 * self.text_offset;
+        if exact {
+            let start = self.span.start + self.text_offset + offset.min(self.text.len());
+            start..start + len.max(1)
+        } else {
+            self.span.clone()
+        }
+    }
+}
+
 /// A mapping whose keys have been checked against the allowed ones.
 pub struct Fields<'y> {
     /// The mapping node.

@@ -134,7 +134,23 @@ impl MarkedEventReceiver for Builder<'_> {
             Event::Scalar(text, style, anchor, _) => {
                 self.nodes += 1;
                 let quoted = !matches!(style, TScalarStyle::Plain);
-                let len = text.len() + if quoted { 2 } else { 0 };
+                // The span covers the scalar as written when its text is verbatim in the
+                // source; escapes, folded lines and block scalars change the text, and then
+                // the span is the scalar's first character only, so that no offset into the
+                // text is taken for a column.
+                let open = match style {
+                    TScalarStyle::Plain => Some(0),
+                    TScalarStyle::SingleQuoted | TScalarStyle::DoubleQuoted => Some(1),
+                    _ => None,
+                };
+                let verbatim = open.is_some_and(|o| {
+                    self.src.get(at + o..at + o + text.len()) == Some(text.as_str())
+                });
+                let len = if verbatim {
+                    text.len() + if quoted { 2 } else { 0 }
+                } else {
+                    1
+                };
                 let end = (at + len.max(1)).min(self.src.len().max(at + 1));
                 self.push_value(
                     Yaml {

@@ -272,14 +272,10 @@ impl Ctx {
                 }
             }
             Err(pe) => {
-                let at = f.span.start + f.text_offset + pe.offset;
+                let at = f.span_at(pe.offset, pe.len);
                 self.r.error(
-                    ModelError::new(
-                        format!("`{}`: {}", f.text, pe.message),
-                        Some(at..at + pe.len),
-                        path,
-                    )
-                    .label("here"),
+                    ModelError::new(format!("`{}`: {}", f.shown(), pe.message), Some(at), path)
+                        .label("here"),
                 );
                 None
             }
@@ -500,9 +496,9 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         match res {
             Ok(e) => Some(e),
             Err(pe) => {
-                let at = f.span.start + f.text_offset + pe.offset;
+                let at = f.span_at(pe.offset, pe.len);
                 cx.r.error(
-                    ModelError::new(format!("in formula `{}`: {}", f.text, pe.message), Some(at..at + pe.len), f.path.clone())
+                    ModelError::new(format!("in formula `{}`: {}", f.shown(), pe.message), Some(at), f.path.clone())
                         .label("here")
                         .help("formulas may use `t`, the coordinates, their rates `NAME_d` and the parameters"),
                 );

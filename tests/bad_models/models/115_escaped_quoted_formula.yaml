@@ -1,0 +1,10 @@
+# expect: unknown name `zz`
+# at: 7:11
+parameters:
+  m: 1.0
+bodies:
+  - name: a
+    mass: "m\t+ zz"
+    inertia: [1, 1, 1]
+joints:
+  - {name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}
