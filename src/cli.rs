@@ -489,15 +489,8 @@ fn dispatch(cli: Cli) -> Result<String, String> {
 }
 
 fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
-    use crate::sim::{report, run, scenario};
-    let path = if std::path::Path::new(arg).exists() || arg.ends_with(".yaml") {
-        arg.to_owned()
-    } else {
-        format!("scenarios/{arg}.yaml")
-    };
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
-    let sc = scenario::load(&text, &path).map_err(|e| e.to_string())?;
+    use crate::sim::{report, run};
+    let (_, sc) = crate::analysis::study::Study::open(arg)?;
     let start = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(

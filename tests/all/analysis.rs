@@ -3,37 +3,9 @@
 //! and the optimizer as a user runs them.
 
 use std::path::Path;
-use std::process::{Command, Output};
-
-use serde_json::Value;
 
 use crate::reference::bian2017 as reference;
-use crate::support::Rng;
-
-fn kanegen(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kanegen"))
-        .args(args)
-        .output()
-        .expect("kanegen runs")
-}
-
-fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
-
-fn stderr(out: &Output) -> String {
-    assert!(
-        !out.status.success(),
-        "expected a failure, got: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use crate::support::{Rng, exact_frequencies, json_of, kanegen, stderr};
 
 /// A fresh folder under the target directory.
 fn scratch(name: &str) -> std::path::PathBuf {
@@ -96,34 +68,6 @@ fn emitted_jacobians_match_finite_differences_of_the_dynamics() {
             );
         }
     }
-}
-
-/// The roots β of the frequency equation of a uniform clamped-free Euler-Bernoulli beam
-/// with a tip mass, `1 + cos β cosh β + μ β (cos β sinh β − sin β cosh β) = 0`,
-/// `μ = m_t / (ρ l)`, below `beta_max`; `ω = β² / l² · sqrt(EI / ρ)`.
-fn exact_frequencies(l: f64, rho: f64, ei: f64, mt: f64, beta_max: f64) -> Vec<f64> {
-    let mu = mt / (rho * l);
-    let f = |b: f64| 1.0 + b.cos() * b.cosh() + mu * b * (b.cos() * b.sinh() - b.sin() * b.cosh());
-    let mut out = Vec::new();
-    let steps = 20000;
-    let dx = beta_max / steps as f64;
-    for i in 1..steps {
-        let (mut lo, mut hi) = (i as f64 * dx, (i + 1) as f64 * dx);
-        if f(lo) * f(hi) > 0.0 {
-            continue;
-        }
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if f(lo) * f(mid) <= 0.0 {
-                hi = mid
-            } else {
-                lo = mid
-            }
-        }
-        let beta = 0.5 * (lo + hi);
-        out.push(beta * beta / (l * l) * (ei / rho).sqrt());
-    }
-    out
 }
 
 #[test]

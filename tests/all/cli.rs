@@ -1,33 +1,6 @@
 //! The command-line program as a user calls it: the `eval` contract, `derive`, `list`.
 
-use std::process::{Command, Output};
-
-use serde_json::Value;
-
-fn kanegen(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kanegen"))
-        .args(args)
-        .output()
-        .expect("kanegen runs")
-}
-
-fn json_of(out: &Output) -> Value {
-    assert!(
-        out.status.success(),
-        "failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
-
-fn stderr(out: &Output) -> String {
-    assert!(
-        !out.status.success(),
-        "expected a failure, got: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use crate::support::{json_of, kanegen, stderr};
 
 #[test]
 fn eval_prints_the_contract_object() {

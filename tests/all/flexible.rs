@@ -53,28 +53,9 @@ fn natural_frequencies(mm: DMatrix<f64>, k: DMatrix<f64>) -> Vec<f64> {
     w
 }
 
-/// First root of the exact frequency equation of a uniform clamped-free beam with a tip
-/// point mass: 1 + cos β cosh β + μ β (cos β sinh β − sin β cosh β) = 0, μ = m_t/(ρ l).
-fn exact_first_frequency(l: f64, rho: f64, ei: f64, mt: f64) -> f64 {
-    let mu = mt / (rho * l);
-    let f = |b: f64| 1.0 + b.cos() * b.cosh() + mu * b * (b.cos() * b.sinh() - b.sin() * b.cosh());
-    let (mut lo, mut hi) = (0.5, 1.875_104_068_711_961);
-    assert!(f(lo) * f(hi) < 0.0, "bracket");
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(lo) * f(mid) <= 0.0 {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    let beta = 0.5 * (lo + hi);
-    beta * beta / (l * l) * (ei / rho).sqrt()
-}
-
 #[test]
 fn cantilever_with_tip_mass_frequency_converges_to_the_exact_one() {
-    let exact = exact_first_frequency(1.0, 0.4065, 7.9875, 0.2);
+    let exact = crate::support::exact_frequencies(1.0, 0.4065, 7.9875, 0.2, 4.0)[0];
     for shapes in ["clamped_free", "polynomial"] {
         let e1 = (frequencies(&cantilever(1, shapes))[0] - exact) / exact;
         let e3 = (frequencies(&cantilever(3, shapes))[0] - exact) / exact;
