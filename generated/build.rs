@@ -5,6 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Above this many operations in all of a model's emitted functions, the build warns.
+const LARGE_MODEL_OPS: usize = 200_000;
+
 fn write_if_changed(path: &Path, text: &str) {
     if std::fs::read_to_string(path).ok().as_deref() != Some(text)
         && let Err(e) = std::fs::write(path, text)
@@ -66,8 +69,16 @@ fn main() -> ExitCode {
                 continue;
             }
         };
-        match kanegen_derive::generate(&text, &origin) {
-            Ok(code) => {
+        match kanegen_derive::generate_with_stats(&text, &origin) {
+            Ok((code, stats)) => {
+                // Very big emitted functions compile slowly: say so instead of a silent wait.
+                let ops: usize = stats.functions.iter().map(|(_, c)| c.total()).sum();
+                if ops > LARGE_MODEL_OPS {
+                    println!(
+                        "cargo::warning={origin} emits {ops} operations ({} KiB of Rust); compiling it may take minutes (fewer beam modes or coordinates make it smaller)",
+                        code.len() / 1024
+                    );
+                }
                 write_if_changed(&out_dir.join(format!("{stem}.rs")), &code);
                 mods += &format!(
                     "#[doc = \"Generated from `{origin}`.\"]\n#[allow(clippy::all, clippy::pedantic, non_snake_case, unused_variables, unused_parens, reason = \"generated code\")]\npub mod {stem} {{\n    include!(concat!(env!(\"OUT_DIR\"), \"/{stem}.rs\"));\n    /// The model file this module was generated from.\n    pub const SOURCE: &str = include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/../{origin}\"));\n}}\n"

@@ -96,6 +96,7 @@ fn args_of(fname: &str) -> Args {
         "kinetic_energy" | "point_velocities" | "body_angular_velocities" => &["q", "qd"],
         "point_accelerations" => &["q", "qd", "qdd"],
         "linearization" => &["t", "q", "qd", "qdd", "u"],
+        "input_matrix" => &["t", "q", "qd", "u"],
         other => unreachable!("no argument list for {other}"),
     };
     let mut decl = quote!(b: &Bound);
@@ -446,6 +447,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             ("body_rotations", low.program(&rotations)),
             ("body_angular_velocities", low.program(&omegas)),
             ("linearization", low.program(&lin_outputs)),
+            ("input_matrix", low.program(&jac.input)),
         ];
         bind = low.bind_program();
         consts = low.consts.len();
@@ -641,6 +643,25 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     }
                 }
             }
+            "input_matrix" => {
+                let ni = model.inputs.len();
+                let rows: Vec<TokenStream> = if ni == 0 {
+                    (0..n_q).map(|_| quote!([])).collect()
+                } else {
+                    outs.chunks(ni).map(|r| quote!([#(#r),*])).collect()
+                };
+                let doc = sig_doc(
+                    "Input matrix `∂f/∂u` of `M(q) q̈ = f(q, q̇, t, u)`: how each input enters each equation, `NQ × NI`.",
+                );
+                quote! {
+                    #[doc = #doc]
+                    #[allow(unused_variables, reason = "a model's input matrix need not depend on every argument")]
+                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [[f64; NI]; NQ] {
+                        #stmts
+                        [#(#rows),*]
+                    }
+                }
+            }
             _ => unreachable!("every program has an emitter"),
         };
         fns.extend(item);
@@ -793,6 +814,13 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 let (k, c) = linearization(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd), crate::dynamic::fixed(u));
                 crate::dynamic::matrix_out(&k, k_out);
                 crate::dynamic::matrix_out(&c, c_out);
+            }
+            fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+                let m = input_matrix(self, t, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(u));
+                assert_eq!(out.len(), NQ * NI, "input matrix output needs {} values", NQ * NI);
+                for (i, row) in m.iter().enumerate() {
+                    out[i * NI..(i + 1) * NI].copy_from_slice(row);
+                }
             }
             fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
                 let a = point_accelerations(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd), crate::dynamic::fixed(qdd));

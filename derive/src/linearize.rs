@@ -16,6 +16,8 @@ pub struct Jacobians {
     pub stiffness: Vec<Expr>,
     /// `∂r_i/∂q̇_k` at `[i * n_q + k]`.
     pub damping: Vec<Expr>,
+    /// `∂f_i/∂u_k` (how the inputs enter `M q̈ = f`) at `[i * n_inputs + k]`.
+    pub input: Vec<Expr>,
 }
 
 /// The residual's Jacobians of derived equations (in the model's arena).
@@ -39,5 +41,16 @@ pub fn jacobians(model: &mut Model, eq: &Equations) -> Jacobians {
             damping.push(a.neg(d));
         }
     }
-    Jacobians { stiffness, damping }
+    let inputs: Vec<_> = (0..model.inputs.len()).map(|k| model.inputs[k].1).collect();
+    let mut input = Vec::with_capacity(n * inputs.len());
+    for i in 0..n {
+        for &u in &inputs {
+            input.push(a.diff(eq.forcing[i], u));
+        }
+    }
+    Jacobians {
+        stiffness,
+        damping,
+        input,
+    }
 }

@@ -79,6 +79,8 @@ pub trait BoundModel: Send + Sync {
     fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]);
     /// Accelerations of the named points in the ground frame, given `q̈`.
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]);
+    /// Input matrix `∂f/∂u` (row-major `n_q × n_inputs`): how the inputs enter `M q̈ = f`.
+    fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
     /// Jacobians of the residual `r = M(q) q̈ − f(q, q̇, t, u)` at a state and accelerations:
     /// `K = ∂r/∂q` and `C = ∂r/∂q̇`, row-major `n_q × n_q` each. Small motions about the
     /// state obey `M δq̈ + C δq̇ + K δq = 0`.

@@ -203,6 +203,7 @@ pub fn modes_command(
     let (locked, auto) = locks(sys.as_mut(), &at, explicit)?;
     let lin = linear::linearize(sys.as_mut(), &at, &locked)?;
     let modes = linear::modes(&lin)?;
+    let ss = linear::state_space(&lin)?;
     let free: Vec<&str> = lin.free.iter().map(|&i| coords[i].as_str()).collect();
     let residual = lin.accelerations.iter().fold(0.0f64, |s, a| s.max(a.abs()));
     let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
@@ -238,6 +239,8 @@ pub fn modes_command(
                 "q": at.q, "qd": at.qd,
                 "accelerations": lin.accelerations,
                 "mass": rows(&lin.mass), "damping": rows(&lin.damping), "stiffness": rows(&lin.stiffness),
+                "inputs": target.inputs(), "input": rows(&lin.input),
+                "state_space": {"a": rows(&ss.0), "b": rows(&ss.1)},
                 "undamped": undamped, "damped": damped,
                 "stiffness_asymmetry": modes.asymmetry,
             })
@@ -284,10 +287,28 @@ pub fn modes_command(
         );
     }
     if matrices {
-        for (name, m) in [("M", &lin.mass), ("C", &lin.damping), ("K", &lin.stiffness)] {
+        let inputs = target.inputs();
+        let b_name = format!(
+            "B = df/du (inputs {})",
+            if inputs.is_empty() {
+                "(none)".to_owned()
+            } else {
+                inputs.join(", ")
+            }
+        );
+        for (name, m) in [
+            ("M", &lin.mass),
+            ("C", &lin.damping),
+            ("K", &lin.stiffness),
+            (b_name.as_str(), &lin.input),
+        ] {
             out += &format!("{name} =\n");
             for r in rows(m) {
-                let cells: Vec<String> = r.iter().map(|x| format!("{x:>14.6e}")).collect();
+                // -0 prints as 0.
+                let cells: Vec<String> = r
+                    .iter()
+                    .map(|&x| format!("{:>14.6e}", if x == 0.0 { 0.0 } else { x }))
+                    .collect();
                 out += &format!("  [{}]\n", cells.join(" "));
             }
         }

@@ -39,6 +39,8 @@ pub trait Linearize {
         k: &mut [f64],
         c: &mut [f64],
     );
+    /// `∂f/∂u` (row-major `n_q × n_inputs`) at a state.
+    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
     /// How the Jacobians are formed (for the report).
     fn method(&self) -> &'static str;
 }
@@ -61,6 +63,9 @@ impl Linearize for Box<dyn BoundModel> {
         c: &mut [f64],
     ) {
         self.linearization(t, q, qd, qdd, u, k, c);
+    }
+    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        BoundModel::input_matrix(self.as_ref(), t, q, qd, u, out);
     }
     fn method(&self) -> &'static str {
         "generated (symbolic Jacobians)"
@@ -111,6 +116,23 @@ impl Linearize for GenericModel {
             }
         }
     }
+    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let (n, ni) = (q.len(), u.len());
+        let mut m = vec![0.0; n * n];
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        let mut up = u.to_vec();
+        for k in 0..ni {
+            let h = 1e-6 * u[k].abs().max(1.0);
+            up[k] = u[k] + h;
+            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fp);
+            up[k] = u[k] - h;
+            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fm);
+            up[k] = u[k];
+            for i in 0..n {
+                out[i * ni + k] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+    }
     fn method(&self) -> &'static str {
         "numerical (central differences of the generic solver; the model is not built in)"
     }
@@ -142,6 +164,8 @@ pub struct Linearized {
     pub damping: DMatrix<f64>,
     /// Stiffness matrix `∂r/∂q` of the free coordinates.
     pub stiffness: DMatrix<f64>,
+    /// Input matrix `∂f/∂u` of the free coordinates (`n_free × n_inputs`).
+    pub input: DMatrix<f64>,
     /// Accelerations of the free coordinates at the state (zero at an equilibrium).
     pub accelerations: Vec<f64>,
     /// How the Jacobians were formed.
@@ -206,7 +230,11 @@ pub fn linearize(
     let (m, k, c, qdd) = full(sys, at, &free)?;
     let nf = free.len();
     let block = |x: &[f64]| DMatrix::from_fn(nf, nf, |i, j| x[free[i] * n + free[j]]);
+    let ni = at.u.len();
+    let mut b = vec![0.0; n * ni];
+    sys.input_matrix(at.t, &at.q, &at.qd, &at.u, &mut b);
     Ok(Linearized {
+        input: DMatrix::from_fn(nf, ni, |i, k| b[free[i] * ni + k]),
         mass: block(&m),
         damping: block(&c),
         stiffness: block(&k),
@@ -311,21 +339,7 @@ pub fn modes(lin: &Linearized) -> Result<Modes, String> {
     let undamped = undamped(&lin.mass, &lin.stiffness)?;
     let mut damped = Vec::new();
     if n > 0 {
-        let chol = lin
-            .mass
-            .clone()
-            .cholesky()
-            .ok_or("the mass matrix is not positive definite")?;
-        let mk = chol.solve(&lin.stiffness);
-        let mc = chol.solve(&lin.damping);
-        let mut a = DMatrix::zeros(2 * n, 2 * n);
-        for i in 0..n {
-            a[(i, n + i)] = 1.0;
-            for j in 0..n {
-                a[(n + i, j)] = -mk[(i, j)];
-                a[(n + i, n + j)] = -mc[(i, j)];
-            }
-        }
+        let (a, _) = state_space(lin)?;
         for l in a.complex_eigenvalues().iter() {
             if l.im >= 0.0 {
                 damped.push(Eigenvalue { re: l.re, im: l.im });
@@ -353,4 +367,35 @@ pub fn frequencies(lin: &Linearized) -> Result<Vec<f64>, String> {
         .iter()
         .map(|m| m.omega.unwrap_or(f64::NAN))
         .collect())
+}
+
+/// The first-order form `ẋ = A x + B δu` of a linearized system, `x = (δq, δq̇)` of the
+/// free coordinates: `A = [0 I; −M⁻¹K −M⁻¹C]`, `B = [0; M⁻¹ ∂f/∂u]`.
+pub fn state_space(lin: &Linearized) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+    let n = lin.mass.nrows();
+    let ni = lin.input.ncols();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    let mut b = DMatrix::zeros(2 * n, ni);
+    if n == 0 {
+        return Ok((a, b));
+    }
+    let chol = lin
+        .mass
+        .clone()
+        .cholesky()
+        .ok_or("the mass matrix is not positive definite")?;
+    let mk = chol.solve(&lin.stiffness);
+    let mc = chol.solve(&lin.damping);
+    let mb = chol.solve(&lin.input);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        for j in 0..n {
+            a[(n + i, j)] = -mk[(i, j)];
+            a[(n + i, n + j)] = -mc[(i, j)];
+        }
+        for k in 0..ni {
+            b[(n + i, k)] = mb[(i, k)];
+        }
+    }
+    Ok((a, b))
 }

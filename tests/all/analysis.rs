@@ -66,6 +66,27 @@ fn emitted_jacobians_match_finite_differences_of_the_dynamics() {
                 "{}: worst relative difference {worst:e}",
                 model.name()
             );
+            // The input matrix ∂f/∂u against central differences of the forcing.
+            let mut bm = vec![0.0; n * ni];
+            b.input_matrix(t, &q, &qd, &u, &mut bm);
+            let bscale = bm.iter().fold(1e-3f64, |s, x| s.max(x.abs()));
+            for k in 0..ni {
+                let (mut up, mut um) = (u.clone(), u.clone());
+                up[k] += h;
+                um[k] -= h;
+                let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+                b.forcing(t, &q, &qd, &up, &mut fp);
+                b.forcing(t, &q, &qd, &um, &mut fm);
+                for i in 0..n {
+                    let fd = (fp[i] - fm[i]) / (2.0 * h);
+                    let d = (bm[i * ni + k] - fd).abs() / bscale;
+                    assert!(
+                        d < 1e-7,
+                        "{}: input matrix [{i}][{k}] off by {d:e}",
+                        model.name()
+                    );
+                }
+            }
         }
     }
 }
@@ -145,6 +166,32 @@ fn modes_of_the_double_pendulum_hanging_match_the_closed_form() {
     ]));
     assert!(up["undamped"][0]["omega"].is_null());
     assert!(up["undamped"][0]["omega_squared"].as_f64().unwrap() < 0.0);
+}
+
+#[test]
+fn input_matrix_and_state_space_form() {
+    // bian2017: the joint torques act on their own coordinates only.
+    let v = json_of(&kanegen(&["modes", "bian2017", "--lock", "none", "--json"]));
+    assert_eq!(v["inputs"], serde_json::json!(["tau1", "tau2"]));
+    assert_eq!(
+        v["input"],
+        serde_json::json!([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]])
+    );
+    // A = [0 I; -M⁻¹K -M⁻¹C], B = [0; M⁻¹ ∂f/∂u]: B's lower half times M is ∂f/∂u.
+    let m: Vec<Vec<f64>> = serde_json::from_value(v["mass"].clone()).unwrap();
+    let b: Vec<Vec<f64>> = serde_json::from_value(v["state_space"]["b"].clone()).unwrap();
+    let a: Vec<Vec<f64>> = serde_json::from_value(v["state_space"]["a"].clone()).unwrap();
+    let n = m.len();
+    assert_eq!((a.len(), b.len()), (2 * n, 2 * n));
+    for i in 0..n {
+        assert_eq!(a[i][n + i], 1.0);
+        assert!(b[i].iter().all(|&x| x == 0.0));
+        for k in 0..2 {
+            let mb: f64 = (0..n).map(|j| m[i][j] * b[n + j][k]).sum();
+            let want = if i == k { 1.0 } else { 0.0 };
+            assert!((mb - want).abs() < 1e-12, "{i} {k}: {mb}");
+        }
+    }
 }
 
 #[test]
