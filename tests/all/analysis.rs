@@ -183,11 +183,11 @@ fn input_matrix_and_state_space_form() {
     let a: Vec<Vec<f64>> = serde_json::from_value(v["state_space"]["a"].clone()).unwrap();
     let n = m.len();
     assert_eq!((a.len(), b.len()), (2 * n, 2 * n));
-    for i in 0..n {
-        assert_eq!(a[i][n + i], 1.0);
+    for (i, (ai, mi)) in a.iter().zip(&m).enumerate() {
+        assert_eq!(ai[n + i], 1.0);
         assert!(b[i].iter().all(|&x| x == 0.0));
         for k in 0..2 {
-            let mb: f64 = (0..n).map(|j| m[i][j] * b[n + j][k]).sum();
+            let mb: f64 = (0..n).map(|j| mi[j] * b[n + j][k]).sum();
             let want = if i == k { 1.0 } else { 0.0 };
             assert!((mb - want).abs() < 1e-12, "{i} {k}: {mb}");
         }
