@@ -169,6 +169,10 @@ fn modes_of_the_double_pendulum_hanging_match_the_closed_form() {
 }
 
 #[test]
+#[allow(
+    clippy::needless_range_loop,
+    reason = "matrix products read clearest with indices"
+)]
 fn input_matrix_and_state_space_form() {
     // bian2017: the joint torques act on their own coordinates only.
     let v = json_of(&kanegen(&["modes", "bian2017", "--lock", "none", "--json"]));
