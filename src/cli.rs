@@ -129,7 +129,7 @@ enum Command {
         model: String,
         #[command(flatten)]
         setup: SetupArgs,
-        /// Also print the matrices M, C and K.
+        /// Print the matrices M, C, K and B also for systems of more than 4 free coordinates.
         #[arg(long)]
         matrices: bool,
         /// Print one JSON object.

@@ -286,7 +286,8 @@ pub fn modes_command(
             modes.asymmetry
         );
     }
-    if matrices {
+    // Small systems show their matrices; big ones on request.
+    if matrices || lin.free.len() <= 4 {
         let inputs = target.inputs();
         let b_name = format!(
             "B = df/du (inputs {})",
