@@ -667,6 +667,8 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         fns.extend(item);
     }
 
+    let zero: Vec<bool> = mm_flat.iter().map(|&e| model.arena.is_zero(e)).collect();
+    let solve_fn = solve_function(n_q, &zero);
     let tokens = quote! {
         use crate::BoundModel;
 
@@ -746,10 +748,12 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
 
         #fns
 
-        #[doc = " Coordinate accelerations `q̈` from `M q̈ = f` (Cholesky); NaN where `M` is not positive definite."]
+        #solve_fn
+
+        #[doc = " Coordinate accelerations `q̈` from `M q̈ = f` (square-root-free Cholesky, LDLᵀ); NaN where `M` is not positive definite."]
         pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
             let (m, f) = dynamics(b, t, q, qd, u);
-            crate::linalg::solve_spd(&m, &f)
+            solve(&m, &f)
         }
 
         #[doc = " The model, for use by name through [`crate::Model`]."]
@@ -829,6 +833,111 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         }
     };
     (tokens, stats)
+}
+
+/// Largest size for which the solve is emitted as straight-line code; bigger systems use
+/// the loops of `linalg::solve_spd`.
+const UNROLLED_SOLVE_MAX: usize = 32;
+
+/// `solve(m, f)`: `M x = f` by the square-root-free Cholesky factorization `M = L D Lᵀ`,
+/// the arithmetic of `linalg::solve_spd` in the same order (the same results to the bit),
+/// written out for this model's size with the structural zeros of its mass matrix (and
+/// their fill-in) left out. Straight-line code lets the processor overlap the independent
+/// chains of a column: about twice as fast as the loops for 14 and 24 coordinates.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "the factorization's indices name the emitted variables"
+)]
+fn solve_function(n: usize, zero: &[bool]) -> TokenStream {
+    let doc = " `M x = f` for the symmetric positive definite mass matrix, by `M = L D Lᵀ` (one division per column, no square roots); NaN if `M` is not positive definite.";
+    if n > UNROLLED_SOLVE_MAX || n == 0 {
+        return quote! {
+            #[doc = #doc]
+            pub fn solve(m: &[[f64; NQ]; NQ], f: &[f64; NQ]) -> [f64; NQ] {
+                crate::linalg::solve_spd(m, f)
+            }
+        };
+    }
+    let id = |p: &str, i: usize, j: usize| format_ident!("{}_{}_{}", p, i, j);
+    let lit_i = |i: usize| Literal::usize_unsuffixed(i);
+    // nz[i][j] (j < i): L[i][j] is not structurally zero.
+    let mut nz = vec![vec![false; n]; n];
+    let mut body = TokenStream::new();
+    for j in 0..n {
+        let (jj, dj, invj) = (
+            lit_i(j),
+            format_ident!("d_{}", j),
+            format_ident!("inv_{}", j),
+        );
+        let mut terms = TokenStream::new();
+        for k in 0..j {
+            if nz[j][k] {
+                let (l, ld) = (id("l", j, k), id("ld", j, k));
+                terms.extend(quote!(- #l * #ld));
+            }
+        }
+        body.extend(quote! {
+            let #dj = m[#jj][#jj] #terms;
+            if !(#dj > 0.0 && #dj.is_finite()) {
+                return [f64::NAN; NQ];
+            }
+            let #invj = 1.0 / #dj;
+        });
+        for i in j + 1..n {
+            let mut terms = TokenStream::new();
+            let mut any = !zero[i * n + j];
+            for k in 0..j {
+                if nz[i][k] && nz[j][k] {
+                    let (ld, l) = (id("ld", i, k), id("l", j, k));
+                    terms.extend(quote!(- #ld * #l));
+                    any = true;
+                }
+            }
+            if !any {
+                continue;
+            }
+            nz[i][j] = true;
+            let (ii, ld, l) = (lit_i(i), id("ld", i, j), id("l", i, j));
+            body.extend(quote! {
+                let #ld = m[#ii][#jj] #terms;
+                let #l = #ld * #invj;
+            });
+        }
+    }
+    for i in 0..n {
+        let (ii, y) = (lit_i(i), format_ident!("y_{}", i));
+        let mut terms = TokenStream::new();
+        for k in 0..i {
+            if nz[i][k] {
+                let (l, yk) = (id("l", i, k), format_ident!("y_{}", k));
+                terms.extend(quote!(- #l * #yk));
+            }
+        }
+        body.extend(quote!(let #y = f[#ii] #terms;));
+    }
+    for i in (0..n).rev() {
+        let (x, y, inv) = (
+            format_ident!("x_{}", i),
+            format_ident!("y_{}", i),
+            format_ident!("inv_{}", i),
+        );
+        let mut terms = TokenStream::new();
+        for k in i + 1..n {
+            if nz[k][i] {
+                let (l, xk) = (id("l", k, i), format_ident!("x_{}", k));
+                terms.extend(quote!(- #l * #xk));
+            }
+        }
+        body.extend(quote!(let #x = #y * #inv #terms;));
+    }
+    let xs: Vec<Ident> = (0..n).map(|i| format_ident!("x_{}", i)).collect();
+    quote! {
+        #[doc = #doc]
+        pub fn solve(m: &[[f64; NQ]; NQ], f: &[f64; NQ]) -> [f64; NQ] {
+            #body
+            [#(#xs),*]
+        }
+    }
 }
 
 /// The equations with every derived symbol (modal constant, mode shape value at a

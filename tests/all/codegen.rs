@@ -166,3 +166,32 @@ fn latex_equations() {
     );
     assert!(text.contains(r"f_{2} = \tau_{2}"), "{text}");
 }
+
+/// The emitted, unrolled `solve` (structural zeros of the mass matrix left out) gives the
+/// loops' `linalg::solve_spd` results to the bit, and NaN for an indefinite matrix.
+#[test]
+fn unrolled_solve_equals_the_loops() {
+    use kanegen_models::{
+        bian2017 as ba, linalg::solve_spd, soft_capture_2joint as sc2, soft_capture_3joint as sc3,
+    };
+    let mut rng = crate::support::Rng::new(77);
+    macro_rules! check {
+        ($m:ident) => {{
+            let b = $m::Bound::default();
+            for _ in 0..20 {
+                let q: [f64; $m::NQ] = rng.vec($m::NQ, -1.0, 1.0).try_into().unwrap();
+                let qd: [f64; $m::NQ] = rng.vec($m::NQ, -1.0, 1.0).try_into().unwrap();
+                let u: [f64; $m::NI] = rng.vec($m::NI, -1.0, 1.0).try_into().unwrap();
+                let (m, f) = $m::dynamics(&b, 0.1, &q, &qd, &u);
+                let (x, y) = ($m::solve(&m, &f), solve_spd(&m, &f));
+                assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "{}", $m::NAME);
+                let mut bad = m;
+                bad[0][0] = -1.0;
+                assert!($m::solve(&bad, &f).iter().all(|v| v.is_nan()));
+            }
+        }};
+    }
+    check!(ba);
+    check!(sc2);
+    check!(sc3);
+}
