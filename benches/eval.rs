@@ -29,6 +29,13 @@ macro_rules! static_benches {
         $c.bench_function(concat!($name, "/qdd"), |bch| {
             bch.iter(|| $m::qdd(black_box(&b), 0.0, black_box(&q), black_box(&qd), &u))
         });
+        let (mm, ff) = $m::dynamics(&b, 0.0, &q, &qd, &u);
+        $c.bench_function(concat!($name, "/solve"), |bch| {
+            bch.iter(|| $m::solve(black_box(&mm), black_box(&ff)))
+        });
+        $c.bench_function(concat!($name, "/solve_loops"), |bch| {
+            bch.iter(|| kanegen_models::linalg::solve_spd(black_box(&mm), black_box(&ff)))
+        });
     }};
 }
 

@@ -836,14 +836,17 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
 }
 
 /// Largest size for which the solve is emitted as straight-line code; bigger systems use
-/// the loops of `linalg::solve_spd`.
-const UNROLLED_SOLVE_MAX: usize = 32;
+/// the loops of `linalg::solve_spd`. Alone, the unrolled solve of 24 coordinates is twice
+/// as fast as the loops (0.63 against 1.34 µs), but after the emitted `dynamics` the two
+/// straight-line bodies together no longer fit the instruction cache and `qdd` got slower
+/// (2.1 against 1.8 µs); for 14 coordinates `qdd` goes from 0.61 to 0.43 µs.
+const UNROLLED_SOLVE_MAX: usize = 16;
 
 /// `solve(m, f)`: `M x = f` by the square-root-free Cholesky factorization `M = L D Lᵀ`,
 /// the arithmetic of `linalg::solve_spd` in the same order (the same results to the bit),
 /// written out for this model's size with the structural zeros of its mass matrix (and
 /// their fill-in) left out. Straight-line code lets the processor overlap the independent
-/// chains of a column: about twice as fast as the loops for 14 and 24 coordinates.
+/// chains of a column: about twice as fast as the loops for 14 coordinates.
 #[allow(
     clippy::needless_range_loop,
     reason = "the factorization's indices name the emitted variables"
@@ -931,8 +934,15 @@ fn solve_function(n: usize, zero: &[bool]) -> TokenStream {
         body.extend(quote!(let #x = #y * #inv #terms;));
     }
     let xs: Vec<Ident> = (0..n).map(|i| format_ident!("x_{}", i)).collect();
+    // Inlined into `qdd` with the big `dynamics`, a big solve competes for registers.
+    let inline = if n > 8 {
+        quote!(#[inline(never)])
+    } else {
+        TokenStream::new()
+    };
     quote! {
         #[doc = #doc]
+        #inline
         pub fn solve(m: &[[f64; NQ]; NQ], f: &[f64; NQ]) -> [f64; NQ] {
             #body
             [#(#xs),*]
