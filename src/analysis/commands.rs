@@ -322,8 +322,20 @@ pub fn modes_command(
         "f Hz",
         free.join(", ")
     );
+    // A zero shown as -0.000000 reads as a sign: round-off below the printed digits is 0.
+    let clean = |x: f64, digits: i32| {
+        if x.abs() < 0.5 * 10f64.powi(-digits) {
+            0.0
+        } else {
+            x
+        }
+    };
     for (k, m) in modes.undamped.iter().enumerate() {
-        let shape: Vec<String> = m.shape.iter().map(|x| format!("{x:>9.5}")).collect();
+        let shape: Vec<String> = m
+            .shape
+            .iter()
+            .map(|&x| format!("{:>9.5}", clean(x, 5)))
+            .collect();
         let (w, f) = match m.omega {
             Some(w) => (
                 format!("{w:>16.9}"),
@@ -341,14 +353,6 @@ pub fn modes_command(
         "  {:>4} {:>16} {:>12} {:>16}\n",
         "", "wn rad/s", "zeta", "wd rad/s"
     );
-    // A zero shown as -0.000000 reads as a sign: round-off below the printed digits is 0.
-    let clean = |x: f64, digits: i32| {
-        if x.abs() < 0.5 * 10f64.powi(-digits) {
-            0.0
-        } else {
-            x
-        }
-    };
     for (k, e) in modes.damped.iter().enumerate() {
         out += &format!(
             "  {:>4} {:>16.9} {:>12.6} {:>16.9}\n",
