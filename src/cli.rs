@@ -168,7 +168,7 @@ enum Command {
         /// A searched parameter NAME=LO..HI (repeatable; default: the scenario's `optimize` section).
         #[arg(long = "param", value_name = "NAME=LO..HI", allow_hyphen_values = true)]
         params: Vec<String>,
-        /// The summary entry to minimize (default: the section's `objective`).
+        /// What to minimize: a summary entry's name, or MEASURE:OUTPUT[:VALUE][@FROM] such as settling:u1:0.01@10 (default: the section's `objective`).
         #[arg(long)]
         objective: Option<String>,
         /// Particles in the swarm (default: the section's, else 20).

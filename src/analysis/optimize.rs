@@ -6,7 +6,7 @@
 use serde_json::json;
 
 use super::pso::{self, Settings};
-use super::study::{Study, check_objective};
+use super::study::Study;
 use crate::sim::report;
 use crate::sim::run::Trajectory;
 
@@ -43,7 +43,7 @@ pub fn parse_bound(text: &str) -> Result<(String, f64, f64), String> {
 /// Runs the search and writes `DIR/<stem>_optimize.csv` (the convergence history) and
 /// `DIR/<stem>_optimize.svg` (its plot).
 pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
-    let (study, sc) = Study::open(&args.scenario)?;
+    let (mut study, sc) = Study::open(&args.scenario)?;
     let spec = sc.optimize.clone().unwrap_or_default();
     let bounds: Vec<(String, f64, f64)> = if args.params.is_empty() {
         spec.parameters.clone()
@@ -74,7 +74,7 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
     let objective = args.objective.clone().or(spec.objective.clone()).ok_or(
         "no objective: give --objective SUMMARY_NAME or `objective` in the `optimize` section",
     )?;
-    check_objective(&sc, &objective)?;
+    let objective = study.objective(&sc, &objective)?;
     let defaults = Settings::default();
     let settings = Settings {
         swarm: args.swarm.or(spec.swarm).unwrap_or(defaults.swarm),

@@ -5,7 +5,7 @@
 //! every candidate absorber), then simulates and summarizes.
 
 use crate::sim::run::{self, SummaryValue, Trajectory};
-use crate::sim::scenario::{self, Measure, Scenario};
+use crate::sim::scenario::{self, Measure, Scenario, Summary};
 
 /// A scenario file read once.
 #[derive(Clone, Debug)]
@@ -14,6 +14,8 @@ pub struct Study {
     pub src: String,
     /// Its path as given.
     pub origin: String,
+    /// A summary measure given on the command line, added to every run.
+    pub extra: Option<Summary>,
 }
 
 /// One run's result.
@@ -41,15 +43,96 @@ impl Study {
         let src = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
         let sc = scenario::load(&src, &path).map_err(|e| e.to_string())?;
-        Ok((Study { src, origin: path }, sc))
+        Ok((
+            Study {
+                src,
+                origin: path,
+                extra: None,
+            },
+            sc,
+        ))
     }
 
     /// Loads the scenario with overrides (errors as text).
     pub fn load(&self, overrides: &[(String, f64)]) -> Result<Scenario, String> {
-        scenario::load_with(&self.src, &self.origin, overrides).map_err(|e| {
+        let mut sc = scenario::load_with(&self.src, &self.origin, overrides).map_err(|e| {
             let values: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
             format!("at {}: {e}", values.join(", "))
-        })
+        })?;
+        sc.summary.extend(self.extra.clone());
+        Ok(sc)
+    }
+
+    /// The objective named by `text`: a summary entry of the scenario, or a measure written
+    /// `MEASURE:OUTPUT[:VALUE][@FROM]` (`peak:u1@10`, `settling:u1:0.01@10`,
+    /// `decay:u1:0.5@10`, `steady:base.wx:0.001`), which is then added to every run.
+    pub fn objective(&mut self, sc: &Scenario, text: &str) -> Result<String, String> {
+        if sc.summary.iter().any(|s| s.name == text) || !text.contains(':') {
+            check_objective(sc, text)?;
+            return Ok(text.to_owned());
+        }
+        let bad = |why: &str| {
+            format!(
+                "objective `{text}`: {why}; write a summary entry's name or MEASURE:OUTPUT[:VALUE][@FROM] (e.g. settling:u1:0.01@10)"
+            )
+        };
+        let (body, from) = match text.split_once('@') {
+            Some((b, f)) => (
+                b,
+                f.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad("the time after `@` is not a number"))?,
+            ),
+            None => (text, 0.0),
+        };
+        let parts: Vec<&str> = body.split(':').map(str::trim).collect();
+        if parts.len() < 2 {
+            return Err(bad("no output named"));
+        }
+        let output = sc
+            .outputs
+            .iter()
+            .position(|o| o.0 == parts[1])
+            .ok_or_else(|| {
+                let names: Vec<&str> = sc.outputs.iter().map(|o| o.0.as_str()).collect();
+                bad(&format!(
+                    "`{}` is not an output of the scenario (outputs: {})",
+                    parts[1],
+                    names.join(", ")
+                ))
+            })?;
+        let value = || -> Result<f64, String> {
+            parts
+                .get(2)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .ok_or_else(|| bad("this measure needs a positive VALUE"))
+        };
+        let measure = match parts[0] {
+            "peak" if parts.len() == 2 => Measure::Peak,
+            "settling" if parts.len() == 3 => Measure::Settling(value()?),
+            "decay" if parts.len() == 3 => Measure::Decay(value()?),
+            "steady" if parts.len() == 3 => Measure::Steady(value()?),
+            "peak" | "settling" | "decay" | "steady" => {
+                return Err(bad(
+                    "wrong number of parts (peak takes none after the output, the others one value)",
+                ));
+            }
+            other => {
+                return Err(bad(&format!(
+                    "unknown measure `{other}` (peak, settling, decay, steady)"
+                )));
+            }
+        };
+        self.extra = Some(Summary {
+            name: text.to_owned(),
+            output,
+            measure,
+            from,
+        });
+        Ok(text.to_owned())
     }
 
     /// Runs at the given values; `objective` names a summary entry.

@@ -194,7 +194,13 @@ pub fn summary_text(values: &[SummaryValue]) -> String {
     for v in values {
         let value = v.value.map_or("never".to_owned(), |x| format!("{x:.6}"));
         let _ = match v.at {
-            Some(at) => writeln!(out, "  {:<24} {value} (at t = {at})", v.name),
+            // Sample times are sums of steps: print them without the last bits' noise.
+            Some(at) => writeln!(
+                out,
+                "  {:<24} {value} (at t = {})",
+                v.name,
+                (at * 1e9).round() / 1e9
+            ),
             None => writeln!(out, "  {:<24} {value}", v.name),
         };
     }

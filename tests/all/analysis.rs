@@ -458,6 +458,28 @@ fn optimize_is_reproducible_and_writes_its_history() {
     ]));
     assert_eq!(c["evaluations"], 6);
     assert!(c["best"]["l2"].is_null());
+    // An objective written on the command line: a measure of an output.
+    let d = json_of(&kanegen(&[
+        "optimize",
+        sc.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--json",
+        "--swarm",
+        "3",
+        "--iterations",
+        "1",
+        "--objective",
+        "peak:q2@0.5",
+    ]));
+    assert_eq!(d["summary"]["peak:q2@0.5"], d["best_value"]);
+    let e = stderr(&kanegen(&[
+        "optimize",
+        sc.to_str().unwrap(),
+        "--objective",
+        "settling:qq:1",
+    ]));
+    assert!(e.contains("`qq` is not an output of the scenario"), "{e}");
     let e = stderr(&kanegen(&[
         "optimize",
         sc.to_str().unwrap(),
