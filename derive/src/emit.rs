@@ -35,6 +35,16 @@ struct Emitter<'m> {
 }
 
 fn lit(x: f64) -> TokenStream {
+    // Refused before emission (`generate` checks every constant); never a panic here.
+    if !x.is_finite() {
+        return if x.is_nan() {
+            quote!(f64::NAN)
+        } else if x > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        };
+    }
     if x == std::f64::consts::PI {
         return quote!(core::f64::consts::PI);
     }

@@ -38,7 +38,16 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
             .copied(),
     );
     roots.extend(model.derived.iter().map(|d| d.def));
-    if roots.iter().any(|&e| model.arena.has_non_finite(e)) {
+    // The Jacobians can overflow where the equations do not (1e308 q² gives 2e308 q).
+    let jac = linearize::jacobians(&mut model, &eq);
+    roots.extend(
+        jac.stiffness
+            .iter()
+            .chain(&jac.damping)
+            .chain(&jac.input)
+            .copied(),
+    );
+    if model.arena.any_non_finite(&roots) {
         return Err(ModelErrors::new(
             origin,
             yaml,

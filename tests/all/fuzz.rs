@@ -772,6 +772,9 @@ mod regressions {
             ),
             pend.replace("inputs: [tau]\n", "inputs: [tau]\ngravity: [0, -1e300, 0]\n")
                 .replace("[l/2, 0, 0]", "[1e10, 0, 0]"),
+            // Finite equations whose Jacobians overflow: emitting them panicked in
+            // proc-macro2 (a non-finite literal) once `linearization` was emitted.
+            "parameters:\n  m: 1.0\nbodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}\nforces:\n  - {coordinate: q, value: 1.7e308*q^2}\n".to_owned(),
         ];
         for src in cases {
             let o = no_panic(Loader::Model, &src);

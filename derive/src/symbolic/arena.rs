@@ -433,8 +433,17 @@ impl ExprArena {
 
     /// Whether a constant of `e` is NaN or infinite.
     pub fn has_non_finite(&self, e: Expr) -> bool {
-        let mut seen = vec![false; e.index() + 1];
-        let mut stack = vec![e];
+        self.any_non_finite(&[e])
+    }
+
+    /// Whether any of `roots` contains a non-finite constant: one walk over them all, each
+    /// shared node visited once.
+    pub fn any_non_finite(&self, roots: &[Expr]) -> bool {
+        let Some(top) = roots.iter().map(|e| e.index()).max() else {
+            return false;
+        };
+        let mut seen = vec![false; top + 1];
+        let mut stack = roots.to_vec();
         while let Some(x) = stack.pop() {
             if std::mem::replace(&mut seen[x.index()], true) {
                 continue;
