@@ -122,6 +122,13 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
                 inputs: model.inputs.iter().map(|(p, _)| p.as_str()).collect(),
             };
             let (q, qd, params, u) = point_of(req, &i)?;
+            crate::source::check_parameters(
+                source.text(),
+                source.origin(),
+                &i.parameters,
+                &i.defaults,
+                &params,
+            )?;
             let n = q.len();
             (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
             let mut g = crate::generic::GenericModel::new(&model, &params)?;
@@ -144,6 +151,13 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
                 inputs: model.inputs().to_vec(),
             };
             let (q, qd, params, u) = point_of(req, &i)?;
+            crate::source::check_parameters(
+                model.source(),
+                model.origin(),
+                &i.parameters,
+                &i.defaults,
+                &params,
+            )?;
             let n = q.len();
             (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
             let bound = model.bind(&params);

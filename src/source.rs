@@ -65,3 +65,38 @@ pub fn resolve(arg: &str) -> Result<ModelSource, String> {
         text,
     })
 }
+
+/// Checks a model at parameter values other than its file's defaults: every check the
+/// loader makes at the defaults (positive masses and lengths, inertias, positions inside
+/// beams, finite values) is made again at these values. Values equal to the defaults need
+/// no check and are skipped.
+pub fn check_parameters(
+    text: &str,
+    origin: &str,
+    names: &[&str],
+    defaults: &[f64],
+    values: &[f64],
+) -> Result<(), String> {
+    let changed: Vec<(String, f64)> = names
+        .iter()
+        .zip(defaults.iter().zip(values))
+        .filter(|(_, (d, v))| d.to_bits() != v.to_bits())
+        .map(|(n, (_, v))| ((*n).to_owned(), *v))
+        .collect();
+    if changed.is_empty() {
+        return Ok(());
+    }
+    match kanegen_derive::model::load_with(text, origin, &changed) {
+        Ok(_) => Ok(()),
+        Err(e) => {
+            let set: Vec<String> = changed.iter().map(|(n, v)| format!("{n}={v}")).collect();
+            let why: Vec<String> = e.errors.iter().map(|x| x.message.clone()).collect();
+            Err(format!(
+                "with {} the model `{}` is not valid: {}",
+                set.join(", "),
+                kanegen_derive::diagnostics::stem(origin),
+                why.join("; ")
+            ))
+        }
+    }
+}

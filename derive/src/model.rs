@@ -475,6 +475,8 @@ struct Builder {
     defaults: Vec<f64>,
     beam_specs: Vec<BeamSpec>,
     mass_specs: Vec<MassSpec>,
+    /// Parameter values replacing the file's (see [`load_with`]).
+    overrides: FxHashMap<String, f64>,
 }
 
 impl Builder {
@@ -656,6 +658,33 @@ impl Builder {
 
 /// Reads and validates a model file. `origin` names the file in messages.
 pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
+    load_with(src, origin, &[])
+}
+
+/// [`load`] with parameter values replacing the file's defaults, so that every check made
+/// at the defaults (positive masses and lengths, inertias, points inside beams, finite
+/// values) is made at these values: what a scenario or `--set` binds is validated like
+/// the file. Names that are not parameters are ignored here (callers report them).
+pub fn load_with(
+    src: &str,
+    origin: &str,
+    overrides: &[(String, f64)],
+) -> Result<Model, ModelErrors> {
+    let result = build_model(src, origin, overrides);
+    if overrides.is_empty() {
+        return result;
+    }
+    result.map_err(|mut e| {
+        for err in &mut e.errors {
+            err.message = err
+                .message
+                .replace("at the default parameters", "at the parameters given");
+        }
+        e
+    })
+}
+
+fn build_model(src: &str, origin: &str, overrides: &[(String, f64)]) -> Result<Model, ModelErrors> {
     let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut b = Builder {
@@ -671,6 +700,7 @@ pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
         defaults: Vec::new(),
         beam_specs: Vec::new(),
         mass_specs: Vec::new(),
+        overrides: overrides.iter().cloned().collect(),
     };
     let model = build(&mut b, &root, origin);
     if !b.r.errors.is_empty() {
@@ -1394,7 +1424,10 @@ fn read_parameters(
         let Some(e) = b.parse(&f, Scope::Const) else {
             continue;
         };
-        let value = eval_at(&b.arena, e, &[]);
+        let value = match b.overrides.get(&k) {
+            Some(&v) => v,
+            None => eval_at(&b.arena, e, &[]),
+        };
         if !value.is_finite() {
             b.err(
                 ModelError::new(

@@ -118,6 +118,15 @@ fn resolve_setup(target: &Target, s: &Setup) -> Result<Resolved, String> {
         let (name, v) = parse_assignment(a).map_err(|e| format!("--set: {e}"))?;
         params[position(&pnames, &name, "parameter", &model)?] = v;
     }
+    if let Target::BuiltIn(m) = target {
+        crate::source::check_parameters(
+            m.source(),
+            m.origin(),
+            m.parameters(),
+            &m.default_parameters(),
+            &params,
+        )?;
+    }
     let inames = target.inputs();
     let mut u = vec![0.0; inames.len()];
     for a in &s.inputs {

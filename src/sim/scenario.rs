@@ -430,6 +430,20 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
     if let Some((i, v)) = tuned {
         params[i] = v;
     }
+    // The model's own checks (positive masses, points inside beams, …) at these values.
+    if let Err(e) = crate::source::check_parameters(
+        m.source(),
+        m.origin(),
+        m.parameters(),
+        &m.default_parameters(),
+        &params,
+    ) {
+        cx.r.error(ModelError::new(
+            e,
+            top.get("parameters").map(|y| y.span.clone()),
+            "parameters",
+        ));
+    }
     let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
     // A missing or unreadable duration has its own error; checks that depend on it are
     // skipped rather than repeated as consequences.

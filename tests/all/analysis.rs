@@ -297,6 +297,21 @@ fn tuning_errors_are_clear() {
         e.contains("has 1 free coordinates, so it has no frequency w2"),
         "{e}"
     );
+    // Values set at run time are checked like the file's defaults.
+    let e = stderr(&kanegen(&["modes", "bian2017", "--set", "r=2"]));
+    assert!(e.contains("position 2 is outside the beam"), "{e}");
+    let e = stderr(&kanegen(&["eval", "double_pendulum", "--set", "m1=-1"]));
+    assert!(
+        e.contains("mass of body `link1` is -1 at the parameters given"),
+        "{e}"
+    );
+    let e = stderr(&kanegen(&[
+        "eval", "bian2017", "--set", "m=0", "--solver", "generic",
+    ]));
+    assert!(
+        e.contains("with m=0 the model `bian2017` is not valid"),
+        "{e}"
+    );
     let e = stderr(&kanegen(&["modes", "bian2017", "--lock", "q3"]));
     assert!(e.contains("unknown coordinate `q3`"), "{e}");
     let e = stderr(&kanegen(&["modes", "bian2017", "--at", "x=1"]));
