@@ -458,35 +458,18 @@ fn optimize_is_reproducible_and_writes_its_history() {
     assert!(best.windows(2).all(|w| w[1] <= w[0]), "{best:?}");
     assert!(dir.join("pendulum_optimize.svg").exists());
     // Command-line settings override the file's; the objective must be a summary entry.
-    let c = json_of(&kanegen(&[
-        "optimize",
-        sc.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--json",
-        "--swarm",
-        "3",
-        "--iterations",
-        "1",
-        "--param",
-        "m2=0.5..0.6",
-    ]));
+    // A small search with extra arguments.
+    let small = |extra: &[&str]| {
+        let mut a = args.to_vec();
+        a.extend_from_slice(&["--swarm", "3", "--iterations", "1"]);
+        a.extend_from_slice(extra);
+        json_of(&kanegen(&a))
+    };
+    let c = small(&["--param", "m2=0.5..0.6"]);
     assert_eq!(c["evaluations"], 6);
     assert!(c["best"]["l2"].is_null());
     // An objective written on the command line: a measure of an output.
-    let d = json_of(&kanegen(&[
-        "optimize",
-        sc.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--json",
-        "--swarm",
-        "3",
-        "--iterations",
-        "1",
-        "--objective",
-        "peak:q2@0.5",
-    ]));
+    let d = small(&["--objective", "peak:q2@0.5"]);
     assert_eq!(d["summary"]["peak:q2@0.5"], d["best_value"]);
     let e = stderr(&kanegen(&[
         "optimize",
