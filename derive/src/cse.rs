@@ -87,23 +87,28 @@ impl OpCount {
     }
 }
 
+impl Inst {
+    /// The operands the instruction reads.
+    pub fn operands(&self) -> impl Iterator<Item = &Operand> {
+        let (a, b): (&[Operand], &[Operand]) = match self {
+            Inst::Add { plus, minus } => (plus, minus),
+            Inst::Mul { num, den, .. } => (num, den),
+            Inst::Powi(x, _) | Inst::Call(_, x) => (std::slice::from_ref(x), &[]),
+        };
+        a.iter().chain(b)
+    }
+}
+
 impl Program {
     /// How many times each temporary is used (by instructions and outputs).
     pub fn uses(&self) -> Vec<usize> {
         let mut uses = vec![0; self.insts.len()];
-        let mut count = |o: &Operand| {
+        let operands = self.insts.iter().flat_map(Inst::operands);
+        for o in operands.chain(&self.outputs) {
             if let Operand::Temp(t) = o {
                 uses[*t] += 1;
             }
-        };
-        for inst in &self.insts {
-            match inst {
-                Inst::Add { plus, minus } => plus.iter().chain(minus).for_each(&mut count),
-                Inst::Mul { num, den, .. } => num.iter().chain(den).for_each(&mut count),
-                Inst::Powi(x, _) | Inst::Call(_, x) => count(x),
-            }
         }
-        self.outputs.iter().for_each(count);
         uses
     }
 

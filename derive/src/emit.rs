@@ -10,6 +10,7 @@ use quote::{format_ident, quote};
 
 use crate::cse::{Inst, Lowering, OpCount, Operand, Program};
 use crate::kane::Equations;
+use crate::linearize::Jacobians;
 use crate::model::Model;
 use crate::symbolic::{Expr, Func};
 
@@ -92,8 +93,8 @@ struct Body<'p> {
 /// (superlinear in LLVM), so big programs become a sequence of part functions.
 const PART_SIZE: usize = 1000;
 
-/// The arguments of an emitted evaluation function: declarations and the call forwarding
-/// them (for part functions).
+/// The arguments of an emitted evaluation function: the declarations of its signature
+/// (the one place they are written) and the call forwarding them to its part functions.
 struct Args {
     decl: TokenStream,
     call: TokenStream,
@@ -122,15 +123,6 @@ fn args_of(fname: &str) -> Args {
         call.extend(quote!(, #id));
     }
     Args { decl, call }
-}
-
-fn operands(inst: &Inst) -> impl Iterator<Item = &Operand> {
-    let (a, b): (&[Operand], &[Operand]) = match inst {
-        Inst::Add { plus, minus } => (plus, minus),
-        Inst::Mul { num, den, .. } => (num, den),
-        Inst::Powi(x, _) | Inst::Call(_, x) => (std::slice::from_ref(x), &[]),
-    };
-    a.iter().chain(b)
 }
 
 impl Emitter<'_> {
@@ -333,7 +325,7 @@ impl Emitter<'_> {
         // belongs to the part of its one consumer.
         let mut consumer = vec![usize::MAX; n];
         for j in 0..n {
-            for o in operands(&prog.insts[j]) {
+            for o in prog.insts[j].operands() {
                 if let Operand::Temp(t) = *o {
                     if body.inline[t] {
                         consumer[t] = j;
@@ -362,7 +354,7 @@ impl Emitter<'_> {
             }
         };
         for j in 0..n {
-            for o in operands(&prog.insts[j]) {
+            for o in prog.insts[j].operands() {
                 if let Operand::Temp(t) = *o {
                     if !body.inline[t] && body.part[j] > body.part[t] {
                         export(&mut body, t);
@@ -411,9 +403,12 @@ impl Emitter<'_> {
 }
 
 /// Emits the module of a model (without the header; see [`render`]).
-pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
+/// `jac` are the Jacobians of `eq` (formed once by [`crate::generate_with_stats`], which
+/// also checks their constants).
+pub fn module(model: &mut Model, eq: &Equations, jac: &Jacobians) -> (TokenStream, Stats) {
     let n_q = model.n_q();
-    let eq = &with_derived_substituted(model, eq);
+    let (eq, jac) = with_derived_substituted(model, eq, jac);
+    let eq = &eq;
     let mut mm_flat = Vec::with_capacity(n_q * n_q);
     for row in &eq.mass_matrix {
         mm_flat.extend_from_slice(row);
@@ -435,7 +430,6 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
         .flatten()
         .copied()
         .collect();
-    let jac = crate::linearize::jacobians(model, eq);
     let mut lin_outputs = jac.stiffness.clone();
     lin_outputs.extend_from_slice(&jac.damping);
     let mut dyn_outputs = mm_flat.clone();
@@ -519,6 +513,8 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             .map(|&o| em.operand(&body, o).0)
             .collect();
         let f = format_ident!("{}", fname);
+        // One argument list per function: the signature and its part functions' calls.
+        let decl = args_of(fname).decl;
         let item = match *fname {
             "mass_matrix" => {
                 let rows: Vec<TokenStream> =
@@ -528,7 +524,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 ));
                 quote! {
                     #[doc = #doc]
-                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> [[f64; NQ]; NQ] {
+                    pub fn #f(#decl) -> [[f64; NQ]; NQ] {
                         #stmts
                         [#(#rows),*]
                     }
@@ -540,7 +536,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 );
                 quote! {
                     #[doc = #doc]
-                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
+                    pub fn #f(#decl) -> [f64; NQ] {
                         #stmts
                         [#(#outs),*]
                     }
@@ -555,7 +551,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 let doc = sig_doc("Mass matrix and forcing together, sharing their common terms.");
                 quote! {
                     #[doc = #doc]
-                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> ([[f64; NQ]; NQ], [f64; NQ]) {
+                    pub fn #f(#decl) -> ([[f64; NQ]; NQ], [f64; NQ]) {
                         #stmts
                         ([#(#rows),*], [#(#fo),*])
                     }
@@ -565,7 +561,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 let o = &outs[0];
                 quote! {
                     #[doc = " Kinetic energy."]
-                    pub fn #f(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]) -> f64 {
+                    pub fn #f(#decl) -> f64 {
                         #stmts
                         #o
                     }
@@ -575,7 +571,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 let o = &outs[0];
                 quote! {
                     #[doc = " Potential energy of springs and gravity."]
-                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> f64 {
+                    pub fn #f(#decl) -> f64 {
                         #stmts
                         #o
                     }
@@ -583,23 +579,20 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
             }
             "point_positions" | "point_velocities" | "point_accelerations" => {
                 let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
-                let (doc, args) = match *fname {
-                    "point_positions" => (
-                        " Position of each named point ([`POINTS`]) in ground coordinates.",
-                        quote!(b: &Bound, q: &[f64; NQ]),
-                    ),
-                    "point_velocities" => (
-                        " Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates.",
-                        quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]),
-                    ),
-                    _ => (
-                        " Acceleration of each named point ([`POINTS`]) in the ground frame, ground coordinates, given `q̈`.",
-                        quote!(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ], qdd: &[f64; NQ]),
-                    ),
+                let doc = match *fname {
+                    "point_positions" => {
+                        " Position of each named point ([`POINTS`]) in ground coordinates."
+                    }
+                    "point_velocities" => {
+                        " Velocity of each named point ([`POINTS`]) in the ground frame, ground coordinates."
+                    }
+                    _ => {
+                        " Acceleration of each named point ([`POINTS`]) in the ground frame, ground coordinates, given `q̈`."
+                    }
                 };
                 quote! {
                     #[doc = #doc]
-                    pub fn #f(#args) -> [[f64; 3]; NPOINTS] {
+                    pub fn #f(#decl) -> [[f64; 3]; NPOINTS] {
                         #stmts
                         [#(#rows),*]
                     }
@@ -616,7 +609,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                     .collect();
                 quote! {
                     #[doc = " Rotation `R_N←body` of each body of [`BODIES`] (maps body components to ground components)."]
-                    pub fn #f(b: &Bound, q: &[f64; NQ]) -> [[[f64; 3]; 3]; NBODIES] {
+                    pub fn #f(#decl) -> [[[f64; 3]; 3]; NBODIES] {
                         #stmts
                         [#(#mats),*]
                     }
@@ -626,7 +619,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 let rows: Vec<TokenStream> = outs.chunks(3).map(|r| quote!([#(#r),*])).collect();
                 quote! {
                     #[doc = " Angular velocity of each body of [`BODIES`] in the ground frame, ground coordinates."]
-                    pub fn #f(b: &Bound, q: &[f64; NQ], qd: &[f64; NQ]) -> [[f64; 3]; NBODIES] {
+                    pub fn #f(#decl) -> [[f64; 3]; NBODIES] {
                         #stmts
                         [#(#rows),*]
                     }
@@ -647,7 +640,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 quote! {
                     #[doc = #doc]
                     #[allow(unused_variables, reason = "a model's Jacobians need not depend on every argument")]
-                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], qdd: &[f64; NQ], u: &[f64; NI]) -> ([[f64; NQ]; NQ], [[f64; NQ]; NQ]) {
+                    pub fn #f(#decl) -> ([[f64; NQ]; NQ], [[f64; NQ]; NQ]) {
                         #stmts
                         ([#(#k_rows),*], [#(#c_rows),*])
                     }
@@ -666,7 +659,7 @@ pub fn module(model: &mut Model, eq: &Equations) -> (TokenStream, Stats) {
                 quote! {
                     #[doc = #doc]
                     #[allow(unused_variables, reason = "a model's input matrix need not depend on every argument")]
-                    pub fn #f(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [[f64; NI]; NQ] {
+                    pub fn #f(#decl) -> [[f64; NI]; NQ] {
                         #stmts
                         [#(#rows),*]
                     }
@@ -944,15 +937,8 @@ fn solve_function(n: usize, zero: &[bool]) -> TokenStream {
         body.extend(quote!(let #x = #y * #inv #terms;));
     }
     let xs: Vec<Ident> = (0..n).map(|i| format_ident!("x_{}", i)).collect();
-    // Inlined into `qdd` with the big `dynamics`, a big solve competes for registers.
-    let inline = if n > 8 {
-        quote!(#[inline(never)])
-    } else {
-        TokenStream::new()
-    };
     quote! {
         #[doc = #doc]
-        #inline
         pub fn solve(m: &[[f64; NQ]; NQ], f: &[f64; NQ]) -> [f64; NQ] {
             #body
             [#(#xs),*]
@@ -960,21 +946,33 @@ fn solve_function(n: usize, zero: &[bool]) -> TokenStream {
     }
 }
 
-/// The equations with every derived symbol (modal constant, mode shape value at a
-/// parameter position) replaced by its definition in parameters, which the bind step then
-/// computes once.
-fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
+/// The equations and their Jacobians with every derived symbol (modal constant, mode
+/// shape value at a parameter position) replaced by its definition in parameters, which
+/// the bind step then computes once. Derived symbols depend on parameters only, so the
+/// substitution commutes with `∂/∂q`: the Jacobians need not be formed again. One memo
+/// serves all expressions, which share most of their nodes.
+fn with_derived_substituted(
+    model: &mut Model,
+    eq: &Equations,
+    jac: &Jacobians,
+) -> (Equations, Jacobians) {
     if model.derived.is_empty() {
-        return eq.clone();
+        return (eq.clone(), jac.clone());
     }
     let map: rustc_hash::FxHashMap<_, _> = model.derived.iter().map(|d| (d.sym, d.def)).collect();
     let a = &mut model.arena;
-    let mut sub = |e: Expr| a.substitute(e, &map);
+    let mut memo = rustc_hash::FxHashMap::default();
+    let mut sub = |e: Expr| a.substitute_memo(e, &map, &mut memo);
+    let jac = Jacobians {
+        stiffness: jac.stiffness.iter().map(|&e| sub(e)).collect(),
+        damping: jac.damping.iter().map(|&e| sub(e)).collect(),
+        input: jac.input.iter().map(|&e| sub(e)).collect(),
+    };
     let sub3 = |v: &[Expr; 3], sub: &mut dyn FnMut(Expr) -> Expr| [sub(v[0]), sub(v[1]), sub(v[2])];
     let vecs = |vs: &[[Expr; 3]], sub: &mut dyn FnMut(Expr) -> Expr| -> Vec<[Expr; 3]> {
         vs.iter().map(|v| sub3(v, sub)).collect()
     };
-    Equations {
+    let eq = Equations {
         mass_matrix: eq
             .mass_matrix
             .iter()
@@ -998,7 +996,8 @@ fn with_derived_substituted(model: &mut Model, eq: &Equations) -> Equations {
             })
             .collect(),
         body_angular_velocities: vecs(&eq.body_angular_velocities, &mut sub),
-    }
+    };
+    (eq, jac)
 }
 
 /// Formats emitted tokens and adds the header naming the source.

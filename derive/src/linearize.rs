@@ -10,7 +10,8 @@ use crate::kane::Equations;
 use crate::model::Model;
 use crate::symbolic::Expr;
 
-/// `K = ∂r/∂q` and `C = ∂r/∂q̇`, each row-major `n_q × n_q`.
+/// `K = ∂r/∂q` and `C = ∂r/∂q̇` (each row-major `n_q × n_q`) and `∂f/∂u`.
+#[derive(Clone)]
 pub struct Jacobians {
     /// `∂r_i/∂q_k` at `[i * n_q + k]`.
     pub stiffness: Vec<Expr>,

@@ -131,7 +131,7 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create `{}`: {e}", args.out))?;
     let csv_path = format!("{}/{}_optimize.csv", args.out, sc.name);
     let svg_path = format!("{}/{}_optimize.svg", args.out, sc.name);
-    let csv = report::csv(&traj).replacen('t', "iteration", 1);
+    let csv = report::csv_versus(&traj, "iteration");
     std::fs::write(&csv_path, csv).map_err(|e| format!("cannot write `{csv_path}`: {e}"))?;
     std::fs::write(
         &svg_path,

@@ -7,8 +7,13 @@ use super::run::{SummaryValue, Trajectory};
 
 /// The CSV text of a trajectory.
 pub fn csv(traj: &Trajectory) -> String {
+    csv_versus(traj, "t")
+}
+
+/// The CSV text of a trajectory whose `t` column is named `x_label` (an iteration count).
+pub fn csv_versus(traj: &Trajectory, x_label: &str) -> String {
     let mut out = String::with_capacity(traj.rows.len() * 16 * (traj.names.len() + 1));
-    out.push('t');
+    out.push_str(x_label);
     for n in &traj.names {
         out.push(',');
         out.push_str(n);

@@ -856,20 +856,7 @@ fn read_tune(
     };
     let range = match f.get("range") {
         None => None,
-        Some(ry) => {
-            let v = cx.r.formulas(ry, "tune.range", 2)?;
-            let lo = cx.number(seq_item(ry, 0)?, "tune.range[0]")?;
-            let hi = cx.number(seq_item(ry, 1)?, "tune.range[1]")?;
-            if lo >= hi {
-                cx.r.error(ModelError::new(
-                    "`tune.range` must be [LO, HI] with LO < HI",
-                    Some(v[0].span.start..v[1].span.end),
-                    "tune.range",
-                ));
-                return None;
-            }
-            Some((lo, hi))
-        }
+        Some(ry) => Some(read_bounds(cx, ry, "tune.range", "`tune.range`")?),
     };
     let root = match f.get("root") {
         None => Root::Largest,
@@ -940,23 +927,9 @@ fn read_optimize(cx: &mut Ctx, y: &Yaml) -> Option<OptimizeSpec> {
                 );
                 continue;
             }
-            if cx.r.formulas(&v, &path, 2).is_none() {
-                continue;
-            }
-            let (Some(lo), Some(hi)) = (
-                seq_item(&v, 0).and_then(|e| cx.number(e, &format!("{path}[0]"))),
-                seq_item(&v, 1).and_then(|e| cx.number(e, &format!("{path}[1]"))),
-            ) else {
+            let Some((lo, hi)) = read_bounds(cx, &v, &path, &format!("bounds of `{k}`")) else {
                 continue;
             };
-            if lo >= hi {
-                cx.r.error(ModelError::new(
-                    format!("bounds of `{k}` must be [LO, HI] with LO < HI"),
-                    Some(v.span.clone()),
-                    path,
-                ));
-                continue;
-            }
             spec.parameters.push((k, lo, hi));
         }
     }
@@ -1277,6 +1250,23 @@ fn parse_output(
         )),
     );
     None
+}
+
+/// Reads `[LO, HI]` with `LO < HI`; `what` names the pair in the message.
+fn read_bounds(cx: &mut Ctx, y: &Yaml, path: &str, what: &str) -> Option<(f64, f64)> {
+    cx.r.formulas(y, path, 2)?;
+    let lo = cx.number(seq_item(y, 0)?, &format!("{path}[0]"));
+    let hi = cx.number(seq_item(y, 1)?, &format!("{path}[1]"));
+    let (lo, hi) = (lo?, hi?);
+    if lo >= hi {
+        cx.r.error(ModelError::new(
+            format!("{what} must be [LO, HI] with LO < HI"),
+            Some(y.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    Some((lo, hi))
 }
 
 fn seq_item(y: &Yaml, i: usize) -> Option<&Yaml> {

@@ -398,6 +398,17 @@ impl ExprArena {
         self.subst_rec(e, map, &mut memo)
     }
 
+    /// [`ExprArena::substitute`] with a memo kept by the caller: substituting in many
+    /// expressions that share subexpressions visits each shared node once.
+    pub fn substitute_memo(
+        &mut self,
+        e: Expr,
+        map: &FxHashMap<Symbol, Expr>,
+        memo: &mut FxHashMap<Expr, Expr>,
+    ) -> Expr {
+        self.subst_rec(e, map, memo)
+    }
+
     fn subst_rec(
         &mut self,
         e: Expr,
