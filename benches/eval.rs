@@ -70,7 +70,7 @@ fn generator(c: &mut Criterion) {
 fn generic(c: &mut Criterion) {
     let mut group = c.benchmark_group("generic");
     for m in MODELS {
-        let model = kanegen_derive::model::load(m.source(), m.origin()).unwrap();
+        let model = kanegen_frontend::model::load(m.source(), m.origin()).unwrap();
         let mut g = kanegen::generic::GenericModel::new(&model, &m.default_parameters()).unwrap();
         let n = g.n_q();
         let (q, qd) = state(n);

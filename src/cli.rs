@@ -327,7 +327,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             if json && (small.is_some() || matches!(format, kanegen_derive::text::Format::Latex)) {
                 return Err("--json prints the exact equations as text; it does not combine with --small or --format latex".into());
             }
-            let mut m = kanegen_derive::model::load(text, origin).map_err(|e| e.to_string())?;
+            let mut m = kanegen_frontend::model::load(text, origin).map_err(|e| e.to_string())?;
             let eq = kanegen_derive::kane::derive(&mut m);
             if json {
                 let lines = kanegen_derive::text::coefficient_lines(&mut m, &eq);

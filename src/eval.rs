@@ -112,7 +112,7 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     match (&source, req.solver) {
         (_, Solver::Generic) => {
             // The model file read at run time, bound and evaluated numerically.
-            let model = kanegen_derive::model::load(source.text(), source.origin())
+            let model = kanegen_frontend::model::load(source.text(), source.origin())
                 .map_err(|e| e.to_string())?;
             let i = Interface {
                 model: &model.name,
@@ -170,7 +170,7 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
         }
         (ModelSource::File { origin, text }, Solver::Generated) => {
             // Say what is wrong with the file first, if anything.
-            if let Err(e) = kanegen_derive::model::load(text, origin) {
+            if let Err(e) = kanegen_frontend::model::load(text, origin) {
                 return Err(e.to_string());
             }
             return Err(format!(

@@ -22,5 +22,6 @@ pub mod generic;
 pub mod source;
 
 pub use kanegen_derive;
+pub use kanegen_frontend;
 pub use kanegen_models;
 pub mod sim;

@@ -86,7 +86,7 @@ pub fn check_parameters(
     if changed.is_empty() {
         return Ok(());
     }
-    match kanegen_derive::model::load_with(text, origin, &changed) {
+    match kanegen_frontend::model::load_with(text, origin, &changed) {
         Ok(_) => Ok(()),
         Err(e) => {
             let set: Vec<String> = changed.iter().map(|(n, v)| format!("{n}={v}")).collect();
@@ -94,7 +94,7 @@ pub fn check_parameters(
             Err(format!(
                 "with {} the model `{}` is not valid: {}",
                 set.join(", "),
-                kanegen_derive::diagnostics::stem(origin),
+                kanegen_frontend::diagnostics::stem(origin),
                 why.join("; ")
             ))
         }

@@ -14,11 +14,12 @@
 //! Generalized active forces of springs, dashpots and coordinate inputs add directly;
 //! those of body loads enter as external wrenches, i.e. through the same partial twists.
 
-use crate::integrate::Integrator;
-use crate::model::{
-    DofKind, Frame, Mat3, Model, Vec3, ident, mat_mul, mat_t_vec, mat_vec, vec_add,
+use crate::mass_integrals::MassIntegrals;
+use kanegen_frontend::geometry::{
+    Mat3, Vec3, cross, dot, ident, mat_mul, mat_t_vec, mat_vec, scale, sub, sym_mat_vec, vec_add,
 };
-use crate::symbolic::{Expr, ExprArena, Symbol};
+use kanegen_frontend::model::{Derived, Dof, DofKind, Element, Frame, Model};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
 #[derive(Clone)]
@@ -42,34 +43,6 @@ pub struct Equations {
     pub body_rotations: Vec<[Vec3; 3]>,
     /// Angular velocity of each body but the ground in `N`, `N` coordinates.
     pub body_angular_velocities: Vec<Vec3>,
-}
-
-/// `u × v`.
-pub fn cross(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
-    let t = |a: &mut ExprArena, i: usize, j: usize| {
-        let p = a.mul(u[i], v[j]);
-        let m = a.mul(u[j], v[i]);
-        a.sub(p, m)
-    };
-    [t(a, 1, 2), t(a, 2, 0), t(a, 0, 1)]
-}
-
-/// `u · v`.
-pub fn dot(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Expr {
-    let terms: Vec<Expr> = (0..3).map(|i| a.mul(u[i], v[i])).collect();
-    a.add_all(&terms)
-}
-
-fn scale(a: &mut ExprArena, s: Expr, v: &Vec3) -> Vec3 {
-    [a.mul(s, v[0]), a.mul(s, v[1]), a.mul(s, v[2])]
-}
-
-fn sub(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
-    [a.sub(u[0], v[0]), a.sub(u[1], v[1]), a.sub(u[2], v[2])]
-}
-
-fn sym_mat_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
-    mat_vec(a, m, v)
 }
 
 /// Spatial inertia about a frame origin, in that frame's coordinates: mass, first moment
@@ -239,83 +212,238 @@ fn forward(
     }
 }
 
-/// Derives Kane's equations of a model.
+/// Derives Kane's equations of a model. The model is changed in two ways only: its arena
+/// interns the new expressions, and the modal constants that the mass integrals create
+/// join its registry of derived constants.
 pub fn derive(model: &mut Model) -> Equations {
-    let n_q = model.n_q();
-    let nf = model.frames.len();
-    let a = &mut model.arena;
-    let z = a.zero();
-    let zero3 = [z; 3];
-    let frames = model.frames.clone();
-    let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
-    let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
+    let mut arena = std::mem::take(&mut model.arena);
+    let (eq, mut derived) = Derivation::new(model, &mut arena).run();
+    model.arena = arena;
+    model.derived.append(&mut derived);
+    eq
+}
 
-    // Forward pass: velocities and bias accelerations (q̈ = 0), each frame in its own
-    // coordinates. Gravity enters as an upward acceleration of the ground.
-    let Kinematics {
-        omega,
-        vel,
-        alpha,
-        acc,
-    } = forward(&frames, a, &qd, None, model.gravity);
+/// An element (beam, point mass, absorber) moving relative to its frame, as the passes
+/// need it.
+struct ElementMotion<'m> {
+    el: &'m Element,
+    /// The frame it moves in.
+    frame: usize,
+    /// The coordinates its position `ρ` depends on.
+    local: Vec<usize>,
+    /// `∂ρ/∂q_k` for each of `local`.
+    d: Vec<Vec3>,
+    /// `ρ̇`, the relative velocity.
+    w: Vec3,
+    /// `ρ̈` at `q̈ = 0`.
+    rvv: Vec3,
+}
 
-    // Body inertias about their frame origins.
-    let mut inertia: Vec<Inertia> = (0..nf).map(|_| Inertia::zero(a)).collect();
-    for body in model.bodies.iter().skip(1) {
-        let c = body.com;
-        let h = scale(a, body.mass, &c);
-        let cc = dot(a, &c, &c);
-        let mut io = body.inertia;
-        for r in 0..3 {
-            for k in 0..3 {
-                let mut terms = vec![io[r][k], a.mul_all(&[body.mass, c[r], c[k]])];
-                terms[1] = a.neg(terms[1]);
-                if r == k {
-                    terms.push(a.mul(body.mass, cc));
-                }
-                io[r][k] = a.add_all(&terms);
-            }
-        }
-        let own = Inertia {
-            m: body.mass,
-            h,
-            i: io,
-        };
-        inertia[body.frame] = inertia[body.frame].add(a, &own);
+/// Absolute rotations and positions of frames, formed on demand (gravity, points, loads)
+/// and kept.
+struct Placements {
+    rot: Vec<Option<Mat3>>,
+    pos: Vec<Option<Vec3>>,
+}
+
+impl Placements {
+    fn new(a: &mut ExprArena, nf: usize) -> Self {
+        let mut rot = vec![None; nf];
+        let mut pos = vec![None; nf];
+        rot[0] = Some(ident(a));
+        pos[0] = Some([a.zero(); 3]);
+        Placements { rot, pos }
     }
 
-    // Elements (beams, point masses, absorbers) move relative to their frames. Their
-    // instantaneous mass distribution joins the frame's inertia; what their relative motion
-    // adds is collected per element below.
-    let mut integ = Integrator::new(&model.beams, &model.fields, model.derived.len());
-    let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
-    let mut elems = Vec::new();
-    for el in &model.elements {
-        let fi = model.bodies[el.body].frame;
+    /// `(R_N←i, origin of i in N)`.
+    fn of(&mut self, a: &mut ExprArena, frames: &[Frame], i: usize) -> (Mat3, Vec3) {
+        let zero3 = [a.zero(); 3];
+        let mut chain = vec![i];
+        while self.rot[*chain.last().unwrap_or(&0)].is_none() {
+            let last = *chain.last().unwrap_or(&0);
+            chain.push(frames[last].parent);
+        }
+        for &k in chain.iter().rev() {
+            if self.rot[k].is_some() {
+                continue;
+            }
+            let p = frames[k].parent;
+            let (rp, op) = (
+                self.rot[p].unwrap_or(ident(a)),
+                self.pos[p].unwrap_or(zero3),
+            );
+            let r = mat_mul(a, &rp, &frames[k].rot);
+            let off = mat_vec(a, &rp, &frames[k].trans);
+            self.rot[k] = Some(r);
+            self.pos[k] = Some(vec_add(a, &op, &off));
+        }
+        (
+            self.rot[i].unwrap_or(ident(a)),
+            self.pos[i].unwrap_or(zero3),
+        )
+    }
+}
+
+/// The state of one derivation: the model, its arena, and what the passes have formed.
+/// The passes run in a fixed order ([`Derivation::run`]); each reads what earlier ones
+/// left and adds its part.
+struct Derivation<'m> {
+    model: &'m Model,
+    a: &'m mut ExprArena,
+    n_q: usize,
+    /// Coordinates `q`, rates `q̇`, as expressions.
+    q: Vec<Expr>,
+    qd: Vec<Expr>,
+    /// Forward kinematics at `q̈ = 0` (gravity as an upward acceleration of the ground).
+    kin: Kinematics,
+    /// Rigid and instantaneous element inertia of each frame, about its origin.
+    inertia: Vec<Inertia>,
+    integ: MassIntegrals,
+    elems: Vec<ElementMotion<'m>>,
+    placements: Placements,
+    /// Inertia wrench (moment about the origin, force) of each frame less its loads.
+    wn: Vec<Vec3>,
+    wf: Vec<Vec3>,
+    /// Velocity-product and gravity part of the generalized inertia forces.
+    bias: Vec<Expr>,
+    mass_matrix: Vec<Vec<Expr>>,
+}
+
+impl<'m> Derivation<'m> {
+    fn new(model: &'m Model, a: &'m mut ExprArena) -> Self {
+        let n_q = model.n_q();
+        let nf = model.frames.len();
+        let z = a.zero();
+        let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
+        let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
+        let kin = forward(&model.frames, a, &qd, None, model.gravity);
+        let inertia = (0..nf).map(|_| Inertia::zero(a)).collect();
+        let integ = MassIntegrals::new(&model.beams, &model.fields, model.derived.len());
+        let placements = Placements::new(a, nf);
+        Derivation {
+            model,
+            a,
+            n_q,
+            q,
+            qd,
+            kin,
+            inertia,
+            integ,
+            elems: Vec::new(),
+            placements,
+            wn: vec![[z; 3]; nf],
+            wf: vec![[z; 3]; nf],
+            bias: vec![z; n_q],
+            mass_matrix: vec![vec![z; n_q]; n_q],
+        }
+    }
+
+    /// All passes, in order; the equations and the new modal constants.
+    fn run(mut self) -> (Equations, Vec<Derived>) {
+        self.body_inertias();
+        self.element_motions();
+        self.inertia_wrenches();
+        self.applied_loads();
+        self.element_inertia_forces();
+        let composite = self.backward_pass();
+        self.joint_mass_matrix(&composite);
+        self.element_rows();
+        let forcing = self.forcing();
+        let (kinetic_energy, potential_energy) = self.energies();
+        let (point_positions, point_velocities, point_accelerations) = self.points();
+        let (body_rotations, body_angular_velocities) = self.body_orientations();
+        let eq = Equations {
+            mass_matrix: self.mass_matrix,
+            forcing,
+            kinetic_energy,
+            potential_energy,
+            point_positions,
+            point_velocities,
+            point_accelerations,
+            body_rotations,
+            body_angular_velocities,
+        };
+        (eq, self.integ.derived)
+    }
+
+    /// Body inertias about their frame origins (parallel-axis theorem).
+    fn body_inertias(&mut self) {
+        let a = &mut *self.a;
+        for body in self.model.bodies.iter().skip(1) {
+            let c = body.com;
+            let h = scale(a, body.mass, &c);
+            let cc = dot(a, &c, &c);
+            let mut io = body.inertia;
+            for r in 0..3 {
+                for k in 0..3 {
+                    let mut terms = vec![io[r][k], a.mul_all(&[body.mass, c[r], c[k]])];
+                    terms[1] = a.neg(terms[1]);
+                    if r == k {
+                        terms.push(a.mul(body.mass, cc));
+                    }
+                    io[r][k] = a.add_all(&terms);
+                }
+            }
+            let own = Inertia {
+                m: body.mass,
+                h,
+                i: io,
+            };
+            self.inertia[body.frame] = self.inertia[body.frame].add(a, &own);
+        }
+    }
+
+    /// Elements (beams, point masses, absorbers) move relative to their frames. Their
+    /// instantaneous mass distribution joins the frame's inertia; what their relative
+    /// motion adds is kept for the later passes.
+    fn element_motions(&mut self) {
+        let model = self.model;
+        let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+        for el in &model.elements {
+            let a = &mut *self.a;
+            let frame = model.bodies[el.body].frame;
+            let rho = el.rho;
+            let free: Vec<Symbol> = rho.iter().flat_map(|&e| a.free_symbols(e)).collect();
+            let local: Vec<usize> = (0..self.n_q)
+                .filter(|&k| free.contains(&coord_syms[k]))
+                .collect();
+            let d: Vec<Vec3> = local
+                .iter()
+                .map(|&k| rho.map(|e| a.diff(e, coord_syms[k])))
+                .collect();
+            let mut w = [a.zero(); 3];
+            for (j, &k) in local.iter().enumerate() {
+                let t = scale(a, self.qd[k], &d[j]);
+                w = vec_add(a, &w, &t);
+            }
+            let mut rvv = [a.zero(); 3];
+            for &k in &local {
+                let dw = w.map(|e| a.diff(e, coord_syms[k]));
+                let t = scale(a, self.qd[k], &dw);
+                rvv = vec_add(a, &rvv, &t);
+            }
+            let own = self.element_inertia(el);
+            let a = &mut *self.a;
+            self.inertia[frame] = self.inertia[frame].add(a, &own);
+            self.elems.push(ElementMotion {
+                el,
+                frame,
+                local,
+                d,
+                w,
+                rvv,
+            });
+        }
+    }
+
+    /// The instantaneous inertia of an element about its frame origin: `∫ dm`, `∫ ρ dm`,
+    /// `∫ (ρ·ρ I − ρ ρᵀ) dm`.
+    fn element_inertia(&mut self, el: &Element) -> Inertia {
+        let a = &mut *self.a;
         let rho = el.rho;
-        let free: Vec<Symbol> = rho.iter().flat_map(|&e| a.free_symbols(e)).collect();
-        let local: Vec<usize> = (0..n_q)
-            .filter(|&k| free.contains(&coord_syms[k]))
-            .collect();
-        let d: Vec<Vec3> = local
-            .iter()
-            .map(|&k| rho.map(|e| a.diff(e, coord_syms[k])))
-            .collect();
-        // w = ρ̇ (relative velocity), rvv = ρ̈ at q̈ = 0.
-        let mut w = zero3;
-        for (j, &k) in local.iter().enumerate() {
-            let t = scale(a, qd[k], &d[j]);
-            w = vec_add(a, &w, &t);
-        }
-        let mut rvv = zero3;
-        for &k in &local {
-            let dw = w.map(|e| a.diff(e, coord_syms[k]));
-            let t = scale(a, qd[k], &dw);
-            rvv = vec_add(a, &rvv, &t);
-        }
-        let h = integ.integrate3(a, el, &rho);
+        let h = self.integ.integrate3(a, el, &rho);
         let rr = dot(a, &rho, &rho);
-        let mut io = [[z; 3]; 3];
+        let mut io = [[a.zero(); 3]; 3];
         for r in 0..3 {
             for c in 0..3 {
                 let rc = a.mul(rho[r], rho[c]);
@@ -323,338 +451,373 @@ pub fn derive(model: &mut Model) -> Equations {
                 if r == c {
                     e = a.add(e, rr);
                 }
-                io[r][c] = integ.integrate(a, el, e);
+                io[r][c] = self.integ.integrate(a, el, e);
             }
         }
-        let own = Inertia {
+        Inertia {
             m: el.mass,
             h,
             i: io,
-        };
-        inertia[fi] = inertia[fi].add(a, &own);
-        elems.push((el.clone(), fi, local, d, w, rvv));
+        }
     }
 
-    // Absolute rotations and positions, only where needed (gravity, points, loads).
-    let mut abs_rot: Vec<Option<Mat3>> = vec![None; nf];
-    let mut abs_pos: Vec<Option<Vec3>> = vec![None; nf];
-    abs_rot[0] = Some(ident(a));
-    abs_pos[0] = Some(zero3);
-    let mut absolute = |a: &mut ExprArena, i: usize| -> (Mat3, Vec3) {
-        let mut chain = vec![i];
-        while abs_rot[*chain.last().unwrap_or(&0)].is_none() {
-            let last = *chain.last().unwrap_or(&0);
-            chain.push(frames[last].parent);
+    /// Inertia wrenches of the frames' rigid inertias at the bias accelerations, about
+    /// the frame origins.
+    fn inertia_wrenches(&mut self) {
+        let a = &mut *self.a;
+        let Kinematics {
+            omega, alpha, acc, ..
+        } = &self.kin;
+        for i in 1..self.model.frames.len() {
+            let ine = self.inertia[i];
+            let (w, al, l) = (omega[i], alpha[i], acc[i]);
+            let ml = scale(a, ine.m, &l);
+            let axh = cross(a, &al, &ine.h);
+            let wxh = cross(a, &w, &ine.h);
+            let wwxh = cross(a, &w, &wxh);
+            let f = vec_add(a, &ml, &axh);
+            self.wf[i] = vec_add(a, &f, &wwxh);
+            let ia = sym_mat_vec(a, &ine.i, &al);
+            let iw = sym_mat_vec(a, &ine.i, &w);
+            let wxiw = cross(a, &w, &iw);
+            let hxa = cross(a, &ine.h, &l);
+            let n = vec_add(a, &ia, &wxiw);
+            self.wn[i] = vec_add(a, &n, &hxa);
         }
-        for &k in chain.iter().rev() {
-            if abs_rot[k].is_some() {
+    }
+
+    /// Body loads, subtracted from the inertia wrenches of their frames.
+    fn applied_loads(&mut self) {
+        let a = &mut *self.a;
+        let model = self.model;
+        for load in &model.loads {
+            let fi = model.bodies[load.body].frame;
+            let (force, torque) = if load.frame == load.body {
+                (load.force, load.torque)
+            } else {
+                let (rb, _) = self.placements.of(a, &model.frames, fi);
+                let (rl, _) = self
+                    .placements
+                    .of(a, &model.frames, model.bodies[load.frame].frame);
+                let fnn = mat_vec(a, &rl, &load.force);
+                let tn = mat_vec(a, &rl, &load.torque);
+                (mat_t_vec(a, &rb, &fnn), mat_t_vec(a, &rb, &tn))
+            };
+            let pxf = cross(a, &load.at, &force);
+            let moment = vec_add(a, &torque, &pxf);
+            self.wf[fi] = sub(a, &self.wf[fi], &force);
+            self.wn[fi] = sub(a, &self.wn[fi], &moment);
+        }
+    }
+
+    /// Relative motion of the elements: Coriolis and relative-acceleration inertia forces.
+    fn element_inertia_forces(&mut self) {
+        let a = &mut *self.a;
+        for em in &self.elems {
+            let fi = em.frame;
+            let wxw = cross(a, &self.kin.omega[fi], &em.w);
+            let two = a.int(2);
+            let cor = scale(a, two, &wxw);
+            let extra = vec_add(a, &cor, &em.rvv);
+            let f = self.integ.integrate3(a, em.el, &extra);
+            let rxe = cross(a, &em.el.rho, &extra);
+            let n = self.integ.integrate3(a, em.el, &rxe);
+            self.wf[fi] = vec_add(a, &self.wf[fi], &f);
+            self.wn[fi] = vec_add(a, &self.wn[fi], &n);
+        }
+    }
+
+    /// Backward pass: the bias generalized forces of the joint coordinates, and the
+    /// composite inertias of the subtrees.
+    fn backward_pass(&mut self) -> Vec<Inertia> {
+        let a = &mut *self.a;
+        let frames = &self.model.frames;
+        let mut composite = self.inertia.clone();
+        for i in (1..frames.len()).rev() {
+            let f = &frames[i];
+            if let Some(dof) = &f.dof {
+                self.bias[dof.coord] = project(a, dof, &self.wn[i], &self.wf[i]);
+            }
+            let p = f.parent;
+            if p != 0 {
+                let (n, fo) = wrench_to_parent(a, &f.rot, &f.trans, &self.wn[i], &self.wf[i]);
+                self.wn[p] = vec_add(a, &self.wn[p], &n);
+                self.wf[p] = vec_add(a, &self.wf[p], &fo);
+                let moved = composite[i].to_parent(a, &f.rot, &f.trans);
+                composite[p] = composite[p].add(a, &moved);
+            }
+        }
+        composite
+    }
+
+    /// Mass matrix of the joint coordinates: for each DOF, the composite-inertia wrench
+    /// of its unit motion carried up the tree and projected on every ancestor DOF.
+    fn joint_mass_matrix(&mut self, composite: &[Inertia]) {
+        let a = &mut *self.a;
+        let frames = &self.model.frames;
+        let mm = &mut self.mass_matrix;
+        for i in 1..frames.len() {
+            let Some(dof) = &frames[i].dof else { continue };
+            let ci = dof.coord;
+            let axis = dof.axis.map(|c| a.float(c));
+            let ine = composite[i];
+            let (mut n, mut fo) = match dof.kind {
+                DofKind::Rotation => (sym_mat_vec(a, &ine.i, &axis), cross(a, &axis, &ine.h)),
+                DofKind::Translation => (cross(a, &ine.h, &axis), scale(a, ine.m, &axis)),
+            };
+            mm[ci][ci] = project(a, dof, &n, &fo);
+            let mut k = i;
+            while frames[k].parent != 0 {
+                let fk = &frames[k];
+                (n, fo) = wrench_to_parent(a, &fk.rot, &fk.trans, &n, &fo);
+                k = fk.parent;
+                if let Some(dk) = &frames[k].dof {
+                    let w = project(a, dk, &n, &fo);
+                    let cur = mm[dk.coord][ci];
+                    mm[dk.coord][ci] = a.add(cur, w);
+                    if dk.coord != ci {
+                        mm[ci][dk.coord] = mm[dk.coord][ci];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Rows of the elements' own coordinates: their mass matrix entries with each other
+    /// and, through the wrench of a unit relative acceleration carried up the tree, with
+    /// every joint DOF below them; and their velocity-product (and gravity) terms.
+    fn element_rows(&mut self) {
+        let a = &mut *self.a;
+        let frames = &self.model.frames;
+        let mm = &mut self.mass_matrix;
+        for em in &self.elems {
+            let (el, fi) = (em.el, em.frame);
+            let (om, al, ac) = (self.kin.omega[fi], self.kin.alpha[fi], self.kin.acc[fi]);
+            // Bias acceleration of the element's mass: a_F + α×ρ + ω×(ω×ρ) + 2ω×ρ̇ + ρ̈.
+            let axr = cross(a, &al, &el.rho);
+            let wxr = cross(a, &om, &el.rho);
+            let wwxr = cross(a, &om, &wxr);
+            let wxw = cross(a, &om, &em.w);
+            let two = a.int(2);
+            let cor = scale(a, two, &wxw);
+            let mut ab = vec_add(a, &ac, &axr);
+            ab = vec_add(a, &ab, &wwxr);
+            ab = vec_add(a, &ab, &cor);
+            ab = vec_add(a, &ab, &em.rvv);
+            for (j, &k) in em.local.iter().enumerate() {
+                for (l, &kl) in em.local.iter().enumerate() {
+                    let e = dot(a, &em.d[j], &em.d[l]);
+                    let v = self.integ.integrate(a, el, e);
+                    mm[k][kl] = a.add(mm[k][kl], v);
+                }
+                let e = dot(a, &em.d[j], &ab);
+                let v = self.integ.integrate(a, el, e);
+                self.bias[k] = a.add(self.bias[k], v);
+                let mut fo = self.integ.integrate3(a, el, &em.d[j]);
+                let rxd = cross(a, &el.rho, &em.d[j]);
+                let mut n = self.integ.integrate3(a, el, &rxd);
+                let mut f = fi;
+                loop {
+                    if let Some(dk) = &frames[f].dof {
+                        let x = project(a, dk, &n, &fo);
+                        mm[dk.coord][k] = a.add(mm[dk.coord][k], x);
+                        mm[k][dk.coord] = mm[dk.coord][k];
+                    }
+                    if f == 0 || frames[f].parent == 0 {
+                        break;
+                    }
+                    (n, fo) = wrench_to_parent(a, &frames[f].rot, &frames[f].trans, &n, &fo);
+                    f = frames[f].parent;
+                }
+            }
+        }
+    }
+
+    /// Generalized active forces on coordinates (springs, dashpots, coordinate inputs,
+    /// coupling stiffness), less the bias: the forcing vector.
+    fn forcing(&mut self) -> Vec<Expr> {
+        let a = &mut *self.a;
+        let model = self.model;
+        let (q, qd) = (&self.q, &self.qd);
+        let mut active = vec![a.zero(); self.n_q];
+        for s in &model.springs {
+            let dq = a.sub(q[s.coord], s.rest);
+            let f = a.mul(s.k, dq);
+            active[s.coord] = a.sub(active[s.coord], f);
+        }
+        for d in &model.dampers {
+            let f = a.mul(d.c, qd[d.coord]);
+            active[d.coord] = a.sub(active[d.coord], f);
+        }
+        for &(c, e) in &model.gen_forces {
+            active[c] = a.add(active[c], e);
+        }
+        for &(i, j, k) in &model.stiffness {
+            let f = a.mul(k, q[j]);
+            active[i] = a.sub(active[i], f);
+        }
+        (0..self.n_q)
+            .map(|r| a.sub(active[r], self.bias[r]))
+            .collect()
+    }
+
+    /// Kinetic and potential energy.
+    fn energies(&mut self) -> (Expr, Expr) {
+        let half = self.a.float(0.5);
+        let mut ke_terms = self.rigid_kinetic_energy(half);
+        let mut ke_extra: Vec<Expr> = Vec::new();
+        let mut pe_terms = self.elastic_potential_energy(half);
+        let model = self.model;
+        for em in &self.elems {
+            let a = &mut *self.a;
+            let (el, fi) = (em.el, em.frame);
+            // ½∫|v + ω×ρ + ρ̇|² dm beyond the rigid part: v·∫ρ̇ + ω·∫ρ×ρ̇ + ½∫|ρ̇|².
+            let iw = self.integ.integrate3(a, el, &em.w);
+            let rxw = cross(a, &el.rho, &em.w);
+            let irxw = self.integ.integrate3(a, el, &rxw);
+            let ww = dot(a, &em.w, &em.w);
+            let iww = self.integ.integrate(a, el, ww);
+            let t1 = dot(a, &self.kin.vel[fi], &iw);
+            let t2 = dot(a, &self.kin.omega[fi], &irxw);
+            let t3 = a.mul(half, iww);
+            ke_extra.extend([t1, t2, t3]);
+            if let Some(g) = model.gravity {
+                let (r, o) = self.placements.of(a, &model.frames, fi);
+                let h = self.integ.integrate3(a, el, &el.rho);
+                let rh = mat_vec(a, &r, &h);
+                let mo = scale(a, el.mass, &o);
+                let pos = vec_add(a, &mo, &rh);
+                let gp = dot(a, &g, &pos);
+                pe_terms.push(a.neg(gp));
+            }
+        }
+        if let Some(g) = model.gravity {
+            let a = &mut *self.a;
+            for body in model.bodies.iter().skip(1) {
+                let (r, o) = self.placements.of(a, &model.frames, body.frame);
+                let rc = mat_vec(a, &r, &body.com);
+                let pos = vec_add(a, &o, &rc);
+                let gp = dot(a, &g, &pos);
+                let t = a.mul(body.mass, gp);
+                pe_terms.push(a.neg(t));
+            }
+        }
+        let a = &mut *self.a;
+        let potential_energy = a.add_all(&pe_terms);
+        ke_terms.extend(ke_extra);
+        (a.add_all(&ke_terms), potential_energy)
+    }
+
+    /// Terms of the kinetic energy of the frames' rigid inertias:
+    /// `½ m v·v + v·(ω × h) + ½ ω·I ω` each.
+    fn rigid_kinetic_energy(&mut self, half: Expr) -> Vec<Expr> {
+        let a = &mut *self.a;
+        let mut terms = Vec::new();
+        for i in 1..self.model.frames.len() {
+            let ine = self.inertia[i];
+            if a.is_zero(ine.m) {
                 continue;
             }
-            let p = frames[k].parent;
-            let (rp, op) = (abs_rot[p].unwrap_or(ident(a)), abs_pos[p].unwrap_or(zero3));
-            let r = mat_mul(a, &rp, &frames[k].rot);
-            let off = mat_vec(a, &rp, &frames[k].trans);
-            abs_rot[k] = Some(r);
-            abs_pos[k] = Some(vec_add(a, &op, &off));
+            let (w, v) = (self.kin.omega[i], self.kin.vel[i]);
+            let vv = dot(a, &v, &v);
+            let mvv = a.mul_all(&[half, ine.m, vv]);
+            let wxh = cross(a, &w, &ine.h);
+            let cross_term = dot(a, &v, &wxh);
+            let iw = sym_mat_vec(a, &ine.i, &w);
+            let wiw = dot(a, &w, &iw);
+            let rot_term = a.mul(half, wiw);
+            terms.extend([mvv, cross_term, rot_term]);
         }
-        (abs_rot[i].unwrap_or(ident(a)), abs_pos[i].unwrap_or(zero3))
-    };
-
-    // Inertia wrenches of the bodies, less the applied loads (about frame origins).
-    let mut wn = vec![zero3; nf];
-    let mut wf = vec![zero3; nf];
-    for i in 1..nf {
-        let ine = inertia[i];
-        let (w, al, l) = (omega[i], alpha[i], acc[i]);
-        let ml = scale(a, ine.m, &l);
-        let axh = cross(a, &al, &ine.h);
-        let wxh = cross(a, &w, &ine.h);
-        let wwxh = cross(a, &w, &wxh);
-        let f = vec_add(a, &ml, &axh);
-        wf[i] = vec_add(a, &f, &wwxh);
-        let ia = sym_mat_vec(a, &ine.i, &al);
-        let iw = sym_mat_vec(a, &ine.i, &w);
-        let wxiw = cross(a, &w, &iw);
-        let hxa = cross(a, &ine.h, &l);
-        let n = vec_add(a, &ia, &wxiw);
-        wn[i] = vec_add(a, &n, &hxa);
+        terms
     }
-    for load in &model.loads {
-        let fi = model.bodies[load.body].frame;
-        let (force, torque) = if load.frame == load.body {
-            (load.force, load.torque)
+
+    /// Terms of the potential energy of springs and coupling stiffness.
+    fn elastic_potential_energy(&mut self, half: Expr) -> Vec<Expr> {
+        let a = &mut *self.a;
+        let q = &self.q;
+        let mut terms = Vec::new();
+        for s in &self.model.springs {
+            let dq = a.sub(q[s.coord], s.rest);
+            let dq2 = a.pow(dq, 2);
+            terms.push(a.mul_all(&[half, s.k, dq2]));
+        }
+        for &(i, j, k) in &self.model.stiffness {
+            terms.push(a.mul_all(&[half, k, q[i], q[j]]));
+        }
+        terms
+    }
+
+    /// Named points: position, velocity and acceleration (true accelerations, with q̈),
+    /// in `N` coordinates.
+    fn points(&mut self) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
+        let model = self.model;
+        let mut positions = Vec::new();
+        let mut velocities = Vec::new();
+        let mut accelerations = Vec::new();
+        let full = if model.points.is_empty() {
+            None
         } else {
-            let (rb, _) = absolute(a, fi);
-            let (rl, _) = absolute(a, model.bodies[load.frame].frame);
-            let fnn = mat_vec(a, &rl, &load.force);
-            let tn = mat_vec(a, &rl, &load.torque);
-            (mat_t_vec(a, &rb, &fnn), mat_t_vec(a, &rb, &tn))
+            let a = &mut *self.a;
+            let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
+            Some(forward(&model.frames, a, &self.qd, Some(&qdd), None))
         };
-        let pxf = cross(a, &load.at, &force);
-        let moment = vec_add(a, &torque, &pxf);
-        wf[fi] = sub(a, &wf[fi], &force);
-        wn[fi] = sub(a, &wn[fi], &moment);
-    }
-
-    // Relative motion of the elements: Coriolis and relative-acceleration inertia forces.
-    for (el, fi, _, _, w, rvv) in &elems {
-        let wxw = cross(a, &omega[*fi], w);
-        let two = a.int(2);
-        let cor = scale(a, two, &wxw);
-        let extra = vec_add(a, &cor, rvv);
-        let f = integ.integrate3(a, el, &extra);
-        let rxe = cross(a, &el.rho, &extra);
-        let n = integ.integrate3(a, el, &rxe);
-        wf[*fi] = vec_add(a, &wf[*fi], &f);
-        wn[*fi] = vec_add(a, &wn[*fi], &n);
-    }
-
-    // Backward pass: bias generalized forces and composite inertias.
-    let mut bias = vec![z; n_q];
-    let mut composite = inertia.clone();
-    for i in (1..nf).rev() {
-        let f = &frames[i];
-        if let Some(dof) = &f.dof {
-            let axis = dof.axis.map(|c| a.float(c));
-            bias[dof.coord] = match dof.kind {
-                DofKind::Rotation => dot(a, &axis, &wn[i]),
-                DofKind::Translation => dot(a, &axis, &wf[i]),
-            };
-        }
-        let p = f.parent;
-        if p != 0 {
-            let (n, fo) = wrench_to_parent(a, &f.rot, &f.trans, &wn[i], &wf[i]);
-            wn[p] = vec_add(a, &wn[p], &n);
-            wf[p] = vec_add(a, &wf[p], &fo);
-            let moved = composite[i].to_parent(a, &f.rot, &f.trans);
-            composite[p] = composite[p].add(a, &moved);
-        }
-    }
-
-    // Mass matrix: for each DOF, the composite-inertia wrench of its unit motion carried
-    // up the tree and projected on every ancestor DOF.
-    let mut mm = vec![vec![z; n_q]; n_q];
-    for i in 1..nf {
-        let Some(dof) = &frames[i].dof else { continue };
-        let ci = dof.coord;
-        let axis = dof.axis.map(|c| a.float(c));
-        let ine = composite[i];
-        let (mut n, mut fo) = match dof.kind {
-            DofKind::Rotation => (sym_mat_vec(a, &ine.i, &axis), cross(a, &axis, &ine.h)),
-            DofKind::Translation => (cross(a, &ine.h, &axis), scale(a, ine.m, &axis)),
-        };
-        mm[ci][ci] = match dof.kind {
-            DofKind::Rotation => dot(a, &axis, &n),
-            DofKind::Translation => dot(a, &axis, &fo),
-        };
-        let mut k = i;
-        while frames[k].parent != 0 {
-            let fk = &frames[k];
-            (n, fo) = wrench_to_parent(a, &fk.rot, &fk.trans, &n, &fo);
-            k = fk.parent;
-            if let Some(dk) = &frames[k].dof {
-                let ax = dk.axis.map(|c| a.float(c));
-                let w = match dk.kind {
-                    DofKind::Rotation => dot(a, &ax, &n),
-                    DofKind::Translation => dot(a, &ax, &fo),
-                };
-                let cur = mm[dk.coord][ci];
-                mm[dk.coord][ci] = a.add(cur, w);
-                if dk.coord != ci {
-                    mm[ci][dk.coord] = mm[dk.coord][ci];
-                }
+        let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+        for pt in &model.points {
+            let a = &mut *self.a;
+            let fi = model.bodies[pt.body].frame;
+            let (r, o) = self.placements.of(a, &model.frames, fi);
+            let rp = mat_vec(a, &r, &pt.at);
+            positions.push(vec_add(a, &o, &rp));
+            // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it
+            // depends on.
+            let rates: Vec<(Symbol, Expr)> =
+                (0..self.n_q).map(|k| (coord_syms[k], self.qd[k])).collect();
+            let pd = pt.at.map(|e| a.time_derivative(e, &rates));
+            let wxp = cross(a, &self.kin.omega[fi], &pt.at);
+            let vb = vec_add(a, &self.kin.vel[fi], &wxp);
+            let vb = vec_add(a, &vb, &pd);
+            velocities.push(mat_vec(a, &r, &vb));
+            if let Some(k) = &full {
+                let mut acc_rates = rates.clone();
+                acc_rates.extend(model.coords.iter().map(|c| (c.u, a.sym(c.a))));
+                let pdd = pd.map(|e| a.time_derivative(e, &acc_rates));
+                let axp = cross(a, &k.alpha[fi], &pt.at);
+                let wxp = cross(a, &k.omega[fi], &pt.at);
+                let wwxp = cross(a, &k.omega[fi], &wxp);
+                let wxpd = cross(a, &k.omega[fi], &pd);
+                let two = a.int(2);
+                let cor = scale(a, two, &wxpd);
+                let mut ab = vec_add(a, &k.acc[fi], &axp);
+                ab = vec_add(a, &ab, &wwxp);
+                ab = vec_add(a, &ab, &cor);
+                ab = vec_add(a, &ab, &pdd);
+                accelerations.push(mat_vec(a, &r, &ab));
             }
         }
+        (positions, velocities, accelerations)
     }
 
-    // Rows of the elements' own coordinates: their mass matrix entries with each other and,
-    // through the wrench of a unit relative acceleration carried up the tree, with every
-    // joint DOF below them; and their velocity-product (and gravity) terms.
-    for (el, fi, local, d, w, rvv) in &elems {
-        let (om, al, ac) = (omega[*fi], alpha[*fi], acc[*fi]);
-        // Bias acceleration of the element's mass: a_F + α×ρ + ω×(ω×ρ) + 2ω×ρ̇ + ρ̈.
-        let axr = cross(a, &al, &el.rho);
-        let wxr = cross(a, &om, &el.rho);
-        let wwxr = cross(a, &om, &wxr);
-        let wxw = cross(a, &om, w);
-        let two = a.int(2);
-        let cor = scale(a, two, &wxw);
-        let mut ab = vec_add(a, &ac, &axr);
-        ab = vec_add(a, &ab, &wwxr);
-        ab = vec_add(a, &ab, &cor);
-        ab = vec_add(a, &ab, rvv);
-        for (j, &k) in local.iter().enumerate() {
-            for (l, &kl) in local.iter().enumerate() {
-                let e = dot(a, &d[j], &d[l]);
-                let v = integ.integrate(a, el, e);
-                mm[k][kl] = a.add(mm[k][kl], v);
-            }
-            let e = dot(a, &d[j], &ab);
-            let v = integ.integrate(a, el, e);
-            bias[k] = a.add(bias[k], v);
-            let mut fo = integ.integrate3(a, el, &d[j]);
-            let rxd = cross(a, &el.rho, &d[j]);
-            let mut n = integ.integrate3(a, el, &rxd);
-            let mut f = *fi;
-            loop {
-                if let Some(dk) = &frames[f].dof {
-                    let ax = dk.axis.map(|c| a.float(c));
-                    let x = match dk.kind {
-                        DofKind::Rotation => dot(a, &ax, &n),
-                        DofKind::Translation => dot(a, &ax, &fo),
-                    };
-                    mm[dk.coord][k] = a.add(mm[dk.coord][k], x);
-                    mm[k][dk.coord] = mm[dk.coord][k];
-                }
-                if f == 0 || frames[f].parent == 0 {
-                    break;
-                }
-                (n, fo) = wrench_to_parent(a, &frames[f].rot, &frames[f].trans, &n, &fo);
-                f = frames[f].parent;
-            }
-        }
-    }
-
-    // Generalized active forces on coordinates, and the forcing vector.
-    let mut active = vec![z; n_q];
-    for s in &model.springs {
-        let dq = a.sub(q[s.coord], s.rest);
-        let f = a.mul(s.k, dq);
-        active[s.coord] = a.sub(active[s.coord], f);
-    }
-    for d in &model.dampers {
-        let f = a.mul(d.c, qd[d.coord]);
-        active[d.coord] = a.sub(active[d.coord], f);
-    }
-    for &(c, e) in &model.gen_forces {
-        active[c] = a.add(active[c], e);
-    }
-    for &(i, j, k) in &model.stiffness {
-        let f = a.mul(k, q[j]);
-        active[i] = a.sub(active[i], f);
-    }
-    let forcing: Vec<Expr> = (0..n_q).map(|r| a.sub(active[r], bias[r])).collect();
-
-    // Energies.
-    let half = a.float(0.5);
-    let mut ke_terms = Vec::new();
-    for i in 1..nf {
-        let ine = inertia[i];
-        if a.is_zero(ine.m) {
-            continue;
-        }
-        let (w, v) = (omega[i], vel[i]);
-        let vv = dot(a, &v, &v);
-        let mvv = a.mul_all(&[half, ine.m, vv]);
-        let wxh = cross(a, &w, &ine.h);
-        let cross_term = dot(a, &v, &wxh);
-        let iw = sym_mat_vec(a, &ine.i, &w);
-        let wiw = dot(a, &w, &iw);
-        let rot_term = a.mul(half, wiw);
-        ke_terms.extend([mvv, cross_term, rot_term]);
-    }
-    let mut ke_extra: Vec<Expr> = Vec::new();
-    let mut pe_terms = Vec::new();
-    for s in &model.springs {
-        let dq = a.sub(q[s.coord], s.rest);
-        let dq2 = a.pow(dq, 2);
-        pe_terms.push(a.mul_all(&[half, s.k, dq2]));
-    }
-    for &(i, j, k) in &model.stiffness {
-        pe_terms.push(a.mul_all(&[half, k, q[i], q[j]]));
-    }
-    for (el, fi, _, _, w, _) in &elems {
-        // ½∫|v + ω×ρ + ρ̇|² dm beyond the rigid part: v·∫ρ̇ + ω·∫ρ×ρ̇ + ½∫|ρ̇|².
-        let iw = integ.integrate3(a, el, w);
-        let rxw = cross(a, &el.rho, w);
-        let irxw = integ.integrate3(a, el, &rxw);
-        let ww = dot(a, w, w);
-        let iww = integ.integrate(a, el, ww);
-        let t1 = dot(a, &vel[*fi], &iw);
-        let t2 = dot(a, &omega[*fi], &irxw);
-        let t3 = a.mul(half, iww);
-        ke_extra.extend([t1, t2, t3]);
-        if let Some(g) = model.gravity {
-            let (r, o) = absolute(a, *fi);
-            let h = integ.integrate3(a, el, &el.rho);
-            let rh = mat_vec(a, &r, &h);
-            let mo = scale(a, el.mass, &o);
-            let pos = vec_add(a, &mo, &rh);
-            let gp = dot(a, &g, &pos);
-            pe_terms.push(a.neg(gp));
-        }
-    }
-    if let Some(g) = model.gravity {
+    /// Rotation `R_N←body` and angular velocity in `N` of every body but the ground.
+    fn body_orientations(&mut self) -> (Vec<[Vec3; 3]>, Vec<Vec3>) {
+        let model = self.model;
+        let mut rotations = Vec::new();
+        let mut angular_velocities = Vec::new();
         for body in model.bodies.iter().skip(1) {
-            let (r, o) = absolute(a, body.frame);
-            let rc = mat_vec(a, &r, &body.com);
-            let pos = vec_add(a, &o, &rc);
-            let gp = dot(a, &g, &pos);
-            let t = a.mul(body.mass, gp);
-            pe_terms.push(a.neg(t));
+            let a = &mut *self.a;
+            let (r, _) = self.placements.of(a, &model.frames, body.frame);
+            rotations.push(r);
+            angular_velocities.push(mat_vec(a, &r, &self.kin.omega[body.frame]));
         }
+        (rotations, angular_velocities)
     }
-    let potential_energy = a.add_all(&pe_terms);
-    ke_terms.extend(ke_extra);
-    let kinetic_energy = a.add_all(&ke_terms);
+}
 
-    // Named points: position, velocity and acceleration (true accelerations, with q̈).
-    let mut point_positions = Vec::new();
-    let mut point_velocities = Vec::new();
-    let mut point_accelerations = Vec::new();
-    let full = if model.points.is_empty() {
-        None
-    } else {
-        let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
-        Some(forward(&frames, a, &qd, Some(&qdd), None))
-    };
-    for pt in &model.points {
-        let fi = model.bodies[pt.body].frame;
-        let (r, o) = absolute(a, fi);
-        let rp = mat_vec(a, &r, &pt.at);
-        point_positions.push(vec_add(a, &o, &rp));
-        // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it depends on.
-        let rates: Vec<(Symbol, Expr)> = (0..n_q).map(|k| (coord_syms[k], qd[k])).collect();
-        let pd = pt.at.map(|e| a.time_derivative(e, &rates));
-        let wxp = cross(a, &omega[fi], &pt.at);
-        let vb = vec_add(a, &vel[fi], &wxp);
-        let vb = vec_add(a, &vb, &pd);
-        point_velocities.push(mat_vec(a, &r, &vb));
-        if let Some(k) = &full {
-            let mut acc_rates = rates.clone();
-            acc_rates.extend((0..n_q).map(|i| (model.coords[i].u, a.sym(model.coords[i].a))));
-            let pdd = pd.map(|e| a.time_derivative(e, &acc_rates));
-            let axp = cross(a, &k.alpha[fi], &pt.at);
-            let wxp = cross(a, &k.omega[fi], &pt.at);
-            let wwxp = cross(a, &k.omega[fi], &wxp);
-            let wxpd = cross(a, &k.omega[fi], &pd);
-            let two = a.int(2);
-            let cor = scale(a, two, &wxpd);
-            let mut ab = vec_add(a, &k.acc[fi], &axp);
-            ab = vec_add(a, &ab, &wwxp);
-            ab = vec_add(a, &ab, &cor);
-            ab = vec_add(a, &ab, &pdd);
-            point_accelerations.push(mat_vec(a, &r, &ab));
-        }
-    }
-
-    let mut body_rotations = Vec::new();
-    let mut body_angular_velocities = Vec::new();
-    for body in model.bodies.iter().skip(1) {
-        let (r, _) = absolute(a, body.frame);
-        body_rotations.push(r);
-        body_angular_velocities.push(mat_vec(a, &r, &omega[body.frame]));
-    }
-    model.derived.append(&mut integ.derived);
-    Equations {
-        mass_matrix: mm,
-        forcing,
-        kinetic_energy,
-        potential_energy,
-        point_positions,
-        point_velocities,
-        point_accelerations,
-        body_rotations,
-        body_angular_velocities,
+/// The component of a wrench (moment `n` about the frame origin, force `fo`) along a
+/// DOF's axis: the moment for a rotation, the force for a translation.
+fn project(a: &mut ExprArena, dof: &Dof, n: &Vec3, fo: &Vec3) -> Expr {
+    let axis = dof.axis.map(|c| a.float(c));
+    match dof.kind {
+        DofKind::Rotation => dot(a, &axis, n),
+        DofKind::Translation => dot(a, &axis, fo),
     }
 }

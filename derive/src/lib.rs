@@ -2,16 +2,13 @@
 #![warn(missing_docs)]
 
 pub mod cse;
-pub mod diagnostics;
 pub mod emit;
 pub mod kane;
 pub mod linearize;
-pub mod model;
-pub mod schema;
-pub mod symbolic;
-pub mod yaml;
 
-pub use diagnostics::{ModelError, ModelErrors};
+// The front end, under the paths the generator's modules use.
+pub use kanegen_frontend::{ModelError, ModelErrors};
+pub(crate) use kanegen_frontend::{model, shapes, symbolic};
 
 /// Reads, validates, derives and emits one model: the text of its Rust module.
 /// `origin` names the file in messages and in the header (workspace-relative).
@@ -62,6 +59,5 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
     let (tokens, stats) = emit::module(&mut model, &eq, &jac);
     Ok((emit::render(origin, tokens), stats))
 }
-pub mod integrate;
-pub mod modes;
+pub mod mass_integrals;
 pub mod text;

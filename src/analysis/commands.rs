@@ -14,7 +14,7 @@ pub enum Target {
     /// A built-in model.
     BuiltIn(&'static dyn Model),
     /// A model file that is not built in.
-    File(Box<kanegen_derive::model::Model>),
+    File(Box<kanegen_frontend::model::Model>),
 }
 
 impl Target {
@@ -23,7 +23,7 @@ impl Target {
         Ok(match resolve(arg)? {
             ModelSource::BuiltIn(m) => Target::BuiltIn(m),
             ModelSource::File { origin, text } => Target::File(Box::new(
-                kanegen_derive::model::load(&text, &origin).map_err(|e| e.to_string())?,
+                kanegen_frontend::model::load(&text, &origin).map_err(|e| e.to_string())?,
             )),
         })
     }

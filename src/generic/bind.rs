@@ -17,19 +17,13 @@
 //! With [`super::Options::compress_beams`] off, the 320 quadrature points and the point
 //! masses are used as they are.
 
-use kanegen_derive::model::{DofKind, Location, Model};
-use kanegen_derive::modes::{Modes, gauss_legendre};
-use kanegen_derive::symbolic::{Evaluator, Expr};
+use kanegen_frontend::model::{DofKind, Location, Model};
+use kanegen_frontend::shapes::{NODES, PANELS, POINT_NODES, Shapes, gauss_legendre};
+use kanegen_frontend::symbolic::{Evaluator, Expr};
 
 use super::formulas::Formulas;
 use super::spatial::{Inertia, M3, Rot, V3};
 
-/// Panels × nodes of the composite rule (the generator's, `modes::integrate`).
-const PANELS: usize = 16;
-const NODES: usize = 20;
-/// Nodes of the rule for `C_ij(ξ)` at a parameter position (the generator's
-/// `foreshortening_expr`).
-const POINT_NODES: usize = NODES + 10;
 /// Pivots of the (unit-diagonal) scaled Gram matrix below this are rounding.
 const PIVOT_TOL: f64 = 1e-14;
 
@@ -273,7 +267,7 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
     let mut elements = Vec::new();
     let mut stiffness = Vec::new();
     for bm in &model.beams {
-        let n = bm.modes.len();
+        let n = bm.shapes.len();
         let fore = bm.foreshortening;
         let mut pair = vec![0; n * n];
         let mut next = 2 + n;
@@ -295,7 +289,7 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
             stride: next,
         };
         let (l, m, ei) = (ev.eval(bm.length), ev.eval(bm.mass), ev.eval(bm.ei));
-        let (weights, feats) = beam_points(&bm.modes, &geom, l, m);
+        let (weights, feats) = beam_points(&bm.shapes, &geom, l, m);
         elements.push(Element {
             frame: model.bodies[bm.body].frame,
             local: geom.coords.clone(),
@@ -307,7 +301,7 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
         });
         // K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ, with the generator's rule for dropping
         // off-diagonal entries that are rounding.
-        let modes = &bm.modes;
+        let modes = &bm.shapes;
         for i in 0..n {
             for j in 0..n {
                 let kij = modes.integrate(|t| modes.shape(i, 2, t) * modes.shape(j, 2, t));
@@ -434,7 +428,12 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
         massive[el.frame] = true;
     }
     let max_local = elements.iter().map(|e| e.local.len()).max().unwrap_or(0);
-    let max_modes = model.beams.iter().map(|b| b.modes.len()).max().unwrap_or(0);
+    let max_modes = model
+        .beams
+        .iter()
+        .map(|b| b.shapes.len())
+        .max()
+        .unwrap_or(0);
     Ok((
         Data {
             n_q: model.n_q(),
@@ -468,7 +467,7 @@ fn material(
 ) -> (BeamGeom, Vec<f64>, Vec<f64>) {
     let bm = &model.beams[beam];
     let geom = &geoms[beam];
-    let modes = &bm.modes;
+    let modes = &bm.shapes;
     let n = modes.len();
     let l = ev.eval(bm.length);
     let x0 = ev.eval(x);
@@ -480,8 +479,8 @@ fn material(
         // At the tip, as the generator writes it: tip-normalized shapes are exactly 1.
         for i in 0..n {
             feat[2 + i] = match modes.normalization {
-                kanegen_derive::modes::Normalization::Tip => 1.0,
-                kanegen_derive::modes::Normalization::Mass => modes.shape(i, 0, 1.0),
+                kanegen_frontend::shapes::Normalization::Tip => 1.0,
+                kanegen_frontend::shapes::Normalization::Mass => modes.shape(i, 0, 1.0),
             };
             slope[i] = modes.shape(i, 1, 1.0) / l;
         }
@@ -518,7 +517,7 @@ fn material(
 
 /// The composite-rule points of a beam of length `l` and mass `m`: weights and features
 /// in physical units.
-fn beam_points(modes: &Modes, geom: &BeamGeom, l: f64, m: f64) -> (Vec<f64>, Vec<f64>) {
+fn beam_points(modes: &Shapes, geom: &BeamGeom, l: f64, m: f64) -> (Vec<f64>, Vec<f64>) {
     let n = modes.len();
     let stride = geom.stride;
     let rule = gauss_legendre(NODES);
@@ -537,7 +536,7 @@ fn beam_points(modes: &Modes, geom: &BeamGeom, l: f64, m: f64) -> (Vec<f64>, Vec
                 feats.push(modes.shape(i, 0, xi));
             }
             if geom.fore {
-                // C_ij(ξ) = ∫₀^ξ Φ_i' Φ_j', exactly as `Modes::foreshortening` sums it.
+                // C_ij(ξ) = ∫₀^ξ Φ_i' Φ_j', exactly as `Shapes::foreshortening` sums it.
                 for (g, &(tg, _)) in rule.iter().enumerate() {
                     for i in 0..n {
                         slopes[i * NODES + g] = modes.shape(i, 1, xi * tg);

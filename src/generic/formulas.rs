@@ -4,8 +4,8 @@
 
 use std::collections::HashMap;
 
-use kanegen_derive::model::Model;
-use kanegen_derive::symbolic::{Expr, ExprArena, Node, Symbol};
+use kanegen_frontend::model::Model;
+use kanegen_frontend::symbolic::{Expr, ExprArena, Node, Symbol};
 
 /// What a symbol of the model's arena becomes in the small one.
 #[derive(Clone, Copy)]
@@ -42,7 +42,7 @@ impl Formulas {
         for d in &model.derived {
             roles[d.sym.index()] = Role::Value;
         }
-        let free = kanegen_derive::symbolic::SymbolKind::Free;
+        let free = kanegen_frontend::symbolic::SymbolKind::Free;
         roles[model.time.index()] = Role::State(arena.symbol("t", free));
         for (i, c) in model.coords.iter().enumerate() {
             roles[c.q.index()] = Role::State(arena.symbol(&format!("q#{i}"), free));

@@ -16,7 +16,7 @@
 //! ```
 //! use kanegen::generic::GenericModel;
 //! let text = kanegen_models::find("double_pendulum").unwrap().source();
-//! let model = kanegen_derive::model::load(text, "models/double_pendulum.yaml").unwrap();
+//! let model = kanegen_frontend::model::load(text, "models/double_pendulum.yaml").unwrap();
 //! let defaults: Vec<f64> = model.params.iter().map(|p| p.default).collect();
 //! let mut g = GenericModel::new(&model, &defaults).unwrap();
 //! let mut qdd = [0.0; 2];
@@ -30,7 +30,7 @@ mod formulas;
 mod ldl;
 pub mod spatial;
 
-use kanegen_derive::model::Model;
+use kanegen_frontend::model::Model;
 
 use bind::Data;
 use dynamics::Work;

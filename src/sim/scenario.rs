@@ -3,10 +3,10 @@
 //! (impulses at named points, finite load pulses), duration, output step, integrator,
 //! outputs, summary measures and the plot. Errors are located like model errors.
 
-use kanegen_derive::diagnostics::{ModelError, ModelErrors, list, stem};
-use kanegen_derive::schema::{Fields, Formula, Reader};
-use kanegen_derive::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
-use kanegen_derive::yaml::{self, Value, Yaml};
+use kanegen_frontend::diagnostics::{ModelError, ModelErrors, list, stem};
+use kanegen_frontend::schema::{Fields, Formula, Reader};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
+use kanegen_frontend::yaml::{self, Value, Yaml};
 use kanegen_models::Model;
 
 use super::integrate::Method;

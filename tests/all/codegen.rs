@@ -16,7 +16,7 @@ fn origin_of(path: &Path) -> String {
 fn equations_text() {
     insta::glob!("../../models", "*.yaml", |path| {
         let src = std::fs::read_to_string(path).unwrap();
-        let mut m = kanegen_derive::model::load(&src, &origin_of(path)).unwrap();
+        let mut m = kanegen_frontend::model::load(&src, &origin_of(path)).unwrap();
         let eq = kanegen_derive::kane::derive(&mut m);
         insta::assert_snapshot!(kanegen_derive::text::equations_text(&mut m, &eq));
     });
@@ -155,7 +155,7 @@ fn chain_operation_counts_grow_as_promised() {
 #[test]
 fn latex_equations() {
     let m = kanegen_models::find("double_pendulum").unwrap();
-    let mut model = kanegen_derive::model::load(m.source(), m.origin()).unwrap();
+    let mut model = kanegen_frontend::model::load(m.source(), m.origin()).unwrap();
     let eq = kanegen_derive::kane::derive(&mut model);
     let text =
         kanegen_derive::text::equations(&mut model, &eq, kanegen_derive::text::Format::Latex);

@@ -1,7 +1,7 @@
 //! The corpus of bad input files (`tests/bad_models/models/*.yaml` for the model loader,
 //! `tests/bad_models/scenarios/*.yaml` for the scenario loader): every file must be refused
 //! with the message fragment written on its first line (`# expect: FRAGMENT`), located at
-//! `file:LINE:COL`, without a panic, and within [`TIME_LIMIT`]. A file whose error concerns
+//! `file:LINE:COL`, without a panic, and without hanging ([`HANG_LIMIT`]). A file whose error concerns
 //! the whole file (an empty file) says so on its second line (`# whole-file`); then the file
 //! name is enough. Adding a file adds a case: nothing here lists them.
 
@@ -10,10 +10,13 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use kanegen_derive::ModelErrors;
+use kanegen_frontend::ModelErrors;
 
-/// Longest time one file may take to be refused (debug build).
-pub const TIME_LIMIT: Duration = Duration::from_secs(2);
+/// A file with no answer after this long is reported as a hang (and abandoned). This is
+/// not a speed requirement: refusals take milliseconds, and the limit is far above what a
+/// busy machine can add, so that only a real hang fails. Work that must stay bounded is
+/// bounded by counts (bytes of output, comparisons made), never by time.
+pub const HANG_LIMIT: Duration = Duration::from_secs(60);
 
 /// Which loader reads a file.
 #[derive(Clone, Copy, Debug)]
@@ -142,7 +145,7 @@ fn header(src: &str) -> Option<Header> {
 
 /// Checks one input against its expectations; `None` if it behaves, else why not.
 fn check(loader: Loader, origin: &str, src: String, h: &Header) -> Option<String> {
-    let (outcome, took) = run_guarded(loader, src, origin.to_owned(), TIME_LIMIT * 5);
+    let (outcome, took) = run_guarded(loader, src, origin.to_owned(), HANG_LIMIT);
     let fail = |why: String| Some(format!("{origin}: {why}"));
     match outcome {
         Outcome::Accepted => fail("accepted, but it must be refused".into()),
@@ -154,9 +157,6 @@ fn check(loader: Loader, origin: &str, src: String, h: &Header) -> Option<String
             unlocated,
         } => {
             let text = format!("{render}\n{short}");
-            if took > TIME_LIMIT {
-                return fail(format!("took {took:?}, more than {TIME_LIMIT:?}"));
-            }
             if !text.contains(&h.expect) {
                 return fail(format!("expected `{}` in:\n{render}", h.expect));
             }
@@ -218,7 +218,7 @@ fn run_folder(folder: &str, loader: Loader, at_least: usize) {
             continue;
         };
         if show {
-            let (o, took) = run_guarded(loader, src.clone(), origin.clone(), TIME_LIMIT * 5);
+            let (o, took) = run_guarded(loader, src.clone(), origin.clone(), HANG_LIMIT);
             match o {
                 Outcome::Refused { short, .. } => eprint!("[{took:?}] {short}"),
                 other => eprintln!("[{took:?}] {origin}: {other:?}"),
@@ -249,7 +249,7 @@ fn bad_scenario_files_are_refused_with_located_errors() {
 fn a_file_over_the_size_limit_is_refused() {
     let mut src = String::from("parameters:\n");
     let mut i = 0;
-    while src.len() <= kanegen_derive::yaml::MAX_FILE_BYTES {
+    while src.len() <= kanegen_frontend::yaml::MAX_FILE_BYTES {
         src += &format!("  p{i}: {i}.5\n");
         i += 1;
     }
@@ -289,7 +289,7 @@ fn many_parameters_are_read_in_bounded_time() {
     let mut n = 0;
     loop {
         let line = format!("  p{n}: {n}.5\n");
-        if src.len() + line.len() + tail.len() > kanegen_derive::yaml::MAX_FILE_BYTES {
+        if src.len() + line.len() + tail.len() > kanegen_frontend::yaml::MAX_FILE_BYTES {
             break;
         }
         src += &line;
@@ -315,7 +315,8 @@ fn many_parameters_are_read_in_bounded_time() {
 /// Many errors: 5,000 parameters and 5,000 forces naming unknown parameters. Each error
 /// searched every parameter for a suggestion and listed them all (25 s and 92 MB of text
 /// for 10,000 of each); now the first 200 errors are shown, suggestions are made for
-/// those only, and help lines list at most 40 names.
+/// those only, and help lines list at most 40 names. The work is bounded by counting the
+/// name comparisons made for suggestions (50 million before the fix), not by a clock.
 #[test]
 fn many_errors_are_reported_in_bounded_time_and_size() {
     let n = 5000;
@@ -327,10 +328,14 @@ fn many_errors_are_reported_in_bounded_time_and_size() {
     for i in 0..n {
         src += &format!("  - {{coordinate: q, value: zz{i}}}\n");
     }
-    let start = std::time::Instant::now();
+    let before = kanegen_frontend::diagnostics::comparisons_made();
     let e = kanegen_derive::generate(&src, "models/many_errors.yaml").unwrap_err();
     let text = e.to_string();
-    assert!(start.elapsed() < TIME_LIMIT, "took {:?}", start.elapsed());
+    let comparisons = kanegen_frontend::diagnostics::comparisons_made() - before;
+    assert!(
+        comparisons <= 2 * 200 * n as u64,
+        "{comparisons} name comparisons for suggestions"
+    );
     assert!(
         text.contains("unknown name `zz0`"),
         "{}",

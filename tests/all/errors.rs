@@ -17,7 +17,7 @@ joints:
     coordinate: q
 ";
 
-fn errors_of(src: &str) -> kanegen_derive::ModelErrors {
+fn errors_of(src: &str) -> kanegen_frontend::ModelErrors {
     match kanegen_derive::generate(src, "models/bad.yaml") {
         Ok(_) => panic!("model was accepted:\n{src}"),
         Err(e) => e,

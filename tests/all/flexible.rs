@@ -1,7 +1,7 @@
 //! Flexible links: natural frequencies against the exact beam theory, the paper's
 //! truncated absorber equation, and snapshots of System A's truncated coefficients.
 
-use kanegen_derive::symbolic::{Evaluator, ExprArena};
+use kanegen_frontend::symbolic::{Evaluator, ExprArena};
 use nalgebra::DMatrix;
 
 /// A cantilever clamped to the ground with a tip mass, `n` modes of a family.
@@ -19,7 +19,7 @@ fn cantilever(n: usize, shapes: &str) -> String {
 /// Natural frequencies (rad/s, ascending) of a model linearized about q = 0: M(0) and
 /// K = −∂f/∂q at rest, differentiated symbolically.
 fn frequencies(src: &str) -> Vec<f64> {
-    let mut m = kanegen_derive::model::load(src, "models/cantilever.yaml").unwrap();
+    let mut m = kanegen_frontend::model::load(src, "models/cantilever.yaml").unwrap();
     let eq = kanegen_derive::kane::derive(&mut m);
     let n = m.n_q();
     let vals = m.default_symbol_values();
@@ -78,11 +78,11 @@ fn clamped_free_mode_is_exact_without_tip_mass() {
 }
 
 fn bian() -> (
-    kanegen_derive::model::Model,
+    kanegen_frontend::model::Model,
     kanegen_derive::kane::Equations,
 ) {
     let src = kanegen_models::find("bian2017").unwrap().source();
-    let mut m = kanegen_derive::model::load(src, "models/bian2017.yaml").unwrap();
+    let mut m = kanegen_frontend::model::load(src, "models/bian2017.yaml").unwrap();
     let eq = kanegen_derive::kane::derive(&mut m);
     (m, eq)
 }
@@ -93,16 +93,16 @@ fn bian() -> (
 /// w46 (q1'+q2')^2 and −w47 q1'^2 with the paper's coefficients.
 #[test]
 fn truncated_absorber_equation_is_the_papers() {
-    use kanegen_derive::symbolic::expand::Truncation;
+    use kanegen_frontend::symbolic::expand::Truncation;
     let (mut m, eq) = bian();
-    let c = |m: &kanegen_derive::model::Model, name: &str| {
+    let c = |m: &kanegen_frontend::model::Model, name: &str| {
         m.coords.iter().position(|c| c.name == name).unwrap()
     };
     let (u1, s) = (c(&m, "u1"), c(&m, "s"));
     let small = [m.coords[u1].q, m.coords[u1].u, m.coords[s].q, m.coords[s].u];
-    let derived: Vec<(String, kanegen_derive::symbolic::Symbol)> =
+    let derived: Vec<(String, kanegen_frontend::symbolic::Symbol)> =
         m.derived.iter().map(|d| (d.name.clone(), d.sym)).collect();
-    let names: Vec<(String, kanegen_derive::symbolic::Symbol)> = m
+    let names: Vec<(String, kanegen_frontend::symbolic::Symbol)> = m
         .params
         .iter()
         .map(|p| (p.name.clone(), p.sym))
@@ -301,7 +301,7 @@ fn derived_values_at_distinct_positions_stay_distinct() {
         "      - {at: l, mass: mt}\n",
         "      - {at: 0.25*l, mass: mt}\n      - {at: 0.75*l, mass: mt}\n",
     );
-    let mut m = kanegen_derive::model::load(&src, "models/two_masses.yaml").unwrap();
+    let mut m = kanegen_frontend::model::load(&src, "models/two_masses.yaml").unwrap();
     let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
     assert!(
         names.contains(&"B1(0.25*l)") && names.contains(&"B1(0.75*l)"),
@@ -311,9 +311,9 @@ fn derived_values_at_distinct_positions_stay_distinct() {
     let eq = kanegen_derive::kane::derive(&mut m);
     let vals = m.default_symbol_values();
     let w = m.arena.eval(eq.mass_matrix[0][0], &vals);
-    let modes = kanegen_derive::modes::Modes::new(
-        kanegen_derive::modes::Family::ClampedFree,
-        kanegen_derive::modes::Normalization::Tip,
+    let modes = kanegen_frontend::shapes::Shapes::new(
+        kanegen_frontend::shapes::Family::ClampedFree,
+        kanegen_frontend::shapes::Normalization::Tip,
         1,
     );
     let want = 0.4065 * modes.integrate(|x| modes.shape(0, 0, x).powi(2))

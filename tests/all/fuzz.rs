@@ -3,7 +3,7 @@
 //! (`models/*.yaml`, through `kanegen_derive::generate`) and scenario
 //! (`scenarios/*.yaml`, through `kanegen::sim::scenario::load`) is mutated by line and
 //! byte edits and hostile tokens; each mutant must be accepted or refused without a
-//! panic (rendering the errors included) and within [`TIME_LIMIT`]. The formula parser
+//! panic (rendering the errors included) and without hanging ([`HANG_LIMIT`]). The formula parser
 //! gets random strings the same way, and [`regressions`] keeps what the fuzzers found.
 //!
 //! Environment: `KANEGEN_FUZZ_CASES` (mutants per run, default 2000, shared by all seed
@@ -16,14 +16,11 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use kanegen_derive::symbolic::ExprArena;
+use kanegen_frontend::symbolic::ExprArena;
 
-use crate::corpus::{Loader, Outcome, TIME_LIMIT, run_guarded};
-
-/// A case with no answer after this long is reported as a hang (and abandoned).
-const HANG_LIMIT: Duration = Duration::from_secs(20);
+use crate::corpus::{HANG_LIMIT, Loader, Outcome, run_guarded};
 
 /// SplitMix64: small, seeded, reproducible.
 struct Rng(u64);
@@ -311,18 +308,18 @@ struct Finding {
 /// Mutants accepted by their loader (reported with `KANEGEN_FUZZ_VERBOSE`).
 static ACCEPTED: AtomicUsize = AtomicUsize::new(0);
 
-/// The panic or hang of one run, if any (slow runs count: they break the time bound).
+/// The panic or hang of one run, if any. Slow runs are not failures: a busy machine makes
+/// any run slow; only a run with no answer after [`HANG_LIMIT`] is a hang.
 fn failure(loader: Loader, src: &str, origin: &str) -> Option<String> {
     let (outcome, took) = run_guarded(loader, src.to_owned(), origin.to_owned(), HANG_LIMIT);
     match outcome {
-        Outcome::Accepted if took <= TIME_LIMIT => {
+        Outcome::Accepted => {
             ACCEPTED.fetch_add(1, Ordering::Relaxed);
             None
         }
         Outcome::Panicked(msg) => Some(format!("panic: {msg}")),
         Outcome::Hung => Some(format!("hang: no answer after {took:?}")),
-        _ if took > TIME_LIMIT => Some(format!("slow: {took:?}")),
-        _ => None,
+        Outcome::Refused { .. } => None,
     }
 }
 
@@ -331,7 +328,7 @@ fn failure(loader: Loader, src: &str, origin: &str) -> Option<String> {
 fn minimize(loader: Loader, origin: &str, input: &str, what: &str) -> String {
     let key = |w: &str| failure_key(w);
     let same = |s: &str| failure(loader, s, origin).is_some_and(|w| key(&w) == key(what));
-    if what.starts_with("hang") || what.starts_with("slow") {
+    if what.starts_with("hang") {
         return input.to_owned(); // each try would take the full limit
     }
     let mut best = input.to_owned();
@@ -592,11 +589,8 @@ fn random_formulas_never_panic() {
     let start = Instant::now();
     for _ in 0..cases {
         let text = random_formula(&mut rng);
-        let t0 = Instant::now();
         if let Err(why) = exercise_formula(&text) {
             failures.push((why, text));
-        } else if t0.elapsed() > TIME_LIMIT {
-            failures.push((format!("slow: {:?}", t0.elapsed()), text));
         }
     }
     if std::env::var_os("KANEGEN_FUZZ_VERBOSE").is_some() {

@@ -6,8 +6,8 @@
 use std::process::Command;
 
 use kanegen::generic::{GenericModel, Options};
-use kanegen_derive::model::Model;
-use kanegen_derive::symbolic::Evaluator;
+use kanegen_frontend::model::Model;
+use kanegen_frontend::symbolic::Evaluator;
 use kanegen_models::MODELS;
 use serde_json::Value;
 
@@ -74,7 +74,7 @@ impl Worst {
 #[test]
 fn generic_agrees_with_generated_code_for_every_built_in_model() {
     for (k, gm) in MODELS.iter().enumerate() {
-        let model = kanegen_derive::model::load(gm.source(), gm.origin()).unwrap();
+        let model = kanegen_frontend::model::load(gm.source(), gm.origin()).unwrap();
         let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, gm.parameters(), "{}: parameter order", gm.name());
         let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
@@ -118,7 +118,7 @@ fn generic_agrees_with_generated_code_for_every_built_in_model() {
 #[test]
 fn generic_beam_feature_points_equal_the_quadrature_points() {
     for gm in MODELS {
-        let model = kanegen_derive::model::load(gm.source(), gm.origin()).unwrap();
+        let model = kanegen_frontend::model::load(gm.source(), gm.origin()).unwrap();
         if model.beams.is_empty() {
             continue;
         }
@@ -280,7 +280,7 @@ struct Symbolic {
 
 impl Symbolic {
     fn new(src: &str) -> Symbolic {
-        let mut model = kanegen_derive::model::load(src, "tests/generic.yaml").unwrap();
+        let mut model = kanegen_frontend::model::load(src, "tests/generic.yaml").unwrap();
         let eq = kanegen_derive::kane::derive(&mut model);
         Symbolic { model, eq }
     }
@@ -322,7 +322,7 @@ impl Symbolic {
 
 fn agrees_with_symbolic(src: &str, seed: u64) -> Worst {
     let sym = Symbolic::new(src);
-    let model = kanegen_derive::model::load(src, "tests/generic.yaml").unwrap();
+    let model = kanegen_frontend::model::load(src, "tests/generic.yaml").unwrap();
     let n = model.n_q();
     let small = small_coordinates(&model);
     let defaults: Vec<f64> = model.params.iter().map(|p| p.default).collect();
@@ -348,7 +348,7 @@ fn agrees_with_symbolic(src: &str, seed: u64) -> Worst {
 
 #[test]
 fn generic_agrees_with_the_symbolic_equations_of_flexible_models() {
-    let m = kanegen_derive::model::load(FLEXIBLE, "tests/generic.yaml").unwrap();
+    let m = kanegen_frontend::model::load(FLEXIBLE, "tests/generic.yaml").unwrap();
     let counts = (
         m.beams.len(),
         m.point_masses.len(),
@@ -366,7 +366,7 @@ fn generic_agrees_with_the_symbolic_equations_of_flexible_models() {
 
 #[test]
 fn generic_agrees_with_the_symbolic_equations_of_rigid_3d_models() {
-    let m = kanegen_derive::model::load(RIGID, "tests/generic.yaml").unwrap();
+    let m = kanegen_frontend::model::load(RIGID, "tests/generic.yaml").unwrap();
     let coords: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(coords, ["x", "a1", "c1", "p", "z"], "b1 is locked");
     assert_eq!((m.absorbers.len(), m.loads.len()), (1, 2));

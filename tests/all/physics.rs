@@ -404,7 +404,7 @@ fn soft_capture_momentum_changes_by_the_impulse_of_a_short_load() {
 fn emitted_code_equals_the_derivation() {
     let mut rng = Rng::new(8);
     for model in MODELS {
-        let mut m = kanegen_derive::model::load(model.source(), model.origin()).unwrap();
+        let mut m = kanegen_frontend::model::load(model.source(), model.origin()).unwrap();
         let eq = kanegen_derive::kane::derive(&mut m);
         let n = m.n_q();
         let b = model.bind(&model.default_parameters());
@@ -422,7 +422,7 @@ fn emitted_code_equals_the_derivation() {
                 vals[s.index()] = u[i];
             }
             vals[m.time.index()] = t;
-            let mut ev = kanegen_derive::symbolic::Evaluator::new(&m.arena, &vals);
+            let mut ev = kanegen_frontend::symbolic::Evaluator::new(&m.arena, &vals);
             let mm: Vec<f64> = eq
                 .mass_matrix
                 .iter()

@@ -9,7 +9,7 @@
 //! expression would have with every sum replaced by the sum of absolute values), so that
 //! cancellation in a reordered sum is not mistaken for a wrong answer.
 
-use kanegen_derive::symbolic::{Expr, ExprArena, Func, Node, Num, Symbol, SymbolKind};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Node, Num, Symbol, SymbolKind};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 use std::collections::HashMap;

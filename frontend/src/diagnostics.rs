@@ -185,10 +185,22 @@ fn is_hidden_control(b: u8) -> bool {
     (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r')) || b == 0x7f
 }
 
+thread_local! {
+    static COMPARISONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// Names compared so far by [`closest`] on this thread: a measure of the work spent on
+/// suggestions, which tests bound (a count, unlike a clock, does not depend on the load
+/// of the machine).
+pub fn comparisons_made() -> u64 {
+    COMPARISONS.with(std::cell::Cell::get)
+}
+
 /// The closest of `candidates` to `word` (for "did you mean"), if any is close.
 pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
+        COMPARISONS.with(|n| n.set(n.get() + 1));
         let d = edit_distance(word, c);
         if d <= (word.len().max(c.len()) / 3).max(1)
             && d < word.len().max(c.len())

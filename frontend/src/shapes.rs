@@ -32,7 +32,7 @@ pub enum Normalization {
 
 /// `n` mode shapes of one family and scaling.
 #[derive(Clone, Debug)]
-pub struct Modes {
+pub struct Shapes {
     /// Family.
     pub family: Family,
     /// Scaling.
@@ -110,19 +110,23 @@ fn cantilever_betas(n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Panels × nodes of the composite rule used for modal integrals.
-const PANELS: usize = 16;
-const NODES: usize = 20;
+/// Panels of the composite Gauss-Legendre rule of modal integrals over `ξ ∈ [0, 1]`.
+pub const PANELS: usize = 16;
+/// Nodes per panel of that rule.
+pub const NODES: usize = 20;
+/// Nodes of the one-panel rule for `C_ij(ξ)` at a parameter position
+/// ([`Shapes::foreshortening_expr`]).
+pub const POINT_NODES: usize = NODES + 10;
 
-impl Modes {
+impl Shapes {
     /// `n` shapes of `family`, scaled by `normalization`.
-    pub fn new(family: Family, normalization: Normalization, n: usize) -> Modes {
+    pub fn new(family: Family, normalization: Normalization, n: usize) -> Shapes {
         let beta = if family == Family::ClampedFree {
             cantilever_betas(n)
         } else {
             vec![0.0; n]
         };
-        let mut m = Modes {
+        let mut m = Shapes {
             family,
             normalization,
             beta,
@@ -190,7 +194,7 @@ impl Modes {
             .sum()
     }
 
-    /// The composite rule of [`Modes::integrate`]: nodes `ξ` in `[0, 1]` and weights.
+    /// The composite rule of [`Shapes::integrate`]: nodes `ξ` in `[0, 1]` and weights.
     pub fn composite_rule() -> &'static [(f64, f64)] {
         static RULE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
         RULE.get_or_init(|| {
@@ -264,7 +268,7 @@ impl Modes {
     /// symbolic integrand (exact to rounding for the smooth shapes used here).
     pub fn foreshortening_expr(&self, a: &mut ExprArena, i: usize, j: usize, xi: Expr) -> Expr {
         let mut terms = Vec::new();
-        for &(t, w) in nodes(NODES + 10) {
+        for &(t, w) in nodes(POINT_NODES) {
             let tn = a.num(Num::Float(t));
             let at = a.mul(tn, xi);
             let di = self.shape_expr(a, i, 1, at);
@@ -282,7 +286,7 @@ mod tests {
 
     #[test]
     fn cantilever_roots_and_tip_normalization() {
-        let m = Modes::new(Family::ClampedFree, Normalization::Tip, 3);
+        let m = Shapes::new(Family::ClampedFree, Normalization::Tip, 3);
         assert!((m.beta[0] - 1.875_104_068_711_961_1).abs() < 1e-14);
         assert!((m.beta[1] - 4.694_091_132_974_174).abs() < 1e-12);
         for k in 0..3 {
@@ -300,16 +304,16 @@ mod tests {
 
     #[test]
     fn mass_normalization_and_polynomials() {
-        let m = Modes::new(Family::ClampedFree, Normalization::Mass, 2);
+        let m = Shapes::new(Family::ClampedFree, Normalization::Mass, 2);
         assert!((m.integrate(|x| m.shape(1, 0, x).powi(2)) - 1.0).abs() < 1e-13);
-        let p = Modes::new(Family::Polynomial, Normalization::Tip, 2);
+        let p = Shapes::new(Family::Polynomial, Normalization::Tip, 2);
         assert_eq!(p.shape(1, 0, 0.5), 0.125);
         assert!((p.foreshortening(0, 0, 1.0) - 4.0 / 3.0).abs() < 1e-14);
     }
 
     #[test]
     fn expressions_match_numbers() {
-        let m = Modes::new(Family::ClampedFree, Normalization::Tip, 2);
+        let m = Shapes::new(Family::ClampedFree, Normalization::Tip, 2);
         let mut a = ExprArena::default();
         let xi = a.float(0.37);
         for k in 0..2 {

@@ -5,8 +5,11 @@
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::diagnostics::{ModelError, ModelErrors, Span, closest, list, stem};
-use crate::modes::{Family, Modes, Normalization};
+use crate::geometry::{
+    Mat3, Vec3, ident, is_identity, mat_mul, mat_vec, rotation, scale_axis, vec_add,
+};
 use crate::schema::{Fields, Formula, Name, Reader, join};
+use crate::shapes::{Family, Normalization, Shapes};
 use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
 use crate::yaml::{self, Yaml};
 
@@ -14,11 +17,6 @@ use crate::yaml::{self, Yaml};
 pub type BodyId = usize;
 /// Index of an elementary frame; 0 is the ground frame.
 pub type FrameId = usize;
-
-/// A 3-vector of expressions.
-pub type Vec3 = [Expr; 3];
-/// A 3×3 matrix of expressions, row-major.
-pub type Mat3 = [[Expr; 3]; 3];
 
 /// A named parameter with its default value.
 #[derive(Clone, Debug)]
@@ -183,7 +181,7 @@ pub struct Beam {
     /// Index of the body axis it deflects along.
     pub deflection: usize,
     /// The mode shapes.
-    pub modes: Modes,
+    pub shapes: Shapes,
     /// Modal coordinate of each mode (coordinate indices).
     pub coords: Vec<usize>,
     /// Whether the second-order axial shortening is included.
@@ -2264,113 +2262,6 @@ fn has_non_finite(a: &ExprArena, e: Expr) -> bool {
         .any(|x| matches!(a.node(x), Node::Num(n) if !n.to_f64().is_finite()))
 }
 
-fn is_identity(a: &ExprArena, m: &Mat3) -> bool {
-    (0..3).all(|i| {
-        (0..3).all(|j| {
-            if i == j {
-                a.is_one(m[i][j])
-            } else {
-                a.is_zero(m[i][j])
-            }
-        })
-    })
-}
-
-/// The 3×3 identity.
-pub fn ident(a: &mut ExprArena) -> Mat3 {
-    let (z, o) = (a.zero(), a.one());
-    [[o, z, z], [z, o, z], [z, z, o]]
-}
-
-fn scale_axis(a: &mut ExprArena, axis: [f64; 3], s: Expr) -> Vec3 {
-    let v = axis.map(|c| a.float(c));
-    scale_vec(a, &v, s)
-}
-
-fn scale_vec(a: &mut ExprArena, v: &Vec3, s: Expr) -> Vec3 {
-    [a.mul(v[0], s), a.mul(v[1], s), a.mul(v[2], s)]
-}
-
-/// `u + v`.
-pub fn vec_add(a: &mut ExprArena, u: &Vec3, v: &Vec3) -> Vec3 {
-    [a.add(u[0], v[0]), a.add(u[1], v[1]), a.add(u[2], v[2])]
-}
-
-/// `M v`.
-pub fn mat_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
-    let mut out = [v[0]; 3];
-    for (i, row) in m.iter().enumerate() {
-        let terms: Vec<Expr> = (0..3).map(|j| a.mul(row[j], v[j])).collect();
-        out[i] = a.add_all(&terms);
-    }
-    out
-}
-
-/// `Mᵀ v`.
-pub fn mat_t_vec(a: &mut ExprArena, m: &Mat3, v: &Vec3) -> Vec3 {
-    let mut out = [v[0]; 3];
-    for (i, o) in out.iter_mut().enumerate() {
-        let terms: Vec<Expr> = (0..3).map(|j| a.mul(m[j][i], v[j])).collect();
-        *o = a.add_all(&terms);
-    }
-    out
-}
-
-/// `A B`.
-pub fn mat_mul(a: &mut ExprArena, x: &Mat3, y: &Mat3) -> Mat3 {
-    let mut out = [[x[0][0]; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            let terms: Vec<Expr> = (0..3).map(|k| a.mul(x[i][k], y[k][j])).collect();
-            out[i][j] = a.add_all(&terms);
-        }
-    }
-    out
-}
-
-/// Rotation by `angle` about the unit `axis` (child → parent coordinates).
-pub fn rotation(a: &mut ExprArena, axis: [f64; 3], angle: Expr) -> Mat3 {
-    let c = a.cos(angle);
-    let s = a.sin(angle);
-    let unit = |i: usize| axis[i] == 1.0 && axis.iter().filter(|&&x| x == 0.0).count() == 2;
-    let (z, o) = (a.zero(), a.one());
-    let ns = a.neg(s);
-    if unit(0) {
-        return [[o, z, z], [z, c, ns], [z, s, c]];
-    }
-    if unit(1) {
-        return [[c, z, s], [z, o, z], [ns, z, c]];
-    }
-    if unit(2) {
-        return [[c, ns, z], [s, c, z], [z, z, o]];
-    }
-    // Rodrigues: R = c I + (1 - c) a aᵀ + s [a]×.
-    let one_c = a.sub(o, c);
-    let ax = axis.map(|x| a.float(x));
-    let mut r = [[z; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            let aa = a.mul_all(&[one_c, ax[i], ax[j]]);
-            r[i][j] = if i == j { a.add(c, aa) } else { aa };
-        }
-    }
-    let cross = [
-        [None, Some((2, -1)), Some((1, 1))],
-        [Some((2, 1)), None, Some((0, -1))],
-        [Some((1, -1)), Some((0, 1)), None],
-    ];
-    for i in 0..3 {
-        for j in 0..3 {
-            if let Some((k, sign)) = cross[i][j] {
-                let sg = a.int(sign);
-                let t = a.mul_all(&[sg, s, ax[k]]);
-                r[i][j] = a.add(r[i][j], t);
-            }
-        }
-    }
-    r
-}
-
 /// A beam as read, before its coordinates exist.
 struct BeamSpec {
     body: BodyId,
@@ -2379,7 +2270,7 @@ struct BeamSpec {
     ei: Expr,
     axis: usize,
     deflection: usize,
-    modes: Modes,
+    shapes: Shapes,
     coords: Vec<Name>,
     damping: Vec<Formula>,
     foreshortening: bool,
@@ -2620,7 +2511,7 @@ fn read_beam(
         ei: ei?,
         axis,
         deflection,
-        modes: Modes::new(family, normalization, n),
+        shapes: Shapes::new(family, normalization, n),
         coords,
         damping,
         foreshortening,
@@ -2734,7 +2625,7 @@ impl Flex {
         coords: &[Coord],
     ) -> (Vec3, Expr) {
         let bm = self.beams[beam].clone();
-        let n = bm.modes.len();
+        let n = bm.shapes.len();
         let single = n == 1;
         let at_tip = x0 == bm.length;
         let inv_l = a.pow(bm.length, -1);
@@ -2750,12 +2641,12 @@ impl Flex {
             };
             let (v, d) = if at_tip {
                 // Tip-normalized shapes are exactly 1 at the tip.
-                let v = if bm.modes.normalization == Normalization::Tip {
+                let v = if bm.shapes.normalization == Normalization::Tip {
                     a.one()
                 } else {
-                    a.num(Num::Float(bm.modes.shape(i, 0, 1.0)))
+                    a.num(Num::Float(bm.shapes.shape(i, 0, 1.0)))
                 };
-                let d = a.num(Num::Float(bm.modes.shape(i, 1, 1.0)));
+                let d = a.num(Num::Float(bm.shapes.shape(i, 1, 1.0)));
                 let d = a.mul(d, inv_l);
                 let d = self.derived(
                     a,
@@ -2765,8 +2656,8 @@ impl Flex {
                 );
                 (v, d)
             } else {
-                let v = bm.modes.shape_expr(a, i, 0, xi);
-                let d0 = bm.modes.shape_expr(a, i, 1, xi);
+                let v = bm.shapes.shape_expr(a, i, 0, xi);
+                let d0 = bm.shapes.shape_expr(a, i, 1, xi);
                 let d = a.mul(d0, inv_l);
                 (
                     self.derived(
@@ -2797,7 +2688,7 @@ impl Flex {
                         format!("B{}{}({label})", i + 1, j + 1)
                     };
                     let c = if at_tip {
-                        let c = a.num(Num::Float(bm.modes.foreshortening(i, j, 1.0)));
+                        let c = a.num(Num::Float(bm.shapes.foreshortening(i, j, 1.0)));
                         let c = a.mul(c, inv_l);
                         self.derived(
                             a,
@@ -2810,7 +2701,7 @@ impl Flex {
                             ),
                         )
                     } else {
-                        let c0 = bm.modes.foreshortening_expr(a, i, j, xi);
+                        let c0 = bm.shapes.foreshortening_expr(a, i, j, xi);
                         let c = a.mul(c0, inv_l);
                         self.derived(
                             a,
@@ -2909,7 +2800,7 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
             ei: spec.ei,
             axis: spec.axis,
             deflection: spec.deflection,
-            modes: spec.modes.clone(),
+            shapes: spec.shapes.clone(),
             coords: coords.clone(),
             foreshortening: spec.foreshortening,
         });
@@ -2950,9 +2841,11 @@ fn build_flex(b: &mut Builder, bodies: &[Body], absorbers: Vec<AbsorberSpec>) ->
         for i in 0..n {
             for j in 0..n {
                 let kij = spec
-                    .modes
-                    .integrate(|t| spec.modes.shape(i, 2, t) * spec.modes.shape(j, 2, t));
-                let kii = spec.modes.integrate(|t| spec.modes.shape(i, 2, t).powi(2));
+                    .shapes
+                    .integrate(|t| spec.shapes.shape(i, 2, t) * spec.shapes.shape(j, 2, t));
+                let kii = spec
+                    .shapes
+                    .integrate(|t| spec.shapes.shape(i, 2, t).powi(2));
                 if i != j && kij.abs() < 1e-12 * kii {
                     continue;
                 }

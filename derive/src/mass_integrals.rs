@@ -16,7 +16,7 @@ use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
 type Mono = Vec<(usize, u32)>;
 
 /// Integrates expressions over elements, caching expansions and modal constants.
-pub struct Integrator {
+pub struct MassIntegrals {
     beams: Vec<Beam>,
     /// Field index → (beam, atom).
     fields: Vec<(usize, FieldAtom)>,
@@ -30,7 +30,7 @@ pub struct Integrator {
     first_derived: usize,
 }
 
-impl Integrator {
+impl MassIntegrals {
     /// An integrator for a model's beams and field symbols; new derived symbols are
     /// numbered from `first_derived`.
     pub fn new(
@@ -38,7 +38,7 @@ impl Integrator {
         fields: &[(usize, FieldAtom, Symbol)],
         first_derived: usize,
     ) -> Self {
-        Integrator {
+        MassIntegrals {
             beams: beams.to_vec(),
             fields: fields.iter().map(|f| (f.0, f.1)).collect(),
             contains: FxHashMap::default(),
@@ -174,7 +174,7 @@ impl Integrator {
             a.mul_all(&[r, bm.mass, lp])
         } else {
             // The atoms' values at the rule's nodes are computed once per beam and atom.
-            let rule = crate::modes::Modes::composite_rule();
+            let rule = crate::shapes::Shapes::composite_rule();
             let tables: Vec<(Rc<Vec<f64>>, i32)> = atoms
                 .iter()
                 .map(|&(atom, p)| {
@@ -185,8 +185,8 @@ impl Integrator {
                             Rc::new(
                                 rule.iter()
                                     .map(|&(t, _)| match atom {
-                                        FieldAtom::Phi(i) => bm.modes.shape(i, 0, t),
-                                        FieldAtom::Fore(i, j) => bm.modes.foreshortening(i, j, t),
+                                        FieldAtom::Phi(i) => bm.shapes.shape(i, 0, t),
+                                        FieldAtom::Fore(i, j) => bm.shapes.foreshortening(i, j, t),
                                         FieldAtom::X => 1.0,
                                     })
                                     .collect(),
@@ -270,7 +270,7 @@ fn product(a: &mut ExprArena, x: &[(Mono, Expr)], y: &[(Mono, Expr)]) -> Vec<(Mo
 /// The literature's names for the common modal constants (`B2`, `B3`, `B4`), a
 /// descriptive one otherwise.
 fn modal_name(bm: &Beam, px: i32, atoms: &[(FieldAtom, u32)]) -> (String, String) {
-    let single = bm.modes.len() == 1;
+    let single = bm.shapes.len() == 1;
     let idx = |i: usize| {
         if single {
             String::new()
