@@ -114,10 +114,48 @@ pub fn equations_text(model: &mut Model, eq: &Equations) -> String {
     equations(model, eq, Format::Text)
 }
 
-/// The readable equations of a model in a format.
+/// The readable equations of a model in a format: a header (coordinates, parameters,
+/// inputs), the constants bound with the parameters, the shared temporaries, and every
+/// `w_ij` and `f_i`.
 pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
     let lines = coefficient_lines(model, eq);
+    let mut out = header(model);
+    let all: Vec<Expr> = lines.iter().map(|l| l.expr).collect();
+    out += &constants_section(model, &all);
     let a = &model.arena;
+    let roots: Vec<Expr> = lines
+        .iter()
+        .filter(|l| !l.expanded)
+        .map(|l| l.expr)
+        .collect();
+    let temps = shared_temporaries(a, &roots);
+    let names = temporary_names(&temps, format);
+    if !temps.is_empty() {
+        let _ = writeln!(out, "\nwhere");
+        for &t in &temps {
+            let _ = writeln!(
+                out,
+                "  {} = {}",
+                names[&t],
+                render_with(a, t, &names, format)
+            );
+        }
+    }
+    let _ = writeln!(out);
+    for l in &lines {
+        let label = if format == Format::Latex {
+            format!("{}_{{{}}}", &l.label[..1], &l.label[1..])
+        } else {
+            l.label.clone()
+        };
+        let _ = writeln!(out, "{label} = {}", render_with(a, l.expr, &names, format));
+    }
+    out
+}
+
+/// The lines naming the model, its coordinates, parameters and inputs, and the form of
+/// the equations.
+fn header(model: &Model) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "model {} ({})", model.name, model.origin);
     if !model.description.trim().is_empty() {
@@ -134,35 +172,25 @@ pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
         .iter()
         .map(|p| format!("{} = {}", p.name, p.default))
         .collect();
-    let _ = writeln!(
-        out,
-        "parameters: {}",
-        if params.is_empty() {
-            "(none)".into()
-        } else {
-            params.join(", ")
-        }
-    );
     let inputs: Vec<&str> = model.inputs.iter().map(|i| i.0.as_str()).collect();
-    let _ = writeln!(
-        out,
-        "inputs: {}",
-        if inputs.is_empty() {
-            "(none)".into()
-        } else {
-            inputs.join(", ")
-        }
-    );
+    let or_none = |v: String| if v.is_empty() { "(none)".into() } else { v };
+    let _ = writeln!(out, "parameters: {}", or_none(params.join(", ")));
+    let _ = writeln!(out, "inputs: {}", or_none(inputs.join(", ")));
     let _ = writeln!(out);
     let _ = writeln!(
         out,
         "equations: sum_j w_ij * qj'' = f_i (i, j = 1..{}; w_ij = w_ji)",
         model.n_q()
     );
-    // Constants bound with the parameters (modal integrals, mode shapes at positions).
-    let all: Vec<Expr> = lines.iter().map(|l| l.expr).collect();
+    out
+}
+
+/// The constants bound with the parameters (modal integrals, mode shapes at positions)
+/// that the expressions use: definition when short, meaning, value at the defaults.
+fn constants_section(model: &Model, exprs: &[Expr]) -> String {
+    let a = &model.arena;
     let mut used: Vec<crate::symbolic::Symbol> =
-        all.iter().flat_map(|&e| a.free_symbols(e)).collect();
+        exprs.iter().flat_map(|&e| a.free_symbols(e)).collect();
     used.sort();
     used.dedup();
     let values = model.default_symbol_values();
@@ -171,76 +199,53 @@ pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
         .iter()
         .filter(|d| used.contains(&d.sym))
         .collect();
-    if !derived.is_empty() {
-        let _ = writeln!(
-            out,
-            "\nconstants (computed from the parameters when they are bound)"
-        );
-        for d in derived {
-            let def = a.display(d.def).to_string();
-            let value = a.eval(d.def, &values);
-            if def.len() <= 48 {
-                let _ = writeln!(
-                    out,
-                    "  {} = {def}   ({}; {} at the defaults)",
-                    d.name,
-                    d.meaning,
-                    short(value)
-                );
-            } else {
-                let _ = writeln!(
-                    out,
-                    "  {}: {}; {} at the defaults",
-                    d.name,
-                    d.meaning,
-                    short(value)
-                );
-            }
+    let mut out = String::new();
+    if derived.is_empty() {
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "\nconstants (computed from the parameters when they are bound)"
+    );
+    for d in derived {
+        let def = a.display(d.def).to_string();
+        let value = short(a.eval(d.def, &values));
+        if def.len() <= 48 {
+            let _ = writeln!(
+                out,
+                "  {} = {def}   ({}; {value} at the defaults)",
+                d.name, d.meaning
+            );
+        } else {
+            let _ = writeln!(out, "  {}: {}; {value} at the defaults", d.name, d.meaning);
         }
     }
-    let roots: Vec<Expr> = lines
+    out
+}
+
+/// Names of the shared temporaries: `x1, x2, …` (`x_{1}` in LaTeX).
+fn temporary_names(temps: &[Expr], format: Format) -> FxHashMap<Expr, String> {
+    temps
         .iter()
-        .filter(|l| !l.expanded)
-        .map(|l| l.expr)
-        .collect();
-    let temps = shared_temporaries(a, &roots);
-    let mut names: FxHashMap<Expr, String> = FxHashMap::default();
-    for (k, &t) in temps.iter().enumerate() {
-        names.insert(
-            t,
-            if format == Format::Latex {
+        .enumerate()
+        .map(|(k, &t)| {
+            let name = if format == Format::Latex {
                 format!("x_{{{}}}", k + 1)
             } else {
                 format!("x{}", k + 1)
-            },
-        );
-    }
-    if !temps.is_empty() {
-        let _ = writeln!(out, "\nwhere");
-        for &t in &temps {
-            let value = if format == Format::Latex {
-                latex_with(a, t, &names)
-            } else {
-                a.display_with(t, &names).to_string()
             };
-            let _ = writeln!(out, "  {} = {}", names[&t], value);
-        }
+            (t, name)
+        })
+        .collect()
+}
+
+/// An expression in a format, with the named temporaries written by their names.
+fn render_with(a: &ExprArena, e: Expr, names: &FxHashMap<Expr, String>, format: Format) -> String {
+    if format == Format::Latex {
+        latex_with(a, e, names)
+    } else {
+        a.display_with(e, names).to_string()
     }
-    let _ = writeln!(out);
-    for l in &lines {
-        let value = if format == Format::Latex {
-            latex_with(a, l.expr, &names)
-        } else {
-            a.display_with(l.expr, &names).to_string()
-        };
-        let label = if format == Format::Latex {
-            format!("{}_{{{}}}", &l.label[..1], &l.label[1..])
-        } else {
-            l.label.clone()
-        };
-        let _ = writeln!(out, "{label} = {value}");
-    }
-    out
 }
 
 /// A number with 12 significant digits, without noise.
@@ -317,6 +322,10 @@ pub fn truncated_text(
     out
 }
 
+/// Terms of a polynomial by their product of rates: (speed index, power) list → the
+/// polynomial of the remaining factors.
+type RateGroups = std::collections::BTreeMap<Vec<(usize, i32)>, Poly>;
+
 /// A polynomial printed with its terms grouped by products of rates, recognising
 /// `(qi' + qj')^2` where the coefficients allow it.
 pub fn grouped(
@@ -325,10 +334,43 @@ pub fn grouped(
     speeds: &[crate::symbolic::Symbol],
     format: Format,
 ) -> String {
-    use std::collections::BTreeMap;
     let speed_exprs: Vec<Expr> = speeds.iter().map(|&s| a.sym(s)).collect();
-    // rate monomial (as (speed index, power) list) → remaining polynomial
-    let mut groups: BTreeMap<Vec<(usize, i32)>, Poly> = BTreeMap::new();
+    let mut groups = group_by_rates(p, &speed_exprs);
+    let combined = combine_squares(&mut groups, speeds.len());
+    let speed_name = |i: usize, a: &ExprArena| render(a, speed_exprs[i], format);
+    let mut parts: Vec<String> = Vec::new();
+    for (rates, coeff) in &groups {
+        let rate: Vec<String> = rates
+            .iter()
+            .map(|&(i, k)| {
+                let n = speed_name(i, a);
+                if k == 1 {
+                    n
+                } else if format == Format::Text {
+                    format!("{n}^{k}")
+                } else {
+                    format!("{n}^{{{k}}}")
+                }
+            })
+            .collect();
+        let sep = if format == Format::Text { "*" } else { "\\," };
+        parts.push(rate_term(a, coeff, &rate.join(sep), format));
+    }
+    for ((i, j), coeff) in &combined {
+        let (ni, nj) = (speed_name(*i, a), speed_name(*j, a));
+        let rate = if format == Format::Text {
+            format!("({ni} + {nj})^2")
+        } else {
+            format!("\\left({ni} + {nj}\\right)^{{2}}")
+        };
+        parts.push(rate_term(a, coeff, &rate, format));
+    }
+    join_terms(&parts)
+}
+
+/// Splits each term of `p` into its product of rates and the rest.
+fn group_by_rates(p: &Poly, speed_exprs: &[Expr]) -> RateGroups {
+    let mut groups = RateGroups::new();
     for (m, c) in &p.terms {
         let mut rates = Vec::new();
         let mut rest = Vec::new();
@@ -340,10 +382,16 @@ pub fn grouped(
         }
         groups.entry(rates).or_default().terms.insert(rest, *c);
     }
-    // (qi' + qj')^2: coefficient B of qj'^2 with 2B on qi'qj' and at least B on qi'^2.
-    let mut combined: Vec<((usize, usize), Poly)> = Vec::new();
-    for i in 0..speeds.len() {
-        for j in i + 1..speeds.len() {
+    groups
+}
+
+/// Takes `B (qi' + qj')^2` out of the groups wherever the coefficient `B` of `qj'^2`
+/// appears as `2B` on `qi' qj'` and the group of `qi'^2` exists (what is left of it
+/// stays); returns the pairs `(i, j)` with their `B`.
+fn combine_squares(groups: &mut RateGroups, n_speeds: usize) -> Vec<((usize, usize), Poly)> {
+    let mut combined = Vec::new();
+    for i in 0..n_speeds {
+        for j in i + 1..n_speeds {
             let (Some(bjj), Some(bij)) = (
                 groups.get(&vec![(j, 2)]).cloned(),
                 groups.get(&vec![(i, 1), (j, 1)]).cloned(),
@@ -375,56 +423,31 @@ pub fn grouped(
             combined.push(((i, j), bjj));
         }
     }
-    let mut parts: Vec<String> = Vec::new();
-    let mut push_group = |a: &mut ExprArena, coeff: &Poly, rate: String| {
-        let e = a.from_poly(coeff);
-        let c = render(a, e, format);
-        let simple = matches!(a.node(e), Node::Sym(_) | Node::Num(_))
-            || (!c.contains(" + ") && !c[1..].contains(" - "));
-        let text = match (rate.is_empty(), simple, format) {
-            (true, _, _) => c,
-            (false, true, Format::Text) if c == "1" => rate,
-            (false, true, Format::Text) => format!("{c}*{rate}"),
-            (false, false, Format::Text) => format!("({c})*{rate}"),
-            (false, true, Format::Latex) => format!("{c}\\,{rate}"),
-            (false, false, Format::Latex) => format!("\\left({c}\\right){rate}"),
-        };
-        parts.push(text);
-    };
-    let speed_name = |i: usize, a: &ExprArena, format: Format| match format {
-        Format::Text => a.display(speed_exprs[i]).to_string(),
-        Format::Latex => latex(a, speed_exprs[i]),
-    };
-    for (rates, coeff) in &groups {
-        let rate: Vec<String> = rates
-            .iter()
-            .map(|&(i, k)| {
-                let n = speed_name(i, a, format);
-                if k == 1 {
-                    n
-                } else if format == Format::Text {
-                    format!("{n}^{k}")
-                } else {
-                    format!("{n}^{{{k}}}")
-                }
-            })
-            .collect();
-        let sep = if format == Format::Text { "*" } else { "\\," };
-        push_group(a, coeff, rate.join(sep));
+    combined
+}
+
+/// One group: its coefficient times its product of rates, parenthesized when needed.
+fn rate_term(a: &mut ExprArena, coeff: &Poly, rate: &str, format: Format) -> String {
+    let e = a.from_poly(coeff);
+    let c = render(a, e, format);
+    let simple = matches!(a.node(e), Node::Sym(_) | Node::Num(_))
+        || (!c.contains(" + ") && !c[1..].contains(" - "));
+    match (rate.is_empty(), simple, format) {
+        (true, _, _) => c,
+        (false, true, Format::Text) if c == "1" => rate.to_owned(),
+        (false, true, Format::Text) => format!("{c}*{rate}"),
+        (false, false, Format::Text) => format!("({c})*{rate}"),
+        (false, true, Format::Latex) => format!("{c}\\,{rate}"),
+        (false, false, Format::Latex) => format!("\\left({c}\\right){rate}"),
     }
-    for ((i, j), coeff) in &combined {
-        let (ni, nj) = (speed_name(*i, a, format), speed_name(*j, a, format));
-        let rate = if format == Format::Text {
-            format!("({ni} + {nj})^2")
-        } else {
-            format!("\\left({ni} + {nj}\\right)^{{2}}")
-        };
-        push_group(a, coeff, rate);
-    }
-    if parts.is_empty() {
+}
+
+/// Terms joined with ` + `, a leading minus becoming ` - `; `0` when there are none.
+fn join_terms(parts: &[String]) -> String {
+    let Some(first) = parts.first() else {
         return "0".into();
-    }
-    let mut s = parts[0].clone();
+    };
+    let mut s = first.clone();
     for p in &parts[1..] {
         match p.strip_prefix('-') {
             Some(rest) => s += &format!(" - {rest}"),
@@ -499,88 +522,12 @@ pub fn latex(a: &ExprArena, e: Expr) -> String {
 
 /// LaTeX of an expression, printing the subexpressions in `names` by those names.
 pub fn latex_with(a: &ExprArena, e: Expr, names: &FxHashMap<Expr, String>) -> String {
-    fn term(a: &ExprArena, e: Expr, out: &mut String, nm: &FxHashMap<Expr, String>) {
-        if let Some(n) = nm.get(&e) {
-            out.push_str(n);
-            return;
-        }
-        let factors: Vec<Expr> = match a.node(e) {
-            Node::Mul(c) => c.to_vec(),
-            _ => vec![e],
-        };
-        let mut coeff = Num::ONE;
-        let (mut num, mut den) = (Vec::new(), Vec::new());
-        for f in factors {
-            match a.node(f) {
-                Node::Num(n) => coeff = *n,
-                Node::Pow(b, k) if *k < 0 => den.push(power(a, *b, -*k, nm)),
-                _ => num.push(factor(a, f, nm)),
-            }
-        }
-        let (sign, cn, cd) = match coeff {
-            Num::Rat(n, d) => (if n < 0 { "-" } else { "" }, Num::int(n.abs()), d),
-            Num::Float(x) => (if x < 0.0 { "-" } else { "" }, Num::float(x.abs()), 1),
-        };
-        out.push_str(sign);
-        let mut top: Vec<String> = Vec::new();
-        if !cn.is_one() || num.is_empty() {
-            top.push(cn.to_string());
-        }
-        top.extend(num);
-        let top = top.join(" ");
-        if cd == 1 && den.is_empty() {
-            out.push_str(&top);
-        } else {
-            let mut bottom: Vec<String> = Vec::new();
-            if cd != 1 {
-                bottom.push(cd.to_string());
-            }
-            bottom.extend(den);
-            out.push_str(&format!("\\frac{{{top}}}{{{}}}", bottom.join(" ")));
-        }
-    }
-    fn power(a: &ExprArena, b: Expr, k: i32, nm: &FxHashMap<Expr, String>) -> String {
-        let base = factor(a, b, nm);
-        if k == 1 {
-            base
-        } else {
-            format!("{base}^{{{k}}}")
-        }
-    }
-    fn factor(a: &ExprArena, e: Expr, nm: &FxHashMap<Expr, String>) -> String {
-        if let Some(n) = nm.get(&e) {
-            return n.clone();
-        }
-        match a.node(e) {
-            Node::Num(n) => n.to_string(),
-            Node::Sym(s) => latex_name(a.symbol_name(*s)),
-            Node::Add(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
-            Node::Mul(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
-            Node::Pow(b, k) => {
-                let base = match a.node(*b) {
-                    Node::Sym(_) | Node::Num(_) => factor(a, *b, nm),
-                    Node::Fn(..) => format!("\\left({}\\right)", factor(a, *b, nm)),
-                    _ => format!("\\left({}\\right)", latex_with(a, *b, nm)),
-                };
-                format!("{base}^{{{k}}}")
-            }
-            Node::Fn(f, x) => {
-                let name = match f {
-                    crate::symbolic::Func::Sqrt => {
-                        return format!("\\sqrt{{{}}}", latex_with(a, *x, nm));
-                    }
-                    other => other.name(),
-                };
-                format!("\\{name}\\left({}\\right)", latex_with(a, *x, nm))
-            }
-        }
-    }
     match a.node(e) {
         Node::Add(terms) => {
             let mut out = String::new();
             for (i, &t) in terms.iter().enumerate() {
                 let mut s = String::new();
-                term(a, t, &mut s, names);
+                latex_term(a, t, &mut s, names);
                 if i == 0 {
                     out.push_str(&s);
                 } else if let Some(rest) = s.strip_prefix('-') {
@@ -595,13 +542,93 @@ pub fn latex_with(a: &ExprArena, e: Expr, names: &FxHashMap<Expr, String>) -> St
             let mut s = String::new();
             // The top-level expression is printed in full even when it has a name.
             let none = FxHashMap::default();
-            term(
+            latex_term(
                 a,
                 e,
                 &mut s,
                 if names.contains_key(&e) { &none } else { names },
             );
             s
+        }
+    }
+}
+
+/// One term of a sum: sign, numeric coefficient, factors, `\frac` for divisors.
+fn latex_term(a: &ExprArena, e: Expr, out: &mut String, nm: &FxHashMap<Expr, String>) {
+    if let Some(n) = nm.get(&e) {
+        out.push_str(n);
+        return;
+    }
+    let factors: Vec<Expr> = match a.node(e) {
+        Node::Mul(c) => c.to_vec(),
+        _ => vec![e],
+    };
+    let mut coeff = Num::ONE;
+    let (mut num, mut den) = (Vec::new(), Vec::new());
+    for f in factors {
+        match a.node(f) {
+            Node::Num(n) => coeff = *n,
+            Node::Pow(b, k) if *k < 0 => den.push(latex_power(a, *b, -*k, nm)),
+            _ => num.push(latex_factor(a, f, nm)),
+        }
+    }
+    let (sign, cn, cd) = match coeff {
+        Num::Rat(n, d) => (if n < 0 { "-" } else { "" }, Num::int(n.abs()), d),
+        Num::Float(x) => (if x < 0.0 { "-" } else { "" }, Num::float(x.abs()), 1),
+    };
+    out.push_str(sign);
+    let mut top: Vec<String> = Vec::new();
+    if !cn.is_one() || num.is_empty() {
+        top.push(cn.to_string());
+    }
+    top.extend(num);
+    let top = top.join(" ");
+    if cd == 1 && den.is_empty() {
+        out.push_str(&top);
+    } else {
+        let mut bottom: Vec<String> = Vec::new();
+        if cd != 1 {
+            bottom.push(cd.to_string());
+        }
+        bottom.extend(den);
+        out.push_str(&format!("\\frac{{{top}}}{{{}}}", bottom.join(" ")));
+    }
+}
+/// `base^{k}`.
+fn latex_power(a: &ExprArena, b: Expr, k: i32, nm: &FxHashMap<Expr, String>) -> String {
+    let base = latex_factor(a, b, nm);
+    if k == 1 {
+        base
+    } else {
+        format!("{base}^{{{k}}}")
+    }
+}
+/// A factor of a product, parenthesized where needed.
+fn latex_factor(a: &ExprArena, e: Expr, nm: &FxHashMap<Expr, String>) -> String {
+    if let Some(n) = nm.get(&e) {
+        return n.clone();
+    }
+    match a.node(e) {
+        Node::Num(n) => n.to_string(),
+        Node::Sym(s) => latex_name(a.symbol_name(*s)),
+        Node::Add(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
+        Node::Mul(_) => format!("\\left({}\\right)", latex_with(a, e, nm)),
+        Node::Pow(b, k) => {
+            let base = match a.node(*b) {
+                Node::Sym(_) | Node::Num(_) => latex_factor(a, *b, nm),
+                Node::Fn(..) => format!("\\left({}\\right)", latex_factor(a, *b, nm)),
+                _ => format!("\\left({}\\right)", latex_with(a, *b, nm)),
+            };
+            format!("{base}^{{{k}}}")
+        }
+        Node::Fn(f, x) => {
+            let name = match f {
+                crate::symbolic::Func::Sqrt => {
+                    return format!("\\sqrt{{{}}}", latex_with(a, *x, nm));
+                }
+                other => other.name(),
+            };
+            format!("\\{name}\\left({}\\right)", latex_with(a, *x, nm))
         }
     }
 }
