@@ -59,8 +59,8 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
             .help("use units in which masses, lengths and inertias are of moderate size")],
         ));
     }
-    let (tokens, stats) = emit::module(&mut model, &eq, &jac);
-    Ok((emit::render(origin, tokens), stats))
+    let (text, stats) = emit::module(&mut model, &eq, &jac);
+    Ok((emit::render(origin, &text), stats))
 }
 pub mod integrate;
 pub mod modes;

@@ -22,6 +22,15 @@ fn equations_text() {
     });
 }
 
+/// The whole emitted module of the double pendulum, as the build writes it: a change in
+/// the emitter's output (layout, names, arithmetic) shows up here for review.
+#[test]
+fn emitted_rust_of_double_pendulum() {
+    let m = kanegen_models::find("double_pendulum").unwrap();
+    let code = kanegen_derive::generate(m.source(), m.origin()).unwrap();
+    insta::assert_snapshot!(code);
+}
+
 /// Generation is deterministic: the same bytes twice in one process, and the same bytes
 /// as the module compiled into this build (whose source text is embedded).
 #[test]

@@ -703,7 +703,7 @@ mod regressions {
 
     /// A non-finite constant in a formula of the state (`forces[*].value`, `force`,
     /// `torque`) was not checked at load (only parameter formulas were), and reached
-    /// `proc_macro2::Literal::f64_unsuffixed` through `emit::lit` (`derive/src/emit.rs`):
+    /// `proc_macro2::Literal::f64_unsuffixed` through `emit::lit` (then in `derive/src/emit.rs`):
     /// "assertion failed: f.is_finite()". Found by the mutation fuzzer (`value: 1e309`).
     #[test]
     fn a_non_finite_constant_in_a_force_formula_is_an_error() {
@@ -758,7 +758,7 @@ mod regressions {
     /// FIXME (still failing): finite constants whose products overflow during the
     /// derivation (a centre of mass at 1e200, a point mass at 1e200, gravity 1e300 with an
     /// offset of 1e10) fold to an infinite constant in the equations, and `generate`
-    /// panics in `emit::lit` (`derive/src/emit.rs:44`): "assertion failed:
+    /// panics in `emit::lit` (then `derive/src/emit.rs:44`): "assertion failed:
     /// f.is_finite()". They should be refused with a model error.
     #[test]
     fn constants_that_overflow_in_the_derivation_are_an_error() {

@@ -1,0 +1,340 @@
+//! The statements of a [`Program`]: which temporaries get names (`s_q1`, `c_q1`, `t0`, …)
+//! and which are written inline into their one use, each instruction as Rust text, and
+//! the split of big programs into part functions that pass values through `w`.
+
+use super::functions::{Function, signature};
+use super::writer::{Code, Doc, INDENT, Kind, lit};
+use crate::cse::{Inst, Operand, Program};
+use crate::symbolic::Func;
+
+/// Where a program's parameters live.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ctx {
+    /// Inside `Bound::new(p)`.
+    Bind,
+    /// Inside a function taking `b: &Bound`.
+    Eval,
+}
+
+/// Named temporaries per part of a split function. Functions of many thousands of
+/// statements overflow rustc's stack in debug builds and take minutes to optimize
+/// (superlinear in LLVM), so big programs become a sequence of part functions.
+pub const PART_SIZE: usize = 1000;
+
+/// The attribute of every part function.
+const PART_ALLOW: &str =
+    "#[allow(unused_variables, reason = \"a part need not read every argument\")]";
+
+/// Precedence of an emitted expression: 1 sum, 2 product, 3 atom or method call.
+type Prec = u8;
+
+/// The names a program's text refers to: the model's coordinates (for `s_q1`) and its
+/// parameters (as field identifiers, raw where they are keywords).
+pub struct Names<'m> {
+    /// Coordinate names, in model order.
+    pub coords: Vec<&'m str>,
+    /// Parameter field identifiers, in model order.
+    pub params: Vec<String>,
+}
+
+/// A program being written: its naming decisions and, when split, where each temporary
+/// is computed and through which slot of `w` later parts read it.
+pub struct Body<'p> {
+    prog: &'p Program,
+    names_of: &'p Names<'p>,
+    ctx: Ctx,
+    /// Temporaries written into their one use instead of being named.
+    inline: Vec<bool>,
+    /// The names of the other temporaries.
+    names: Vec<Option<String>>,
+    /// The named temporaries, in order.
+    named: Vec<usize>,
+    /// Split programs only: the part that computes each temporary.
+    part: Vec<usize>,
+    /// Split programs only: the slot of `w` a temporary is passed through.
+    slot: Vec<Option<usize>>,
+    /// Number of slots of `w`.
+    n_slot: usize,
+    /// The part being written (`usize::MAX`: the calling function, which reads `w`).
+    current: usize,
+}
+
+impl<'p> Body<'p> {
+    /// Names the temporaries of `prog`: sin/cos of a coordinate after it (`s_q1`), every
+    /// other temporary used more than once or output `t0`, `t1`, … in order; the rest are
+    /// inlined. Outputs get names: one huge return expression overflows rustc's stack.
+    pub fn new(prog: &'p Program, ctx: Ctx, names_of: &'p Names<'p>) -> Self {
+        let n = prog.insts.len();
+        let uses = prog.uses();
+        let mut is_output = vec![false; n];
+        for o in &prog.outputs {
+            if let Operand::Temp(t) = o {
+                is_output[*t] = true;
+            }
+        }
+        let mut body = Body {
+            prog,
+            names_of,
+            ctx,
+            inline: vec![false; n],
+            names: vec![None; n],
+            named: Vec::new(),
+            part: vec![0; n],
+            slot: vec![None; n],
+            n_slot: 0,
+            current: 0,
+        };
+        let mut n_temp = 0usize;
+        for (k, inst) in prog.insts.iter().enumerate() {
+            let trig_name = match inst {
+                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => Some(format!(
+                    "{}_{}",
+                    if *f == Func::Sin { "s" } else { "c" },
+                    names_of.coords[*i]
+                )),
+                _ => None,
+            };
+            if trig_name.is_none() && uses[k] <= 1 && !is_output[k] {
+                body.inline[k] = true;
+                continue;
+            }
+            body.names[k] = Some(trig_name.unwrap_or_else(|| {
+                n_temp += 1;
+                format!("t{}", n_temp - 1)
+            }));
+            body.named.push(k);
+        }
+        if ctx == Ctx::Eval && body.named.len() > PART_SIZE {
+            body.assign_parts(&is_output);
+        }
+        body
+    }
+
+    /// Whether the program is written as part functions.
+    fn split(&self) -> bool {
+        self.ctx == Ctx::Eval && self.named.len() > PART_SIZE
+    }
+
+    /// Parts: named temporaries in order, [`PART_SIZE`] a part; an inlined instruction
+    /// belongs to the part of its one consumer. A temporary read by a later part, and
+    /// every output, gets a slot of `w`, in order of first such use.
+    fn assign_parts(&mut self, is_output: &[bool]) {
+        let insts = &self.prog.insts;
+        let n = insts.len();
+        let mut consumer = vec![usize::MAX; n];
+        for (j, inst) in insts.iter().enumerate() {
+            for o in inst.operands() {
+                if let Operand::Temp(t) = *o
+                    && self.inline[t]
+                {
+                    consumer[t] = j;
+                }
+            }
+        }
+        let mut rank = vec![0; n];
+        for (r, &k) in self.named.iter().enumerate() {
+            rank[k] = r;
+        }
+        for k in (0..n).rev() {
+            self.part[k] = if !self.inline[k] {
+                rank[k] / PART_SIZE
+            } else if consumer[k] == usize::MAX {
+                0
+            } else {
+                self.part[consumer[k]]
+            };
+        }
+        for (j, inst) in insts.iter().enumerate() {
+            for o in inst.operands() {
+                if let Operand::Temp(t) = *o
+                    && !self.inline[t]
+                    && self.part[j] > self.part[t]
+                {
+                    self.export(t);
+                }
+            }
+        }
+        for k in self.named.clone() {
+            if is_output[k] {
+                self.export(k);
+            }
+        }
+    }
+
+    /// Gives temporary `t` a slot of `w` if it has none yet.
+    fn export(&mut self, t: usize) {
+        if self.slot[t].is_none() {
+            self.slot[t] = Some(self.n_slot);
+            self.n_slot += 1;
+        }
+    }
+
+    /// Writes the `let`s of the program at `indent` into `stmts`. A split program of
+    /// function `f` instead gets its part functions written into `items` (each followed
+    /// by a blank line) and, in `stmts`, the scratch array `w` and the calls of the parts.
+    pub fn write_statements(
+        &mut self,
+        f: Option<Function>,
+        items: &mut Code,
+        stmts: &mut Code,
+        indent: usize,
+    ) {
+        match f {
+            Some(f) if self.split() => self.write_parts(f, items, stmts, indent),
+            _ => {
+                for &k in &self.named {
+                    self.write_let(stmts, indent, k);
+                }
+            }
+        }
+    }
+
+    /// The part functions of `f` into `items`; `w` and the calls into `stmts`.
+    fn write_parts(&mut self, f: Function, items: &mut Code, stmts: &mut Code, indent: usize) {
+        let nw = self.n_slot.max(1);
+        stmts.line(indent, &format!("let mut w = [0.0f64; {nw}];"));
+        let mut call = vec!["b"];
+        call.extend(f.arg_names());
+        call.push("&mut w");
+        let call = call.join(", ");
+        for p in 0..self.named.len().div_ceil(PART_SIZE) {
+            self.current = p;
+            let part_fn = format!("{}_part{p}", f.name());
+            self.write_part(f, &part_fn, nw, items);
+            stmts.line(indent, &format!("{part_fn}({call});"));
+        }
+        self.current = usize::MAX;
+    }
+
+    /// Part function `part_fn` of `f` (the part `current` names): its
+    /// `let`s, each value a later part or the caller reads also stored into `w`.
+    fn write_part(&self, f: Function, part_fn: &str, nw: usize, items: &mut Code) {
+        let p = self.current;
+        let doc = format!(
+            "Part {p} of [`{}`] (split to keep functions small).",
+            f.name()
+        );
+        items.doc(0, &doc);
+        items.line(0, "#[inline(never)]");
+        items.line(0, PART_ALLOW);
+        let mut params = f.params();
+        params.push(format!("w: &mut [f64; {nw}]"));
+        signature(items, &format!("fn {part_fn}"), &params, None);
+        let end = ((p + 1) * PART_SIZE).min(self.named.len());
+        for &k in &self.named[p * PART_SIZE..end] {
+            self.write_let(items, INDENT, k);
+            if let (Some(slot), Some(name)) = (self.slot[k], &self.names[k]) {
+                items.line(INDENT, &format!("w[{slot}] = {name};"));
+            }
+        }
+        items.line(0, "}");
+        items.blank();
+    }
+
+    /// `let name = value;` of named temporary `k`.
+    fn write_let(&self, code: &mut Code, indent: usize, k: usize) {
+        let (value, _) = self.inst(k);
+        let name = self.names[k].as_deref().expect("named temporary");
+        code.expr(indent, &format!("let {name} = "), &value, ";");
+    }
+
+    /// An output of the program, after its statements.
+    pub fn output(&self, o: Operand) -> Doc {
+        self.operand(o).0
+    }
+
+    /// An operand as text, and its precedence.
+    fn operand(&self, o: Operand) -> (Doc, Prec) {
+        let text = match o {
+            Operand::Temp(t) if self.inline[t] => return self.inst(t),
+            Operand::Temp(t) => match self.slot[t] {
+                Some(k) if self.part[t] < self.current => format!("w[{k}]"),
+                _ => self.names[t].clone().expect("named temporary"),
+            },
+            Operand::Lit(x) => lit(x),
+            Operand::Param(i) => match self.ctx {
+                Ctx::Bind => format!("p.{}", self.names_of.params[i]),
+                Ctx::Eval => format!("b.p.{}", self.names_of.params[i]),
+            },
+            Operand::Const(i) => format!("b.c[{i}]"),
+            Operand::Coord(i) => format!("q[{i}]"),
+            Operand::Speed(i) => format!("qd[{i}]"),
+            Operand::Accel(i) => format!("qdd[{i}]"),
+            Operand::Input(i) => format!("u[{i}]"),
+            Operand::Time => "t".to_owned(),
+        };
+        (Doc::Text(text), 3)
+    }
+
+    /// An operand, parenthesized when its precedence is below `min`.
+    fn at_least(&self, o: Operand, min: Prec) -> Doc {
+        let (d, p) = self.operand(o);
+        if p < min { Doc::paren(d) } else { d }
+    }
+
+    /// Instruction `k` as an expression, and its precedence.
+    fn inst(&self, k: usize) -> (Doc, Prec) {
+        match &self.prog.insts[k] {
+            Inst::Add { plus, minus } => self.sum(plus, minus),
+            Inst::Mul { coeff, num, den } => (self.product(*coeff, num, den), 2),
+            Inst::Powi(x, k) => (self.at_least(*x, 3).suffixed(&format!(".powi({k})")), 3),
+            Inst::Call(f, x) => (
+                self.at_least(*x, 3).suffixed(&format!(".{}()", f.name())),
+                3,
+            ),
+        }
+    }
+
+    /// `p0 + p1 + … - m0 - …` (left to right, as Rust reads it); `-m0 - m1` without
+    /// added terms, and a lone `-m0` binds like a product.
+    fn sum(&self, plus: &[Operand], minus: &[Operand]) -> (Doc, Prec) {
+        let mut parts = Vec::with_capacity(plus.len() + minus.len());
+        for (i, &o) in plus.iter().enumerate() {
+            parts.push((if i > 0 { "+" } else { "" }, self.at_least(o, 1)));
+        }
+        for &o in minus {
+            parts.push(("-", self.at_least(o, 2)));
+        }
+        let prec = if plus.is_empty() && minus.len() == 1 {
+            2
+        } else {
+            1
+        };
+        (Doc::chain(Kind::Sum, parts), prec)
+    }
+
+    /// `c * n0 * n1 / d0` or `… / (d0 * d1)`, as `-(…)` when `c` is negative; `1.0 / d`
+    /// when the only factor is one.
+    fn product(&self, coeff: f64, num: &[Operand], den: &[Operand]) -> Doc {
+        let mut parts: Vec<(&'static str, Doc)> = Vec::with_capacity(num.len() + 2);
+        if coeff.abs() != 1.0 {
+            parts.push(("", Doc::Text(lit(coeff.abs()))));
+        }
+        for &o in num {
+            if parts.is_empty() && matches!(o, Operand::Lit(x) if x == 1.0) && !den.is_empty() {
+                parts.push(("", Doc::text("1.0")));
+                continue;
+            }
+            let op = if parts.is_empty() { "" } else { "*" };
+            parts.push((op, self.at_least(o, 2)));
+        }
+        match den {
+            [] => {}
+            [d] => parts.push(("/", self.at_least(*d, 3))),
+            _ => {
+                let d = den
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &o)| (if i > 0 { "*" } else { "" }, self.at_least(o, 2)))
+                    .collect();
+                parts.push(("/", Doc::paren(Doc::chain(Kind::Product, d))));
+            }
+        }
+        let out = Doc::chain(Kind::Product, parts);
+        if coeff < 0.0 {
+            Doc::wrap("-(", out, ")")
+        } else {
+            out
+        }
+    }
+}

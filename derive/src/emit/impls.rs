@@ -1,0 +1,167 @@
+//! The model's implementations of the runtime's dynamic traits `crate::Model` and
+//! `crate::BoundModel` (defined in `kanegen-models`): the same text for every model.
+
+/// `ModelImpl`, its registry entry `MODEL`, and the `impl crate::Model` and
+/// `impl BoundModel` blocks, which forward to the emitted functions. Everything here
+/// follows the two traits; change it together with them.
+pub fn trait_impls() -> &'static str {
+    r#"/// The model, for use by name through [`crate::Model`].
+pub struct ModelImpl;
+
+/// The model's entry in the registry.
+pub static MODEL: ModelImpl = ModelImpl;
+
+impl crate::Model for ModelImpl {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+    fn origin(&self) -> &'static str {
+        ORIGIN
+    }
+    fn description(&self) -> &'static str {
+        DESCRIPTION
+    }
+    fn source(&self) -> &'static str {
+        SOURCE
+    }
+    fn coordinates(&self) -> &'static [&'static str] {
+        &COORDINATES
+    }
+    fn parameters(&self) -> &'static [&'static str] {
+        &PARAMETERS
+    }
+    fn default_parameters(&self) -> Vec<f64> {
+        Params::default().to_array().to_vec()
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &INPUTS
+    }
+    fn points(&self) -> &'static [&'static str] {
+        &POINTS
+    }
+    fn bodies(&self) -> &'static [&'static str] {
+        &BODIES
+    }
+    fn bind(&self, params: &[f64]) -> Box<dyn BoundModel> {
+        Box::new(Bound::new(Params::from_array(crate::dynamic::fixed(params))))
+    }
+}
+
+impl BoundModel for Bound {
+    fn model(&self) -> &'static dyn crate::Model {
+        &MODEL
+    }
+    fn mass_matrix(&self, q: &[f64], out: &mut [f64]) {
+        crate::dynamic::matrix_out(&mass_matrix(self, crate::dynamic::fixed(q)), out);
+    }
+    fn dynamics(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+        m_out: &mut [f64],
+        f_out: &mut [f64],
+    ) {
+        let (m, f) = dynamics(
+            self,
+            t,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(u),
+        );
+        crate::dynamic::matrix_out(&m, m_out);
+        f_out.copy_from_slice(&f);
+    }
+    fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let f = forcing(
+            self,
+            t,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(u),
+        );
+        out.copy_from_slice(&f);
+    }
+    fn qdd(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let a = qdd(
+            self,
+            t,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(u),
+        );
+        out.copy_from_slice(&a);
+    }
+    fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        kinetic_energy(self, crate::dynamic::fixed(q), crate::dynamic::fixed(qd))
+    }
+    fn potential_energy(&self, q: &[f64]) -> f64 {
+        potential_energy(self, crate::dynamic::fixed(q))
+    }
+    fn point_positions(&self, q: &[f64], out: &mut [[f64; 3]]) {
+        out.copy_from_slice(&point_positions(self, crate::dynamic::fixed(q)));
+    }
+    fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        out.copy_from_slice(&point_velocities(
+            self,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+        ));
+    }
+    fn body_angular_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        out.copy_from_slice(&body_angular_velocities(
+            self,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+        ));
+    }
+    fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
+        out.copy_from_slice(&body_rotations(self, crate::dynamic::fixed(q)));
+    }
+    fn linearization(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k_out: &mut [f64],
+        c_out: &mut [f64],
+    ) {
+        let (k, c) = linearization(
+            self,
+            t,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(qdd),
+            crate::dynamic::fixed(u),
+        );
+        crate::dynamic::matrix_out(&k, k_out);
+        crate::dynamic::matrix_out(&c, c_out);
+    }
+    fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let m = input_matrix(
+            self,
+            t,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(u),
+        );
+        assert_eq!(out.len(), NQ * NI, "input matrix output needs {} values", NQ * NI);
+        for (i, row) in m.iter().enumerate() {
+            out[i * NI..(i + 1) * NI].copy_from_slice(row);
+        }
+    }
+    fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
+        let a = point_accelerations(
+            self,
+            crate::dynamic::fixed(q),
+            crate::dynamic::fixed(qd),
+            crate::dynamic::fixed(qdd),
+        );
+        out.copy_from_slice(&a);
+    }
+}
+"#
+}

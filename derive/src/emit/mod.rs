@@ -1,0 +1,369 @@
+//! Code emission: one Rust module per model, written as text by the emitter itself
+//! (`writer` lays it out: four-space indentation, long expressions broken before their
+//! operators near 100 columns), without a formatter or any Rust-syntax crate.
+//!
+//! The module has a parameter struct with the model file's defaults, a bind step that
+//! computes every parameter-only subexpression once, and straight-line, allocation-free
+//! functions on fixed-size arrays (`mass_matrix`, `forcing`, `dynamics`, `qdd`,
+//! energies, named points), plus an implementation of the runtime's dynamic `Model` trait.
+
+mod body;
+mod functions;
+mod impls;
+mod solve;
+mod writer;
+
+use body::{Body, Ctx, Names};
+use functions::{Function, Sizes, write_function};
+use writer::{Code, Doc, INDENT, ident, lit, str_lit};
+
+use crate::cse::{Lowering, OpCount, Program};
+use crate::kane::Equations;
+use crate::linearize::Jacobians;
+use crate::model::Model;
+use crate::symbolic::Expr;
+
+/// Operation counts of each emitted function.
+#[derive(Clone, Debug, Default)]
+pub struct Stats {
+    /// (function name, counts), in emission order.
+    pub functions: Vec<(String, OpCount)>,
+}
+
+/// Emits the module of a model (without the header; see [`render`]).
+/// `jac` are the Jacobians of `eq` (formed once by [`crate::generate_with_stats`], which
+/// also checks their constants).
+pub fn module(model: &mut Model, eq: &Equations, jac: &Jacobians) -> (String, Stats) {
+    let (eq, jac) = with_derived_substituted(model, eq, jac);
+    let mass: Vec<Expr> = Function::MassMatrix.outputs(&eq, &jac);
+    let (progs, bind, n_const) = {
+        let mut low = Lowering::new(&mut model.arena);
+        let progs: Vec<(Function, Program)> = Function::ALL
+            .iter()
+            .map(|&f| (f, low.program(&f.outputs(&eq, &jac))))
+            .collect();
+        let bind = low.bind_program();
+        (progs, bind, low.consts.len())
+    };
+    let mut stats = Stats::default();
+    stats.functions.push(("bind".into(), bind.op_count()));
+    for (f, p) in &progs {
+        stats.functions.push((f.name().into(), p.op_count()));
+    }
+    let names = Names {
+        coords: model.coords.iter().map(|c| c.name.as_str()).collect(),
+        params: model.params.iter().map(|p| ident(&p.name)).collect(),
+    };
+    let sizes = Sizes {
+        nq: model.n_q(),
+        ni: model.inputs.len(),
+        npoints: model.points.len(),
+        nbodies: model.bodies.len().saturating_sub(1),
+    };
+    let mut code = Code::new();
+    code.line(0, "use crate::BoundModel;");
+    code.blank();
+    write_constants(&mut code, model, n_const);
+    write_params(&mut code, model, &names);
+    write_bound(&mut code, &bind, &names);
+    for (f, prog) in &progs {
+        write_function(&mut code, *f, prog, &names, &sizes);
+        code.blank();
+    }
+    let zero: Vec<bool> = mass.iter().map(|&e| model.arena.is_zero(e)).collect();
+    solve::write_solve(&mut code, sizes.nq, &zero);
+    code.blank();
+    code.block(0, QDD);
+    code.blank();
+    code.block(0, impls::trait_impls());
+    (code.finish(), stats)
+}
+
+/// An array of string literals.
+fn strings<'a>(names: impl IntoIterator<Item = &'a str>) -> Doc {
+    Doc::array(names.into_iter().map(|s| Doc::Text(str_lit(s))).collect())
+}
+
+/// `pub const NAME: ty = value;` after its doc comment, for each `(doc, NAME, ty, value)`.
+fn write_consts(code: &mut Code, constants: &[(&str, &str, &str, Doc)]) {
+    for (doc, name, ty, value) in constants {
+        code.doc(0, doc);
+        code.expr(0, &format!("pub const {name}: {ty} = "), value, ";");
+        code.blank();
+    }
+}
+
+/// The constants: the model's name, origin and description and its sizes, then the name
+/// lists (see [`write_name_lists`]).
+fn write_constants(code: &mut Code, model: &Model, n_const: usize) {
+    let text = |s: &str| Doc::Text(str_lit(s));
+    let size = |n: usize| Doc::Text(n.to_string());
+    let nq_doc = "Number of generalized coordinates (and speeds, the coordinate rates).";
+    let description = model.description.trim();
+    write_consts(
+        code,
+        &[
+            ("Model name (file stem).", "NAME", "&str", text(&model.name)),
+            (
+                "Model file, workspace-relative.",
+                "ORIGIN",
+                "&str",
+                text(&model.origin),
+            ),
+            (
+                "Description from the model file.",
+                "DESCRIPTION",
+                "&str",
+                text(description),
+            ),
+            (nq_doc, "NQ", "usize", size(model.n_q())),
+            (
+                "Number of parameters.",
+                "NP",
+                "usize",
+                size(model.params.len()),
+            ),
+            ("Number of inputs.", "NI", "usize", size(model.inputs.len())),
+            (
+                "Number of named points.",
+                "NPOINTS",
+                "usize",
+                size(model.points.len()),
+            ),
+            (
+                "Number of bind-time constants.",
+                "NC",
+                "usize",
+                size(n_const),
+            ),
+        ],
+    );
+    write_name_lists(code, model);
+}
+
+/// The names of the coordinates, parameters, inputs, points and bodies, and the number of
+/// bodies.
+fn write_name_lists(code: &mut Code, model: &Model) {
+    let bodies: Vec<&str> = model
+        .bodies
+        .iter()
+        .skip(1)
+        .map(|b| b.name.as_str())
+        .collect();
+    let coords = strings(model.coords.iter().map(|c| c.name.as_str()));
+    let params = strings(model.params.iter().map(|p| p.name.as_str()));
+    let inputs = strings(model.inputs.iter().map(|i| i.0.as_str()));
+    let points = strings(model.points.iter().map(|p| p.name.as_str()));
+    let n_bodies = Doc::Text(bodies.len().to_string());
+    let bodies = strings(bodies.iter().copied());
+    write_consts(
+        code,
+        &[
+            (
+                "Coordinate names, in model order.",
+                "COORDINATES",
+                "[&str; NQ]",
+                coords,
+            ),
+            (
+                "Parameter names, in the order of [`Params::to_array`].",
+                "PARAMETERS",
+                "[&str; NP]",
+                params,
+            ),
+            (
+                "Input names, in the order of the `u` argument.",
+                "INPUTS",
+                "[&str; NI]",
+                inputs,
+            ),
+            (
+                "Named points, in the order of [`point_positions`].",
+                "POINTS",
+                "[&str; NPOINTS]",
+                points,
+            ),
+            (
+                "Bodies (the ground excluded), in the order of [`body_rotations`].",
+                "BODIES",
+                "[&str; NBODIES]",
+                bodies,
+            ),
+            (
+                "Number of bodies (the ground excluded).",
+                "NBODIES",
+                "usize",
+                n_bodies,
+            ),
+        ],
+    );
+}
+
+/// `Name { field: value, … }` as the value of a function at `indent`, a field a line.
+fn write_struct_literal(code: &mut Code, indent: usize, name: &str, fields: &[(String, String)]) {
+    if fields.is_empty() {
+        return code.line(indent, &format!("{name} {{}}"));
+    }
+    code.line(indent, &format!("{name} {{"));
+    for (field, value) in fields {
+        code.line(indent + INDENT, &format!("{field}: {value},"));
+    }
+    code.line(indent, "}");
+}
+
+/// `Params`, a field per parameter, and its `Default`: the model file's values.
+fn write_params(code: &mut Code, model: &Model, names: &Names<'_>) {
+    let fields = &names.params;
+    code.doc(
+        0,
+        "Parameters of the model, defaulting to the model file's values.",
+    );
+    code.line(0, "#[derive(Clone, Copy, Debug, PartialEq)]");
+    code.line(0, "pub struct Params {");
+    for (p, field) in model.params.iter().zip(fields) {
+        code.doc(INDENT, &format!("`{}` (default {}).", p.name, p.default));
+        code.line(INDENT, &format!("pub {field}: f64,"));
+    }
+    code.block(
+        0,
+        "}\n\nimpl Default for Params {\n    fn default() -> Self {",
+    );
+    let defaults: Vec<_> = (model.params.iter().zip(fields))
+        .map(|(p, f)| (f.clone(), lit(p.default)))
+        .collect();
+    write_struct_literal(code, 2 * INDENT, "Params", &defaults);
+    code.block(0, "    }\n}");
+    code.blank();
+    write_params_arrays(code, fields);
+}
+
+/// `Params::to_array` and `Params::from_array`, in `PARAMETERS` order.
+fn write_params_arrays(code: &mut Code, fields: &[String]) {
+    code.line(0, "impl Params {");
+    code.doc(INDENT, "The parameters in [`PARAMETERS`] order.");
+    code.line(INDENT, "pub fn to_array(&self) -> [f64; NP] {");
+    let values = fields.iter().map(|f| Doc::Text(format!("self.{f}")));
+    code.expr(2 * INDENT, "", &Doc::array(values.collect()), "");
+    code.line(INDENT, "}");
+    code.blank();
+    code.doc(INDENT, "Parameters from values in [`PARAMETERS`] order.");
+    code.line(INDENT, "pub fn from_array(v: &[f64; NP]) -> Self {");
+    let from: Vec<_> = (fields.iter().enumerate())
+        .map(|(i, f)| (f.clone(), format!("v[{i}]")))
+        .collect();
+    write_struct_literal(code, 2 * INDENT, "Params", &from);
+    code.block(0, "    }\n}");
+    code.blank();
+}
+
+/// `Bound` up to the statements of `Bound::new`.
+const BOUND_HEAD: &str = "\
+/// Parameters bound for evaluation: every parameter-only subexpression is computed once here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bound {
+    /// The parameters.
+    pub p: Params,
+    c: [f64; NC],
+}
+
+impl Bound {
+    /// Binds parameters.
+    pub fn new(p: Params) -> Self {";
+
+/// The end of `Bound::new`, and `Default` binding the default parameters.
+const BOUND_TAIL: &str = "    }
+}
+
+impl Default for Bound {
+    fn default() -> Self {
+        Bound::new(Params::default())
+    }
+}
+";
+
+/// `Bound`: the parameters and the bind-time constants, computed by the `bind` program
+/// in `Bound::new`.
+fn write_bound(code: &mut Code, bind: &Program, names: &Names<'_>) {
+    code.block(0, BOUND_HEAD);
+    let mut body = Body::new(bind, Ctx::Bind, names);
+    let mut stmts = Code::new();
+    body.write_statements(None, &mut Code::new(), &mut stmts, 2 * INDENT);
+    code.append(stmts);
+    let outs = Doc::array(bind.outputs.iter().map(|&o| body.output(o)).collect());
+    code.line(2 * INDENT, "Bound {");
+    code.line(3 * INDENT, "p,");
+    code.expr(3 * INDENT, "c: ", &outs, ",");
+    code.line(2 * INDENT, "}");
+    code.block(0, BOUND_TAIL);
+    code.blank();
+}
+
+/// `qdd`: `dynamics`, then `solve`.
+const QDD: &str = "\
+/// Coordinate accelerations `q̈` from `M q̈ = f` (square-root-free Cholesky, LDLᵀ); NaN where `M` is not positive definite.
+pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
+    let (m, f) = dynamics(b, t, q, qd, u);
+    solve(&m, &f)
+}
+";
+
+/// The equations and their Jacobians with every derived symbol (modal constant, mode
+/// shape value at a parameter position) replaced by its definition in parameters, which
+/// the bind step then computes once. Derived symbols depend on parameters only, so the
+/// substitution commutes with `∂/∂q`: the Jacobians need not be formed again. One memo
+/// serves all expressions, which share most of their nodes.
+fn with_derived_substituted(
+    model: &mut Model,
+    eq: &Equations,
+    jac: &Jacobians,
+) -> (Equations, Jacobians) {
+    if model.derived.is_empty() {
+        return (eq.clone(), jac.clone());
+    }
+    let map: rustc_hash::FxHashMap<_, _> = model.derived.iter().map(|d| (d.sym, d.def)).collect();
+    let a = &mut model.arena;
+    let mut memo = rustc_hash::FxHashMap::default();
+    let mut sub = |e: Expr| a.substitute_memo(e, &map, &mut memo);
+    let jac = Jacobians {
+        stiffness: jac.stiffness.iter().map(|&e| sub(e)).collect(),
+        damping: jac.damping.iter().map(|&e| sub(e)).collect(),
+        input: jac.input.iter().map(|&e| sub(e)).collect(),
+    };
+    let sub3 = |v: &[Expr; 3], sub: &mut dyn FnMut(Expr) -> Expr| [sub(v[0]), sub(v[1]), sub(v[2])];
+    let vecs = |vs: &[[Expr; 3]], sub: &mut dyn FnMut(Expr) -> Expr| -> Vec<[Expr; 3]> {
+        vs.iter().map(|v| sub3(v, sub)).collect()
+    };
+    let eq = Equations {
+        mass_matrix: eq
+            .mass_matrix
+            .iter()
+            .map(|r| r.iter().map(|&e| sub(e)).collect())
+            .collect(),
+        forcing: eq.forcing.iter().map(|&e| sub(e)).collect(),
+        kinetic_energy: sub(eq.kinetic_energy),
+        potential_energy: sub(eq.potential_energy),
+        point_positions: vecs(&eq.point_positions, &mut sub),
+        point_velocities: vecs(&eq.point_velocities, &mut sub),
+        point_accelerations: vecs(&eq.point_accelerations, &mut sub),
+        body_rotations: eq
+            .body_rotations
+            .iter()
+            .map(|r| {
+                [
+                    sub3(&r[0], &mut sub),
+                    sub3(&r[1], &mut sub),
+                    sub3(&r[2], &mut sub),
+                ]
+            })
+            .collect(),
+        body_angular_velocities: vecs(&eq.body_angular_velocities, &mut sub),
+    };
+    (eq, jac)
+}
+
+/// The file of a model's module: the header naming its source, then the module's text.
+pub fn render(origin: &str, module: &str) -> String {
+    format!(
+        "// @generated by kanegen-derive from {origin}.\n// Do not edit: change the model and rebuild.\n\n{module}"
+    )
+}
