@@ -18,37 +18,88 @@
 pub mod dynamic;
 pub mod linalg;
 
-/// A generated model, usable by name at run time.
+/// A model usable at run time: a generated one (an entry of [`MODELS`]) or one served by
+/// another solver (the root package's generic solver implements it too).
+///
+/// The names a model returns live as long as the model; the generated models return
+/// `'static` data, so through `&'static dyn Model` (what [`MODELS`] and [`find`] give)
+/// they are `'static`.
 pub trait Model: Sync + Send {
     /// Name (file stem of its YAML).
-    fn name(&self) -> &'static str;
-    /// Its YAML file, workspace-relative.
-    fn origin(&self) -> &'static str;
+    fn name(&self) -> &str;
+    /// Its YAML file (workspace-relative for the generated models).
+    fn origin(&self) -> &str;
     /// Description from the model file.
-    fn description(&self) -> &'static str;
+    fn description(&self) -> &str;
     /// The model file's text.
-    fn source(&self) -> &'static str;
+    fn source(&self) -> &str;
     /// Coordinate names, in model order.
-    fn coordinates(&self) -> &'static [&'static str];
+    fn coordinates(&self) -> &[&str];
     /// Parameter names.
-    fn parameters(&self) -> &'static [&'static str];
+    fn parameters(&self) -> &[&str];
     /// Default parameter values, in [`Model::parameters`] order.
     fn default_parameters(&self) -> Vec<f64>;
     /// Input names.
-    fn inputs(&self) -> &'static [&'static str];
+    fn inputs(&self) -> &[&str];
     /// Named points.
-    fn points(&self) -> &'static [&'static str];
+    fn points(&self) -> &[&str];
     /// Bodies, the ground excluded.
-    fn bodies(&self) -> &'static [&'static str];
+    fn bodies(&self) -> &[&str];
     /// Binds parameter values (in [`Model::parameters`] order; panics on a wrong length).
     fn bind(&self, params: &[f64]) -> Box<dyn BoundModel>;
+    /// Which solver serves the model: `"generated"` (the emitted code of this crate) or
+    /// another's name (`"generic"`).
+    fn solver(&self) -> &str {
+        "generated"
+    }
+}
+
+/// A `'static` model is a model: a built-in model (`&'static dyn Model`) goes into an
+/// `Arc<dyn Model>` beside models of other solvers.
+impl<M: Model + ?Sized> Model for &'static M {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn origin(&self) -> &str {
+        (**self).origin()
+    }
+    fn description(&self) -> &str {
+        (**self).description()
+    }
+    fn source(&self) -> &str {
+        (**self).source()
+    }
+    fn coordinates(&self) -> &[&str] {
+        (**self).coordinates()
+    }
+    fn parameters(&self) -> &[&str] {
+        (**self).parameters()
+    }
+    fn default_parameters(&self) -> Vec<f64> {
+        (**self).default_parameters()
+    }
+    fn inputs(&self) -> &[&str] {
+        (**self).inputs()
+    }
+    fn points(&self) -> &[&str] {
+        (**self).points()
+    }
+    fn bodies(&self) -> &[&str] {
+        (**self).bodies()
+    }
+    fn bind(&self, params: &[f64]) -> Box<dyn BoundModel> {
+        (**self).bind(params)
+    }
+    fn solver(&self) -> &str {
+        (**self).solver()
+    }
 }
 
 /// A model with bound parameters. Slices must have the model's sizes (`n_q`
 /// coordinates, its inputs, points); a wrong length panics.
 pub trait BoundModel: Send + Sync {
     /// The model.
-    fn model(&self) -> &'static dyn Model;
+    fn model(&self) -> &dyn Model;
     /// Mass matrix, row-major, `n_q × n_q`.
     fn mass_matrix(&self, q: &[f64], out: &mut [f64]);
     /// Mass matrix (row-major) and forcing together, sharing their common terms.
@@ -98,6 +149,10 @@ pub trait BoundModel: Send + Sync {
         k_out: &mut [f64],
         c_out: &mut [f64],
     );
+    /// How [`BoundModel::linearization`] forms the Jacobians (for reports).
+    fn linearization_method(&self) -> &str {
+        "generated (symbolic Jacobians)"
+    }
 }
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
