@@ -18,6 +18,7 @@
 pub mod analysis;
 pub mod cli;
 pub mod eval;
+pub mod formulas;
 pub mod generic;
 pub mod source;
 

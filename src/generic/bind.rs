@@ -21,8 +21,8 @@ use kanegen_derive::model::{DofKind, Location, Model};
 use kanegen_derive::modes::{Modes, gauss_legendre};
 use kanegen_derive::symbolic::{Evaluator, Expr};
 
-use super::formulas::Formulas;
 use super::spatial::{Inertia, M3, Rot, V3};
+use crate::formulas::{Formulas, Import};
 
 /// Panels × nodes of the composite rule (the generator's, `modes::integrate`).
 const PANELS: usize = 16;
@@ -143,9 +143,26 @@ pub struct LoadData {
     pub at: V3,
     /// Frame the components are given in, when not the body's own.
     pub components_in: Option<usize>,
-    /// Formula handles of the force and torque components.
-    pub force: [usize; 3],
-    pub torque: [usize; 3],
+    /// Formulas of the force and torque components.
+    pub force: [Expr; 3],
+    pub torque: [Expr; 3],
+}
+
+/// Where a named point is in its body's frame.
+#[derive(Clone, Debug)]
+pub enum PointAt {
+    /// Fixed in the frame.
+    Rigid(V3),
+    /// A material point of a beam, by its features.
+    Beam { geom: BeamGeom, feat: Vec<f64> },
+}
+
+/// A named point.
+#[derive(Clone, Debug)]
+pub struct PointData {
+    /// Frame of its body.
+    pub frame: usize,
+    pub at: PointAt,
 }
 
 /// Everything an evaluation reads.
@@ -164,7 +181,7 @@ pub struct Data {
     /// Modal stiffness `(i, j, K_ij)`.
     pub stiffness: Vec<(usize, usize, f64)>,
     /// `(coordinate, formula)`.
-    pub gen_forces: Vec<(usize, usize)>,
+    pub gen_forces: Vec<(usize, Expr)>,
     pub loads: Vec<LoadData>,
     /// Whether some load needs absolute rotations.
     pub need_abs: bool,
@@ -175,6 +192,10 @@ pub struct Data {
     pub max_local: usize,
     /// Largest number of modes of a beam.
     pub max_modes: usize,
+    /// Named points.
+    pub points: Vec<PointData>,
+    /// Frame of each body (the ground excluded).
+    pub bodies: Vec<usize>,
 }
 
 /// Binds `params` (model order) to `model`.
@@ -406,19 +427,36 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
         });
     }
 
+    // Named points: fixed in their frames, or material points of beams.
+    let mut points = Vec::new();
+    for pt in &model.points {
+        let frame = model.bodies[pt.body].frame;
+        let at = match &pt.location {
+            Location::Rigid(at) => PointAt::Rigid(vec3(&mut ev, at)),
+            Location::Material { beam, x } => {
+                let (geom, feat, _) = material(model, &geoms, &mut ev, *beam, *x);
+                PointAt::Beam { geom, feat }
+            }
+        };
+        points.push(PointData { frame, at });
+    }
+    let bodies = model.bodies.iter().skip(1).map(|b| b.frame).collect();
+
     // State formulas: generalized forces and load components.
-    let mut formulas = Formulas::new(model);
+    let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
+    let mut formulas = Formulas::new(&coords, model.inputs.len(), &[]);
+    let mut import = Import::new(model, &values, &formulas);
     let mut gen_forces = Vec::new();
     for &(c, e) in &model.gen_forces {
-        gen_forces.push((c, formulas.add(model, &values, e)?));
+        gen_forces.push((c, import.copy(&mut formulas, e)?));
     }
     let mut loads = Vec::new();
     for ld in &model.loads {
-        let mut force = [0; 3];
-        let mut torque = [0; 3];
+        let mut force = [ld.force[0]; 3];
+        let mut torque = [ld.torque[0]; 3];
         for k in 0..3 {
-            force[k] = formulas.add(model, &values, ld.force[k])?;
-            torque[k] = formulas.add(model, &values, ld.torque[k])?;
+            force[k] = import.copy(&mut formulas, ld.force[k])?;
+            torque[k] = import.copy(&mut formulas, ld.torque[k])?;
         }
         loads.push(LoadData {
             frame: model.bodies[ld.body].frame,
@@ -452,6 +490,8 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
             massive,
             max_local,
             max_modes,
+            points,
+            bodies,
         },
         formulas,
     ))

@@ -13,9 +13,11 @@
 //! composite inertias, whose unit-motion wrenches carried down the tree give the joint
 //! block of `M` (Featherstone, 2008).
 
+use kanegen_derive::symbolic::Expr;
+
 use super::bind::{Base, BeamGeom, Data, Direction, Kind};
-use super::formulas::Formulas;
 use super::spatial::{Inertia, M3, Rot, V3, wrench_to_parent};
+use crate::formulas::{Formulas, Values};
 
 /// Buffers of one evaluation, sized at bind time.
 pub struct Work {
@@ -95,7 +97,8 @@ struct FrameState<'a> {
 pub fn evaluate(
     data: &Data,
     w: &mut Work,
-    formulas: &mut Formulas,
+    formulas: &Formulas,
+    values: &mut Values,
     t: f64,
     q: &[f64],
     qd: &[f64],
@@ -105,7 +108,7 @@ pub fn evaluate(
 ) {
     let n = data.n_q;
     let nf = data.frames.len();
-    formulas.eval(t, q, qd, u);
+    formulas.eval(t, q, qd, u, &[], values);
 
     // Forward pass.
     w.omega[0] = V3::ZERO;
@@ -290,7 +293,7 @@ pub fn evaluate(
     }
     // Applied loads enter with the opposite sign.
     for ld in &data.loads {
-        let get = |h: &[usize; 3]| V3([formulas.get(h[0]), formulas.get(h[1]), formulas.get(h[2])]);
+        let get = |h: &[Expr; 3]| V3([values.get(h[0]), values.get(h[1]), values.get(h[2])]);
         let (mut force, mut torque) = (get(&ld.force), get(&ld.torque));
         if let Some(c) = ld.components_in {
             let (rb, rl) = (&w.abs_rot[ld.frame], &w.abs_rot[c]);
@@ -356,7 +359,7 @@ pub fn evaluate(
         f[c] -= cd * qd[c];
     }
     for &(c, h) in &data.gen_forces {
-        f[c] += formulas.get(h);
+        f[c] += values.get(h);
     }
     for &(i, j, k) in &data.stiffness {
         f[i] -= k * q[j];
@@ -365,7 +368,7 @@ pub fn evaluate(
 
 /// Modal coordinates and rates of a beam.
 #[inline]
-fn gather(g: &BeamGeom, q: &[f64], qd: &[f64], u: &mut [f64], ud: &mut [f64]) {
+pub fn gather(g: &BeamGeom, q: &[f64], qd: &[f64], u: &mut [f64], ud: &mut [f64]) {
     for (k, &c) in g.coords.iter().enumerate() {
         u[k] = q[c];
         ud[k] = qd[c];
@@ -375,7 +378,7 @@ fn gather(g: &BeamGeom, q: &[f64], qd: &[f64], u: &mut [f64], ud: &mut [f64]) {
 /// A beam point from its features: the constant feature `s`, the position `ρ` and the
 /// bias relative acceleration `ρ̈` (q̈ = 0); the partial velocities `∂ρ/∂u_k` go to `d`.
 #[inline]
-fn beam_point(
+pub fn beam_point(
     g: &BeamGeom,
     feat: &[f64],
     u: &[f64],

@@ -11,7 +11,14 @@
 //! `M`, Newton-Euler inertia wrenches for the bias forces, the elements that move
 //! relative to their frames with exact partial velocities), without allocating; the
 //! user's state-dependent formulas (generalized forces, load components) run on a small
-//! private copy of their expressions.
+//! private copy of their expressions ([`crate::formulas`]). The energies, the named
+//! points and the bodies' rotations and angular velocities come from a forward pass of
+//! the frames' kinematics in the ground frame.
+//!
+//! [`Generic`] is the model read at run time as a [`kanegen_models::Model`], and
+//! [`GenericBound`] its bound form, a [`kanegen_models::BoundModel`]: the generic solver
+//! serves everything the generated code serves through the same traits, so the
+//! simulator and the analysis take either (see [`crate::source::resolve_model`]).
 //!
 //! ```
 //! use kanegen::generic::GenericModel;
@@ -26,16 +33,20 @@
 
 mod bind;
 mod dynamics;
-mod formulas;
+mod kinematics;
 mod ldl;
+mod runtime;
 pub mod spatial;
 
 use kanegen_derive::model::Model;
 
+use crate::formulas::{Formulas, Values};
 use bind::Data;
 use dynamics::Work;
-use formulas::Formulas;
+use kinematics::Kin;
 use ldl::Ldl;
+
+pub use runtime::{Generic, GenericBound, SOLVER};
 
 /// How a model is bound.
 #[derive(Clone, Copy, Debug)]
@@ -58,10 +69,15 @@ impl Default for Options {
 pub struct GenericModel {
     data: Data,
     work: Work,
+    kin: Kin,
     formulas: Formulas,
+    values: Values,
     ldl: Ldl,
     m: Vec<f64>,
     f: Vec<f64>,
+    /// Zero rates and inputs, for what depends on `q` only.
+    zero_qd: Vec<f64>,
+    zero_u: Vec<f64>,
 }
 
 impl GenericModel {
@@ -77,14 +93,18 @@ impl GenericModel {
         options: Options,
     ) -> Result<GenericModel, String> {
         let (data, formulas) = bind::bind(model, params, options.compress_beams)?;
-        let n = data.n_q;
+        let (n, n_inputs) = (data.n_q, data.n_inputs);
         Ok(GenericModel {
             work: Work::new(&data),
+            kin: Kin::new(&data),
             data,
             formulas,
+            values: Values::new(),
             ldl: Ldl::new(n),
             m: vec![0.0; n * n],
             f: vec![0.0; n],
+            zero_qd: vec![0.0; n],
+            zero_u: vec![0.0; n_inputs],
         })
     }
 
@@ -133,13 +153,57 @@ impl GenericModel {
         dynamics::evaluate(
             &self.data,
             &mut self.work,
-            &mut self.formulas,
+            &self.formulas,
+            &mut self.values,
             t,
             q,
             qd,
             u,
             m_out,
             f_out,
+        );
+    }
+
+    /// Mass matrix `M(q)` (row-major, `n_q × n_q`). Panics on wrong lengths.
+    pub fn mass_matrix(&mut self, q: &[f64], out: &mut [f64]) {
+        let n = self.data.n_q;
+        self.check_len(q, "coordinates");
+        assert_eq!(
+            out.len(),
+            n * n,
+            "mass matrix output needs {} values",
+            n * n
+        );
+        dynamics::evaluate(
+            &self.data,
+            &mut self.work,
+            &self.formulas,
+            &mut self.values,
+            0.0,
+            q,
+            &self.zero_qd,
+            &self.zero_u,
+            out,
+            &mut self.f,
+        );
+    }
+
+    /// Forcing `f(t, q, q̇, inputs)`. Panics on wrong lengths.
+    pub fn forcing(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let n = self.data.n_q;
+        self.check(q, qd, u);
+        assert_eq!(out.len(), n, "forcing output needs {n} values");
+        dynamics::evaluate(
+            &self.data,
+            &mut self.work,
+            &self.formulas,
+            &mut self.values,
+            t,
+            q,
+            qd,
+            u,
+            &mut self.m,
+            out,
         );
     }
 
@@ -152,7 +216,8 @@ impl GenericModel {
         dynamics::evaluate(
             &self.data,
             &mut self.work,
-            &mut self.formulas,
+            &self.formulas,
+            &mut self.values,
             t,
             q,
             qd,
@@ -161,6 +226,191 @@ impl GenericModel {
             &mut self.f,
         );
         self.ldl.solve(&self.m, &self.f, out);
+    }
+
+    /// Number of named points.
+    pub fn n_points(&self) -> usize {
+        self.data.points.len()
+    }
+
+    /// Number of bodies (the ground excluded).
+    pub fn n_bodies(&self) -> usize {
+        self.data.bodies.len()
+    }
+
+    /// Kinetic energy `½ q̇ᵀ M(q) q̇` (the kinematics are scleronomic: every frame and
+    /// mass moves with `q` only).
+    pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> f64 {
+        let n = self.data.n_q;
+        self.check_len(q, "coordinates");
+        self.check_len(qd, "rates");
+        dynamics::evaluate(
+            &self.data,
+            &mut self.work,
+            &self.formulas,
+            &mut self.values,
+            0.0,
+            q,
+            qd,
+            &self.zero_u,
+            &mut self.m,
+            &mut self.f,
+        );
+        let mut t = 0.0;
+        for i in 0..n {
+            let row: f64 = (0..n).map(|j| self.m[i * n + j] * qd[j]).sum();
+            t += qd[i] * row;
+        }
+        0.5 * t
+    }
+
+    /// Potential energy: springs, modal stiffness and gravity.
+    pub fn potential_energy(&mut self, q: &[f64]) -> f64 {
+        self.check_len(q, "coordinates");
+        kinematics::potential_energy(&self.data, &mut self.kin, q)
+    }
+
+    /// Positions of the named points in ground coordinates.
+    pub fn point_positions(&mut self, q: &[f64], out: &mut [[f64; 3]]) {
+        self.check_len(q, "coordinates");
+        self.check_out(out.len(), self.n_points(), "point");
+        kinematics::frames(&self.data, &mut self.kin, q, None, None);
+        kinematics::point_positions(&self.data, &mut self.kin, q, out);
+    }
+
+    /// Velocities of the named points in the ground frame.
+    pub fn point_velocities(&mut self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        self.check_len(q, "coordinates");
+        self.check_len(qd, "rates");
+        self.check_out(out.len(), self.n_points(), "point");
+        kinematics::frames(&self.data, &mut self.kin, q, Some(qd), None);
+        kinematics::point_velocities(&self.data, &mut self.kin, q, qd, out);
+    }
+
+    /// Accelerations of the named points in the ground frame, given `q̈`.
+    pub fn point_accelerations(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        out: &mut [[f64; 3]],
+    ) {
+        self.check_len(q, "coordinates");
+        self.check_len(qd, "rates");
+        self.check_len(qdd, "accelerations");
+        self.check_out(out.len(), self.n_points(), "point");
+        kinematics::frames(&self.data, &mut self.kin, q, Some(qd), Some(qdd));
+        kinematics::point_accelerations(&self.data, &mut self.kin, q, qd, qdd, out);
+    }
+
+    /// Rotation matrices `R_N←body` of the bodies (ground excluded).
+    pub fn body_rotations(&mut self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
+        self.check_len(q, "coordinates");
+        self.check_out(out.len(), self.n_bodies(), "body");
+        kinematics::frames(&self.data, &mut self.kin, q, None, None);
+        kinematics::body_rotations(&self.data, &self.kin, out);
+    }
+
+    /// Angular velocities of the bodies (ground excluded) in the ground frame.
+    pub fn body_angular_velocities(&mut self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        self.check_len(q, "coordinates");
+        self.check_len(qd, "rates");
+        self.check_out(out.len(), self.n_bodies(), "body");
+        kinematics::frames(&self.data, &mut self.kin, q, Some(qd), None);
+        kinematics::body_angular_velocities(&self.data, &self.kin, out);
+    }
+
+    /// Input matrix `∂f/∂u` (row-major `n_q × n_inputs`) by central differences of the
+    /// forcing (step `1e-6 max(|u_k|, 1)`; exact to rounding where `f` is affine in the
+    /// inputs, as for generalized forces and loads given by inputs).
+    pub fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        let (n, ni) = (self.data.n_q, self.data.n_inputs);
+        self.check(q, qd, u);
+        assert_eq!(
+            out.len(),
+            n * ni,
+            "input matrix output needs {} values",
+            n * ni
+        );
+        let mut m = vec![0.0; n * n];
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        let mut up = u.to_vec();
+        for k in 0..ni {
+            let h = 1e-6 * u[k].abs().max(1.0);
+            up[k] = u[k] + h;
+            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fp);
+            up[k] = u[k] - h;
+            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fm);
+            up[k] = u[k];
+            for i in 0..n {
+                out[i * ni + k] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+    }
+
+    /// Jacobians `K = ∂r/∂q` and `C = ∂r/∂q̇` (row-major) of the residual
+    /// `r = M(q) q̈ − f(q, q̇, t, u)` at a state and accelerations, by central differences
+    /// of the residual (step `1e-6 max(|x|, 1)` in each coordinate and rate; about 1e-9
+    /// relative, where the generated code's are the symbolic Jacobians).
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state, its accelerations and two outputs"
+    )]
+    pub fn linearization(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k_out: &mut [f64],
+        c_out: &mut [f64],
+    ) {
+        let n = self.data.n_q;
+        self.check(q, qd, u);
+        self.check_len(qdd, "accelerations");
+        assert!(
+            k_out.len() == n * n && c_out.len() == n * n,
+            "Jacobian outputs need {} values each",
+            n * n
+        );
+        let mut m = vec![0.0; n * n];
+        let mut f = vec![0.0; n];
+        let mut residual = |s: &mut GenericModel, q: &[f64], qd: &[f64], out: &mut [f64]| {
+            s.mass_matrix_and_forcing(t, q, qd, u, &mut m, &mut f);
+            for i in 0..n {
+                out[i] = (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i];
+            }
+        };
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        for (which, out) in [(0, &mut *k_out), (1, &mut *c_out)] {
+            for col in 0..n {
+                let base = if which == 0 { q[col] } else { qd[col] };
+                let h = 1e-6 * base.abs().max(1.0);
+                let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
+                let x = if which == 0 { &mut qp } else { &mut qdp };
+                x[col] = base + h;
+                residual(self, &qp, &qdp, &mut rp);
+                let x = if which == 0 { &mut qp } else { &mut qdp };
+                x[col] = base - h;
+                residual(self, &qp, &qdp, &mut rm);
+                for row in 0..n {
+                    out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
+                }
+            }
+        }
+    }
+
+    fn check_len(&self, v: &[f64], what: &str) {
+        let n = self.data.n_q;
+        assert_eq!(v.len(), n, "expected {n} {what}, got {}", v.len());
+    }
+
+    fn check_out(&self, got: usize, want: usize, what: &str) {
+        assert_eq!(
+            got, want,
+            "expected room for {want} {what} values, got {got}"
+        );
     }
 
     fn check(&self, q: &[f64], qd: &[f64], u: &[f64]) {

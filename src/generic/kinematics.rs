@@ -1,0 +1,308 @@
+//! Kinematics in the ground frame, on numbers: absolute rotations and origins of the
+//! frames with their angular velocities and velocities (and accelerations, given `q̈`),
+//! the named points (fixed in their frames or material points of beams), and the
+//! potential energy (springs, modal stiffness, gravity on every mass at its current
+//! position). Gravity is not in these accelerations: they are the true ones.
+
+use super::bind::{Base, Data, Direction, Kind, PointAt};
+use super::dynamics::beam_point;
+use super::spatial::{M3, V3};
+
+/// Buffers of the kinematics, sized at bind time.
+pub struct Kin {
+    /// Rotation frame → ground.
+    rot: Vec<M3>,
+    /// Origin, ground coordinates.
+    origin: Vec<V3>,
+    /// Angular velocity, ground coordinates.
+    omega: Vec<V3>,
+    /// Velocity of the origin, ground coordinates.
+    vel: Vec<V3>,
+    /// Angular acceleration, ground coordinates.
+    alpha: Vec<V3>,
+    /// Acceleration of the origin, ground coordinates.
+    acc: Vec<V3>,
+    /// Modal coordinates, rates, `B u`, `B u̇` and partial velocities of one beam point.
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    bu: Vec<f64>,
+    bud: Vec<f64>,
+    d: Vec<V3>,
+}
+
+impl Kin {
+    /// Buffers for `data`.
+    pub fn new(data: &Data) -> Kin {
+        let nf = data.frames.len();
+        let z = vec![V3::ZERO; nf];
+        let nm = data.max_modes;
+        Kin {
+            rot: vec![M3::IDENTITY; nf],
+            origin: z.clone(),
+            omega: z.clone(),
+            vel: z.clone(),
+            alpha: z.clone(),
+            acc: z,
+            u: vec![0.0; nm],
+            ud: vec![0.0; nm],
+            bu: vec![0.0; nm],
+            bud: vec![0.0; nm],
+            d: vec![V3::ZERO; nm.max(data.max_local)],
+        }
+    }
+}
+
+/// The frames' poses at `q`; with `qd` their velocities, with `qdd` too their
+/// accelerations.
+pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Option<&[f64]>) {
+    for i in 1..data.frames.len() {
+        let fr = &data.frames[i];
+        let (rel, d) = match fr.dof {
+            Some(dof) if dof.rotation => {
+                let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
+                let rel = if fr.fixed_rot_identity {
+                    r
+                } else {
+                    fr.fixed_rot.mul_mat(&r)
+                };
+                (rel, fr.fixed_trans)
+            }
+            Some(dof) => (fr.fixed_rot, fr.fixed_trans + q[dof.coord] * dof.axis),
+            None => (fr.fixed_rot, fr.fixed_trans),
+        };
+        let p = fr.parent;
+        let rp = k.rot[p];
+        let ri = rp.mul_mat(&rel);
+        let r = rp.mul_vec(d);
+        k.rot[i] = ri;
+        k.origin[i] = k.origin[p] + r;
+        let Some(qd) = qd else { continue };
+        let (wp, vp) = (k.omega[p], k.vel[p]);
+        let (mut w, mut v) = (wp, vp + wp.cross(r));
+        // The joint's axis in ground coordinates: child axes for a turn, parent axes for a
+        // slide.
+        let joint = fr.dof.map(|dof| {
+            let e = if dof.rotation {
+                ri.mul_vec(dof.axis)
+            } else {
+                rp.mul_vec(dof.axis)
+            };
+            (dof, e)
+        });
+        if let Some((dof, e)) = joint {
+            if dof.rotation {
+                w += qd[dof.coord] * e;
+            } else {
+                v += qd[dof.coord] * e;
+            }
+        }
+        k.omega[i] = w;
+        k.vel[i] = v;
+        let Some(qdd) = qdd else { continue };
+        let ap = k.alpha[p];
+        let mut al = ap;
+        let mut ac = k.acc[p] + ap.cross(r) + wp.cross(wp.cross(r));
+        if let Some((dof, e)) = joint {
+            let rate = qd[dof.coord] * e;
+            if dof.rotation {
+                al += qdd[dof.coord] * e + wp.cross(rate);
+            } else {
+                ac += 2.0 * wp.cross(rate) + qdd[dof.coord] * e;
+            }
+        }
+        k.alpha[i] = al;
+        k.acc[i] = ac;
+    }
+}
+
+/// Where point `p` is in its frame, with its velocity and acceleration relative to the
+/// frame (zero without `qd`, resp. `qdd`).
+fn local(
+    data: &Data,
+    k: &mut Kin,
+    p: usize,
+    q: &[f64],
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+) -> (V3, V3, V3) {
+    match &data.points[p].at {
+        PointAt::Rigid(at) => (*at, V3::ZERO, V3::ZERO),
+        PointAt::Beam { geom, feat } => {
+            let n = geom.n();
+            for (j, &c) in geom.coords.iter().enumerate() {
+                k.u[j] = q[c];
+                k.ud[j] = qd.map_or(0.0, |v| v[c]);
+            }
+            let (_, rho, bias) = beam_point(
+                geom,
+                feat,
+                &k.u[..n],
+                &k.ud[..n],
+                &mut k.bu,
+                &mut k.bud,
+                &mut k.d,
+            );
+            let (mut rd, mut rdd) = (V3::ZERO, bias);
+            for (j, &c) in geom.coords.iter().enumerate() {
+                rd += k.ud[j] * k.d[j];
+                if let Some(a) = qdd {
+                    rdd += a[c] * k.d[j];
+                }
+            }
+            if qdd.is_none() {
+                rdd = V3::ZERO;
+            }
+            (rho, rd, rdd)
+        }
+    }
+}
+
+/// Positions of the named points (after [`frames`] at `q`).
+pub fn point_positions(data: &Data, k: &mut Kin, q: &[f64], out: &mut [[f64; 3]]) {
+    for (p, o) in out.iter_mut().enumerate() {
+        let f = data.points[p].frame;
+        let (rho, _, _) = local(data, k, p, q, None, None);
+        *o = (k.origin[f] + k.rot[f].mul_vec(rho)).0;
+    }
+}
+
+/// Velocities of the named points (after [`frames`] at `q`, `qd`).
+pub fn point_velocities(data: &Data, k: &mut Kin, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+    for (p, o) in out.iter_mut().enumerate() {
+        let f = data.points[p].frame;
+        let (rho, rd, _) = local(data, k, p, q, Some(qd), None);
+        let r = k.rot[f].mul_vec(rho);
+        *o = (k.vel[f] + k.omega[f].cross(r) + k.rot[f].mul_vec(rd)).0;
+    }
+}
+
+/// Accelerations of the named points (after [`frames`] at `q`, `qd`, `qdd`).
+pub fn point_accelerations(
+    data: &Data,
+    k: &mut Kin,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    out: &mut [[f64; 3]],
+) {
+    for (p, o) in out.iter_mut().enumerate() {
+        let f = data.points[p].frame;
+        let (rho, rd, rdd) = local(data, k, p, q, Some(qd), Some(qdd));
+        let (r, w) = (k.rot[f].mul_vec(rho), k.omega[f]);
+        let a = k.acc[f]
+            + k.alpha[f].cross(r)
+            + w.cross(w.cross(r))
+            + 2.0 * w.cross(k.rot[f].mul_vec(rd))
+            + k.rot[f].mul_vec(rdd);
+        *o = a.0;
+    }
+}
+
+/// Rotations of the bodies (after [`frames`] at `q`).
+pub fn body_rotations(data: &Data, k: &Kin, out: &mut [[[f64; 3]; 3]]) {
+    for (o, &f) in out.iter_mut().zip(&data.bodies) {
+        *o = k.rot[f].0;
+    }
+}
+
+/// Angular velocities of the bodies (after [`frames`] at `q`, `qd`).
+pub fn body_angular_velocities(data: &Data, k: &Kin, out: &mut [[f64; 3]]) {
+    for (o, &f) in out.iter_mut().zip(&data.bodies) {
+        *o = k.omega[f].0;
+    }
+}
+
+/// Potential energy at `q`: springs, modal stiffness, and gravity on the rigid masses and
+/// on every element at its current position (calls [`frames`] when there is gravity).
+pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
+    let mut v = 0.0;
+    for &(c, stiffness, rest) in &data.springs {
+        v += 0.5 * stiffness * (q[c] - rest).powi(2);
+    }
+    for &(i, j, kij) in &data.stiffness {
+        v += 0.5 * kij * q[i] * q[j];
+    }
+    let g = data.gravity;
+    if g == V3::ZERO {
+        return v;
+    }
+    frames(data, k, q, None, None);
+    // −g · Σ (m o + R h) over the frames, with the elements' mass and first moment.
+    let mut mass = vec![0.0; data.frames.len()];
+    let mut moment = vec![V3::ZERO; data.frames.len()];
+    for (i, r) in data.rigid.iter().enumerate() {
+        mass[i] = r.m;
+        moment[i] = r.h;
+    }
+    for el in &data.elements {
+        let (m, h) = element_moment(el, q, k);
+        mass[el.frame] += m;
+        moment[el.frame] += h;
+    }
+    for i in 1..data.frames.len() {
+        let pos = mass[i] * k.origin[i] + k.rot[i].mul_vec(moment[i]);
+        v -= g.dot(pos);
+    }
+    v
+}
+
+/// Mass and first moment (about its frame's origin, frame coordinates) of an element at
+/// `q`.
+fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3) {
+    let beam = |geom: &super::bind::BeamGeom, feat: &[f64], k: &mut Kin| {
+        let n = geom.n();
+        for (j, &c) in geom.coords.iter().enumerate() {
+            k.u[j] = q[c];
+            k.ud[j] = 0.0;
+        }
+        beam_point(
+            geom,
+            feat,
+            &k.u[..n],
+            &k.ud[..n],
+            &mut k.bu,
+            &mut k.bud,
+            &mut k.d,
+        )
+    };
+    match &el.kind {
+        Kind::Points {
+            geom,
+            weights,
+            feats,
+        } => {
+            let (mut m, mut h) = (0.0, V3::ZERO);
+            for (j, &w) in weights.iter().enumerate() {
+                let (s, rho, _) = beam(geom, &feats[j * geom.stride..(j + 1) * geom.stride], k);
+                m += w * s * s;
+                h += (w * s) * rho;
+            }
+            (m, h)
+        }
+        Kind::Slider {
+            mass,
+            base,
+            offset,
+            dir,
+            coord,
+        } => {
+            let rho0 = match base {
+                Base::Rigid(r) => *r,
+                Base::Beam { geom, feat } => beam(geom, feat, k).1,
+            };
+            let tau = offset + q[*coord];
+            let rho = match dir {
+                Direction::Fixed(e) => rho0 + tau * *e,
+                Direction::Normal { axis, defl, slope } => {
+                    let a: f64 = slope.iter().zip(&k.u).map(|(s, u)| s * u).sum();
+                    let (sa, ca) = a.sin_cos();
+                    let mut nrm = V3::ZERO;
+                    nrm[*axis] = -sa;
+                    nrm[*defl] = ca;
+                    rho0 + tau * nrm
+                }
+            };
+            (*mass, *mass * rho)
+        }
+    }
+}
