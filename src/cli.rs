@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use serde_json::json;
 
-use crate::eval::{EvalRequest, Solver, evaluate, parse_assignment, parse_vector};
-use crate::source::resolve;
+use crate::eval::{EvalRequest, evaluate, parse_assignment, parse_vector};
+use crate::source::{Solver, resolve};
 
 /// Kane's equations of multibody systems, from YAML to fast Rust.
 #[derive(Parser, Debug)]
@@ -21,6 +21,30 @@ pub struct Cli {
 enum SolverArg {
     Generated,
     Generic,
+}
+
+impl SolverArg {
+    fn solver(self) -> Solver {
+        match self {
+            SolverArg::Generated => Solver::Generated,
+            SolverArg::Generic => Solver::Generic,
+        }
+    }
+}
+
+/// `--solver` of the commands that choose one when it is not given.
+#[derive(clap::Args, Debug)]
+struct SolverChoice {
+    /// Which solver serves the model (default: the generated code for a built-in model,
+    /// the generic solver for a model file that is not built in).
+    #[arg(long, value_enum)]
+    solver: Option<SolverArg>,
+}
+
+impl SolverChoice {
+    fn get(&self) -> Option<Solver> {
+        self.solver.map(SolverArg::solver)
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -53,11 +77,14 @@ struct SetupArgs {
     /// Time.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     t: f64,
+    #[command(flatten)]
+    solver: SolverChoice,
 }
 
 impl SetupArgs {
     fn setup(self) -> crate::analysis::commands::Setup {
         crate::analysis::commands::Setup {
+            solver: self.solver.get(),
             at: self.at,
             lock: self.lock,
             set: self.set,
@@ -122,6 +149,8 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        solver: SolverChoice,
     },
     /// Linearize about a state: M, C, K, natural frequencies, damping ratios, mode shapes.
     Modes {
@@ -186,6 +215,8 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        solver: SolverChoice,
     },
     /// Run a scenario over a grid of parameter values, in parallel: one CSV row per run.
     Sweep {
@@ -207,6 +238,8 @@ enum Command {
         /// Output file (default DIR/<stem>_sweep.csv, or DIR/<stem>_sweep_K_of_N.csv).
         #[arg(long)]
         file: Option<String>,
+        #[command(flatten)]
+        solver: SolverChoice,
     },
     /// Join the shard files of one sweep into one file, checking that every run is there once.
     Merge {
@@ -264,10 +297,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                     .map(|s| parse_assignment(s))
                     .collect::<Result<_, _>>()
                     .map_err(|e| format!("--input: {e}"))?,
-                solver: match solver {
-                    SolverArg::Generated => Solver::Generated,
-                    SolverArg::Generic => Solver::Generic,
-                },
+                solver: solver.solver(),
             };
             let v = evaluate(&req)?;
             Ok(format!("{v}\n"))
@@ -365,7 +395,8 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             scenario,
             out,
             json,
-        } => simulate(&scenario, &out, json),
+            solver,
+        } => simulate(&scenario, &out, json, solver.get()),
         Command::Modes {
             model,
             setup,
@@ -403,6 +434,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             seed,
             out,
             json,
+            solver,
         } => {
             crate::analysis::optimize::optimize_command(&crate::analysis::optimize::OptimizeArgs {
                 scenario,
@@ -413,6 +445,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                 seed,
                 out,
                 json,
+                solver: solver.get(),
             })
         }
         Command::Sweep {
@@ -421,12 +454,14 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             shard,
             out,
             file,
+            solver,
         } => crate::analysis::sweep::sweep_command(&crate::analysis::sweep::SweepArgs {
             scenario,
             params,
             shard,
             out,
             file,
+            solver: solver.get(),
         }),
         Command::Merge { files, out } => crate::analysis::sweep::merge_command(&files, &out),
         Command::List { json } => {
@@ -488,9 +523,9 @@ fn dispatch(cli: Cli) -> Result<String, String> {
     }
 }
 
-fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
+fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<String, String> {
     use crate::sim::{report, run};
-    let (_, sc) = crate::analysis::study::Study::open(arg)?;
+    let (_, sc) = crate::analysis::study::Study::open(arg, solver)?;
     let start = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
@@ -529,7 +564,7 @@ fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
         format!(
             "{}\n",
             json!({
-                "scenario": sc.name, "model": sc.model.name(), "csv": csv_path, "plot": svg_path,
+                "scenario": sc.name, "model": sc.model.name(), "solver": sc.model.solver(), "csv": csv_path, "plot": svg_path,
                 "samples": traj.t.len(), "steps": traj.counts.accepted, "rejected": traj.counts.rejected,
                 "evaluations": traj.counts.evaluations, "wall_seconds": wall, "error": traj.error, "summary": values,
             })
@@ -540,9 +575,10 @@ fn simulate(arg: &str, out: &str, json: bool) -> Result<String, String> {
             s += &format!("{} tuned to {v}\n", sc.model.parameters()[i]);
         }
         s += &format!(
-            "{} ({}): {} samples, {} steps ({} rejected), {:.3} s wall\n",
+            "{} ({}, {} solver): {} samples, {} steps ({} rejected), {:.3} s wall\n",
             sc.name,
             sc.model.name(),
+            sc.model.solver(),
             traj.t.len(),
             traj.counts.accepted,
             traj.counts.rejected,

@@ -1,29 +1,11 @@
 //! `kanegen eval`: mass matrix, forcing and coordinate accelerations of a model at one
 //! state, as one JSON object (the contract of DESIGN.md).
 
+use kanegen_models::Model;
 use serde_json::{Value, json};
 
-use crate::source::{ModelSource, resolve};
-
-/// Which solver evaluates the model.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Solver {
-    /// The generated, specialized code (built-in models only).
-    #[default]
-    Generated,
-    /// The generic run-time solver.
-    Generic,
-}
-
-impl Solver {
-    /// The name used on the command line and in the output.
-    pub fn name(self) -> &'static str {
-        match self {
-            Solver::Generated => "generated",
-            Solver::Generic => "generic",
-        }
-    }
-}
+pub use crate::source::Solver;
+use crate::source::resolve_model;
 
 /// One evaluation request.
 #[derive(Clone, Debug, Default)]
@@ -44,22 +26,13 @@ pub struct EvalRequest {
     pub solver: Solver,
 }
 
-/// What a request is checked against: the model's names and default parameters.
-struct Interface<'a> {
-    model: &'a str,
-    coordinates: Vec<&'a str>,
-    parameters: Vec<&'a str>,
-    defaults: Vec<f64>,
-    inputs: Vec<&'a str>,
-}
-
 /// The evaluation point of a request: `(q, q̇, parameters, inputs)`, every name checked.
 type Point = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
-fn point_of(req: &EvalRequest, i: &Interface<'_>) -> Result<Point, String> {
-    let n = i.coordinates.len();
-    let q = vector_or_zeros(&req.q, n, "--q", &i.coordinates)?;
-    let qd = vector_or_zeros(&req.qd, n, "--qd", &i.coordinates)?;
+fn point_of(req: &EvalRequest, m: &dyn Model) -> Result<Point, String> {
+    let n = m.coordinates().len();
+    let q = vector_or_zeros(&req.q, n, "--q", m.coordinates())?;
+    let qd = vector_or_zeros(&req.qd, n, "--qd", m.coordinates())?;
     let known = |names: &[&str]| {
         if names.is_empty() {
             "(none)".to_owned()
@@ -67,28 +40,28 @@ fn point_of(req: &EvalRequest, i: &Interface<'_>) -> Result<Point, String> {
             names.join(", ")
         }
     };
-    let mut params = i.defaults.clone();
+    let mut params = m.default_parameters();
     for (name, v) in &req.set {
-        match i.parameters.iter().position(|p| p == name) {
+        match m.parameters().iter().position(|p| p == name) {
             Some(k) => params[k] = *v,
             None => {
                 return Err(format!(
                     "unknown parameter `{name}` of model `{}`; parameters: {}",
-                    i.model,
-                    known(&i.parameters)
+                    m.name(),
+                    known(m.parameters())
                 ));
             }
         }
     }
-    let mut u = vec![0.0; i.inputs.len()];
+    let mut u = vec![0.0; m.inputs().len()];
     for (name, v) in &req.inputs {
-        match i.inputs.iter().position(|p| p == name) {
+        match m.inputs().iter().position(|p| p == name) {
             Some(k) => u[k] = *v,
             None => {
                 return Err(format!(
                     "unknown input `{name}` of model `{}`; inputs: {}",
-                    i.model,
-                    known(&i.inputs)
+                    m.name(),
+                    known(m.inputs())
                 ));
             }
         }
@@ -105,88 +78,28 @@ fn point_of(req: &EvalRequest, i: &Interface<'_>) -> Result<Point, String> {
     Ok((q, qd, params, u))
 }
 
-/// Evaluates a model; the error is a message for the user.
+/// Evaluates a model with the solver asked for (a file that is not built in needs
+/// `Solver::Generic`); the error is a message for the user.
 pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
-    let source = resolve(&req.model)?;
-    let (interface_owned, mut m, mut f, mut a);
-    match (&source, req.solver) {
-        (_, Solver::Generic) => {
-            // The model file read at run time, bound and evaluated numerically.
-            let model = kanegen_derive::model::load(source.text(), source.origin())
-                .map_err(|e| e.to_string())?;
-            let i = Interface {
-                model: &model.name,
-                coordinates: model.coords.iter().map(|c| c.name.as_str()).collect(),
-                parameters: model.params.iter().map(|p| p.name.as_str()).collect(),
-                defaults: model.params.iter().map(|p| p.default).collect(),
-                inputs: model.inputs.iter().map(|(p, _)| p.as_str()).collect(),
-            };
-            let (q, qd, params, u) = point_of(req, &i)?;
-            crate::source::check_parameters(
-                source.text(),
-                source.origin(),
-                &i.parameters,
-                &i.defaults,
-                &params,
-            )?;
-            let n = q.len();
-            (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
-            let mut g = crate::generic::GenericModel::new(&model, &params)?;
-            g.mass_matrix_and_forcing(req.t, &q, &qd, &u, &mut m, &mut f);
-            g.qdd(req.t, &q, &qd, &u, &mut a);
-            interface_owned = (
-                model.name.clone(),
-                i.coordinates
-                    .iter()
-                    .map(|c| (*c).to_owned())
-                    .collect::<Vec<_>>(),
-            );
-        }
-        (ModelSource::BuiltIn(model), Solver::Generated) => {
-            let i = Interface {
-                model: model.name(),
-                coordinates: model.coordinates().to_vec(),
-                parameters: model.parameters().to_vec(),
-                defaults: model.default_parameters(),
-                inputs: model.inputs().to_vec(),
-            };
-            let (q, qd, params, u) = point_of(req, &i)?;
-            crate::source::check_parameters(
-                model.source(),
-                model.origin(),
-                &i.parameters,
-                &i.defaults,
-                &params,
-            )?;
-            let n = q.len();
-            (m, f, a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
-            let bound = model.bind(&params);
-            bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
-            bound.qdd(req.t, &q, &qd, &u, &mut a);
-            interface_owned = (
-                model.name().to_owned(),
-                i.coordinates.iter().map(|c| (*c).to_owned()).collect(),
-            );
-        }
-        (ModelSource::File { origin, text }, Solver::Generated) => {
-            // Say what is wrong with the file first, if anything.
-            if let Err(e) = kanegen_derive::model::load(text, origin) {
-                return Err(e.to_string());
-            }
-            return Err(format!(
-                "model file `{origin}` is not built in, so no generated code serves it: use `--solver generic`, or copy it \
-                 into models/ and rebuild (built-in models: {})",
-                crate::source::built_in_names().join(", ")
-            ));
-        }
-    }
-    let (name, coordinates) = interface_owned;
-    let n = coordinates.len();
+    let model = resolve_model(&req.model, Some(req.solver))?;
+    let (q, qd, params, u) = point_of(req, model.as_ref())?;
+    crate::source::check_parameters(
+        model.source(),
+        model.origin(),
+        model.parameters(),
+        &model.default_parameters(),
+        &params,
+    )?;
+    let n = q.len();
+    let (mut m, mut f, mut a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+    let bound = model.bind(&params);
+    bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
+    bound.qdd(req.t, &q, &qd, &u, &mut a);
     let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
     Ok(json!({
-        "model": name,
-        "solver": req.solver.name(),
-        "coordinates": coordinates,
+        "model": model.name(),
+        "solver": model.solver(),
+        "coordinates": model.coordinates(),
         "mass_matrix": rows,
         "forcing": f,
         "qdd": a,

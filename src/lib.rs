@@ -20,6 +20,7 @@ pub mod cli;
 pub mod eval;
 pub mod formulas;
 pub mod generic;
+pub mod resonance;
 pub mod source;
 
 pub use kanegen_derive;

@@ -1,8 +1,45 @@
-//! Finding a model by name (built in) or by path (a YAML file).
+//! Finding a model by name (built in) or by path (a YAML file), and the one resolver
+//! every command uses: a model argument and a solver choice to one [`Model`], served by
+//! the generated code or by the generic solver.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use kanegen_models::{MODELS, Model};
+
+use crate::generic::Generic;
+
+/// Which solver serves a model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Solver {
+    /// The generated, specialized code (built-in models only).
+    #[default]
+    Generated,
+    /// The generic run-time solver.
+    Generic,
+}
+
+impl Solver {
+    /// The name used on the command line and in the output (what [`Model::solver`]
+    /// reports).
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Generated => "generated",
+            Solver::Generic => crate::generic::SOLVER,
+        }
+    }
+
+    /// The solver of a name (`generated`, `generic`).
+    pub fn parse(name: &str) -> Result<Solver, String> {
+        match name.trim() {
+            "generated" => Ok(Solver::Generated),
+            "generic" => Ok(Solver::Generic),
+            other => Err(format!(
+                "unknown solver `{other}`; solvers: generated, generic"
+            )),
+        }
+    }
+}
 
 /// Where a model comes from.
 pub enum ModelSource {
@@ -55,8 +92,7 @@ pub fn resolve(arg: &str) -> Result<ModelSource, String> {
             built_in_names().join(", ")
         ));
     }
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read model file `{arg}`: {e}"))?;
+    let text = read_bounded(path).map_err(|e| format!("cannot read model file `{arg}`: {e}"))?;
     if let Some(m) = MODELS.iter().find(|m| m.source() == text) {
         return Ok(ModelSource::BuiltIn(*m));
     }
@@ -64,6 +100,21 @@ pub fn resolve(arg: &str) -> Result<ModelSource, String> {
         origin: arg.to_owned(),
         text,
     })
+}
+
+/// A file's text, read no further than the loader's size limit (a path such as
+/// `/dev/zero` is refused instead of read forever).
+fn read_bounded(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let limit = kanegen_derive::yaml::MAX_FILE_BYTES;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() > limit {
+        return Err(format!("it is more than the limit of {limit} bytes"));
+    }
+    String::from_utf8(bytes).map_err(|_| "it is not UTF-8 text".to_owned())
 }
 
 /// Checks a model at parameter values other than its file's defaults: every check the
@@ -96,6 +147,40 @@ pub fn check_parameters(
                 set.join(", "),
                 kanegen_derive::diagnostics::stem(origin),
                 why.join("; ")
+            ))
+        }
+    }
+}
+
+/// The model an argument names, served by `solver`: a built-in model by its generated
+/// code (or by the generic solver, from the same file, when asked), a file that is not
+/// built in by the generic solver. `None` chooses: the generated code when the model is
+/// built in, the generic solver otherwise; [`Model::solver`] says which it is. A file
+/// that is not built in cannot be served by the generated code: that is an error saying
+/// what to do.
+pub fn resolve_model(arg: &str, solver: Option<Solver>) -> Result<Arc<dyn Model>, String> {
+    model_of(resolve(arg)?, solver)
+}
+
+/// [`resolve_model`] for a source already found.
+pub fn model_of(source: ModelSource, solver: Option<Solver>) -> Result<Arc<dyn Model>, String> {
+    match (source, solver) {
+        (ModelSource::BuiltIn(m), None | Some(Solver::Generated)) => Ok(Arc::new(m)),
+        (ModelSource::BuiltIn(m), Some(Solver::Generic)) => {
+            Ok(Arc::new(Generic::load(m.source(), m.origin())?))
+        }
+        (ModelSource::File { origin, text }, None | Some(Solver::Generic)) => {
+            Ok(Arc::new(Generic::load(&text, &origin)?))
+        }
+        (ModelSource::File { origin, text }, Some(Solver::Generated)) => {
+            // Say what is wrong with the file first, if anything.
+            if let Err(e) = kanegen_derive::model::load(&text, &origin) {
+                return Err(e.to_string());
+            }
+            Err(format!(
+                "model file `{origin}` is not built in, so no generated code serves it: use `--solver generic`, or copy it \
+                 into models/ and rebuild (built-in models: {})",
+                built_in_names().join(", ")
             ))
         }
     }

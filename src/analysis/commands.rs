@@ -1,81 +1,13 @@
-//! The `modes` and `tune` commands: a model (built in, or a YAML file through the generic
-//! solver), a state, locked coordinates, and their reports.
+//! The `modes` and `tune` commands: a model (built in, or a YAML file; served by the
+//! generated code or the generic solver), a state, locked coordinates, and their reports.
 
-use kanegen_models::Model;
+use kanegen_models::{BoundModel, Model};
 use serde_json::json;
 
-use super::linear::{self, Linearize, OperatingPoint};
+use super::linear::{self, OperatingPoint};
 use super::tune::{self, Request, Root};
 use crate::eval::parse_assignment;
-use crate::source::{ModelSource, resolve};
-
-/// A model to analyse: built in (generated code) or read from a file (generic solver).
-pub enum Target {
-    /// A built-in model.
-    BuiltIn(&'static dyn Model),
-    /// A model file that is not built in.
-    File(Box<kanegen_derive::model::Model>),
-}
-
-impl Target {
-    /// Resolves a model argument.
-    pub fn resolve(arg: &str) -> Result<Target, String> {
-        Ok(match resolve(arg)? {
-            ModelSource::BuiltIn(m) => Target::BuiltIn(m),
-            ModelSource::File { origin, text } => Target::File(Box::new(
-                kanegen_derive::model::load(&text, &origin).map_err(|e| e.to_string())?,
-            )),
-        })
-    }
-
-    /// Model name.
-    pub fn name(&self) -> String {
-        match self {
-            Target::BuiltIn(m) => m.name().to_owned(),
-            Target::File(m) => m.name.clone(),
-        }
-    }
-
-    /// Coordinate names.
-    pub fn coordinates(&self) -> Vec<String> {
-        match self {
-            Target::BuiltIn(m) => m.coordinates().iter().map(|s| (*s).to_owned()).collect(),
-            Target::File(m) => m.coords.iter().map(|c| c.name.clone()).collect(),
-        }
-    }
-
-    /// Parameter names.
-    pub fn parameters(&self) -> Vec<String> {
-        match self {
-            Target::BuiltIn(m) => m.parameters().iter().map(|s| (*s).to_owned()).collect(),
-            Target::File(m) => m.params.iter().map(|p| p.name.clone()).collect(),
-        }
-    }
-
-    /// Default parameter values.
-    pub fn defaults(&self) -> Vec<f64> {
-        match self {
-            Target::BuiltIn(m) => m.default_parameters(),
-            Target::File(m) => m.params.iter().map(|p| p.default).collect(),
-        }
-    }
-
-    /// Input names.
-    pub fn inputs(&self) -> Vec<String> {
-        match self {
-            Target::BuiltIn(m) => m.inputs().iter().map(|s| (*s).to_owned()).collect(),
-            Target::File(m) => m.inputs.iter().map(|i| i.0.clone()).collect(),
-        }
-    }
-
-    /// The model bound to parameter values.
-    pub fn bind(&self, params: &[f64]) -> Result<Box<dyn Linearize>, String> {
-        Ok(match self {
-            Target::BuiltIn(m) => Box::new(m.bind(params)),
-            Target::File(m) => Box::new(crate::generic::GenericModel::new(m, params)?),
-        })
-    }
-}
+use crate::source::{Solver, resolve_model};
 
 /// What the `modes` and `tune` commands share: the state, parameters and locks.
 #[derive(Clone, Debug, Default)]
@@ -90,10 +22,13 @@ pub struct Setup {
     pub inputs: Vec<String>,
     /// Time.
     pub t: f64,
+    /// The solver (`None`: the generated code when the model is built in, else the
+    /// generic solver).
+    pub solver: Option<Solver>,
 }
 
-fn position(names: &[String], name: &str, what: &str, model: &str) -> Result<usize, String> {
-    names.iter().position(|n| n == name).ok_or_else(|| {
+fn position(names: &[&str], name: &str, what: &str, model: &str) -> Result<usize, String> {
+    names.iter().position(|n| *n == name).ok_or_else(|| {
         format!(
             "unknown {what} `{name}` of model `{model}`; {what}s: {}",
             if names.is_empty() {
@@ -108,30 +43,26 @@ fn position(names: &[String], name: &str, what: &str, model: &str) -> Result<usi
 /// The parameters, the operating point, and the explicit locks (`None`: automatic).
 type Resolved = (Vec<f64>, OperatingPoint, Option<Vec<usize>>);
 
-fn resolve_setup(target: &Target, s: &Setup) -> Result<Resolved, String> {
-    let model = target.name();
-    let coords = target.coordinates();
+fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
+    let model = m.name();
+    let coords = m.coordinates();
     let n = coords.len();
-    let mut params = target.defaults();
-    let pnames = target.parameters();
+    let mut params = m.default_parameters();
     for a in &s.set {
         let (name, v) = parse_assignment(a).map_err(|e| format!("--set: {e}"))?;
-        params[position(&pnames, &name, "parameter", &model)?] = v;
+        params[position(m.parameters(), &name, "parameter", model)?] = v;
     }
-    if let Target::BuiltIn(m) = target {
-        crate::source::check_parameters(
-            m.source(),
-            m.origin(),
-            m.parameters(),
-            &m.default_parameters(),
-            &params,
-        )?;
-    }
-    let inames = target.inputs();
-    let mut u = vec![0.0; inames.len()];
+    crate::source::check_parameters(
+        m.source(),
+        m.origin(),
+        m.parameters(),
+        &m.default_parameters(),
+        &params,
+    )?;
+    let mut u = vec![0.0; m.inputs().len()];
     for a in &s.inputs {
         let (name, v) = parse_assignment(a).map_err(|e| format!("--input: {e}"))?;
-        u[position(&inames, &name, "input", &model)?] = v;
+        u[position(m.inputs(), &name, "input", model)?] = v;
     }
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     for item in s.at.iter().flat_map(|a| a.split(',')) {
@@ -143,7 +74,7 @@ fn resolve_setup(target: &Target, s: &Setup) -> Result<Resolved, String> {
             q[i] = v;
         } else if let Some(i) = name
             .strip_suffix("_d")
-            .and_then(|b| coords.iter().position(|c| c == b))
+            .and_then(|b| coords.iter().position(|c| *c == b))
         {
             qd[i] = v;
         } else {
@@ -168,7 +99,7 @@ fn resolve_setup(target: &Target, s: &Setup) -> Result<Resolved, String> {
         Some("none") | Some("") => Some(Vec::new()),
         Some(list) => Some(
             list.split(',')
-                .map(|c| position(&coords, c.trim(), "coordinate", &model))
+                .map(|c| position(coords, c.trim(), "coordinate", model))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| format!("--lock: {e}"))?,
         ),
@@ -176,18 +107,18 @@ fn resolve_setup(target: &Target, s: &Setup) -> Result<Resolved, String> {
     Ok((params, OperatingPoint { t: s.t, q, qd, u }, locked))
 }
 
-fn names_of(coords: &[String], idx: &[usize]) -> String {
+fn names_of(coords: &[&str], idx: &[usize]) -> String {
     if idx.is_empty() {
         return "(none)".into();
     }
     idx.iter()
-        .map(|&i| coords[i].as_str())
+        .map(|&i| coords[i])
         .collect::<Vec<_>>()
         .join(", ")
 }
 
 fn locks(
-    sys: &mut dyn Linearize,
+    sys: &dyn BoundModel,
     at: &OperatingPoint,
     explicit: Option<Vec<usize>>,
 ) -> Result<(Vec<usize>, bool), String> {
@@ -205,15 +136,15 @@ pub fn modes_command(
     matrices: bool,
     json: bool,
 ) -> Result<String, String> {
-    let target = Target::resolve(model)?;
-    let (params, at, explicit) = resolve_setup(&target, setup)?;
-    let coords = target.coordinates();
-    let mut sys = target.bind(&params)?;
-    let (locked, auto) = locks(sys.as_mut(), &at, explicit)?;
-    let lin = linear::linearize(sys.as_mut(), &at, &locked)?;
+    let model = resolve_model(model, setup.solver)?;
+    let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
+    let coords = model.coordinates();
+    let sys = model.bind(&params);
+    let (locked, auto) = locks(sys.as_ref(), &at, explicit)?;
+    let lin = linear::linearize(sys.as_ref(), &at, &locked)?;
     let modes = linear::modes(&lin)?;
     let ss = linear::state_space(&lin)?;
-    let free: Vec<&str> = lin.free.iter().map(|&i| coords[i].as_str()).collect();
+    let free: Vec<&str> = lin.free.iter().map(|&i| coords[i]).collect();
     let residual = lin.accelerations.iter().fold(0.0f64, |s, a| s.max(a.abs()));
     let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..m.nrows())
@@ -241,21 +172,26 @@ pub fn modes_command(
         return Ok(format!(
             "{}\n",
             json!({
-                "model": target.name(),
+                "model": model.name(),
+                "solver": model.solver(),
                 "jacobians": lin.method,
                 "free": free,
-                "locked": lin.locked.iter().map(|&i| coords[i].clone()).collect::<Vec<_>>(),
+                "locked": lin.locked.iter().map(|&i| coords[i]).collect::<Vec<_>>(),
                 "q": at.q, "qd": at.qd,
                 "accelerations": lin.accelerations,
                 "mass": rows(&lin.mass), "damping": rows(&lin.damping), "stiffness": rows(&lin.stiffness),
-                "inputs": target.inputs(), "input": rows(&lin.input),
+                "inputs": model.inputs(), "input": rows(&lin.input),
                 "state_space": {"a": rows(&ss.0), "b": rows(&ss.1)},
                 "undamped": undamped, "damped": damped,
                 "stiffness_asymmetry": modes.asymmetry,
             })
         ));
     }
-    let mut out = format!("modes of {} about ", target.name());
+    let mut out = format!(
+        "modes of {} ({} solver) about ",
+        model.name(),
+        model.solver()
+    );
     let state: Vec<String> = coords
         .iter()
         .enumerate()
@@ -276,7 +212,7 @@ pub fn modes_command(
     out += &format!("free:   {}\n", free.join(", "));
     out += &format!(
         "locked: {}{}\n",
-        names_of(&coords, &lin.locked),
+        names_of(coords, &lin.locked),
         if auto && !lin.locked.is_empty() {
             " (no stiffness; --lock none keeps them free)"
         } else {
@@ -297,7 +233,7 @@ pub fn modes_command(
     }
     // Small systems show their matrices; big ones on request.
     if matrices || lin.free.len() <= 4 {
-        let inputs = target.inputs();
+        let inputs = model.inputs();
         let b_name = format!(
             "B = df/du (inputs {})",
             if inputs.is_empty() {
@@ -408,11 +344,10 @@ pub fn tune_command(
     args: &TuneArgs,
     json: bool,
 ) -> Result<String, String> {
-    let target = Target::resolve(model)?;
-    let (params, at, explicit) = resolve_setup(&target, setup)?;
-    let coords = target.coordinates();
-    let pnames = target.parameters();
-    let param = position(&pnames, &args.param, "parameter", &target.name())?;
+    let model = resolve_model(model, setup.solver)?;
+    let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
+    let coords = model.coordinates();
+    let param = position(model.parameters(), &args.param, "parameter", model.name())?;
     let ratio = tune::parse_ratio(&args.ratio)?;
     let pair = match &args.pair {
         None => (0, 1),
@@ -435,20 +370,12 @@ pub fn tune_command(
         range,
         root: args.root,
     };
-    let mut sys = target.bind(&params)?;
-    let (locked, auto) = locks(sys.as_mut(), &at, explicit)?;
-    drop(sys);
-    let mut freqs = |x: f64| -> Result<Vec<f64>, String> {
-        let mut p = params.clone();
-        p[param] = x;
-        let mut sys = target.bind(&p)?;
-        let lin = linear::linearize(sys.as_mut(), &at, &locked)?;
-        linear::frequencies(&lin)
-    };
-    let tuned = tune::tune(&mut freqs, params[param], &args.param, &req)?;
+    let auto = explicit.is_none();
+    let (tuned, locked) =
+        tune::tune_model(model.as_ref(), &params, &req, &at, explicit.as_deref())?;
     let free: Vec<&str> = (0..coords.len())
         .filter(|i| !locked.contains(i))
-        .map(|i| coords[i].as_str())
+        .map(|i| coords[i])
         .collect();
     let (i, j) = pair;
     let achieved = tuned.frequencies[j] / tuned.frequencies[i];
@@ -456,18 +383,19 @@ pub fn tune_command(
         return Ok(format!(
             "{}\n",
             json!({
-                "model": target.name(), "parameter": args.param, "value": tuned.value,
+                "model": model.name(), "solver": model.solver(), "parameter": args.param, "value": tuned.value,
                 "ratio": args.ratio, "pair": [i + 1, j + 1], "achieved": achieved,
                 "frequencies": tuned.frequencies, "roots": tuned.roots, "range": [tuned.range.0, tuned.range.1],
-                "free": free, "locked": locked.iter().map(|&k| coords[k].clone()).collect::<Vec<_>>(),
+                "free": free, "locked": locked.iter().map(|&k| coords[k]).collect::<Vec<_>>(),
             })
         ));
     }
     let mut out = format!(
-        "{} = {} tunes {} to w{}:w{} = {} (w{}/w{} = {:.12})\n",
+        "{} = {} tunes {} ({} solver) to w{}:w{} = {} (w{}/w{} = {:.12})\n",
         args.param,
         tuned.value,
-        target.name(),
+        model.name(),
+        model.solver(),
         i + 1,
         j + 1,
         args.ratio,
@@ -491,7 +419,7 @@ pub fn tune_command(
     out += &format!(
         "  free: {}; locked: {}{}\n",
         free.join(", "),
-        names_of(&coords, &locked),
+        names_of(coords, &locked),
         if auto && !locked.is_empty() {
             " (no stiffness)"
         } else {

@@ -2,10 +2,10 @@
 //!
 //! The residual of the equations of motion is `r(q, q̇, q̈) = M(q) q̈ − f(q, q̇, t, u)`.
 //! About a state `(q₀, q̇₀)` with accelerations `q̈₀`, small motions obey
-//! `M δq̈ + C δq̇ + K δq = 0` with `M = M(q₀)`, `C = ∂r/∂q̇` and `K = ∂r/∂q` there. Built-in
-//! models get `K` and `C` from their generated `linearization` function (the symbolic
-//! Jacobians emitted as code); a model file that is not built in gets them from the generic
-//! solver by central differences (said in the output).
+//! `M δq̈ + C δq̇ + K δq = 0` with `M = M(q₀)`, `C = ∂r/∂q̇` and `K = ∂r/∂q` there. Any
+//! [`BoundModel`] gives them through its `linearization`: the generated code's symbolic
+//! Jacobians emitted as code, or the generic solver's central differences (the report
+//! says which).
 //!
 //! Locked coordinates are held at their values (their accelerations are zero) and leave
 //! the system; the others are free. By default the coordinates without any stiffness (a
@@ -15,128 +15,6 @@
 
 use kanegen_models::BoundModel;
 use nalgebra::DMatrix;
-
-use crate::generic::GenericModel;
-
-/// A model at bound parameters that gives `M`, `f` and the residual's Jacobians.
-pub trait Linearize {
-    /// Number of coordinates.
-    fn n_q(&self) -> usize;
-    /// `M` (row-major) and `f` at a state.
-    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]);
-    /// `K = ∂r/∂q` and `C = ∂r/∂q̇` (row-major) at a state and accelerations.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "the state, its accelerations and two outputs"
-    )]
-    fn jacobians(
-        &mut self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-        u: &[f64],
-        k: &mut [f64],
-        c: &mut [f64],
-    );
-    /// `∂f/∂u` (row-major `n_q × n_inputs`) at a state.
-    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
-    /// How the Jacobians are formed (for the report).
-    fn method(&self) -> &'static str;
-}
-
-impl Linearize for Box<dyn BoundModel> {
-    fn n_q(&self) -> usize {
-        self.model().coordinates().len()
-    }
-    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]) {
-        BoundModel::dynamics(self.as_ref(), t, q, qd, u, m, f);
-    }
-    fn jacobians(
-        &mut self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-        u: &[f64],
-        k: &mut [f64],
-        c: &mut [f64],
-    ) {
-        self.linearization(t, q, qd, qdd, u, k, c);
-    }
-    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
-        BoundModel::input_matrix(self.as_ref(), t, q, qd, u, out);
-    }
-    fn method(&self) -> &'static str {
-        "generated (symbolic Jacobians)"
-    }
-}
-
-impl Linearize for GenericModel {
-    fn n_q(&self) -> usize {
-        GenericModel::n_q(self)
-    }
-    fn dynamics(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], m: &mut [f64], f: &mut [f64]) {
-        self.mass_matrix_and_forcing(t, q, qd, u, m, f);
-    }
-    fn jacobians(
-        &mut self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-        u: &[f64],
-        k: &mut [f64],
-        c: &mut [f64],
-    ) {
-        let n = q.len();
-        let mut m = vec![0.0; n * n];
-        let mut f = vec![0.0; n];
-        let mut residual = |s: &mut GenericModel, q: &[f64], qd: &[f64], out: &mut [f64]| {
-            s.mass_matrix_and_forcing(t, q, qd, u, &mut m, &mut f);
-            for i in 0..n {
-                out[i] = (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i];
-            }
-        };
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        for (which, out) in [(0, &mut *k), (1, &mut *c)] {
-            for col in 0..n {
-                let base = if which == 0 { q[col] } else { qd[col] };
-                let h = 1e-6 * base.abs().max(1.0);
-                let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
-                let x = if which == 0 { &mut qp } else { &mut qdp };
-                x[col] = base + h;
-                residual(self, &qp, &qdp, &mut rp);
-                let x = if which == 0 { &mut qp } else { &mut qdp };
-                x[col] = base - h;
-                residual(self, &qp, &qdp, &mut rm);
-                for row in 0..n {
-                    out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
-                }
-            }
-        }
-    }
-    fn input_matrix(&mut self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
-        let (n, ni) = (q.len(), u.len());
-        let mut m = vec![0.0; n * n];
-        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-        let mut up = u.to_vec();
-        for k in 0..ni {
-            let h = 1e-6 * u[k].abs().max(1.0);
-            up[k] = u[k] + h;
-            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fp);
-            up[k] = u[k] - h;
-            self.mass_matrix_and_forcing(t, q, qd, &up, &mut m, &mut fm);
-            up[k] = u[k];
-            for i in 0..n {
-                out[i * ni + k] = (fp[i] - fm[i]) / (2.0 * h);
-            }
-        }
-    }
-    fn method(&self) -> &'static str {
-        "numerical (central differences of the generic solver; the model is not built in)"
-    }
-}
 
 /// A state to linearize about.
 #[derive(Clone, Debug, Default)]
@@ -169,15 +47,15 @@ pub struct Linearized {
     /// Accelerations of the free coordinates at the state (zero at an equilibrium).
     pub accelerations: Vec<f64>,
     /// How the Jacobians were formed.
-    pub method: &'static str,
+    pub method: String,
 }
 
 /// `M`, `K`, `C` (full, row-major) and the accelerations.
 type Full = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// `M`, `K`, `C` (full, row-major) and the accelerations with the locked coordinates held.
-fn full(sys: &mut dyn Linearize, at: &OperatingPoint, free: &[usize]) -> Result<Full, String> {
-    let n = sys.n_q();
+fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Full, String> {
+    let n = sys.model().coordinates().len();
     let mut m = vec![0.0; n * n];
     let mut f = vec![0.0; n];
     sys.dynamics(at.t, &at.q, &at.qd, &at.u, &mut m, &mut f);
@@ -196,7 +74,7 @@ fn full(sys: &mut dyn Linearize, at: &OperatingPoint, free: &[usize]) -> Result<
     }
     let mut k = vec![0.0; n * n];
     let mut c = vec![0.0; n * n];
-    sys.jacobians(at.t, &at.q, &at.qd, &qdd, &at.u, &mut k, &mut c);
+    sys.linearization(at.t, &at.q, &at.qd, &qdd, &at.u, &mut k, &mut c);
     if m.iter().chain(&k).chain(&c).any(|x| !x.is_finite()) {
         return Err("the equations are not finite at this state".into());
     }
@@ -205,11 +83,8 @@ fn full(sys: &mut dyn Linearize, at: &OperatingPoint, free: &[usize]) -> Result<
 
 /// The coordinates with no stiffness: zero row and column of `K` at the state, all
 /// coordinates free.
-pub fn without_stiffness(
-    sys: &mut dyn Linearize,
-    at: &OperatingPoint,
-) -> Result<Vec<usize>, String> {
-    let n = sys.n_q();
+pub fn without_stiffness(sys: &dyn BoundModel, at: &OperatingPoint) -> Result<Vec<usize>, String> {
+    let n = sys.model().coordinates().len();
     let all: Vec<usize> = (0..n).collect();
     let (_, k, _, _) = full(sys, at, &all)?;
     let scale = k.iter().fold(0.0f64, |s, x| s.max(x.abs()));
@@ -221,11 +96,11 @@ pub fn without_stiffness(
 
 /// Linearizes about a state with the coordinates `locked` held.
 pub fn linearize(
-    sys: &mut dyn Linearize,
+    sys: &dyn BoundModel,
     at: &OperatingPoint,
     locked: &[usize],
 ) -> Result<Linearized, String> {
-    let n = sys.n_q();
+    let n = sys.model().coordinates().len();
     let free: Vec<usize> = (0..n).filter(|i| !locked.contains(i)).collect();
     let (m, k, c, qdd) = full(sys, at, &free)?;
     let nf = free.len();
@@ -241,7 +116,7 @@ pub fn linearize(
         accelerations: free.iter().map(|&i| qdd[i]).collect(),
         locked: locked.to_vec(),
         free,
-        method: sys.method(),
+        method: sys.linearization_method().to_owned(),
     })
 }
 

@@ -29,6 +29,8 @@ pub struct OptimizeArgs {
     pub out: String,
     /// JSON output.
     pub json: bool,
+    /// The solver of the scenario's model (`None`: generated code when built in).
+    pub solver: Option<crate::source::Solver>,
 }
 
 /// Parses `NAME=LO..HI`.
@@ -43,7 +45,7 @@ pub fn parse_bound(text: &str) -> Result<(String, f64, f64), String> {
 /// Runs the search and writes `DIR/<stem>_optimize.csv` (the convergence history) and
 /// `DIR/<stem>_optimize.svg` (its plot).
 pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
-    let (mut study, sc) = Study::open(&args.scenario)?;
+    let (mut study, sc) = Study::open(&args.scenario, args.solver)?;
     let spec = sc.optimize.clone().unwrap_or_default();
     let bounds: Vec<(String, f64, f64)> = if args.params.is_empty() {
         spec.parameters.clone()
@@ -159,7 +161,8 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
         return Ok(format!(
             "{}\n",
             json!({
-                "scenario": sc.name, "objective": objective, "best_value": outcome.best_value,
+                "scenario": sc.name, "model": sc.model.name(), "solver": sc.model.solver(),
+                "objective": objective, "best_value": outcome.best_value,
                 "best": values, "tuned": tuned_name.map(|n| json!({ n: best.tuned })),
                 "summary": summary, "evaluations": outcome.evaluations,
                 "swarm": settings.swarm, "iterations": settings.iterations, "seed": settings.seed,
@@ -168,8 +171,15 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
         ));
     }
     let mut out = format!(
-        "{}: minimized {objective} by particle swarm (swarm {}, {} iterations, seed {}): {} runs, {:.1} s wall\n",
-        sc.name, settings.swarm, settings.iterations, settings.seed, outcome.evaluations, wall
+        "{} ({}, {} solver): minimized {objective} by particle swarm (swarm {}, {} iterations, seed {}): {} runs, {:.1} s wall\n",
+        sc.name,
+        sc.model.name(),
+        sc.model.solver(),
+        settings.swarm,
+        settings.iterations,
+        settings.seed,
+        outcome.evaluations,
+        wall
     );
     out += &format!(
         "  {:<12} {:>14} {:>14} {:>14}\n",

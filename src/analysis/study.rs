@@ -1,21 +1,81 @@
-//! Runs of one scenario at other parameter values: what `optimize` and `sweep` evaluate.
+//! Runs of one scenario at other parameter values: what `simulate`, `optimize` and
+//! `sweep` evaluate, and the step between reading a scenario and running it, its `tune`
+//! section ([`apply_tune`]).
 //!
 //! Each run reloads the scenario with the values as overrides, so formulas that use a
 //! parameter and the scenario's `tune` section see them (a tuned spring is tuned anew for
-//! every candidate absorber), then simulates and summarizes.
+//! every candidate absorber), then simulates and summarizes. The model is resolved once,
+//! when the study is opened, for the solver asked for.
 
+use std::sync::Arc;
+
+use kanegen_derive::diagnostics::{ModelError, ModelErrors};
+use kanegen_models::Model;
+
+use super::linear::OperatingPoint;
+use super::tune::tune_model;
 use crate::sim::run::{self, SummaryValue, Trajectory};
 use crate::sim::scenario::{self, Measure, Scenario, Summary};
+use crate::source::Solver;
 
 /// A scenario file read once.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Study {
     /// The file's text.
     pub src: String,
     /// Its path as given.
     pub origin: String,
+    /// Its model, served by the solver the study was opened for.
+    pub model: Arc<dyn Model>,
     /// A summary measure given on the command line, added to every run.
     pub extra: Option<Summary>,
+}
+
+/// Reads a scenario and runs its `tune` section ([`apply_tune`]): what every command
+/// that runs a scenario does.
+pub fn load(src: &str, origin: &str, options: &scenario::Options) -> Result<Scenario, ModelErrors> {
+    let mut sc = scenario::load_with_options(src, origin, options)?;
+    apply_tune(&mut sc).map_err(|e| ModelErrors::new(origin, src, vec![*e]))?;
+    Ok(sc)
+}
+
+/// Runs a scenario's `tune` section, if it has one and it has not run: the parameter is
+/// set for the internal resonance at the scenario's other parameter values, about the
+/// rest state, and the model's own checks are made at the tuned value. The error is
+/// located at the section.
+pub fn apply_tune(sc: &mut Scenario) -> Result<(), Box<ModelError>> {
+    let Some(spec) = &sc.tune else {
+        return Ok(());
+    };
+    if sc.tuned.is_some() {
+        return Ok(());
+    }
+    let m = sc.model.as_ref();
+    let param = spec.request.param;
+    let n = m.coordinates().len();
+    let at = OperatingPoint {
+        t: 0.0,
+        q: vec![0.0; n],
+        qd: vec![0.0; n],
+        u: vec![0.0; m.inputs().len()],
+    };
+    let located =
+        |message: String| Box::new(ModelError::new(message, Some(spec.span.clone()), "tune"));
+    let (tuned, _) = tune_model(m, &sc.params, &spec.request, &at, spec.lock.as_deref())
+        .map_err(|e| located(format!("cannot tune `{}`: {e}", m.parameters()[param])))?;
+    let mut params = sc.params.clone();
+    params[param] = tuned.value;
+    crate::source::check_parameters(
+        m.source(),
+        m.origin(),
+        m.parameters(),
+        &m.default_parameters(),
+        &params,
+    )
+    .map_err(located)?;
+    sc.params = params;
+    sc.tuned = Some((param, tuned.value));
+    Ok(())
 }
 
 /// One run's result.
@@ -32,9 +92,10 @@ pub struct RunResult {
 }
 
 impl Study {
-    /// Reads a scenario argument (a path, or the stem of a file in `scenarios/`) and checks
-    /// that it loads.
-    pub fn open(arg: &str) -> Result<(Study, Scenario), String> {
+    /// Reads a scenario argument (a path, or the stem of a file in `scenarios/`) for a
+    /// solver (`None`: the generated code when the model is built in, else the generic
+    /// solver) and checks that it loads; the scenario returned is tuned.
+    pub fn open(arg: &str, solver: Option<Solver>) -> Result<(Study, Scenario), String> {
         let path = if std::path::Path::new(arg).exists() || arg.ends_with(".yaml") {
             arg.to_owned()
         } else {
@@ -42,20 +103,30 @@ impl Study {
         };
         let src = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
-        let sc = scenario::load(&src, &path).map_err(|e| e.to_string())?;
+        let options = scenario::Options {
+            solver,
+            ..scenario::Options::default()
+        };
+        let sc = load(&src, &path, &options).map_err(|e| e.to_string())?;
         Ok((
             Study {
                 src,
                 origin: path,
+                model: sc.model.clone(),
                 extra: None,
             },
             sc,
         ))
     }
 
-    /// Loads the scenario with overrides (errors as text).
+    /// Loads the scenario with overrides and tunes it (errors as text).
     pub fn load(&self, overrides: &[(String, f64)]) -> Result<Scenario, String> {
-        let mut sc = scenario::load_with(&self.src, &self.origin, overrides).map_err(|e| {
+        let options = scenario::Options {
+            overrides: overrides.to_vec(),
+            model: Some(self.model.clone()),
+            ..scenario::Options::default()
+        };
+        let mut sc = load(&self.src, &self.origin, &options).map_err(|e| {
             let values: Vec<String> = overrides.iter().map(|(n, v)| format!("{n}={v}")).collect();
             format!("at {}: {e}", values.join(", "))
         })?;

@@ -5,7 +5,7 @@
 //!
 //! Run `r` of the grid is numbered in row-major order, the first parameter slowest. Shard
 //! `K` of `N` takes runs `⌊(K−1)T/N⌋ .. ⌊KT/N⌋` of `T`. Each file starts with a comment
-//! line naming the scenario, the grid and the shard, then a header:
+//! line naming the scenario, the solver, the grid and the shard, then a header:
 //! `run, <parameters…>, [<tuned parameter>,] <summary entries…>, error`.
 
 use std::fmt::Write as _;
@@ -102,6 +102,8 @@ pub struct SweepArgs {
     pub out: String,
     /// Output file (default `DIR/<stem>_sweep.csv`, or `…_sweep_K_of_N.csv` for a shard).
     pub file: Option<String>,
+    /// The solver of the scenario's model (`None`: generated code when built in).
+    pub solver: Option<crate::source::Solver>,
 }
 
 fn fmt_value(v: Option<f64>) -> String {
@@ -110,7 +112,7 @@ fn fmt_value(v: Option<f64>) -> String {
 
 /// Runs the sweep (or one shard of it) and writes its CSV.
 pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
-    let (study, sc) = Study::open(&args.scenario)?;
+    let (study, sc) = Study::open(&args.scenario, args.solver)?;
     if args.params.is_empty() {
         return Err("nothing to sweep: give --param NAME=LO..HI:N (repeatable)".into());
     }
@@ -174,8 +176,9 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
     let grid: Vec<&str> = axes.iter().map(|a| a.text.as_str()).collect();
     let _ = writeln!(
         csv,
-        "# kanegen sweep of {}: {total} runs over {}; shard {k}/{n}",
+        "# kanegen sweep of {} ({} solver): {total} runs over {}; shard {k}/{n}",
         study.origin,
+        sc.model.solver(),
         grid.join(" ")
     );
     let mut header = vec!["run".to_owned()];
@@ -216,8 +219,13 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
     }
     std::fs::write(&path, csv).map_err(|e| format!("cannot write `{path}`: {e}"))?;
     Ok(format!(
-        "{}: runs {}..{} of {total} (shard {k}/{n}), {} failed, {wall:.1} s wall\nwrote {path}\n",
-        sc.name, runs.start, runs.end, failed
+        "{} ({}, {} solver): runs {}..{} of {total} (shard {k}/{n}), {} failed, {wall:.1} s wall\nwrote {path}\n",
+        sc.name,
+        sc.model.name(),
+        sc.model.solver(),
+        runs.start,
+        runs.end,
+        failed
     ))
 }
 

@@ -10,34 +10,10 @@
 
 use kanegen_models::Model;
 
-use super::linear::{self, Linearize, OperatingPoint};
+use super::linear::{self, OperatingPoint};
 use super::roots;
 
-/// Which root to take when several values achieve the ratio.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Root {
-    /// The largest value.
-    #[default]
-    Largest,
-    /// The smallest value.
-    Smallest,
-}
-
-/// A tuning problem.
-#[derive(Clone, Debug)]
-pub struct Request {
-    /// The parameter tuned (index in the model's parameters).
-    pub param: usize,
-    /// `(p, q)` of the ratio `p:q`: `ω_j / ω_i = q / p`.
-    pub ratio: (f64, f64),
-    /// The pair of frequencies `(i, j)`, 0-based in ascending order; `(0, 1)` by default.
-    pub pair: (usize, usize),
-    /// The allowed range of the parameter; default `[x₀/1000, 1000 x₀]` about a positive
-    /// current value `x₀`.
-    pub range: Option<(f64, f64)>,
-    /// Which root to take.
-    pub root: Root,
-}
+pub use crate::resonance::{Request, Root, parse_ratio};
 
 /// A tuned value.
 #[derive(Clone, Debug)]
@@ -50,18 +26,6 @@ pub struct Tuned {
     pub frequencies: Vec<f64>,
     /// The range searched.
     pub range: (f64, f64),
-}
-
-/// Parses a ratio `p:q` (positive numbers, e.g. `1:2`).
-pub fn parse_ratio(text: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("ratio `{text}` is not of the form p:q with positive numbers (e.g. 1:2)");
-    let (p, q) = text.split_once(':').ok_or_else(bad)?;
-    let p: f64 = p.trim().parse().map_err(|_| bad())?;
-    let q: f64 = q.trim().parse().map_err(|_| bad())?;
-    if !(p > 0.0 && q > 0.0 && p.is_finite() && q.is_finite()) {
-        return Err(bad());
-    }
-    Ok((p, q))
 }
 
 /// Tunes `req.param` given the undamped frequencies (ascending, rad/s) as a function of
@@ -161,10 +125,10 @@ pub fn tune(
     })
 }
 
-/// The undamped frequencies of a built-in model at parameters `params` with `param` set
-/// to `x`, linearized about `at` with `locked` held.
+/// The undamped frequencies of a model at parameters `params` with `param` set to `x`,
+/// linearized about `at` with `locked` held.
 pub fn model_frequencies(
-    model: &'static dyn Model,
+    model: &dyn Model,
     params: &[f64],
     param: usize,
     x: f64,
@@ -173,15 +137,14 @@ pub fn model_frequencies(
 ) -> Result<Vec<f64>, String> {
     let mut p = params.to_vec();
     p[param] = x;
-    let mut bound = model.bind(&p);
-    let lin = linear::linearize(&mut bound as &mut dyn Linearize, at, locked)?;
+    let lin = linear::linearize(model.bind(&p).as_ref(), at, locked)?;
     linear::frequencies(&lin)
 }
 
-/// A tuning of a built-in model at given parameters: the tuned value and the coordinates
-/// locked (the given ones, or those without stiffness).
+/// A tuning of a model at given parameters: the tuned value and the coordinates locked
+/// (the given ones, or those without stiffness).
 pub fn tune_model(
-    model: &'static dyn Model,
+    model: &dyn Model,
     params: &[f64],
     req: &Request,
     at: &OperatingPoint,
@@ -189,10 +152,7 @@ pub fn tune_model(
 ) -> Result<(Tuned, Vec<usize>), String> {
     let locked = match locked {
         Some(l) => l.to_vec(),
-        None => {
-            let mut bound = model.bind(params);
-            linear::without_stiffness(&mut bound as &mut dyn Linearize, at)?
-        }
+        None => linear::without_stiffness(model.bind(params).as_ref(), at)?,
     };
     let name = model.parameters()[req.param];
     let tuned = tune(

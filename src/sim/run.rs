@@ -6,6 +6,7 @@ use kanegen_models::BoundModel;
 
 use super::integrate::{Counts, Failure, Step, integrate};
 use super::scenario::{Event, Measure, Output, Scenario};
+use crate::formulas::Values;
 
 /// The sampled outputs of a run.
 #[derive(Clone, Debug, Default)]
@@ -82,8 +83,8 @@ struct System<'s> {
     u: Vec<f64>,
     red: Vec<f64>,
     rhs: Vec<f64>,
-    drv: Vec<f64>,
-    inp: Vec<f64>,
+    /// Values of the scenario's formulas at the current state.
+    values: Values,
     /// Inputs held by the load pulses of the current segment.
     held: Vec<(usize, f64)>,
     /// Time at which the mass matrix was found not positive definite.
@@ -101,21 +102,18 @@ impl System<'_> {
         }
         // Driven coordinates are functions of t only; inputs may use the whole state, so
         // evaluate once for the driven values, then once more on the completed state.
-        self.sc
-            .formulas
-            .eval(t, &self.q, &self.qd, &mut self.drv, &mut self.inp);
+        let (formulas, p) = (&self.sc.formulas, &self.sc.params);
+        formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
         for d in &self.sc.driven {
-            self.q[d.coord] = self.inp[d.exprs[0].index()];
-            self.qd[d.coord] = self.inp[d.exprs[1].index()];
-            self.qdd[d.coord] = self.inp[d.exprs[2].index()];
+            self.q[d.coord] = self.values.get(d.exprs[0]);
+            self.qd[d.coord] = self.values.get(d.exprs[1]);
+            self.qdd[d.coord] = self.values.get(d.exprs[2]);
         }
         self.u.iter_mut().for_each(|x| *x = 0.0);
         if !self.sc.inputs.is_empty() {
-            self.sc
-                .formulas
-                .eval(t, &self.q, &self.qd, &mut self.drv, &mut self.inp);
+            formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
             for &(i, e) in &self.sc.inputs {
-                self.u[i] = self.inp[e.index()];
+                self.u[i] = self.values.get(e);
             }
         }
         for &(i, v) in &self.held {
@@ -249,8 +247,21 @@ impl System<'_> {
     }
 }
 
-/// Runs a scenario. `progress` is told the simulated time as it advances.
+/// Runs a scenario. `progress` is told the simulated time as it advances. A scenario
+/// whose `tune` section has not run (`kanegen::analysis::study::apply_tune`) is not run:
+/// its tuned parameter would silently keep its default.
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
+    if sc.tune.is_some() && sc.tuned.is_none() {
+        return Trajectory {
+            names: sc.outputs.iter().map(|o| o.0.clone()).collect(),
+            error: Some(
+                "t = 0: the scenario's `tune` section has not run (read it with \
+                 kanegen::analysis::study::load, or call apply_tune)"
+                    .into(),
+            ),
+            ..Trajectory::default()
+        };
+    }
     let model = sc.model.bind(&sc.params);
     let n = sc.model.coordinates().len();
     let free: Vec<usize> = (0..n)
@@ -269,8 +280,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
         u: vec![0.0; sc.model.inputs().len()],
         red: Vec::new(),
         rhs: Vec::new(),
-        drv: Vec::new(),
-        inp: Vec::new(),
+        values: Values::new(),
         held: Vec::new(),
         singular: None,
     };

@@ -3,63 +3,19 @@
 //! (impulses at named points, finite load pulses), duration, output step, integrator,
 //! outputs, summary measures and the plot. Errors are located like model errors.
 
-use kanegen_derive::diagnostics::{ModelError, ModelErrors, list, stem};
+use std::path::Path;
+use std::sync::Arc;
+
+use kanegen_derive::diagnostics::{ModelError, ModelErrors, Span, list, stem};
 use kanegen_derive::schema::{Fields, Formula, Reader};
-use kanegen_derive::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
+use kanegen_derive::symbolic::{Expr, ExprArena};
 use kanegen_derive::yaml::{self, Value, Yaml};
 use kanegen_models::Model;
 
 use super::integrate::Method;
-
-/// Formulas of time and state, evaluated numerically.
-///
-/// Symbols are laid out as `t`, then each coordinate, then each rate (`NAME_d`), so an
-/// evaluation takes `[t, q…, q̇…]`.
-pub struct Formulas {
-    /// The expressions.
-    pub arena: ExprArena,
-    n_q: usize,
-}
-
-impl Formulas {
-    fn new(coords: &[&str]) -> Formulas {
-        let mut arena = ExprArena::new();
-        arena.symbol("t", SymbolKind::Time);
-        for (i, c) in coords.iter().enumerate() {
-            arena.symbol(c, SymbolKind::Coord(i));
-        }
-        for (i, c) in coords.iter().enumerate() {
-            arena.symbol(&format!("{c}_d"), SymbolKind::Speed(i));
-        }
-        Formulas {
-            arena,
-            n_q: coords.len(),
-        }
-    }
-
-    /// The time symbol.
-    pub fn time(&self) -> Symbol {
-        self.arena.symbol_named("t").expect("t is created first")
-    }
-
-    /// Evaluates every formula at `(t, q, q̇)`; read values with `values[e.index()]`.
-    /// `scratch` and `values` are reused buffers.
-    pub fn eval(
-        &self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        scratch: &mut Vec<f64>,
-        values: &mut Vec<f64>,
-    ) {
-        scratch.clear();
-        scratch.push(t);
-        scratch.extend_from_slice(q);
-        scratch.extend_from_slice(qd);
-        debug_assert_eq!(scratch.len(), 1 + 2 * self.n_q, "state layout");
-        self.arena.eval_nodes(scratch, values);
-    }
-}
+use crate::formulas::Formulas;
+use crate::resonance::{Request, Root, parse_ratio};
+use crate::source::Solver;
 
 /// A driven coordinate: its formula and the formula's first two time derivatives.
 #[derive(Clone, Copy, Debug)]
@@ -153,15 +109,16 @@ pub struct Summary {
 pub struct Scenario {
     /// File stem.
     pub name: String,
-    /// The model.
-    pub model: &'static dyn Model,
-    /// Parameter values (defaults with overrides).
+    /// The model, served by the solver the scenario was read for.
+    pub model: Arc<dyn Model>,
+    /// Parameter values (defaults with overrides; the tuned parameter's value once the
+    /// `tune` section has run).
     pub params: Vec<f64>,
     /// Initial coordinates (driven ones are overwritten by their formulas).
     pub q0: Vec<f64>,
     /// Initial rates.
     pub qd0: Vec<f64>,
-    /// Formulas of driven coordinates and inputs.
+    /// Formulas of driven coordinates and inputs, of `(t, q, q̇)` and the parameters.
     pub formulas: Formulas,
     /// Driven coordinates.
     pub driven: Vec<Driven>,
@@ -181,19 +138,39 @@ pub struct Scenario {
     pub summary: Vec<Summary>,
     /// Outputs drawn in the plot (indices).
     pub plot: Vec<usize>,
-    /// The parameter tuned by the `tune` section and its value.
+    /// The `tune` section, as read. Reading does not tune: the analysis does, before a
+    /// run (`kanegen::analysis::study::apply_tune`).
+    pub tune: Option<TuneSpec>,
+    /// The parameter tuned by the `tune` section and its value, once it has run.
     pub tuned: Option<(usize, f64)>,
     /// The `optimize` section.
     pub optimize: Option<OptimizeSpec>,
 }
 
-/// The `tune` section: a parameter set for an internal resonance before the run.
+/// The `tune` section: a parameter to set for an internal resonance before the run, at
+/// the scenario's parameter values, about the rest state `q = q̇ = 0`.
 #[derive(Clone, Debug)]
 pub struct TuneSpec {
     /// The tuning problem.
-    pub request: crate::analysis::tune::Request,
+    pub request: Request,
     /// Locked coordinates (`None`: those without stiffness).
     pub lock: Option<Vec<usize>>,
+    /// Where the section is (for the errors of the tuning).
+    pub span: Span,
+}
+
+/// How a scenario is read.
+#[derive(Clone, Default)]
+pub struct Options {
+    /// Parameter values overriding the file's (for optimization and sweeps: formulas and
+    /// tuning see the overridden values).
+    pub overrides: Vec<(String, f64)>,
+    /// The solver of the scenario's model (`None`: the generated code when the model is
+    /// built in, else the generic solver).
+    pub solver: Option<Solver>,
+    /// The model, already resolved (a study reads its file many times): the file's
+    /// `model` field is then not resolved again.
+    pub model: Option<Arc<dyn Model>>,
 }
 
 /// The `optimize` section: the search that `kanegen optimize` runs by default.
@@ -236,7 +213,7 @@ const MAX_RK4_STEPS: f64 = 1e8;
 
 struct Ctx {
     r: Reader,
-    model: &'static dyn Model,
+    model: Arc<dyn Model>,
     overrides: Vec<(String, f64)>,
 }
 
@@ -301,9 +278,10 @@ impl Ctx {
     }
 }
 
-/// Reads a scenario file; `origin` names it in messages.
+/// Reads a scenario file; `origin` names it in messages. Its `tune` section is read, not
+/// run (see [`Scenario::tune`]).
 pub fn load(src: &str, origin: &str) -> Result<Scenario, ModelErrors> {
-    load_with(src, origin, &[])
+    load_with_options(src, origin, &Options::default())
 }
 
 /// Reads a scenario file with parameter values overriding the file's (for optimization
@@ -312,6 +290,28 @@ pub fn load_with(
     src: &str,
     origin: &str,
     overrides: &[(String, f64)],
+) -> Result<Scenario, ModelErrors> {
+    load_with_options(
+        src,
+        origin,
+        &Options {
+            overrides: overrides.to_vec(),
+            ..Options::default()
+        },
+    )
+}
+
+/// Whether a scenario's `model` is a file path rather than a built-in model's name.
+fn is_path(text: &str) -> bool {
+    text.ends_with(".yaml") || text.ends_with(".yml") || text.contains('/') || text.contains('\\')
+}
+
+/// Reads a scenario file as `options` say. A `model` that is a path (it ends in `.yaml` or
+/// `.yml`, or has a `/`) is relative to the scenario file's folder.
+pub fn load_with_options(
+    src: &str,
+    origin: &str,
+    options: &Options,
 ) -> Result<Scenario, ModelErrors> {
     let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| {
@@ -332,28 +332,17 @@ pub fn load_with(
     let Some(top) = r.map(&root, "", FIELDS, &["model", "duration"]) else {
         return Err(fail(r.errors));
     };
-    let model = match top.get("model").and_then(|y| r.name(y, "model")) {
-        Some(n) => match kanegen_models::find(&n.text) {
+    let model = match &options.model {
+        Some(m) => m.clone(),
+        None => match model_field(&mut r, top.get("model"), origin, options.solver) {
             Some(m) => m,
-            None => {
-                let names: Vec<&str> = kanegen_models::MODELS.iter().map(|m| m.name()).collect();
-                r.error(
-                    ModelError::new(
-                        format!("unknown model `{}`", n.text),
-                        Some(n.span.clone()),
-                        "model",
-                    )
-                    .help(format!("built-in models: {}", list(&names))),
-                );
-                return Err(fail(r.errors));
-            }
+            None => return Err(fail(r.errors)),
         },
-        None => return Err(fail(r.errors)),
     };
     let mut cx = Ctx {
         r,
         model,
-        overrides: overrides.to_vec(),
+        overrides: options.overrides.clone(),
     };
     let scenario = read(&mut cx, &top, origin);
     if !cx.r.errors.is_empty() {
@@ -368,9 +357,55 @@ pub fn load_with(
     })
 }
 
+/// The scenario's model: a built-in model's name, or the path of a model file relative to
+/// the scenario's folder, served by `solver`.
+fn model_field(
+    r: &mut Reader,
+    y: Option<&Yaml>,
+    origin: &str,
+    solver: Option<Solver>,
+) -> Option<Arc<dyn Model>> {
+    let y = y?;
+    let text = match &y.value {
+        Value::Scalar { text, .. } if is_path(text) => text.clone(),
+        _ => {
+            let n = r.name(y, "model")?;
+            if kanegen_models::find(&n.text).is_none() {
+                let names: Vec<&str> = kanegen_models::MODELS.iter().map(|m| m.name()).collect();
+                r.error(
+                    ModelError::new(
+                        format!("unknown model `{}`", n.text),
+                        Some(n.span.clone()),
+                        "model",
+                    )
+                    .help(format!(
+                        "built-in models: {}; or the path of a model file (relative to the scenario's folder)",
+                        list(&names)
+                    )),
+                );
+                return None;
+            }
+            n.text
+        }
+    };
+    let arg = match Path::new(origin).parent() {
+        Some(dir) if is_path(&text) && Path::new(&text).is_relative() => {
+            dir.join(&text).to_string_lossy().into_owned()
+        }
+        _ => text,
+    };
+    match crate::source::resolve_model(&arg, solver) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            r.error(ModelError::new(e, Some(y.span.clone()), "model"));
+            None
+        }
+    }
+}
+
 #[allow(clippy::too_many_lines, reason = "one pass over the scenario's fields")]
 fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
-    let m = cx.model;
+    let m = cx.model.clone();
     let n = m.coordinates().len();
     let mut params = m.default_parameters();
     if let Some(y) = top.get("parameters")
@@ -423,13 +458,10 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             ),
         }
     }
-    let tuned = match top.get("tune") {
-        Some(y) => read_tune(cx, y, &params, &set_in_file),
+    let tune = match top.get("tune") {
+        Some(y) => read_tune(cx, y, &set_in_file),
         None => None,
     };
-    if let Some((i, v)) = tuned {
-        params[i] = v;
-    }
     // The model's own checks (positive masses, points inside beams, …) at these values.
     if let Err(e) = crate::source::check_parameters(
         m.source(),
@@ -487,27 +519,11 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             }
         }
     }
-    // Formulas see t, the coordinates and rates, and the parameters as numbers.
-    let mut formulas = Formulas::new(m.coordinates());
-    let param_values: Vec<(String, f64)> = m
-        .parameters()
-        .iter()
-        .map(|s| (*s).to_owned())
-        .zip(params.iter().copied())
-        .collect();
+    // Formulas see t, the coordinates and rates, and the parameters (whose values are
+    // given at each evaluation: a tuned parameter gets its value after reading).
+    let mut formulas = Formulas::new(m.coordinates(), 0, m.parameters());
     let parse = |cx: &mut Ctx, formulas: &mut Formulas, f: &Formula| -> Option<Expr> {
-        let res = formulas
-            .arena
-            .parse_with(&f.text, |name: &str, a: &mut ExprArena| {
-                if let Some(s) = a.symbol_named(name) {
-                    return Some(a.sym(s));
-                }
-                param_values
-                    .iter()
-                    .find(|(p, _)| p == name)
-                    .map(|(_, v)| a.num(Num::Float(*v)))
-            });
-        match res {
+        match formulas.parse(&f.text) {
             Ok(e) => Some(e),
             Err(pe) => {
                 let at = f.span_at(pe.offset, pe.len);
@@ -540,7 +556,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
                 .arena
                 .free_symbols(e)
                 .into_iter()
-                .filter(|&s| s != t)
+                .filter(|&s| formulas.is_state(s))
                 .collect();
             if !state.is_empty() {
                 cx.r.error(ModelError::new(
@@ -759,20 +775,15 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         outputs,
         summary,
         plot,
-        tuned,
+        tune,
+        tuned: None,
         optimize,
     })
 }
 
-/// Reads the `tune` section and tunes: the parameter and its value.
-fn read_tune(
-    cx: &mut Ctx,
-    y: &Yaml,
-    params: &[f64],
-    set_in_file: &[String],
-) -> Option<(usize, f64)> {
-    use crate::analysis::tune::{Request, Root, parse_ratio, tune_model};
-    let m = cx.model;
+/// Reads the `tune` section (without tuning).
+fn read_tune(cx: &mut Ctx, y: &Yaml, set_in_file: &[String]) -> Option<TuneSpec> {
+    let m = cx.model.clone();
     let f = cx.r.map(
         y,
         "tune",
@@ -876,36 +887,22 @@ fn read_tune(
             }
         },
     };
-    let req = Request {
-        param,
-        ratio,
-        pair,
-        range,
-        root,
-    };
-    let n = m.coordinates().len();
-    let at = crate::analysis::linear::OperatingPoint {
-        t: 0.0,
-        q: vec![0.0; n],
-        qd: vec![0.0; n],
-        u: vec![0.0; m.inputs().len()],
-    };
-    match tune_model(m, params, &req, &at, lock.as_deref()) {
-        Ok((t, _)) => Some((param, t.value)),
-        Err(e) => {
-            cx.r.error(ModelError::new(
-                format!("cannot tune `{}`: {e}", pname.text),
-                Some(y.span.clone()),
-                "tune",
-            ));
-            None
-        }
-    }
+    Some(TuneSpec {
+        request: Request {
+            param,
+            ratio,
+            pair,
+            range,
+            root,
+        },
+        lock,
+        span: y.span.clone(),
+    })
 }
 
 /// Reads the `optimize` section.
 fn read_optimize(cx: &mut Ctx, y: &Yaml) -> Option<OptimizeSpec> {
-    let m = cx.model;
+    let m = cx.model.clone();
     let f = cx.r.map(
         y,
         "optimize",
@@ -1192,7 +1189,7 @@ fn parse_output(
     path: &str,
     driven: &[Driven],
 ) -> Option<Output> {
-    let m = cx.model;
+    let m = cx.model.clone();
     if let Some(i) = m.coordinates().iter().position(|c| *c == name) {
         return Some(Output::Coord(i));
     }

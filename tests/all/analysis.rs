@@ -496,8 +496,15 @@ fn optimize_is_reproducible_and_writes_its_history() {
 fn a_scenario_tunes_its_spring_for_its_own_parameters() {
     // bian2017_impact_optimized tunes k for the paper's optimum absorber.
     let text = std::fs::read_to_string("scenarios/bian2017_impact_optimized.yaml").unwrap();
-    let sc =
-        kanegen::sim::scenario::load(&text, "scenarios/bian2017_impact_optimized.yaml").unwrap();
+    let path = "scenarios/bian2017_impact_optimized.yaml";
+    let options = |overrides: &[(String, f64)]| kanegen::sim::scenario::Options {
+        overrides: overrides.to_vec(),
+        ..Default::default()
+    };
+    // Reading leaves the section to run; the study's loader runs it.
+    let read = kanegen::sim::scenario::load(&text, path).unwrap();
+    assert!(read.tune.is_some() && read.tuned.is_none());
+    let sc = kanegen::analysis::study::load(&text, path, &options(&[])).unwrap();
     let (i, k) = sc.tuned.expect("tuned");
     assert_eq!(sc.model.parameters()[i], "k");
     assert_eq!(sc.params[i], k);
@@ -506,12 +513,7 @@ fn a_scenario_tunes_its_spring_for_its_own_parameters() {
     let want = reference::tuned_k(&p);
     assert!((k - want).abs() < 1e-9 * want, "{k} vs {want}");
     // Overrides (what optimize and sweep pass) are tuned for too.
-    let sc = kanegen::sim::scenario::load_with(
-        &text,
-        "scenarios/bian2017_impact_optimized.yaml",
-        &[("m".into(), 0.1)],
-    )
-    .unwrap();
+    let sc = kanegen::analysis::study::load(&text, path, &options(&[("m".into(), 0.1)])).unwrap();
     p.m = 0.1;
     let want = reference::tuned_k(&p);
     let k = sc.tuned.unwrap().1;

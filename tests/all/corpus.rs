@@ -20,7 +20,8 @@ pub const TIME_LIMIT: Duration = Duration::from_secs(2);
 pub enum Loader {
     /// `kanegen_derive::generate` (model files).
     Model,
-    /// `kanegen::sim::scenario::load` (scenario files).
+    /// `kanegen::analysis::study::load` (scenario files: read, then the `tune` section
+    /// run, as every command that runs a scenario does).
     Scenario,
 }
 
@@ -29,7 +30,9 @@ impl Loader {
     pub fn run(self, src: &str, origin: &str) -> Result<(), ModelErrors> {
         match self {
             Loader::Model => kanegen_derive::generate(src, origin).map(drop),
-            Loader::Scenario => kanegen::sim::scenario::load(src, origin).map(drop),
+            Loader::Scenario => {
+                kanegen::analysis::study::load(src, origin, &Default::default()).map(drop)
+            }
         }
     }
 }

@@ -1,7 +1,7 @@
 //! A seeded, bounded mutation fuzzer that runs in the ordinary test binary (cargo-fuzz
 //! would need a nightly toolchain and a crate of its own). Every shipped model
 //! (`models/*.yaml`, through `kanegen_derive::generate`) and scenario
-//! (`scenarios/*.yaml`, through `kanegen::sim::scenario::load`) is mutated by line and
+//! (`scenarios/*.yaml`, through `kanegen::analysis::study::load`) is mutated by line and
 //! byte edits and hostile tokens; each mutant must be accepted or refused without a
 //! panic (rendering the errors included) and within [`TIME_LIMIT`]. The formula parser
 //! gets random strings the same way, and [`regressions`] keeps what the fuzzers found.

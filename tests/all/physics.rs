@@ -223,14 +223,14 @@ fn energy_constant_along_undamped_unloaded_trajectories() {
         let scale = b.kinetic_energy(&q, &qd).abs().max(1e-6);
         // A step that resolves the highest natural frequency (at q = 0) keeps RK4's own
         // energy error below the bound: h ω_max ≤ 0.005.
-        let mut lin = model.bind(&undamped(*model));
+        let lin = model.bind(&undamped(*model));
         let at = kanegen::analysis::linear::OperatingPoint {
             t: 0.0,
             q: vec![0.0; n],
             qd: vec![0.0; n],
             u: vec![0.0; ni],
         };
-        let lin = kanegen::analysis::linear::linearize(&mut lin, &at, &[]).unwrap();
+        let lin = kanegen::analysis::linear::linearize(lin.as_ref(), &at, &[]).unwrap();
         let w_max = kanegen::analysis::linear::frequencies(&lin)
             .unwrap()
             .into_iter()

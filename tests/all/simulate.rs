@@ -13,6 +13,13 @@ fn load(src: &str) -> scenario::Scenario {
     }
 }
 
+/// A shipped scenario read and tuned (its `tune` section run), as `kanegen simulate` runs it.
+fn tuned(path: &str) -> scenario::Scenario {
+    let text = std::fs::read_to_string(path).unwrap();
+    kanegen::analysis::study::load(&text, path, &Default::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn column(traj: &run::Trajectory, name: &str) -> Vec<f64> {
     let k = traj
         .names
@@ -266,7 +273,7 @@ fn bian2017_impact_studies_regression() {
         "bian2017_impact_optimized",
     ] {
         let path = format!("{}/scenarios/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
-        let sc = scenario::load(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        let sc = tuned(&path);
         let traj = run::run(&sc, &mut |_| {});
         assert!(traj.error.is_none(), "{name}: {:?}", traj.error);
         report += &format!("{name}\n");
@@ -320,7 +327,7 @@ fn bian2017_impact_agrees_with_an_independent_simulation() {
     ];
     for (name, u1, peak) in cases {
         let path = format!("{}/scenarios/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
-        let sc = scenario::load(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
+        let sc = tuned(&path);
         let traj = run::run(&sc, &mut |_| {});
         let col = column(&traj, "u1");
         for (k, t) in [10.5, 20.0, 40.0, 80.0].iter().enumerate() {
