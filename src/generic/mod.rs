@@ -350,8 +350,9 @@ impl GenericModel {
 
     /// Jacobians `K = ∂r/∂q` and `C = ∂r/∂q̇` (row-major) of the residual
     /// `r = M(q) q̈ − f(q, q̇, t, u)` at a state and accelerations, by central differences
-    /// of the residual (step `1e-6 max(|x|, 1)` in each coordinate and rate; about 1e-9
-    /// relative, where the generated code's are the symbolic Jacobians).
+    /// of the residual (step `1e-6 max(|x|, 1)` in each coordinate and rate). They agree
+    /// with the generated code's symbolic Jacobians to about 1e-8 relative (at most 6e-8
+    /// over the built-in models' seeded test states).
     #[allow(
         clippy::too_many_arguments,
         reason = "the state, its accelerations and two outputs"

@@ -515,3 +515,124 @@ fn generic_eval_serves_built_in_models_like_the_generated_solver() {
         assert!(rel_diff(&a, &b) < 1e-9, "{}: {a:?} vs {b:?}", gm.name());
     }
 }
+
+/// The generic solver through the runtime traits (`Generic` as a `Model`, its bound model
+/// as a `BoundModel`) against the generated code, for every built-in model: the names, and
+/// every method of `BoundModel` at seeded random states, rates, accelerations, inputs and
+/// parameters. The numerical Jacobians and input matrix are compared at 1e-6, the rest at
+/// 1e-9 relative.
+#[test]
+fn generic_bound_model_agrees_with_the_generated_one_for_every_built_in_model() {
+    use kanegen::generic::Generic;
+    use kanegen_models::Model as _;
+    for (k, gm) in MODELS.iter().enumerate() {
+        let g = Generic::load(gm.source(), gm.origin()).unwrap();
+        let name = gm.name();
+        assert_eq!(g.name(), name);
+        assert_eq!(g.origin(), gm.origin(), "{name}");
+        assert_eq!(g.description(), gm.description(), "{name}");
+        assert_eq!(g.source(), gm.source(), "{name}");
+        assert_eq!(g.coordinates(), gm.coordinates(), "{name}");
+        assert_eq!(g.parameters(), gm.parameters(), "{name}");
+        assert_eq!(g.default_parameters(), gm.default_parameters(), "{name}");
+        assert_eq!(g.inputs(), gm.inputs(), "{name}");
+        assert_eq!(g.points(), gm.points(), "{name}");
+        assert_eq!(g.bodies(), gm.bodies(), "{name}");
+        assert_eq!((g.solver(), gm.solver()), ("generic", "generated"));
+        let small = small_coordinates(g.model());
+        let (n, ni, np, nb) = (
+            g.coordinates().len(),
+            g.inputs().len(),
+            g.points().len(),
+            g.bodies().len(),
+        );
+        let mut rng = Rng::new(0x7472_6169_7400 + k as u64);
+        let (mut worst, mut worst_fd) = (0.0f64, 0.0f64);
+        for case in 0..10 {
+            let params = random_params(&mut rng, &gm.default_parameters());
+            let (t, q, qd, u) = random_state(&mut rng, &small, ni);
+            let qdd = rng.vec(n, -1.0, 1.0);
+            let (a, b) = (gm.bind(&params), g.bind(&params));
+            assert_eq!(b.model().name(), name);
+            assert_eq!(b.model().solver(), "generic");
+            assert!(b.linearization_method().starts_with("numerical"));
+            let close = |what: &str, x: &[f64], y: &[f64], tol: f64, worst: &mut f64| {
+                let d = rel_diff(x, y);
+                assert!(
+                    d < tol,
+                    "{name} case {case}: {what} differs by {d:e}\ngeneric {x:?}\ngenerated {y:?}"
+                );
+                *worst = worst.max(d);
+            };
+            let pair = |len: usize| (vec![0.0; len], vec![0.0; len]);
+            let (mut m1, mut m2) = pair(n * n);
+            b.mass_matrix(&q, &mut m1);
+            a.mass_matrix(&q, &mut m2);
+            close("mass matrix", &m1, &m2, 1e-9, &mut worst);
+            let (mut f1, mut f2) = pair(n);
+            b.forcing(t, &q, &qd, &u, &mut f1);
+            a.forcing(t, &q, &qd, &u, &mut f2);
+            close("forcing", &f1, &f2, 1e-9, &mut worst);
+            let (mut f3, mut m3) = (vec![0.0; n], vec![0.0; n * n]);
+            b.dynamics(t, &q, &qd, &u, &mut m3, &mut f3);
+            close("dynamics M", &m3, &m2, 1e-9, &mut worst);
+            close("dynamics f", &f3, &f2, 1e-9, &mut worst);
+            let (mut a1, mut a2) = pair(n);
+            b.qdd(t, &q, &qd, &u, &mut a1);
+            a.qdd(t, &q, &qd, &u, &mut a2);
+            close("qdd", &a1, &a2, 1e-9, &mut worst);
+            let energies = |m: &dyn kanegen_models::BoundModel| {
+                [m.kinetic_energy(&q, &qd), m.potential_energy(&q)]
+            };
+            let (e1, e2) = (energies(b.as_ref()), energies(a.as_ref()));
+            close("kinetic energy", &e1[..1], &e2[..1], 1e-9, &mut worst);
+            close("potential energy", &e1[1..], &e2[1..], 1e-9, &mut worst);
+            let flat = |v: &[[f64; 3]]| v.concat();
+            let points = || (vec![[0.0; 3]; np], vec![[0.0; 3]; np]);
+            let (mut p1, mut p2) = points();
+            b.point_positions(&q, &mut p1);
+            a.point_positions(&q, &mut p2);
+            close("point positions", &flat(&p1), &flat(&p2), 1e-9, &mut worst);
+            b.point_velocities(&q, &qd, &mut p1);
+            a.point_velocities(&q, &qd, &mut p2);
+            close("point velocities", &flat(&p1), &flat(&p2), 1e-9, &mut worst);
+            b.point_accelerations(&q, &qd, &qdd, &mut p1);
+            a.point_accelerations(&q, &qd, &qdd, &mut p2);
+            close(
+                "point accelerations",
+                &flat(&p1),
+                &flat(&p2),
+                1e-9,
+                &mut worst,
+            );
+            let (mut r1, mut r2) = (vec![[[0.0; 3]; 3]; nb], vec![[[0.0; 3]; 3]; nb]);
+            b.body_rotations(&q, &mut r1);
+            a.body_rotations(&q, &mut r2);
+            let rows = |r: &[[[f64; 3]; 3]]| r.concat().concat();
+            close("body rotations", &rows(&r1), &rows(&r2), 1e-9, &mut worst);
+            let (mut w1, mut w2) = (vec![[0.0; 3]; nb], vec![[0.0; 3]; nb]);
+            b.body_angular_velocities(&q, &qd, &mut w1);
+            a.body_angular_velocities(&q, &qd, &mut w2);
+            close(
+                "angular velocities",
+                &flat(&w1),
+                &flat(&w2),
+                1e-9,
+                &mut worst,
+            );
+            let (mut b1, mut b2) = pair(n * ni);
+            b.input_matrix(t, &q, &qd, &u, &mut b1);
+            a.input_matrix(t, &q, &qd, &u, &mut b2);
+            close("input matrix", &b1, &b2, 1e-6, &mut worst_fd);
+            let ((mut k1, mut k2), (mut c1, mut c2)) = (pair(n * n), pair(n * n));
+            b.linearization(t, &q, &qd, &qdd, &u, &mut k1, &mut c1);
+            a.linearization(t, &q, &qd, &qdd, &u, &mut k2, &mut c2);
+            close("stiffness K", &k1, &k2, 1e-6, &mut worst_fd);
+            close("damping C", &c1, &c2, 1e-6, &mut worst_fd);
+        }
+        println!(
+            "{name}: worst relative difference through the traits {worst:.1e} \
+             (central-difference Jacobians and input matrix {worst_fd:.1e})"
+        );
+    }
+}

@@ -4,7 +4,7 @@
 use kanegen::sim::{run, scenario};
 
 use crate::reference::soft_capture as sc_ref;
-use crate::support::rel_diff;
+use crate::support::{json_of, kanegen, rel_diff};
 
 fn load(src: &str) -> scenario::Scenario {
     match scenario::load(src, "scenarios/test.yaml") {
@@ -350,4 +350,126 @@ fn bian2017_impact_agrees_with_an_independent_simulation() {
             "{name}: peak {ours} vs {peak}"
         );
     }
+}
+
+/// A fresh folder for one test's files.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// Summary values of two `simulate --json` runs agree to `tol` relative (times of peaks
+/// too), and the same entries have no value.
+fn same_summary(a: &serde_json::Value, b: &serde_json::Value, tol: f64, what: &str) {
+    let (sa, sb) = (
+        a["summary"].as_object().unwrap(),
+        b["summary"].as_object().unwrap(),
+    );
+    assert_eq!(
+        sa.keys().collect::<Vec<_>>(),
+        sb.keys().collect::<Vec<_>>(),
+        "{what}"
+    );
+    for (k, va) in sa {
+        for field in ["value", "at"] {
+            match (va[field].as_f64(), sb[k][field].as_f64()) {
+                (Some(x), Some(y)) => assert!(
+                    (x - y).abs() <= tol * y.abs().max(1e-300),
+                    "{what}: {k}.{field} {x} vs {y}"
+                ),
+                (x, y) => assert_eq!(x, y, "{what}: {k}.{field}"),
+            }
+        }
+    }
+}
+
+/// A shipped scenario simulated by the generic solver (`--solver generic`) gives the
+/// generated code's summary: System A's impact study (driven joints, an impulse, a
+/// flexible link with an absorber) and System B's X-line collision (a load pulse on a
+/// free-floating base).
+#[test]
+fn simulate_with_the_generic_solver_gives_the_generated_summary() {
+    let dir = scratch("simulate_generic");
+    let out = dir.to_str().unwrap();
+    for name in ["bian2017_impact_absorber", "soft_capture_fx"] {
+        let path = format!("scenarios/{name}.yaml");
+        let run = |solver: Option<&str>| {
+            let mut args = vec!["simulate", &path, "--json", "--out", out];
+            args.extend(solver.map(|s| ["--solver", s]).into_iter().flatten());
+            json_of(&kanegen(&args))
+        };
+        let (default, generated, generic) =
+            (run(None), run(Some("generated")), run(Some("generic")));
+        assert_eq!(default["solver"], "generated", "{name}");
+        assert_eq!(generated["solver"], "generated", "{name}");
+        assert_eq!(generic["solver"], "generic", "{name}");
+        assert!(generic["error"].is_null(), "{name}: {}", generic["error"]);
+        same_summary(&default, &generated, 0.0, name);
+        same_summary(&generic, &generated, 1e-6, name);
+        println!("{name}: generic summary {}", generic["summary"]);
+    }
+}
+
+/// A model file that is not built in is simulated by the generic solver (chosen when no
+/// solver is given; the generated one is refused with what to do), from a scenario that
+/// names it by a path relative to the scenario's folder. It is the double pendulum under
+/// another description, so the built-in model's run is the reference: every output
+/// (coordinates, a point, the energy, a drive's effort) agrees sample by sample.
+#[test]
+fn a_model_file_that_is_not_built_in_can_be_simulated() {
+    let dir = scratch("simulate_file_model");
+    let text = std::fs::read_to_string("models/double_pendulum.yaml").unwrap();
+    let copy = text.replace("Planar double pendulum", "A double pendulum (a copy)");
+    assert_ne!(copy, text);
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::write(dir.join("models/pendulum.yaml"), copy).unwrap();
+    let scenario = |model: &str| {
+        format!(
+            "model: {model}\nparameters: {{m2: 0.7}}\ninitial: {{q2: 0.3, q2_d: -0.5}}\n\
+             driven: {{q1: 0.4*cos(1.3*t)}}\ninputs: {{tau2: -0.2*q2_d + 0.1*sin(t)}}\n\
+             events:\n  - {{at: 0.5, impulse: {{point: tip, frame: link2, direction: [0, 1, 0], magnitude: 0.3}}}}\n\
+             duration: 2\noutput_step: 0.05\nintegrator: {{method: dopri5, rtol: 1e-10, atol: 1e-12}}\n\
+             outputs: [q1, q2, q1_d, q2_d, tip.x, tip.vy, link2.wz, energy, effort.q1]\n\
+             summary:\n  - {{name: peak_q2, output: q2, peak: true}}\n"
+        )
+    };
+    std::fs::write(dir.join("file.yaml"), scenario("models/pendulum.yaml")).unwrap();
+    std::fs::write(dir.join("builtin.yaml"), scenario("double_pendulum")).unwrap();
+    let out = dir.to_str().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let path = dir.join(name);
+        let mut args = vec!["simulate", path.to_str().unwrap(), "--json", "--out", out];
+        args.extend_from_slice(extra);
+        kanegen(&args)
+    };
+    let file = json_of(&run("file.yaml", &[]));
+    assert_eq!(file["solver"], "generic");
+    assert_eq!(file["model"], "pendulum");
+    let asked = json_of(&run("file.yaml", &["--solver", "generic"]));
+    assert_eq!(asked["solver"], "generic");
+    let builtin = json_of(&run("builtin.yaml", &[]));
+    assert_eq!(builtin["solver"], "generated");
+    same_summary(&file, &builtin, 1e-9, "file vs built in");
+    let csv = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join(name))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (a, b) = (csv("file.csv"), csv("builtin.csv"));
+    assert_eq!(a.len(), b.len());
+    assert_eq!(a.len(), 41);
+    for (ra, rb) in a.iter().zip(&b) {
+        assert!(rel_diff(ra, rb) < 1e-8, "{ra:?} vs {rb:?}");
+    }
+    let e =
+        String::from_utf8_lossy(&run("file.yaml", &["--solver", "generated"]).stderr).into_owned();
+    assert!(
+        e.contains("is not built in") && e.contains("--solver generic"),
+        "{e}"
+    );
 }
