@@ -18,7 +18,9 @@
 pub mod analysis;
 pub mod cli;
 pub mod eval;
+pub mod formulas;
 pub mod generic;
+pub mod resonance;
 pub mod source;
 
 pub use kanegen_derive;
