@@ -284,7 +284,9 @@ fn a_file_over_the_size_limit_is_refused() {
 /// (release; 21 to 49 s in debug builds), so this file would have taken minutes. It is
 /// linear now: 2,500 take 5 ms, 5,000 10 ms, 10,000 24 ms, 20,000 50 ms, 40,000 90 ms and
 /// this file 0.15 s (release; about 1.5 times that in debug builds, which optimize
-/// `kanegen-derive`).
+/// `kanegen-derive`). The quadratic reader would take many minutes on this file, so it
+/// would be reported as a hang ([`HANG_LIMIT`]); no tighter clock is used, since a busy
+/// machine can slow any run several times.
 #[test]
 fn many_parameters_are_read_in_bounded_time() {
     let tail = "bodies: [{name: a, mass: 1}]\njoints: [{name: j, kind: revolute, parent: ground, child: a, coordinate: qq}]\nforces: [{coordinate: q, value: 1}]\n";

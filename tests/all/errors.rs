@@ -218,13 +218,13 @@ fn hostile_yaml_is_bounded() {
             "a{i}: &a{i} [*a{p}, *a{p}, *a{p}, *a{p}, *a{p}, *a{p}, *a{p}, *a{p}, *a{p}, *a{p}]\n"
         );
     }
-    let start = std::time::Instant::now();
+    // The refusal itself shows that expansion stopped at the limit (unbounded, this file
+    // expands to 10^12 nodes); no clock is needed.
     assert!(
         errors_of(&bomb)
             .to_string()
             .contains("expands to more than")
     );
-    assert!(start.elapsed().as_secs() < 5);
     let deep = format!("bodies: {}{}\n", "[".repeat(500), "]".repeat(500));
     assert!(errors_of(&deep).to_string().contains("nesting deeper"));
 }
