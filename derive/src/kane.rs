@@ -18,7 +18,7 @@ use crate::mass_integrals::MassIntegrals;
 use kanegen_frontend::geometry::{
     Mat3, Vec3, cross, dot, ident, mat_mul, mat_t_vec, mat_vec, scale, sub, sym_mat_vec, vec_add,
 };
-use kanegen_frontend::model::{Derived, Dof, DofKind, Element, Frame, Model};
+use kanegen_frontend::model::{Constants, Dof, DofKind, Element, Frame, Model};
 use kanegen_frontend::symbolic::{Expr, ExprArena, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
@@ -217,9 +217,11 @@ fn forward(
 /// join its registry of derived constants.
 pub fn derive(model: &mut Model) -> Equations {
     let mut arena = std::mem::take(&mut model.arena);
-    let (eq, mut derived) = Derivation::new(model, &mut arena).run();
+    // The registry moves into the mass integrals for the derivation and back.
+    let constants = std::mem::take(&mut model.derived);
+    let (eq, constants) = Derivation::new(model, &mut arena, constants).run();
     model.arena = arena;
-    model.derived.append(&mut derived);
+    model.derived = constants;
     eq
 }
 
@@ -310,7 +312,7 @@ struct Derivation<'m> {
 }
 
 impl<'m> Derivation<'m> {
-    fn new(model: &'m Model, a: &'m mut ExprArena) -> Self {
+    fn new(model: &'m Model, a: &'m mut ExprArena, constants: Constants) -> Self {
         let n_q = model.n_q();
         let nf = model.frames.len();
         let z = a.zero();
@@ -318,7 +320,7 @@ impl<'m> Derivation<'m> {
         let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
         let kin = forward(&model.frames, a, &qd, None, model.gravity);
         let inertia = (0..nf).map(|_| Inertia::zero(a)).collect();
-        let integ = MassIntegrals::new(&model.beams, &model.fields, model.derived.len());
+        let integ = MassIntegrals::new(&model.beams, &model.fields, constants);
         let placements = Placements::new(a, nf);
         Derivation {
             model,
@@ -338,8 +340,8 @@ impl<'m> Derivation<'m> {
         }
     }
 
-    /// All passes, in order; the equations and the new modal constants.
-    fn run(mut self) -> (Equations, Vec<Derived>) {
+    /// All passes, in order; the equations and the registry with the new modal constants.
+    fn run(mut self) -> (Equations, Constants) {
         self.body_inertias();
         self.element_motions();
         self.inertia_wrenches();
@@ -363,7 +365,7 @@ impl<'m> Derivation<'m> {
             body_rotations,
             body_angular_velocities,
         };
-        (eq, self.integ.derived)
+        (eq, self.integ.into_constants())
     }
 
     /// Body inertias about their frame origins (parallel-axis theorem).

@@ -9,7 +9,7 @@ use std::rc::Rc;
 
 use rustc_hash::FxHashMap;
 
-use crate::model::{Beam, Derived, Element, FieldAtom};
+use crate::model::{Beam, Constants, Element, FieldAtom};
 use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
 
 /// A monomial in field symbols: (field index, power), sorted.
@@ -25,18 +25,18 @@ pub struct MassIntegrals {
     constants: FxHashMap<(usize, Mono), Expr>,
     /// Values of a beam's field atoms at the nodes of the composite rule.
     node_values: FxHashMap<(usize, FieldAtom), Rc<Vec<f64>>>,
-    /// Derived symbols created here (modal constants), to be appended to the model's.
-    pub derived: Vec<Derived>,
-    first_derived: usize,
+    /// The model's registry of derived constants, which the modal constants join.
+    registry: Constants,
 }
 
 impl MassIntegrals {
-    /// An integrator for a model's beams and field symbols; new derived symbols are
-    /// numbered from `first_derived`.
+    /// An integrator for a model's beams and field symbols; the modal constants are
+    /// registered in `constants` (the model's registry, given back by
+    /// [`MassIntegrals::into_constants`]).
     pub fn new(
         beams: &[Beam],
         fields: &[(usize, FieldAtom, Symbol)],
-        first_derived: usize,
+        constants: Constants,
     ) -> Self {
         MassIntegrals {
             beams: beams.to_vec(),
@@ -45,9 +45,13 @@ impl MassIntegrals {
             expanded: FxHashMap::default(),
             constants: FxHashMap::default(),
             node_values: FxHashMap::default(),
-            derived: Vec::new(),
-            first_derived,
+            registry: constants,
         }
+    }
+
+    /// The registry of derived constants, with the modal constants created here.
+    pub fn into_constants(self) -> Constants {
+        self.registry
     }
 
     /// `∫ e dm` over the element.
@@ -213,17 +217,7 @@ impl MassIntegrals {
             if self.beams.len() > 1 {
                 name = format!("{name}[{}]", bm.name);
             }
-            let sym = a.symbol(
-                &name,
-                SymbolKind::Derived(self.first_derived + self.derived.len()),
-            );
-            self.derived.push(Derived {
-                sym,
-                name,
-                def,
-                meaning,
-            });
-            a.sym(sym)
+            self.registry.register(a, name, def, meaning)
         };
         self.constants.insert((beam, mono.clone()), c);
         c

@@ -1,0 +1,437 @@
+//! Beams: a body's `beam` entry read into a [`BeamSpec`] (length, mass, rigidity, axes,
+//! mode shapes, modal coordinates and damping, foreshortening), the field symbols of its
+//! integrands, and the material point at an abscissa (mode shape values and
+//! foreshortening there as derived constants).
+
+use super::builder::Builder;
+use super::constants::Constants;
+use super::{Beam, BodyId, Coord, FieldAtom};
+use crate::diagnostics::ModelError;
+use crate::geometry::Vec3;
+use crate::schema::{Fields, Formula, Name};
+use crate::shapes::{Family, Normalization, Shapes};
+use crate::symbolic::{Expr, ExprArena, Num, Symbol, SymbolKind};
+use crate::yaml::{self, Yaml};
+
+const BEAM_FIELDS: &[&str] = &[
+    "length",
+    "mass",
+    "mass_per_length",
+    "density",
+    "area",
+    "EI",
+    "axis",
+    "deflection",
+    "modes",
+    "shapes",
+    "normalization",
+    "coordinates",
+    "damping",
+    "foreshortening",
+];
+
+/// Most modes a beam may have.
+const MAX_MODES: usize = 12;
+
+/// A beam as read, before its coordinates exist.
+pub(super) struct BeamSpec {
+    pub(super) body: BodyId,
+    pub(super) length: Expr,
+    pub(super) mass: Expr,
+    pub(super) ei: Expr,
+    pub(super) axis: usize,
+    pub(super) deflection: usize,
+    pub(super) shapes: Shapes,
+    pub(super) coords: Vec<Name>,
+    pub(super) damping: Vec<Formula>,
+    pub(super) foreshortening: bool,
+}
+
+/// The `beam` entry `y` of body `body_name`.
+pub(super) fn read_beam(
+    b: &mut Builder,
+    y: &Yaml,
+    path: &str,
+    body: BodyId,
+    body_name: &str,
+) -> Option<BeamSpec> {
+    let f = b.r.map(y, path, BEAM_FIELDS, &["length", "EI"])?;
+    let length = formula(b, &f, "length")
+        .and_then(|x| b.positive(&x, &format!("length of beam `{body_name}`")));
+    let ei = formula(b, &f, "EI")
+        .and_then(|x| b.positive(&x, &format!("flexural rigidity of beam `{body_name}`")));
+    let mass = beam_mass(b, &f, y, path, body_name, length);
+    let axis = body_axis(b, &f, "axis", 0)?;
+    let deflection = body_axis(b, &f, "deflection", 1)?;
+    if axis == deflection {
+        b.err(ModelError::new(
+            format!("beam `{body_name}` deflects along the axis it lies along"),
+            f.get("deflection").map(|v| v.span.clone()),
+            f.path("deflection"),
+        ));
+        return None;
+    }
+    let n = mode_count(b, &f)?;
+    let family = mode_family(b, &f)?;
+    let normalization = normalization(b, &f)?;
+    let coords = modal_coordinates(b, &f, y, n, body_name)?;
+    let damping = modal_damping(b, &f, n)?;
+    let foreshortening = foreshortening(b, &f)?;
+    Some(BeamSpec {
+        body,
+        length: length?,
+        mass: mass?,
+        ei: ei?,
+        axis,
+        deflection,
+        shapes: Shapes::new(family, normalization, n),
+        coords,
+        damping,
+        foreshortening,
+    })
+}
+
+/// The formula of field `key`, if present.
+fn formula(b: &mut Builder, f: &Fields<'_>, key: &str) -> Option<Formula> {
+    f.get(key).and_then(|v| b.r.formula(v, &f.path(key)))
+}
+
+/// The beam's mass: exactly one of `mass`, `mass_per_length` (times the length), or
+/// `density` with `area` (times the length).
+fn beam_mass(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    y: &Yaml,
+    path: &str,
+    body_name: &str,
+    length: Option<Expr>,
+) -> Option<Expr> {
+    let given = (
+        formula(b, f, "mass"),
+        formula(b, f, "mass_per_length"),
+        formula(b, f, "density"),
+        formula(b, f, "area"),
+    );
+    match given {
+        (Some(m), None, None, None) => b.positive(&m, &format!("mass of beam `{body_name}`")),
+        (None, Some(rho), None, None) => {
+            let rho = b.positive(&rho, &format!("mass per length of beam `{body_name}`"));
+            Some(b.arena.mul(rho?, length?))
+        }
+        (None, None, Some(d), Some(ar)) => {
+            let d = b.positive(&d, &format!("density of beam `{body_name}`"));
+            let ar = b.positive(&ar, &format!("section area of beam `{body_name}`"));
+            Some(b.arena.mul_all(&[d?, ar?, length?]))
+        }
+        _ => {
+            b.err(ModelError::new(
+                format!("beam `{body_name}` needs its mass as exactly one of `mass`, `mass_per_length`, or `density` with `area`"),
+                Some(y.span.start..y.span.start + 1),
+                path,
+            ));
+            None
+        }
+    }
+}
+
+/// The body axis (0, 1, 2) of field `key`, `default` when absent.
+fn body_axis(b: &mut Builder, f: &Fields<'_>, key: &str, default: usize) -> Option<usize> {
+    match f.get(key) {
+        Some(v) => b.axis_index(v, &f.path(key)),
+        None => Some(default),
+    }
+}
+
+/// `modes`: a whole number from 1 to [`MAX_MODES`], 1 when absent.
+fn mode_count(b: &mut Builder, f: &Fields<'_>) -> Option<usize> {
+    let Some(v) = f.get("modes") else {
+        return Some(1);
+    };
+    let fm = b.r.formula(v, &f.path("modes"))?;
+    match fm.text.parse::<usize>() {
+        Ok(n) if (1..=MAX_MODES).contains(&n) => Some(n),
+        _ => {
+            b.err(
+                ModelError::new(
+                    format!(
+                        "`modes` must be a whole number from 1 to {MAX_MODES}, found `{}`",
+                        fm.text
+                    ),
+                    Some(fm.span.clone()),
+                    fm.path.clone(),
+                )
+                .label("not a mode count"),
+            );
+            None
+        }
+    }
+}
+
+/// `shapes`: the family of mode shapes.
+fn mode_family(b: &mut Builder, f: &Fields<'_>) -> Option<Family> {
+    match f.get("shapes").and_then(|v| b.r.name(v, &f.path("shapes"))) {
+        None => Some(Family::ClampedFree),
+        Some(s) if s.text == "clamped_free" => Some(Family::ClampedFree),
+        Some(s) if s.text == "polynomial" => Some(Family::Polynomial),
+        Some(s) => {
+            b.err(ModelError::new(format!("unknown mode shapes `{}`", s.text), Some(s.span.clone()), s.path.clone()).help("shapes: `clamped_free` (cantilever eigenfunctions) or `polynomial` ((x/l)^(k+1))"));
+            None
+        }
+    }
+}
+
+/// `normalization` of the mode shapes.
+fn normalization(b: &mut Builder, f: &Fields<'_>) -> Option<Normalization> {
+    match f
+        .get("normalization")
+        .and_then(|v| b.r.name(v, &f.path("normalization")))
+    {
+        None => Some(Normalization::Tip),
+        Some(s) if s.text == "tip" => Some(Normalization::Tip),
+        Some(s) if s.text == "mass" => Some(Normalization::Mass),
+        Some(s) => {
+            b.err(
+                ModelError::new(
+                    format!("unknown normalization `{}`", s.text),
+                    Some(s.span.clone()),
+                    s.path.clone(),
+                )
+                .help("`tip` (unit tip deflection) or `mass` (unit modal mass)"),
+            );
+            None
+        }
+    }
+}
+
+/// `coordinates`: one name per mode, `u1`, `u2`… when absent.
+fn modal_coordinates(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    y: &Yaml,
+    n: usize,
+    body_name: &str,
+) -> Option<Vec<Name>> {
+    let Some(v) = f.get("coordinates") else {
+        return Some(
+            (1..=n)
+                .map(|k| Name {
+                    text: format!("u{k}"),
+                    span: y.span.start..y.span.start + 1,
+                    path: f.path("coordinates"),
+                })
+                .collect(),
+        );
+    };
+    let items = b.r.list(v, &f.path("coordinates"))?;
+    if items.len() != n {
+        b.err(ModelError::new(
+            format!(
+                "beam `{body_name}` has {n} modes but {} coordinate names",
+                items.len()
+            ),
+            Some(v.span.clone()),
+            f.path("coordinates"),
+        ));
+        return None;
+    }
+    let mut out = Vec::new();
+    for (i, it) in items.iter().enumerate() {
+        out.push(b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))?);
+    }
+    Some(out)
+}
+
+/// `damping`: one coefficient per mode, or one for all.
+fn modal_damping(b: &mut Builder, f: &Fields<'_>, n: usize) -> Option<Vec<Formula>> {
+    match f.get("damping") {
+        None => Some(Vec::new()),
+        Some(v) if matches!(v.value, yaml::Value::Seq(_)) => b.r.formulas(v, &f.path("damping"), n),
+        Some(v) => {
+            let one = b.r.formula(v, &f.path("damping"))?;
+            Some(vec![one; n])
+        }
+    }
+}
+
+/// `foreshortening`: `true` (the default) or `false`.
+fn foreshortening(b: &mut Builder, f: &Fields<'_>) -> Option<bool> {
+    match f
+        .get("foreshortening")
+        .and_then(|v| b.r.text(v, &f.path("foreshortening")))
+    {
+        None => Some(true),
+        Some(t) if t == "true" => Some(true),
+        Some(t) if t == "false" => Some(false),
+        Some(t) => {
+            b.err(ModelError::new(
+                format!("`foreshortening` is `true` or `false`, found `{t}`"),
+                f.get("foreshortening").map(|v| v.span.clone()),
+                f.path("foreshortening"),
+            ));
+            None
+        }
+    }
+}
+
+/// Creates the field symbol of `atom` on `beam`.
+pub(super) fn field_symbol(
+    a: &mut ExprArena,
+    fields: &mut Vec<(usize, FieldAtom, Symbol)>,
+    beam: usize,
+    atom: FieldAtom,
+) -> Symbol {
+    let name = match atom {
+        FieldAtom::X => format!("x#{beam}"),
+        FieldAtom::Phi(i) => format!("phi{}(x)#{beam}", i + 1),
+        FieldAtom::Fore(i, j) => format!("B{}{}(x)#{beam}", i + 1, j + 1),
+    };
+    let s = a.symbol(&name, SymbolKind::Field(fields.len()));
+    fields.push((beam, atom, s));
+    s
+}
+
+/// An abscissa `x0` along a beam, as its constants need it.
+struct Station<'l> {
+    /// `1/l`.
+    inv_l: Expr,
+    /// `x0/l`.
+    xi: Expr,
+    /// Whether `x0` is the tip (written as the beam's length).
+    at_tip: bool,
+    /// Whether the beam has one mode (its constants then carry no mode numbers).
+    single: bool,
+    /// The position in the constants' names.
+    label: &'l str,
+}
+
+/// Position (body coordinates) of the material point at abscissa `x0` of beam `bm`, and
+/// the slope `Σ φ_i'(x0) u_i` there; the values of the shapes there are derived
+/// constants named after `label`.
+pub(super) fn material_point(
+    a: &mut ExprArena,
+    constants: &mut Constants,
+    bm: &Beam,
+    x0: Expr,
+    label: &str,
+    coords: &[Coord],
+) -> (Vec3, Expr) {
+    let n = bm.shapes.len();
+    let inv_l = a.pow(bm.length, -1);
+    let at = Station {
+        inv_l,
+        xi: a.mul(x0, inv_l),
+        at_tip: x0 == bm.length,
+        single: n == 1,
+        label,
+    };
+    let u: Vec<Expr> = bm.coords.iter().map(|&c| a.sym(coords[c].q)).collect();
+    let mut phi = Vec::new();
+    let mut slope_terms = Vec::new();
+    for (i, &ui) in u.iter().enumerate() {
+        let (v, d) = mode_at(a, constants, bm, &at, i);
+        phi.push(v);
+        slope_terms.push(a.mul(d, ui));
+    }
+    let slope = a.add_all(&slope_terms);
+    let mut axial = vec![x0];
+    if bm.foreshortening {
+        for i in 0..n {
+            for j in i..n {
+                let c = foreshortening_at(a, constants, bm, &at, i, j);
+                // −½ Σ_ij B_ij u_i u_j, with the symmetric pair counted twice.
+                let factor = a.float(if i == j { -0.5 } else { -1.0 });
+                axial.push(a.mul_all(&[factor, c, u[i], u[j]]));
+            }
+        }
+    }
+    let z = a.zero();
+    let mut rho = [z; 3];
+    rho[bm.axis] = a.add_all(&axial);
+    let transverse: Vec<Expr> = phi.iter().zip(&u).map(|(&p, &ui)| a.mul(p, ui)).collect();
+    rho[bm.deflection] = a.add_all(&transverse);
+    (rho, slope)
+}
+
+/// Mode shape `i` and its slope at the station.
+fn mode_at(
+    a: &mut ExprArena,
+    constants: &mut Constants,
+    bm: &Beam,
+    at: &Station<'_>,
+    i: usize,
+) -> (Expr, Expr) {
+    let k = if at.single {
+        String::new()
+    } else {
+        (i + 1).to_string()
+    };
+    let label = at.label;
+    if at.at_tip {
+        // Tip-normalized shapes are exactly 1 at the tip.
+        let v = if bm.shapes.normalization == Normalization::Tip {
+            a.one()
+        } else {
+            a.num(Num::Float(bm.shapes.shape(i, 0, 1.0)))
+        };
+        let d = a.num(Num::Float(bm.shapes.shape(i, 1, 1.0)));
+        let d = a.mul(d, at.inv_l);
+        let d = constants.intern(
+            a,
+            format!("phi{k}'({label})"),
+            d,
+            format!("slope of mode shape {} at the tip", i + 1),
+        );
+        return (v, d);
+    }
+    let v = bm.shapes.shape_expr(a, i, 0, at.xi);
+    let d0 = bm.shapes.shape_expr(a, i, 1, at.xi);
+    let d = a.mul(d0, at.inv_l);
+    let v = constants.intern(
+        a,
+        format!("phi{k}({label})"),
+        v,
+        format!("mode shape {} at x = {label}", i + 1),
+    );
+    let d = constants.intern(
+        a,
+        format!("phi{k}'({label})"),
+        d,
+        format!("slope of mode shape {} at x = {label}", i + 1),
+    );
+    (v, d)
+}
+
+/// The foreshortening integral `B_ij = ∫₀^x0 φ_i' φ_j'` at the station.
+fn foreshortening_at(
+    a: &mut ExprArena,
+    constants: &mut Constants,
+    bm: &Beam,
+    at: &Station<'_>,
+    i: usize,
+    j: usize,
+) -> Expr {
+    let label = at.label;
+    let name = if at.single {
+        format!("B1({label})")
+    } else {
+        format!("B{}{}({label})", i + 1, j + 1)
+    };
+    if at.at_tip {
+        let c = a.num(Num::Float(bm.shapes.foreshortening(i, j, 1.0)));
+        let c = a.mul(c, at.inv_l);
+        let meaning = format!(
+            "foreshortening integral of modes {} and {} over the beam",
+            i + 1,
+            j + 1
+        );
+        return constants.intern(a, name, c, meaning);
+    }
+    let c0 = bm.shapes.foreshortening_expr(a, i, j, at.xi);
+    let c = a.mul(c0, at.inv_l);
+    let meaning = format!(
+        "foreshortening integral of modes {} and {} up to x = {label}",
+        i + 1,
+        j + 1
+    );
+    constants.intern(a, name, c, meaning)
+}

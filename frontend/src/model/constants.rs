@@ -1,0 +1,98 @@
+//! The registry of derived (bind-time) constants: quantities of the parameters only (mode
+//! shape values at a parameter position, modal stiffnesses, modal mass integrals) that the
+//! equations use as symbols and that are computed once when the parameters are bound.
+//! Entry `i` has the symbol of kind [`SymbolKind::Derived`]`(i)`: the model registers its
+//! own while it is built, the generator's mass integrals append theirs while deriving.
+
+use std::ops::Deref;
+
+use crate::symbolic::{Expr, ExprArena, Symbol, SymbolKind};
+
+/// A named quantity computed from parameters at bind time.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    /// Its symbol.
+    pub sym: Symbol,
+    /// Printed name (`B2`, `phi(r)`, `k11`).
+    pub name: String,
+    /// Definition in parameters.
+    pub def: Expr,
+    /// What it is, for the readable equations.
+    pub meaning: String,
+}
+
+/// The derived constants of a model, numbered densely in the order registered; reads as
+/// a slice of [`Derived`].
+#[derive(Clone, Debug, Default)]
+pub struct Constants {
+    entries: Vec<Derived>,
+}
+
+impl Constants {
+    /// An empty registry.
+    pub fn new() -> Constants {
+        Constants::default()
+    }
+
+    /// A new constant `name` defined by `def` (parameters only): its symbol, of kind
+    /// [`SymbolKind::Derived`] with the next index, as an expression.
+    pub fn register(
+        &mut self,
+        a: &mut ExprArena,
+        name: String,
+        def: Expr,
+        meaning: String,
+    ) -> Expr {
+        let sym = a.symbol(&name, SymbolKind::Derived(self.entries.len()));
+        self.entries.push(Derived {
+            sym,
+            name,
+            def,
+            meaning,
+        });
+        a.sym(sym)
+    }
+
+    /// [`Constants::register`], but a definition that is a number stays that number, the
+    /// same name with the same definition is the same constant (reused), and the same
+    /// name for another definition (two beams, two positions written alike) gets a
+    /// distinct name, `name[2]`, `name[3]`…
+    pub fn intern(&mut self, a: &mut ExprArena, name: String, def: Expr, meaning: String) -> Expr {
+        if let Some(v) = a.as_num(def) {
+            return a.num(v);
+        }
+        if let Some(d) = self.entries.iter().find(|d| d.name == name && d.def == def) {
+            return a.sym(d.sym);
+        }
+        let mut name = name;
+        let base = name.clone();
+        let mut k = 2;
+        while self.entries.iter().any(|d| d.name == name) {
+            name = format!("{base}[{k}]");
+            k += 1;
+        }
+        self.register(a, name, def, meaning)
+    }
+
+    /// The constants, in registration order (entry `i` has symbol kind `Derived(i)`).
+    pub fn as_slice(&self) -> &[Derived] {
+        &self.entries
+    }
+}
+
+impl Deref for Constants {
+    type Target = [Derived];
+
+    fn deref(&self) -> &[Derived] {
+        &self.entries
+    }
+}
+
+impl<'c> IntoIterator for &'c Constants {
+    type Item = &'c Derived;
+    type IntoIter = std::slice::Iter<'c, Derived>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.entries.iter()
+    }
+}

@@ -1,0 +1,144 @@
+//! The generalized coordinates: collected from the joints (in order of appearance, a
+//! compliant joint's in the order written), the beams' modes and the absorbers, ordered by
+//! `coordinates` when given, and created as symbols `q`, `q'`, `q''`.
+
+use super::Coord;
+use super::joints::JointSpec;
+use crate::diagnostics::{ModelError, list};
+use crate::schema::Name;
+use crate::symbolic::{Symbol, SymbolKind};
+use crate::yaml::Yaml;
+
+use super::builder::Builder;
+
+/// The coordinates of the joints, each claimed in the shared namespace (locked ones are
+/// not coordinates).
+pub(super) fn joint_coordinates(b: &mut Builder, joints: &[JointSpec]) -> Vec<Name> {
+    let mut coord_names = Vec::new();
+    for j in joints {
+        let mut names: Vec<&Name> = j.motions.iter().filter_map(|m| m.coordinate()).collect();
+        if let Some(order) = &j.coord_order {
+            names.sort_by_key(|n| order.iter().position(|o| *o == n.text));
+        }
+        for name in names {
+            if !b.locked.contains_key(&name.text) && b.claim(name, "coordinate") {
+                coord_names.push(name.clone());
+            }
+        }
+    }
+    coord_names
+}
+
+/// Appends the modal coordinates of the beams read so far, each claimed.
+pub(super) fn beam_coordinates(b: &mut Builder, coord_names: &mut Vec<Name>) {
+    let names: Vec<Vec<Name>> = b.beam_specs.iter().map(|s| s.coords.clone()).collect();
+    for name in names.iter().flatten() {
+        if b.claim(name, "coordinate") {
+            coord_names.push(name.clone());
+        }
+    }
+}
+
+/// Reports each locked name that no joint has as a coordinate.
+pub(super) fn check_locked(b: &mut Builder, locked: &[Name], joints: &[JointSpec]) {
+    for n in locked {
+        let known = joints.iter().any(|j| {
+            j.motions
+                .iter()
+                .any(|m| m.coordinate().is_some_and(|name| name.text == n.text))
+        });
+        if !known {
+            b.err(
+                ModelError::new(
+                    format!(
+                        "locked coordinate `{}` is not a coordinate of any joint",
+                        n.text
+                    ),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("unknown coordinate"),
+            );
+        }
+    }
+}
+
+/// The coordinates in the order of the `coordinates` list `y`, which must name each
+/// once (the order found is kept when it does not).
+pub(super) fn order_coordinates(b: &mut Builder, y: &Yaml, coord_names: Vec<Name>) -> Vec<Name> {
+    let Some(items) = b.r.list(y, "coordinates") else {
+        return coord_names;
+    };
+    let mut order: Vec<Name> = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        let Some(n) = b.r.name(item, &format!("coordinates[{i}]")) else {
+            continue;
+        };
+        match coord_names.iter().position(|c| c.text == n.text) {
+            Some(_) if order.iter().any(|o| o.text == n.text) => {
+                b.err(ModelError::new(
+                    format!("coordinate `{}` is listed twice", n.text),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                ));
+            }
+            Some(_) => order.push(n),
+            None => {
+                let names: Vec<&str> = coord_names.iter().map(|c| c.text.as_str()).collect();
+                b.err(
+                    ModelError::new(
+                        format!("unknown coordinate `{}`", n.text),
+                        Some(n.span.clone()),
+                        n.path.clone(),
+                    )
+                    .help(format!("coordinates of the joints: {}", list(&names))),
+                );
+            }
+        }
+    }
+    for c in &coord_names {
+        if !order.iter().any(|o| o.text == c.text) {
+            b.err(
+                ModelError::new(
+                    format!("coordinate `{}` is missing from `coordinates`", c.text),
+                    Some(y.span.clone()),
+                    "coordinates",
+                )
+                .help("list every coordinate once, or leave `coordinates` out"),
+            );
+        }
+    }
+    if order.len() == coord_names.len() {
+        order
+    } else {
+        coord_names
+    }
+}
+
+/// Creates the coordinates' symbols (every `q`, then every `q'`, then every `q''`) and
+/// time; the defaults then cover every symbol. Returns the time symbol.
+pub(super) fn create_state_symbols(b: &mut Builder, coord_names: &[Name]) -> Symbol {
+    for (i, n) in coord_names.iter().enumerate() {
+        let q = b.arena.symbol(&n.text, SymbolKind::Coord(i));
+        b.coords.push(Coord {
+            name: n.text.clone(),
+            q,
+            u: q,
+            a: q,
+        });
+        b.coord_index.insert(n.text.clone(), i);
+    }
+    for i in 0..b.coords.len() {
+        let u = b
+            .arena
+            .symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
+        b.coords[i].u = u;
+    }
+    for i in 0..b.coords.len() {
+        let name = format!("{}''", b.coords[i].name);
+        b.coords[i].a = b.arena.symbol(&name, SymbolKind::Accel(i));
+    }
+    let time = b.arena.symbol("t", SymbolKind::Time);
+    b.defaults.resize(b.arena.n_symbols(), 0.0);
+    time
+}

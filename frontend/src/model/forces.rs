@@ -1,0 +1,179 @@
+//! `forces`: generalized forces on coordinates (`coordinate` and `value`) and loads on
+//! bodies (`body`, with `force` and/or `torque` applied `at` a point, components in the
+//! axes of `frame`); formulas of the state.
+
+use super::builder::{Builder, Scope};
+use super::flex::Flex;
+use super::{Body, BodyId, Load};
+use crate::diagnostics::{ModelError, list};
+use crate::geometry::Vec3;
+use crate::schema::Fields;
+use crate::symbolic::Expr;
+use crate::yaml::Yaml;
+
+const FORCE_FIELDS: &[&str] = &[
+    "coordinate",
+    "value",
+    "body",
+    "at",
+    "frame",
+    "force",
+    "torque",
+];
+
+/// The generalized forces `(coordinate, value)` and the loads of a model.
+#[derive(Default)]
+pub(super) struct Forces {
+    pub(super) generalized: Vec<(usize, Expr)>,
+    pub(super) loads: Vec<Load>,
+}
+
+/// `forces`: every entry, a generalized force or a load.
+pub(super) fn read_forces(b: &mut Builder, y: &Yaml, bodies: &[Body]) -> Forces {
+    let mut forces = Forces::default();
+    let Some(items) = b.r.list(y, "forces") else {
+        return forces;
+    };
+    for (i, item) in items.iter().enumerate() {
+        let path = format!("forces[{i}]");
+        let Some(f) = b.r.map(item, &path, FORCE_FIELDS, &[]) else {
+            continue;
+        };
+        if f.get("coordinate").is_some() {
+            if let Some(g) = generalized_force(b, &f, item) {
+                forces.generalized.push(g);
+            }
+        } else if let Some(l) = body_load(b, &f, item, &path, bodies) {
+            forces.loads.push(l);
+        }
+    }
+    forces
+}
+
+/// A generalized force: `coordinate` and `value` only.
+fn generalized_force(b: &mut Builder, f: &Fields<'_>, item: &Yaml) -> Option<(usize, Expr)> {
+    for k in ["body", "at", "frame", "force", "torque"] {
+        if f.get(k).is_some() {
+            b.err(ModelError::new(
+                format!("a generalized force (`coordinate`) takes only `value`, not `{k}`"),
+                Some(item.span.clone()),
+                f.path(k),
+            ));
+        }
+    }
+    let n = b.r.name(f.get("coordinate")?, &f.path("coordinate"))?;
+    let Some(&ci) = b.coord_index.get(&n.text) else {
+        let names: Vec<String> = b.coords.iter().map(|c| c.name.clone()).collect();
+        b.err(
+            ModelError::new(
+                format!("unknown coordinate `{}`", n.text),
+                Some(n.span.clone()),
+                n.path.clone(),
+            )
+            .help(format!("coordinates: {}", list(&names))),
+        );
+        return None;
+    };
+    let Some(vy) = f.get("value") else {
+        b.err(ModelError::new(
+            "a generalized force needs a `value`",
+            Some(item.span.clone()),
+            f.path("value"),
+        ));
+        return None;
+    };
+    let fv = b.r.formula(vy, &f.path("value"))?;
+    let e = b.value(&fv, Scope::State)?;
+    Some((ci, e))
+}
+
+/// A load on a body: `force` and/or `torque` at `at` (default the frame origin), with
+/// components in the axes of `frame` (default the body).
+fn body_load(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    item: &Yaml,
+    path: &str,
+    bodies: &[Body],
+) -> Option<Load> {
+    let Some(by) = f.get("body") else {
+        b.err(ModelError::new("a force entry needs either `coordinate` (generalized force) or `body` (force/torque on a body)", Some(item.span.clone()), path));
+        return None;
+    };
+    if f.get("value").is_some() {
+        b.err(ModelError::new(
+            "`value` belongs to generalized forces; on a body use `force` and `torque`",
+            Some(item.span.clone()),
+            f.path("value"),
+        ));
+    }
+    let body = load_body(b, f, by, bodies)?;
+    let frame = match f.get("frame") {
+        Some(y) => {
+            let n = b.r.name(y, &f.path("frame"))?;
+            b.body_ref(&n, bodies)?
+        }
+        None => body,
+    };
+    let zero = b.arena.zero();
+    let at = vec3_or(b, f, "at", Scope::Params, [zero; 3])?;
+    if f.get("force").is_none() && f.get("torque").is_none() {
+        b.err(ModelError::new(
+            "a force on a body needs `force`, `torque` or both",
+            Some(item.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    let force = vec3_or(b, f, "force", Scope::State, [zero; 3])?;
+    let torque = vec3_or(b, f, "torque", Scope::State, [zero; 3])?;
+    Some(Load {
+        body,
+        at,
+        frame,
+        force,
+        torque,
+        span: item.span.clone(),
+    })
+}
+
+/// The body a load acts on (`by`), which cannot be the ground.
+fn load_body(b: &mut Builder, f: &Fields<'_>, by: &Yaml, bodies: &[Body]) -> Option<BodyId> {
+    let n = b.r.name(by, &f.path("body"))?;
+    let body = b.body_ref(&n, bodies)?;
+    if body == 0 {
+        b.err(
+            ModelError::new(
+                "a force on `ground` does nothing: the ground does not move",
+                Some(by.span.clone()),
+                f.path("body"),
+            )
+            .label("the inertial frame"),
+        );
+        return None;
+    }
+    Some(body)
+}
+
+/// The vector of field `key`, `default` when absent; `None` when it is written but wrong.
+fn vec3_or(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    key: &str,
+    scope: Scope,
+    default: Vec3,
+) -> Option<Vec3> {
+    match f.get(key) {
+        Some(y) => b.vec3(y, &f.path(key), scope),
+        None => Some(default),
+    }
+}
+
+/// Refuses the loads on beams (the modal equations would miss them).
+pub(super) fn refuse_loads_on_beams(b: &mut Builder, loads: &[Load], flex: &Flex, bodies: &[Body]) {
+    for l in loads {
+        if flex.beams.iter().any(|bm| bm.body == l.body) {
+            b.err(ModelError::new(format!("a load on the flexible body `{}` is not supported yet (it would miss the modal equations); use an impulse in a scenario, or a rigid body", bodies[l.body].name), Some(l.span.clone()), "forces"));
+        }
+    }
+}

@@ -1,0 +1,548 @@
+//! The validated model: typed ids, every value an expression in one [`ExprArena`], the
+//! kinematic tree flattened into elementary frames (one per joint motion), parents
+//! before children.
+//!
+//! A model is built in passes over the file, each in the module named after what it
+//! reads or computes: `params` (parameters, inputs, locked coordinates), `bodies`,
+//! `joints` (the joint specs and their motions), `coords` (the generalized coordinates),
+//! `flex` with `beams`, `absorbers` and `points` (what moves relative to its body
+//! frame), `tree` (the joints lowered into frames), `forces`; `builder` holds the state
+//! they share and `constants` the registry of derived (bind-time) constants.
+
+mod absorbers;
+mod beams;
+mod bodies;
+mod builder;
+mod constants;
+mod coords;
+mod flex;
+mod forces;
+mod joints;
+mod params;
+mod points;
+mod tree;
+
+pub use constants::{Constants, Derived};
+
+use crate::diagnostics::{ModelError, ModelErrors, Span, stem};
+use crate::geometry::{Mat3, Vec3};
+use crate::shapes::Shapes;
+use crate::symbolic::{Expr, ExprArena, Symbol};
+use crate::yaml::{self, Yaml};
+
+use builder::Builder;
+
+/// Index of a body; 0 is the ground (inertial frame `N`).
+pub type BodyId = usize;
+/// Index of an elementary frame; 0 is the ground frame.
+pub type FrameId = usize;
+
+/// A named parameter with its default value.
+#[derive(Clone, Debug)]
+pub struct Param {
+    /// Name.
+    pub name: String,
+    /// Default value.
+    pub default: f64,
+    /// Symbol.
+    pub sym: Symbol,
+}
+
+/// A generalized coordinate `q_i` with its rate `q̇_i` (the generalized speed `u_i`).
+#[derive(Clone, Debug)]
+pub struct Coord {
+    /// Name.
+    pub name: String,
+    /// Symbol of the coordinate.
+    pub q: Symbol,
+    /// Symbol of its rate.
+    pub u: Symbol,
+    /// Symbol of its acceleration `q̈_i`.
+    pub a: Symbol,
+}
+
+/// A rigid body: mass, centre of mass and central inertia in its own frame.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Name.
+    pub name: String,
+    /// Mass.
+    pub mass: Expr,
+    /// Centre of mass in the body frame.
+    pub com: Vec3,
+    /// Inertia tensor about the centre of mass, body-frame axes.
+    pub inertia: Mat3,
+    /// The body's frame.
+    pub frame: FrameId,
+}
+
+/// Kind of a joint degree of freedom.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DofKind {
+    /// Rotation about `axis` (in child coordinates, equal to parent coordinates).
+    Rotation,
+    /// Translation along `axis` (in parent coordinates).
+    Translation,
+}
+
+/// The degree of freedom of an elementary frame.
+#[derive(Clone, Debug)]
+pub struct Dof {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Rotation or translation.
+    pub kind: DofKind,
+    /// Unit axis (constant).
+    pub axis: [f64; 3],
+}
+
+/// An elementary frame: `origin = parent origin + trans` (parent coordinates),
+/// `R_parent←frame = rot`.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Parent frame.
+    pub parent: FrameId,
+    /// Rotation from this frame's coordinates to the parent's.
+    pub rot: Mat3,
+    /// Offset of this frame's origin from the parent's, in parent coordinates.
+    pub trans: Vec3,
+    /// Its degree of freedom, if any.
+    pub dof: Option<Dof>,
+    /// The parameter-only part of `rot`: `rot = fixed_rot · R(axis, q)` for a rotation DOF,
+    /// `rot = fixed_rot` otherwise.
+    pub fixed_rot: Mat3,
+    /// The parameter-only part of `trans`: `trans = fixed_trans + axis · q` for a
+    /// translation DOF, `trans = fixed_trans` otherwise.
+    pub fixed_trans: Vec3,
+    /// The body whose frame this is, if any.
+    pub body: Option<BodyId>,
+    /// The joint that created it (`None` for the ground).
+    pub joint: Option<usize>,
+}
+
+/// A joint between two bodies.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Name.
+    pub name: String,
+    /// Parent body.
+    pub parent: BodyId,
+    /// Child body.
+    pub child: BodyId,
+}
+
+/// A linear spring on a coordinate: generalized force `-k (q - rest)`.
+#[derive(Clone, Debug)]
+pub struct Spring {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Stiffness.
+    pub k: Expr,
+    /// Rest value of the coordinate.
+    pub rest: Expr,
+}
+
+/// A linear dashpot on a coordinate: generalized force `-c q̇`.
+#[derive(Clone, Debug)]
+pub struct Damper {
+    /// Coordinate index.
+    pub coord: usize,
+    /// Coefficient.
+    pub c: Expr,
+}
+
+/// A force and torque on a body, applied at a point of it.
+#[derive(Clone, Debug)]
+pub struct Load {
+    /// The body.
+    pub body: BodyId,
+    /// Application point in the body frame.
+    pub at: Vec3,
+    /// The body whose frame the components are given in.
+    pub frame: BodyId,
+    /// Force components.
+    pub force: Vec3,
+    /// Torque components.
+    pub torque: Vec3,
+    /// Where the load is written (for messages).
+    pub span: Span,
+}
+
+/// A named point of interest fixed in a body.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// Name.
+    pub name: String,
+    /// The body.
+    pub body: BodyId,
+    /// Position in the body frame.
+    pub at: Vec3,
+    /// Where it is, as written.
+    pub location: Location,
+}
+
+/// A uniform Euler-Bernoulli beam body, lying along a body axis from the body frame's
+/// origin and deflecting along another, described by assumed modes.
+#[derive(Clone, Debug)]
+pub struct Beam {
+    /// The body.
+    pub body: BodyId,
+    /// The body's name.
+    pub name: String,
+    /// Length `l`.
+    pub length: Expr,
+    /// Total mass (`ρ l`).
+    pub mass: Expr,
+    /// Flexural rigidity `EI`.
+    pub ei: Expr,
+    /// Index (0..3) of the body axis the beam lies along.
+    pub axis: usize,
+    /// Index of the body axis it deflects along.
+    pub deflection: usize,
+    /// The mode shapes.
+    pub shapes: Shapes,
+    /// Modal coordinate of each mode (coordinate indices).
+    pub coords: Vec<usize>,
+    /// Whether the second-order axial shortening is included.
+    pub foreshortening: bool,
+}
+
+/// A mass attached to a body's frame whose position in that frame may depend on
+/// coordinates that are not joint motions (modal coordinates, absorber sliders): a point
+/// mass, or a whole beam (then `rho` is the material point at abscissa `x`, written with
+/// field symbols, and every sum over the mass is an integral along the beam).
+#[derive(Clone, Debug)]
+pub struct Element {
+    /// The body whose frame carries it.
+    pub body: BodyId,
+    /// Its mass.
+    pub mass: Expr,
+    /// Position relative to the body frame origin, body coordinates.
+    pub rho: Vec3,
+    /// The beam it is distributed along, if any.
+    pub beam: Option<usize>,
+}
+
+/// Where on a body something sits.
+#[derive(Clone, Debug)]
+pub enum Location {
+    /// A point fixed in a rigid body's frame.
+    Rigid(Vec3),
+    /// The material point at abscissa `x` of a beam (it moves with the deflection).
+    Material {
+        /// The beam.
+        beam: usize,
+        /// Its abscissa (parameters only).
+        x: Expr,
+    },
+}
+
+/// A point mass, as written (its [`Element`] carries the derived position).
+#[derive(Clone, Debug)]
+pub struct PointMass {
+    /// The body.
+    pub body: BodyId,
+    /// Mass.
+    pub mass: Expr,
+    /// Where.
+    pub at: Location,
+}
+
+/// A slider absorber, as written (its [`Element`] carries the derived position).
+#[derive(Clone, Debug)]
+pub struct Absorber {
+    /// The body.
+    pub body: BodyId,
+    /// Mass.
+    pub mass: Expr,
+    /// Attachment.
+    pub at: Location,
+    /// Equilibrium offset along the slider.
+    pub offset: Expr,
+    /// Fixed slider axis in the body frame, or `None` for the local normal of the beam.
+    pub axis: Option<[f64; 3]>,
+    /// Its coordinate.
+    pub coord: usize,
+}
+
+/// A function of the abscissa along a beam, as it appears in integrands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FieldAtom {
+    /// The abscissa `x` itself.
+    X,
+    /// Mode shape `φ_i(x)`.
+    Phi(usize),
+    /// Foreshortening function `B_ij(x) = ∫₀^x φ_i' φ_j'` (i ≤ j).
+    Fore(usize, usize),
+}
+
+/// A validated model.
+pub struct Model {
+    /// Name (file stem).
+    pub name: String,
+    /// Where it was read from (workspace-relative).
+    pub origin: String,
+    /// Free text from the file.
+    pub description: String,
+    /// All expressions.
+    pub arena: ExprArena,
+    /// Parameters, in file order.
+    pub params: Vec<Param>,
+    /// Generalized coordinates, in model order.
+    pub coords: Vec<Coord>,
+    /// Inputs, in file order, with their symbols.
+    pub inputs: Vec<(String, Symbol)>,
+    /// Time.
+    pub time: Symbol,
+    /// Bodies; 0 is the ground.
+    pub bodies: Vec<Body>,
+    /// Elementary frames, parents first; 0 is the ground.
+    pub frames: Vec<Frame>,
+    /// Joints.
+    pub joints: Vec<Joint>,
+    /// Springs.
+    pub springs: Vec<Spring>,
+    /// Dampers.
+    pub dampers: Vec<Damper>,
+    /// Generalized forces on coordinates (inputs and formulas).
+    pub gen_forces: Vec<(usize, Expr)>,
+    /// Forces and torques on bodies.
+    pub loads: Vec<Load>,
+    /// Gravitational acceleration in the ground frame.
+    pub gravity: Option<Vec3>,
+    /// Named points.
+    pub points: Vec<Point>,
+    /// Beams.
+    pub beams: Vec<Beam>,
+    /// Masses that move relative to their body frame.
+    pub elements: Vec<Element>,
+    /// The registry of quantities computed from parameters at bind time (the model's
+    /// mode shape values and modal stiffnesses; the generator's modal integrals join it).
+    pub derived: Constants,
+    /// Field symbols of the beams: (beam, atom), by field index.
+    pub fields: Vec<(usize, FieldAtom, Symbol)>,
+    /// Coupled linear stiffness `Σ_j K_ij q_j` (modal strain energy): `(i, j, K_ij)`.
+    pub stiffness: Vec<(usize, usize, Expr)>,
+    /// Point masses, as written.
+    pub point_masses: Vec<PointMass>,
+    /// Absorbers, as written.
+    pub absorbers: Vec<Absorber>,
+}
+
+impl Model {
+    /// Number of coordinates.
+    pub fn n_q(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Default values of every symbol (parameters at defaults, the rest zero), indexed by symbol.
+    pub fn default_symbol_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.arena.n_symbols()];
+        for p in &self.params {
+            v[p.sym.index()] = p.default;
+        }
+        self.fill_derived(&mut v);
+        v
+    }
+
+    /// Sets the values of the derived symbols from the parameter values in `v`.
+    pub fn fill_derived(&self, v: &mut [f64]) {
+        for d in &self.derived {
+            v[d.sym.index()] = self.arena.eval(d.def, v);
+        }
+    }
+
+    /// The field symbol of `atom` on beam `beam`, created if new.
+    pub fn field(&mut self, beam: usize, atom: FieldAtom) -> Expr {
+        if let Some(&(_, _, s)) = self.fields.iter().find(|f| f.0 == beam && f.1 == atom) {
+            return self.arena.sym(s);
+        }
+        let s = beams::field_symbol(&mut self.arena, &mut self.fields, beam, atom);
+        self.arena.sym(s)
+    }
+}
+
+const TOP_FIELDS: &[&str] = &[
+    "description",
+    "parameters",
+    "inputs",
+    "coordinates",
+    "locked",
+    "gravity",
+    "bodies",
+    "joints",
+    "forces",
+    "points",
+    "absorbers",
+];
+
+/// Reads and validates a model file. `origin` names the file in messages.
+pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
+    load_with(src, origin, &[])
+}
+
+/// [`load`] with parameter values replacing the file's defaults, so that every check made
+/// at the defaults (positive masses and lengths, inertias, points inside beams, finite
+/// values) is made at these values: what a scenario or `--set` binds is validated like
+/// the file. Names that are not parameters are ignored here (callers report them).
+pub fn load_with(
+    src: &str,
+    origin: &str,
+    overrides: &[(String, f64)],
+) -> Result<Model, ModelErrors> {
+    let result = build_model(src, origin, overrides);
+    if overrides.is_empty() {
+        return result;
+    }
+    result.map_err(|mut e| {
+        for err in &mut e.errors {
+            err.message = err
+                .message
+                .replace("at the default parameters", "at the parameters given");
+        }
+        e
+    })
+}
+
+fn build_model(src: &str, origin: &str, overrides: &[(String, f64)]) -> Result<Model, ModelErrors> {
+    let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
+    let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
+    let mut b = Builder::new(overrides);
+    let model = build(&mut b, &root, origin);
+    if !b.r.errors.is_empty() {
+        let errors = std::mem::take(&mut b.r.errors);
+        return Err(fail(errors));
+    }
+    model.ok_or_else(|| {
+        fail(vec![ModelError::new(
+            "the model could not be read",
+            None,
+            "",
+        )])
+    })
+}
+
+/// The passes, in order: each reads its part of the file with what the earlier ones
+/// defined (formulas name parameters, joints name bodies, positions on beams need the
+/// modal coordinates). The order is also that of the expressions in the arena.
+fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
+    let top = b.r.map(root, "", TOP_FIELDS, &["bodies", "joints"])?;
+    let description = top
+        .get("description")
+        .and_then(|y| b.r.text(y, "description"))
+        .unwrap_or_default();
+    if let Some(y) = top.get("parameters") {
+        params::read_parameters(b, y);
+    }
+    if let Some(y) = top.get("inputs") {
+        params::read_inputs(b, y);
+    }
+    b.defaults_from_parameters();
+    let locked = match top.get("locked") {
+        Some(y) => params::read_locked(b, y),
+        None => Vec::new(),
+    };
+    let mut bodies = bodies::read_bodies(b, &top);
+    let joints = joints::read_joints(b, &top);
+
+    // Coordinates: of the joints, the beams and the absorbers, in that order.
+    let mut coord_names = coords::joint_coordinates(b, &joints.specs);
+    coords::beam_coordinates(b, &mut coord_names);
+    let absorbers = match top.get("absorbers") {
+        Some(y) => absorbers::read_absorbers(b, y, &bodies.list, &mut coord_names),
+        None => Vec::new(),
+    };
+    coords::check_locked(b, &locked, &joints.specs);
+    if let Some(y) = top.get("coordinates") {
+        coord_names = coords::order_coordinates(b, y, coord_names);
+    }
+    let time = coords::create_state_symbols(b, &coord_names);
+
+    let mut flex = flex::build_flex(b, &bodies.list, absorbers);
+    let tree = tree::build_tree(b, &top, &joints, &mut bodies, &flex);
+    let gravity = top
+        .get("gravity")
+        .and_then(|y| b.vec3(y, "gravity", builder::Scope::Params));
+    let forces = match top.get("forces") {
+        Some(y) => forces::read_forces(b, y, &bodies.list),
+        None => forces::Forces::default(),
+    };
+    let points = match top.get("points") {
+        Some(y) => points::read_points(b, y, &bodies.list, &mut flex),
+        None => Vec::new(),
+    };
+    if b.coords.is_empty() && b.r.errors.is_empty() {
+        b.err(ModelError::new(
+            "the model has no degrees of freedom: every joint is fixed or locked",
+            top.get("joints").map(|y| y.span.clone()),
+            "joints",
+        ));
+    }
+    forces::refuse_loads_on_beams(b, &forces.loads, &flex, &bodies.list);
+    let parts = Parts {
+        description,
+        time,
+        bodies: bodies.list,
+        tree,
+        gravity,
+        forces,
+        points,
+        flex,
+    };
+    Some(assemble(b, stem(origin), origin, parts))
+}
+
+/// What the passes made, to be assembled into a [`Model`].
+struct Parts {
+    description: String,
+    time: Symbol,
+    bodies: Vec<Body>,
+    tree: tree::Tree,
+    gravity: Option<Vec3>,
+    forces: forces::Forces,
+    points: Vec<Point>,
+    flex: flex::Flex,
+}
+
+/// The model of the passes' parts: the joint springs and dampers come before the
+/// flexible parts'.
+fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> Model {
+    let Parts {
+        description,
+        time,
+        bodies,
+        mut tree,
+        gravity,
+        forces,
+        points,
+        mut flex,
+    } = parts;
+    tree.springs.append(&mut flex.springs);
+    tree.dampers.append(&mut flex.dampers);
+    Model {
+        name,
+        origin: origin.to_owned(),
+        description,
+        arena: std::mem::take(&mut b.arena),
+        params: b.params.clone(),
+        coords: b.coords.clone(),
+        inputs: b.inputs.clone(),
+        time,
+        bodies,
+        frames: tree.frames,
+        joints: tree.joints,
+        springs: tree.springs,
+        dampers: tree.dampers,
+        gen_forces: forces.generalized,
+        loads: forces.loads,
+        gravity,
+        points,
+        beams: flex.beams,
+        elements: flex.elements,
+        derived: flex.derived,
+        fields: flex.fields,
+        stiffness: flex.stiffness,
+        point_masses: flex.point_masses,
+        absorbers: flex.absorbers,
+    }
+}

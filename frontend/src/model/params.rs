@@ -1,0 +1,94 @@
+//! The names bound before the bodies: parameters (constants with their defaults), inputs,
+//! and locked coordinates (replaced by their values everywhere).
+
+use super::Param;
+use super::builder::{Builder, Scope, eval_at};
+use crate::diagnostics::ModelError;
+use crate::schema::{Name, join};
+use crate::symbolic::SymbolKind;
+use crate::yaml::Yaml;
+
+/// `parameters`: constants only, bound by name; an override replaces the file's value.
+pub(super) fn read_parameters(b: &mut Builder, y: &Yaml) {
+    let Some(entries) = b.r.map_any(y, "parameters") else {
+        return;
+    };
+    for (k, key, v) in entries {
+        let path = join("parameters", &k);
+        let Some(n) = b.r.name(&key, &path) else {
+            continue;
+        };
+        if !b.claim(&n, "parameter") {
+            continue;
+        }
+        let Some(f) = b.r.formula(&v, &path) else {
+            continue;
+        };
+        let Some(e) = b.parse(&f, Scope::Const) else {
+            continue;
+        };
+        let value = match b.overrides.get(&k) {
+            Some(&v) => v,
+            None => eval_at(&b.arena, e, &[]),
+        };
+        if !value.is_finite() {
+            b.err(
+                ModelError::new(
+                    format!("parameter `{k}` is not finite ({value})"),
+                    Some(f.span.clone()),
+                    path,
+                )
+                .label("not finite"),
+            );
+            continue;
+        }
+        let sym = b.arena.symbol(&k, SymbolKind::Param(b.params.len()));
+        b.param_syms.insert(k.clone(), sym);
+        b.params.push(Param {
+            name: k,
+            default: value,
+            sym,
+        });
+    }
+}
+
+/// `inputs`: a list of names.
+pub(super) fn read_inputs(b: &mut Builder, y: &Yaml) {
+    let Some(items) = b.r.list(y, "inputs") else {
+        return;
+    };
+    for (i, item) in items.iter().enumerate() {
+        if let Some(n) = b.r.name(item, &format!("inputs[{i}]"))
+            && b.claim(&n, "input")
+        {
+            let s = b.arena.symbol(&n.text, SymbolKind::Input(b.inputs.len()));
+            b.inputs.push((n.text.clone(), s));
+            b.input_syms.insert(n.text.clone(), s);
+        }
+    }
+}
+
+/// `locked`: coordinate names with their values (formulas of parameters), which replace
+/// them everywhere. Returns the names as written, checked against the joints later.
+pub(super) fn read_locked(b: &mut Builder, y: &Yaml) -> Vec<Name> {
+    let mut names = Vec::new();
+    let Some(fields) = b.r.map_any(y, "locked") else {
+        return names;
+    };
+    for (k, key, v) in fields {
+        let path = join("locked", &k);
+        let Some(n) = b.r.name(&key, &path) else {
+            continue;
+        };
+        if !b.claim(&n, "coordinate") {
+            continue;
+        }
+        if let Some(f) = b.r.formula(&v, &path)
+            && let Some(e) = b.value(&f, Scope::Params)
+        {
+            b.locked.insert(k.clone(), e);
+        }
+        names.push(n);
+    }
+    names
+}

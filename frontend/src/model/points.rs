@@ -1,0 +1,131 @@
+//! Positions on bodies, and `points`, the named points of interest: on a rigid body a
+//! vector in its frame, on a beam an abscissa along it (the material point there moves
+//! with the deflection).
+
+use super::beams::material_point;
+use super::builder::{Builder, Scope};
+use super::flex::Flex;
+use super::{Body, BodyId, Location, Point};
+use crate::diagnostics::ModelError;
+use crate::geometry::Vec3;
+use crate::schema::Name;
+use crate::symbolic::Expr;
+use crate::yaml::{self, Yaml};
+
+/// `points`: each a name, a body and a position on it.
+pub(super) fn read_points(
+    b: &mut Builder,
+    y: &Yaml,
+    bodies: &[Body],
+    flex: &mut Flex,
+) -> Vec<Point> {
+    let mut points: Vec<Point> = Vec::new();
+    let Some(items) = b.r.list(y, "points") else {
+        return points;
+    };
+    for (i, item) in items.iter().enumerate() {
+        let Some((name, point)) = read_point(b, item, &format!("points[{i}]"), bodies, flex) else {
+            continue;
+        };
+        if points.iter().any(|p| p.name == name.text) {
+            b.err(ModelError::new(
+                format!("point `{}` is defined twice", name.text),
+                Some(name.span.clone()),
+                name.path.clone(),
+            ));
+            continue;
+        }
+        points.push(point);
+    }
+    points
+}
+
+/// One entry of `points`, with its name as written.
+fn read_point(
+    b: &mut Builder,
+    item: &Yaml,
+    path: &str,
+    bodies: &[Body],
+    flex: &mut Flex,
+) -> Option<(Name, Point)> {
+    let fields = ["name", "body", "at"];
+    let f = b.r.map(item, path, &fields, &fields)?;
+    let name = f.get("name").and_then(|y| b.r.name(y, &f.path("name")));
+    let body = f
+        .get("body")
+        .and_then(|y| b.r.name(y, &f.path("body")))
+        .and_then(|n| b.body_ref(&n, bodies));
+    let label = name.as_ref().map_or(String::new(), |n| n.text.clone());
+    let (at, location) = match (f.get("at"), body) {
+        (Some(y), Some(body)) => {
+            location(b, flex, y, &f.path("at"), body, &label).map(|(rho, _, loc)| (rho, loc))
+        }
+        _ => None,
+    }?;
+    let (name, body) = (name?, body?);
+    let point = Point {
+        name: name.text.clone(),
+        body,
+        at,
+        location,
+    };
+    Some((name, point))
+}
+
+/// A position on a body: a vector in its frame for a rigid body, an abscissa along it for
+/// a beam. Returns the position (body coordinates), the slope there (beams; zero else)
+/// and the location as written. `label` names the position in derived constants unless
+/// the abscissa is written out.
+pub(super) fn location(
+    b: &mut Builder,
+    flex: &mut Flex,
+    y: &Yaml,
+    path: &str,
+    body: BodyId,
+    label: &str,
+) -> Option<(Vec3, Expr, Location)> {
+    let Some(beam) = flex.beams.iter().position(|bm| bm.body == body) else {
+        let v = b.vec3(y, path, Scope::Params)?;
+        return Some((v, b.arena.zero(), Location::Rigid(v)));
+    };
+    if matches!(y.value, yaml::Value::Seq(_)) {
+        b.err(
+            ModelError::new(
+                "on a beam, a position is its abscissa along the beam (one formula), not a vector",
+                Some(y.span.clone()),
+                path,
+            )
+            .label("expected a formula"),
+        );
+        return None;
+    }
+    let f = b.r.formula(y, path)?;
+    let x0 = b.value(&f, Scope::Params)?;
+    let (v, l) = (b.default_of(x0), b.default_of(flex.beams[beam].length));
+    if !(0.0..=l).contains(&v) {
+        b.err(
+            ModelError::new(
+                format!("position {v} is outside the beam (0 to {l} at the default parameters)"),
+                Some(f.span.clone()),
+                path,
+            )
+            .label("outside the beam"),
+        );
+        return None;
+    }
+    // Derived values at the position are named after it as written (`phi(r)`).
+    let label = if f.text.trim().is_empty() {
+        label.to_owned()
+    } else {
+        f.text.trim().replace(' ', "")
+    };
+    let (rho, slope) = material_point(
+        &mut b.arena,
+        &mut flex.derived,
+        &flex.beams[beam],
+        x0,
+        &label,
+        &b.coords,
+    );
+    Some((rho, slope, Location::Material { beam, x: x0 }))
+}

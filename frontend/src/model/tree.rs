@@ -1,0 +1,447 @@
+//! The kinematic tree: each joint's parent and child resolved (one parent per body, no
+//! loops, no joint on a beam), the joints ordered from the ground outwards, and each
+//! joint lowered into elementary frames (one per degree of freedom, fixed motions folded
+//! into the next frame) with the springs and dampers of its coordinates.
+
+use super::bodies::Bodies;
+use super::builder::{Builder, Scope};
+use super::flex::Flex;
+use super::joints::{Amount, JointSpec, Joints, MotionSpec};
+use super::{Body, BodyId, Damper, Dof, DofKind, Frame, FrameId, Joint, Spring};
+use crate::diagnostics::{ModelError, closest, list};
+use crate::geometry::{
+    Mat3, Vec3, ident, is_identity, mat_mul, mat_vec, rotation, scale_axis, vec_add,
+};
+use crate::schema::{Fields, Name};
+use crate::symbolic::Expr;
+
+/// What the joints add to a model.
+pub(super) struct Tree {
+    /// Elementary frames, parents first; 0 is the ground.
+    pub(super) frames: Vec<Frame>,
+    /// The joints, in tree order.
+    pub(super) joints: Vec<Joint>,
+    /// Springs on joint coordinates.
+    pub(super) springs: Vec<Spring>,
+    /// Dampers on joint coordinates.
+    pub(super) dampers: Vec<Damper>,
+}
+
+/// The joints whose bodies could be found, as `(joint, parent, child)`.
+struct Links {
+    resolved: Vec<(usize, BodyId, BodyId)>,
+    /// The joint that is each body's parent, if any.
+    parent_of: Vec<Option<usize>>,
+    /// Whether a joint could not be read or resolved (its child is then detached, which is
+    /// reported once, there).
+    unresolved: bool,
+}
+
+/// Resolves, orders and lowers the joints; sets each body's frame.
+pub(super) fn build_tree(
+    b: &mut Builder,
+    top: &Fields<'_>,
+    joints: &Joints,
+    bodies: &mut Bodies,
+    flex: &Flex,
+) -> Tree {
+    let ground = ground_frame(b);
+    let mut tree = Tree {
+        frames: vec![ground],
+        joints: Vec::new(),
+        springs: Vec::new(),
+        dampers: Vec::new(),
+    };
+    let links = resolve_joints(b, joints, &bodies.list, flex);
+    if joints.written == 0 && top.get("joints").is_some() {
+        b.err(ModelError::new("the model has no joints: every body needs a joint to its parent (use kind `free` for a floating body)", top.get("joints").map(|y| y.span.clone()), "joints"));
+    }
+    let (order, placed) = order_from_ground(&links.resolved, bodies.list.len());
+    report_unplaced(b, joints, bodies, &placed, &links);
+    for &(ji, parent, child) in &order {
+        lower_joint(
+            b,
+            &mut tree,
+            &joints.specs[ji],
+            parent,
+            child,
+            &mut bodies.list,
+        );
+    }
+    tree
+}
+
+/// The inertial frame `N`, the ground's.
+fn ground_frame(b: &mut Builder) -> Frame {
+    let ground_rot = ident(&mut b.arena);
+    Frame {
+        parent: 0,
+        rot: ground_rot,
+        trans: [b.arena.zero(); 3],
+        dof: None,
+        fixed_rot: ground_rot,
+        fixed_trans: [b.arena.zero(); 3],
+        body: Some(0),
+        joint: None,
+    }
+}
+
+/// The parent and child body of each joint, refusing a second parent, a self-joint, the
+/// ground as a child and a joint hanging on a beam.
+fn resolve_joints(b: &mut Builder, joints: &Joints, bodies: &[Body], flex: &Flex) -> Links {
+    let specs = &joints.specs;
+    let mut links = Links {
+        resolved: Vec::new(),
+        parent_of: vec![None; bodies.len()],
+        unresolved: specs.len() < joints.written,
+    };
+    for (ji, j) in specs.iter().enumerate() {
+        let parent = joint_body(b, bodies, j, &j.parent, "parent");
+        let child = joint_body(b, bodies, j, &j.child, "child");
+        let (Some(parent), Some(child)) = (parent, child) else {
+            links.unresolved = true;
+            continue;
+        };
+        if child == 0 {
+            b.err(ModelError::new(
+                "`ground` cannot be the child of a joint",
+                Some(j.child.span.clone()),
+                j.child.path.clone(),
+            ));
+            continue;
+        }
+        if parent == child {
+            b.err(ModelError::new(
+                format!(
+                    "joint `{}` joins body `{}` to itself",
+                    j.name.text, bodies[child].name
+                ),
+                Some(j.child.span.clone()),
+                j.child.path.clone(),
+            ));
+            continue;
+        }
+        if let Some(first) = links.parent_of[child] {
+            b.err(
+                ModelError::new(format!("body `{}` has two parent joints (`{}` and `{}`)", bodies[child].name, specs[first].name.text, j.name.text), Some(j.child.span.clone()), j.child.path.clone())
+                    .label("second parent")
+                    .also(specs[first].child.span.clone(), "first parent")
+                    .help("a model is a tree: every body has one parent; closed kinematic loops are not supported yet"),
+            );
+            continue;
+        }
+        if flex.beams.iter().any(|bm| bm.body == parent) {
+            b.err(
+                ModelError::new(format!("joint `{}` hangs on the flexible body `{}`; joints on beams are not supported yet", j.name.text, bodies[parent].name), Some(j.parent.span.clone()), j.parent.path.clone())
+                    .label("a beam"),
+            );
+            continue;
+        }
+        links.parent_of[child] = Some(ji);
+        links.resolved.push((ji, parent, child));
+    }
+    links
+}
+
+/// The body named `n` as the `role` (parent, child) of joint `j`.
+fn joint_body(
+    b: &mut Builder,
+    bodies: &[Body],
+    j: &JointSpec,
+    n: &Name,
+    role: &str,
+) -> Option<BodyId> {
+    if let Some(i) = bodies.iter().position(|x| x.name == n.text) {
+        return Some(i);
+    }
+    let names: Vec<&str> = bodies.iter().map(|x| x.name.as_str()).collect();
+    let e = ModelError::new(
+        format!(
+            "joint `{}` names an unknown {role} body `{}`",
+            j.name.text, n.text
+        ),
+        Some(n.span.clone()),
+        n.path.clone(),
+    )
+    .label("not defined under `bodies`");
+    let e = match closest(&n.text, names.iter().copied()) {
+        Some(c) => e.help(format!(
+            "did you mean `{c}`? bodies in this model: {}",
+            list(&names)
+        )),
+        None => e.help(format!("bodies in this model: {}", list(&names))),
+    };
+    b.err(e);
+    None
+}
+
+/// The resolved joints from the ground outwards (each after its parent's), and which
+/// bodies that reaches; bodies never reached are in a loop or detached.
+fn order_from_ground(
+    resolved: &[(usize, BodyId, BodyId)],
+    n_bodies: usize,
+) -> (Vec<(usize, BodyId, BodyId)>, Vec<bool>) {
+    let mut placed = vec![false; n_bodies];
+    placed[0] = true;
+    let mut order = Vec::new();
+    loop {
+        let before = order.len();
+        for &(ji, parent, child) in resolved {
+            if placed[parent] && !placed[child] {
+                placed[child] = true;
+                order.push((ji, parent, child));
+            }
+        }
+        if order.len() == before {
+            break;
+        }
+    }
+    (order, placed)
+}
+
+/// Reports each body the tree does not reach: without a parent joint, or in a loop.
+fn report_unplaced(
+    b: &mut Builder,
+    joints: &Joints,
+    bodies: &Bodies,
+    placed: &[bool],
+    links: &Links,
+) {
+    for (id, body) in bodies.list.iter().enumerate().skip(1) {
+        if placed[id] || (links.unresolved && links.parent_of[id].is_none()) {
+            continue;
+        }
+        match links.parent_of[id] {
+            None => b.err(
+                ModelError::new(
+                    format!("body `{}` has no joint to a parent", body.name),
+                    Some(bodies.spans[id].clone()),
+                    format!("bodies[{}]", id - 1),
+                )
+                .label("not attached")
+                .help("add a joint with this body as `child` (kind `free` for a floating body)"),
+            ),
+            Some(ji) => {
+                let child = &joints.specs[ji].child;
+                b.err(
+                    ModelError::new(format!("joints form a closed loop through body `{}`; closed kinematic loops are not supported yet", body.name), Some(child.span.clone()), child.path.clone()).label("part of a loop"),
+                );
+            }
+        }
+    }
+}
+
+/// The frames of joint `j` from `parent`'s frame to `child`'s, with the springs and
+/// dampers of its coordinates.
+fn lower_joint(
+    b: &mut Builder,
+    tree: &mut Tree,
+    j: &JointSpec,
+    parent: BodyId,
+    child: BodyId,
+    bodies: &mut [Body],
+) {
+    let joint_index = tree.joints.len();
+    tree.joints.push(Joint {
+        name: j.name.text.clone(),
+        parent,
+        child,
+    });
+    let start = bodies[parent].frame;
+    let mut chain = Chain::new(b, start, joint_index);
+    for m in &j.motions {
+        let Some((coord, amount)) = motion_amount(b, m, tree) else {
+            continue;
+        };
+        match (m.kind, coord) {
+            (DofKind::Translation, None) => chain.translate(b, m.axis, amount),
+            (DofKind::Rotation, None) => chain.rotate(b, m.axis, amount),
+            (DofKind::Translation, Some(ci)) => {
+                chain.slide(b, &mut tree.frames, ci, m.axis, amount);
+            }
+            (DofKind::Rotation, Some(ci)) => chain.turn(b, &mut tree.frames, ci, m.axis, amount),
+        }
+    }
+    let frame = chain.finish(&mut tree.frames, start);
+    tree.frames[frame].body = Some(child);
+    bodies[child].frame = frame;
+}
+
+/// The coordinate of a motion (`None` for a fixed one) and its amount: the coordinate,
+/// the fixed value, or a locked coordinate's value. `None` for a coordinate that was
+/// refused (reported already). Adds the coordinate's spring and damper.
+fn motion_amount(
+    b: &mut Builder,
+    m: &MotionSpec,
+    tree: &mut Tree,
+) -> Option<(Option<usize>, Expr)> {
+    match &m.amount {
+        Amount::Fixed(e) => Some((None, *e)),
+        Amount::Coord {
+            name,
+            spring,
+            damper,
+            rest,
+        } => match b.coord_index.get(&name.text) {
+            Some(&ci) => {
+                let rest = match rest {
+                    Some(f) => b.value(f, Scope::Params),
+                    None => Some(b.arena.zero()),
+                };
+                if let Some(f) = spring
+                    && let (Some(k), Some(rest)) = (b.value(f, Scope::Params), rest)
+                {
+                    tree.springs.push(Spring { coord: ci, k, rest });
+                }
+                if let Some(f) = damper
+                    && let Some(c) = b.value(f, Scope::Params)
+                {
+                    tree.dampers.push(Damper { coord: ci, c });
+                }
+                Some((Some(ci), b.arena.sym(b.coords[ci].q)))
+            }
+            None => b.locked.get(&name.text).map(|&e| (None, e)),
+        },
+    }
+}
+
+/// The frames of one joint as they are made: fixed motions accumulate into a pending
+/// offset and rotation, which the next degree of freedom's frame (or a last fixed
+/// frame) takes.
+struct Chain {
+    /// The last frame made (at first the parent body's).
+    current: FrameId,
+    /// Pending offset, in `current`'s coordinates.
+    trans: Vec3,
+    /// Pending rotation.
+    rot: Mat3,
+    /// Whether a fixed motion is pending.
+    pending: bool,
+    joint: usize,
+}
+
+impl Chain {
+    fn new(b: &mut Builder, start: FrameId, joint: usize) -> Chain {
+        let trans = [b.arena.zero(); 3];
+        Chain {
+            current: start,
+            trans,
+            rot: ident(&mut b.arena),
+            pending: false,
+            joint,
+        }
+    }
+
+    /// A fixed translation along `axis` by `amount` (in the pending rotated axes).
+    fn translate(&mut self, b: &mut Builder, axis: [f64; 3], amount: Expr) {
+        let v = scale_axis(&mut b.arena, axis, amount);
+        let rv = mat_vec(&mut b.arena, &self.rot, &v);
+        self.trans = vec_add(&mut b.arena, &self.trans, &rv);
+        self.pending = true;
+    }
+
+    /// A fixed rotation about `axis` by `amount`.
+    fn rotate(&mut self, b: &mut Builder, axis: [f64; 3], amount: Expr) {
+        let r = rotation(&mut b.arena, axis, amount);
+        self.rot = mat_mul(&mut b.arena, &self.rot, &r);
+        self.pending = true;
+    }
+
+    /// Adds `frame` after the current one and makes it current; nothing is pending then.
+    fn push(&mut self, b: &mut Builder, frames: &mut Vec<Frame>, frame: Frame) {
+        frames.push(frame);
+        self.current = frames.len() - 1;
+        self.trans = [b.arena.zero(); 3];
+    }
+
+    /// A translation DOF (coordinate `ci`) along `axis`.
+    fn slide(
+        &mut self,
+        b: &mut Builder,
+        frames: &mut Vec<Frame>,
+        ci: usize,
+        axis: [f64; 3],
+        amount: Expr,
+    ) {
+        // The DOF axis must be constant in the DOF frame's parent, so a pending fixed
+        // rotation gets a frame of its own first.
+        if !is_identity(&b.arena, &self.rot) {
+            let frame = self.fixed_frame();
+            self.push(b, frames, frame);
+        }
+        let v = scale_axis(&mut b.arena, axis, amount);
+        let trans = vec_add(&mut b.arena, &self.trans, &v);
+        let rot = ident(&mut b.arena);
+        let frame = Frame {
+            parent: self.current,
+            rot,
+            trans,
+            dof: Some(Dof {
+                coord: ci,
+                kind: DofKind::Translation,
+                axis,
+            }),
+            fixed_rot: rot,
+            fixed_trans: self.trans,
+            body: None,
+            joint: Some(self.joint),
+        };
+        self.push(b, frames, frame);
+        self.rot = ident(&mut b.arena);
+        self.pending = false;
+    }
+
+    /// A rotation DOF (coordinate `ci`) about `axis`, after the pending rotation.
+    fn turn(
+        &mut self,
+        b: &mut Builder,
+        frames: &mut Vec<Frame>,
+        ci: usize,
+        axis: [f64; 3],
+        amount: Expr,
+    ) {
+        let r = rotation(&mut b.arena, axis, amount);
+        let rot = mat_mul(&mut b.arena, &self.rot, &r);
+        let frame = Frame {
+            parent: self.current,
+            rot,
+            trans: self.trans,
+            dof: Some(Dof {
+                coord: ci,
+                kind: DofKind::Rotation,
+                axis,
+            }),
+            fixed_rot: self.rot,
+            fixed_trans: self.trans,
+            body: None,
+            joint: Some(self.joint),
+        };
+        self.push(b, frames, frame);
+        self.rot = ident(&mut b.arena);
+        self.pending = false;
+    }
+
+    /// A frame of the pending fixed motions, after the current one.
+    fn fixed_frame(&self) -> Frame {
+        Frame {
+            parent: self.current,
+            rot: self.rot,
+            trans: self.trans,
+            dof: None,
+            fixed_rot: self.rot,
+            fixed_trans: self.trans,
+            body: None,
+            joint: Some(self.joint),
+        }
+    }
+
+    /// The child body's frame: the last one made, or a fixed frame of what is pending
+    /// (always one for a joint without motions, so that each body has its own frame).
+    fn finish(self, frames: &mut Vec<Frame>, start: FrameId) -> FrameId {
+        if self.pending || self.current == start {
+            frames.push(self.fixed_frame());
+            return frames.len() - 1;
+        }
+        self.current
+    }
+}
