@@ -202,3 +202,51 @@ fn slider_direction(
     let a = &mut b.arena;
     Some((axis.map(|c| a.float(c)), Some(axis)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Location, load_err, load_ok};
+
+    const CART: &str = "bodies:\n  - {name: cart, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x}\nabsorbers:\n";
+
+    #[test]
+    fn an_absorber_slides_along_a_body_axis_with_its_own_coordinate() {
+        let m = load_ok(&format!(
+            "{CART}  - {{name: a, body: cart, at: [0, 1, 0], mass: 0.1, direction: y, coordinate: s, spring: 5, damper: 0.1}}\n"
+        ));
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["x", "s"]);
+        let ab = &m.absorbers[0];
+        assert_eq!((ab.body, ab.coord, ab.axis), (1, 1, Some([0.0, 1.0, 0.0])));
+        assert!(matches!(ab.at, Location::Rigid(_)));
+        assert_eq!(
+            (m.springs.len(), m.dampers.len(), m.elements.len()),
+            (1, 1, 1)
+        );
+    }
+
+    #[test]
+    fn an_absorber_on_a_rigid_body_needs_a_direction() {
+        let err = load_err(&format!(
+            "{CART}  - {{name: a, body: cart, at: [0, 0, 0], mass: 0.1, coordinate: s}}\n"
+        ));
+        assert!(
+            err.contains("an absorber on a rigid body needs a `direction`"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{CART}  - {{name: a, body: cart, at: [0, 0, 0], mass: 0.1, direction: normal, coordinate: s}}\n"
+        ));
+        assert!(
+            err.contains("`direction: normal` needs a beam body"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{CART}  - {{name: a, body: ground, at: [0, 0, 0], mass: 0.1, direction: x, coordinate: s}}\n"
+        ));
+        assert!(
+            err.contains("an absorber on `ground` does nothing"),
+            "{err}"
+        );
+    }
+}

@@ -435,3 +435,106 @@ fn foreshortening_at(
     );
     constants.intern(a, name, c, meaning)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{FieldAtom, load_err, load_ok};
+
+    /// A cantilever `arm` clamped to the ground, its `beam` entry's extra fields `extra`.
+    fn cantilever(extra: &str) -> String {
+        format!(
+            "parameters: {{l: 2, EI: 3}}\nbodies:\n  - name: arm\n    beam: {{length: l, mass: 1.5, EI: EI{extra}}}\njoints:\n  - {{name: clamp, kind: fixed, parent: ground, child: arm}}\n"
+        )
+    }
+
+    #[test]
+    fn a_beam_has_its_modes_coordinates_and_fields() {
+        let m = load_ok(&cantilever(", modes: 3"));
+        assert_eq!(m.beams.len(), 1);
+        let bm = &m.beams[0];
+        assert_eq!(bm.shapes.len(), 3);
+        assert_eq!((bm.axis, bm.deflection, bm.foreshortening), (0, 1, true));
+        let names: Vec<&str> = bm
+            .coords
+            .iter()
+            .map(|&c| m.coords[c].name.as_str())
+            .collect();
+        assert_eq!(names, ["u1", "u2", "u3"]);
+        // x, three shapes, six foreshortening functions (i ≤ j).
+        let atoms: Vec<FieldAtom> = m.fields.iter().map(|f| f.1).collect();
+        assert_eq!(atoms.len(), 10);
+        assert_eq!(
+            atoms[..3],
+            [FieldAtom::X, FieldAtom::Phi(0), FieldAtom::Fore(0, 0)]
+        );
+        assert_eq!(m.elements.len(), 1);
+        assert_eq!(m.elements[0].beam, Some(0));
+        // The clamped-free shapes have orthogonal curvatures: a diagonal stiffness.
+        let k: Vec<(usize, usize)> = m.stiffness.iter().map(|s| (s.0, s.1)).collect();
+        assert_eq!(k, [(0, 0), (1, 1), (2, 2)]);
+        let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["k11", "k22", "k33"]);
+        // K_11 = EI/l³ ∫₀¹ Φ_1''² dξ.
+        let v = m.default_symbol_values();
+        let want = 3.0 / 8.0 * bm.shapes.integrate(|t| bm.shapes.shape(0, 2, t).powi(2));
+        assert!((v[m.derived[0].sym.index()] - want).abs() < 1e-12 * want);
+    }
+
+    #[test]
+    fn without_foreshortening_a_beam_has_no_foreshortening_fields() {
+        let m = load_ok(&cantilever(
+            ", modes: 2, shapes: polynomial, normalization: mass, foreshortening: false, coordinates: [w1, w2], damping: 0.1",
+        ));
+        let bm = &m.beams[0];
+        assert_eq!(bm.shapes.len(), 2);
+        assert_eq!(m.fields.len(), 3);
+        assert_eq!(m.dampers.len(), 2);
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["w1", "w2"]);
+    }
+
+    #[test]
+    fn bad_beam_entries_are_refused() {
+        let err = load_err(&cantilever(", modes: 13"));
+        assert!(
+            err.contains("`modes` must be a whole number from 1 to 12, found `13`"),
+            "{err}"
+        );
+        let err = load_err(&cantilever(", modes: 2, coordinates: [w1]"));
+        assert!(
+            err.contains("beam `arm` has 2 modes but 1 coordinate names"),
+            "{err}"
+        );
+        let err = load_err(&cantilever(", axis: y, deflection: y"));
+        assert!(
+            err.contains("beam `arm` deflects along the axis it lies along"),
+            "{err}"
+        );
+        let err = load_err(&cantilever(", mass_per_length: 1"));
+        assert!(err.contains("needs its mass as exactly one of"), "{err}");
+        let err = load_err(&cantilever(", shapes: sine"));
+        assert!(err.contains("unknown mode shapes `sine`"), "{err}");
+    }
+
+    #[test]
+    fn values_at_a_position_are_derived_constants_named_after_it() {
+        let src = cantilever("").replace(
+            "    beam:",
+            "    point_masses:\n      - {at: l/2, mass: 0.1}\n      - {at: l, mass: 0.2}\n    beam:",
+        );
+        let m = load_ok(&src);
+        let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
+        // The shape at l/2 is a number (x/l = 1/2), and 1 at the tip (tip-normalized):
+        // only the slopes and foreshortening integrals, which scale with 1/l, are constants.
+        assert_eq!(names, ["k11", "phi'(l/2)", "B1(l/2)", "phi'(l)", "B1(l)"]);
+        assert_eq!(m.point_masses.len(), 2);
+        let err = load_err(&cantilever("").replace(
+            "    beam:",
+            "    point_masses:\n      - {at: 3*l, mass: 0.1}\n    beam:",
+        ));
+        assert!(
+            err.contains("position 6 is outside the beam (0 to 2 at the default parameters)"),
+            "{err}"
+        );
+    }
+}

@@ -317,3 +317,73 @@ fn sym3_eigenvalues(m: &[[f64; 3]; 3]) -> [f64; 3] {
     d.sort_by(f64::total_cmp);
     d
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{load_err, load_ok};
+    use super::check_inertia;
+
+    #[test]
+    fn a_physical_inertia_passes() {
+        assert_eq!(
+            check_inertia(&[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]]),
+            Ok(())
+        );
+        // A thin rod: one moment zero, the others equal.
+        assert_eq!(
+            check_inertia(&[[0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+            Ok(())
+        );
+        // Products of inertia, positive definite.
+        assert_eq!(
+            check_inertia(&[[2.0, 0.5, 0.0], [0.5, 2.0, 0.0], [0.0, 0.0, 3.0]]),
+            Ok(())
+        );
+    }
+
+    #[test]
+    fn a_non_physical_inertia_is_refused() {
+        let why = check_inertia(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]).unwrap_err();
+        assert!(why.contains("violate the triangle inequality"), "{why}");
+        let why = check_inertia(&[[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).unwrap_err();
+        assert!(why.contains("include a negative one"), "{why}");
+        let body = |inertia: &str| {
+            format!(
+                "bodies:\n  - {{name: b, mass: 1, inertia: {inertia}}}\njoints:\n  - {{name: j, kind: revolute, parent: ground, child: b, coordinate: q}}\n"
+            )
+        };
+        let err = load_err(&body("[1, 1, 3]"));
+        assert!(err.contains("inertia of `b` is not physical: principal moments 1 + 1 < 3 violate the triangle inequality"), "{err}");
+        let err = load_err(&body("[[1, 0, 0], [0.5, 1, 0], [0, 0, 1]]"));
+        assert!(
+            err.contains("inertia of `b` is not symmetric: entry [1][0] = 0.5 but [0][1] = 0"),
+            "{err}"
+        );
+        let err = load_err(&body("[1, 1]"));
+        assert!(
+            err.contains("inertia must be three diagonal entries"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_body_reads_its_mass_centre_and_inertia() {
+        let m = load_ok(
+            "parameters: {m: 2, l: 0.5}\nbodies:\n  - {name: rod, mass: m, com: [l, 0, 0], inertia: [[1, 0.1, 0], [0.1, 1, 0], [0, 0, 1]]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: rod, coordinate: q}\n",
+        );
+        assert_eq!(m.bodies.len(), 2);
+        assert_eq!(m.bodies[0].name, "ground");
+        let rod = &m.bodies[1];
+        let v = m.default_symbol_values();
+        assert_eq!(m.arena.eval(rod.mass, &v), 2.0);
+        assert_eq!(m.arena.eval(rod.com[0], &v), 0.5);
+        assert_eq!(m.arena.eval(rod.inertia[0][1], &v), 0.1);
+        let err = load_err(
+            "parameters: {m: 2}\nbodies:\n  - {name: rod, mass: -m}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: rod, coordinate: q}\n",
+        );
+        assert!(
+            err.contains("mass of body `rod` is -2 at the default parameters; it must be positive"),
+            "{err}"
+        );
+    }
+}

@@ -431,3 +431,56 @@ fn has_non_finite(a: &ExprArena, e: Expr) -> bool {
         .into_iter()
         .any(|x| matches!(a.node(x), Node::Num(n) if !n.to_f64().is_finite()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::load_err;
+
+    const PENDULUM: &str = "parameters: {m: 1}\ninputs: [tau]\nbodies:\n  - {name: b, mass: m, inertia: [1, 1, 1]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: b, coordinate: q}\n";
+
+    #[test]
+    fn names_are_claimed_once_in_one_namespace() {
+        let err = load_err(&PENDULUM.replace("inputs: [tau]", "inputs: [m]"));
+        assert!(err.contains("name `m` is defined twice"), "{err}");
+        let err = load_err(&PENDULUM.replace("coordinate: q", "coordinate: tau"));
+        assert!(err.contains("name `tau` is defined twice"), "{err}");
+        let err = load_err(&PENDULUM.replace("inputs: [tau]", "inputs: [sin]"));
+        assert!(
+            err.contains("`sin` is reserved and cannot name a input"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn formulas_may_use_the_names_of_their_scope() {
+        let err = load_err(&PENDULUM.replace("mass: m", "mass: tau"));
+        assert!(
+            err.contains("in formula `tau`: unknown name `tau` (only parameters may appear here)"),
+            "{err}"
+        );
+        let err = load_err(&PENDULUM.replace("{m: 1}", "{m: 1, n: m}"));
+        assert!(
+            err.contains("(parameter defaults must be numbers or formulas of numbers)"),
+            "{err}"
+        );
+        let err = load_err(&PENDULUM.replace("mass: m", "mass: 1/(m-1)"));
+        assert!(
+            err.contains("formula `1/(m-1)` is not finite at the default parameters (inf)"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{PENDULUM}forces:\n  - {{coordinate: q, value: tau*q_d + x}}\n"
+        ));
+        assert!(err.contains("unknown name `x`"), "{err}");
+    }
+
+    #[test]
+    fn an_axis_is_a_letter_or_a_constant_vector() {
+        let err = load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: w"));
+        assert!(err.contains("`w` is not an axis"), "{err}");
+        let err = load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: [0, 0, 0]"));
+        assert!(err.contains("axis is the zero vector"), "{err}");
+        let err = load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: [m, 0, 0]"));
+        assert!(err.contains("axis components must be numbers"), "{err}");
+    }
+}

@@ -96,3 +96,55 @@ impl<'c> IntoIterator for &'c Constants {
         self.entries.iter()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Constants;
+    use crate::symbolic::{ExprArena, SymbolKind};
+
+    #[test]
+    fn constants_are_numbered_densely_in_registration_order() {
+        let mut a = ExprArena::new();
+        let p = a.symbol("p", SymbolKind::Param(0));
+        let p = a.sym(p);
+        let mut c = Constants::new();
+        for k in 0..4 {
+            let kk = a.int(k + 2);
+            let def = a.mul(kk, p);
+            let e = c.register(&mut a, format!("c{k}"), def, String::new());
+            assert_eq!(e, a.sym(c[k as usize].sym));
+        }
+        assert_eq!(c.len(), 4);
+        for (i, d) in c.iter().enumerate() {
+            assert_eq!(a.symbol_kind(d.sym), SymbolKind::Derived(i));
+        }
+        let defs: Vec<f64> = (&c).into_iter().map(|d| a.eval(d.def, &[1.0])).collect();
+        assert_eq!(defs, [2.0, 3.0, 4.0, 5.0]);
+    }
+
+    #[test]
+    fn interning_folds_numbers_reuses_equal_constants_and_renames_clashes() {
+        let mut a = ExprArena::new();
+        let p = a.symbol("p", SymbolKind::Param(0));
+        let p = a.sym(p);
+        let two = a.int(2);
+        let p2 = a.mul(two, p);
+        let mut c = Constants::new();
+        let half = a.float(0.5);
+        let number = c.intern(&mut a, "h".into(), half, String::new());
+        assert_eq!((number, c.len()), (half, 0), "a number stays a number");
+        let first = c.intern(&mut a, "k".into(), p, String::new());
+        assert_eq!(c.intern(&mut a, "k".into(), p, String::new()), first);
+        let other = c.intern(&mut a, "k".into(), p2, String::new());
+        assert_ne!(other, first);
+        let third = c.intern(&mut a, "k".into(), two, String::new());
+        assert_eq!(third, two);
+        let p3 = a.mul(p2, p);
+        c.intern(&mut a, "k".into(), p3, String::new());
+        let names: Vec<&str> = c.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["k", "k[2]", "k[3]"]);
+        for (i, d) in c.as_slice().iter().enumerate() {
+            assert_eq!(a.symbol_kind(d.sym), SymbolKind::Derived(i));
+        }
+    }
+}

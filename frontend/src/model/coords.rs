@@ -142,3 +142,60 @@ pub(super) fn create_state_symbols(b: &mut Builder, coord_names: &[Name]) -> Sym
     b.defaults.resize(b.arena.n_symbols(), 0.0);
     time
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{load_err, load_ok};
+    use crate::symbolic::SymbolKind;
+
+    const ARM: &str = "bodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1]}\n  - {name: c, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: j1, kind: revolute, parent: ground, child: a, coordinate: q1}\n  - {name: j2, kind: prismatic, parent: a, child: c, axis: x, coordinate: q2}\n";
+
+    #[test]
+    fn coordinates_come_in_joint_order_or_as_listed() {
+        let m = load_ok(ARM);
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["q1", "q2"]);
+        let m = load_ok(&format!("coordinates: [q2, q1]\n{ARM}"));
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["q2", "q1"]);
+        assert_eq!(m.frames[1].dof.as_ref().map(|d| d.coord), Some(1));
+        // Symbols: every q, then every rate, then every acceleration, then time.
+        let kinds: Vec<SymbolKind> = m
+            .coords
+            .iter()
+            .flat_map(|c| [c.q, c.u, c.a])
+            .map(|s| m.arena.symbol_kind(s))
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                SymbolKind::Coord(0),
+                SymbolKind::Speed(0),
+                SymbolKind::Accel(0),
+                SymbolKind::Coord(1),
+                SymbolKind::Speed(1),
+                SymbolKind::Accel(1)
+            ]
+        );
+        let q0 = m.coords[0].q.index();
+        let created = [m.coords[1].q, m.coords[0].u, m.coords[1].a, m.time].map(|s| s.index());
+        assert_eq!(created, [q0 + 1, q0 + 2, q0 + 5, q0 + 6]);
+        assert_eq!(m.arena.symbol_name(m.coords[0].a), "q2''");
+    }
+
+    #[test]
+    fn the_coordinates_list_names_each_coordinate_once() {
+        let err = load_err(&format!("coordinates: [q2, q2, q3]\n{ARM}"));
+        assert!(err.contains("coordinate `q2` is listed twice"), "{err}");
+        assert!(err.contains("unknown coordinate `q3`"), "{err}");
+        assert!(
+            err.contains("coordinate `q1` is missing from `coordinates`"),
+            "{err}"
+        );
+        let err = load_err(&format!("locked: {{q3: 0}}\n{ARM}"));
+        assert!(
+            err.contains("locked coordinate `q3` is not a coordinate of any joint"),
+            "{err}"
+        );
+    }
+}

@@ -177,3 +177,49 @@ pub(super) fn refuse_loads_on_beams(b: &mut Builder, loads: &[Load], flex: &Flex
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{load_err, load_ok};
+
+    const CART: &str = "inputs: [F]\nbodies:\n  - {name: cart, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x}\nforces:\n";
+
+    #[test]
+    fn forces_are_generalized_or_loads_on_bodies() {
+        let m = load_ok(&format!(
+            "{CART}  - {{coordinate: x, value: F - 0.1*x_d}}\n  - {{body: cart, at: [0, 1, 0], torque: [0, 0, F*t]}}\n"
+        ));
+        assert_eq!(m.gen_forces.len(), 1);
+        assert_eq!(m.gen_forces[0].0, 0);
+        assert_eq!(m.loads.len(), 1);
+        let load = &m.loads[0];
+        assert_eq!((load.body, load.frame), (1, 1));
+        assert!(m.arena.is_zero(load.force[0]));
+        assert!(m.arena.depends_on_state(load.torque[2]));
+    }
+
+    #[test]
+    fn bad_force_entries_are_refused() {
+        let err = load_err(&format!(
+            "{CART}  - {{coordinate: x, value: F, body: cart}}\n"
+        ));
+        assert!(
+            err.contains("a generalized force (`coordinate`) takes only `value`, not `body`"),
+            "{err}"
+        );
+        let err = load_err(&format!("{CART}  - {{coordinate: y, value: F}}\n"));
+        assert!(err.contains("unknown coordinate `y`"), "{err}");
+        let err = load_err(&format!("{CART}  - {{body: ground, force: [F, 0, 0]}}\n"));
+        assert!(err.contains("a force on `ground` does nothing"), "{err}");
+        let err = load_err(&format!("{CART}  - {{body: cart}}\n"));
+        assert!(
+            err.contains("a force on a body needs `force`, `torque` or both"),
+            "{err}"
+        );
+        let err = load_err(&format!("{CART}  - {{value: F}}\n"));
+        assert!(
+            err.contains("a force entry needs either `coordinate`"),
+            "{err}"
+        );
+    }
+}

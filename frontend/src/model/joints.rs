@@ -617,3 +617,157 @@ fn axis_motion(b: &mut Builder, v: &Yaml, p: &str, key: &str, kind: DofKind) -> 
     };
     Some(MotionSpec { kind, axis, amount })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{DofKind, load_err, load_ok};
+    use super::{COMMON_FIELDS, JOINT_FIELDS, JointKind};
+
+    /// One body `b` on a joint to the ground written `joint` (a flow mapping's fields).
+    fn on_ground(joint: &str) -> String {
+        format!(
+            "bodies:\n  - {{name: b, mass: 1, inertia: [1, 1, 1]}}\n\
+             joints:\n  - {{name: j, parent: ground, child: b, {joint}}}\n"
+        )
+    }
+
+    #[test]
+    fn kinds_are_read_by_their_names() {
+        for k in JointKind::ALL {
+            assert_eq!(JointKind::from_name(k.name()), Some(k));
+        }
+        assert_eq!(JointKind::from_name("Revolute"), None);
+        let err = match crate::model::load(&on_ground("kind: revolut, coordinate: q"), "test.yaml")
+        {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.errors[0].clone(),
+        };
+        assert_eq!(err.message, "unknown joint kind `revolut`");
+        assert_eq!(err.path.as_deref(), Some("joints[0].kind"));
+        assert_eq!(
+            err.help.as_deref(),
+            Some(
+                "did you mean `revolute`? kinds: `revolute`, `prismatic`, `gimbal`, `free`, `compliant`, `fixed`, `custom`"
+            )
+        );
+    }
+
+    #[test]
+    fn the_joint_fields_are_the_common_ones_and_those_of_the_kinds() {
+        let mut union: Vec<&str> = COMMON_FIELDS.to_vec();
+        for k in JointKind::ALL {
+            for f in k.fields() {
+                if !union.contains(f) {
+                    union.push(f);
+                }
+            }
+        }
+        let mut all = JOINT_FIELDS.to_vec();
+        all.sort_unstable();
+        union.sort_unstable();
+        assert_eq!(all, union);
+    }
+
+    #[test]
+    fn a_field_of_another_kind_is_refused() {
+        let err = load_err(&on_ground("kind: fixed, axis: x"));
+        assert!(
+            err.contains("field `axis` does not apply to a `fixed` joint"),
+            "{err}"
+        );
+        let err = load_err(&on_ground("kind: gimbal, coordinates: [a, c, d], rest: 1"));
+        assert!(
+            err.contains("field `rest` does not apply to a `gimbal` joint"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_revolute_joint_is_one_frame_turning_about_its_axis() {
+        let m = load_ok(&on_ground("kind: revolute, axis: -x, coordinate: q"));
+        assert_eq!(m.frames.len(), 2, "the ground's and the joint's");
+        let f = &m.frames[1];
+        let dof = f.dof.as_ref().expect("a degree of freedom");
+        assert_eq!(
+            (dof.kind, dof.axis, dof.coord),
+            (DofKind::Rotation, [-1.0, 0.0, 0.0], 0)
+        );
+        assert_eq!((f.parent, f.body, f.joint), (0, Some(1), Some(0)));
+        assert_eq!(m.bodies[1].frame, 1);
+        assert_eq!(m.coords[0].name, "q");
+        // Without `axis`, a revolute joint turns about z.
+        let m = load_ok(&on_ground("kind: revolute, coordinate: q"));
+        assert_eq!(
+            m.frames[1].dof.as_ref().map(|d| d.axis),
+            Some([0.0, 0.0, 1.0])
+        );
+    }
+
+    #[test]
+    fn a_free_joint_is_three_translations_then_three_rotations() {
+        let m = load_ok(&on_ground("kind: free, coordinates: [x, y, z, a, c, d]"));
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["x", "y", "z", "a", "c", "d"]);
+        assert_eq!(m.frames.len(), 7);
+        let unit = |i: usize| {
+            let mut v = [0.0; 3];
+            v[i] = 1.0;
+            v
+        };
+        for (i, f) in m.frames[1..].iter().enumerate() {
+            let dof = f.dof.as_ref().expect("every frame a DOF");
+            let kind = if i < 3 {
+                DofKind::Translation
+            } else {
+                DofKind::Rotation
+            };
+            assert_eq!((dof.kind, dof.axis, dof.coord), (kind, unit(i % 3), i));
+            assert_eq!(f.parent, i, "a chain");
+        }
+        assert_eq!(m.bodies[1].frame, 6);
+        let err = load_err(&on_ground("kind: free, coordinates: [x, y, z]"));
+        assert!(
+            err.contains("a `free` joint has 6 coordinates, found 3"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_compliant_joint_moves_in_kinematic_order_with_coordinates_as_written() {
+        let m = load_ok(&on_ground("kind: compliant, coordinates: {az: th, sx: s}"));
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["th", "s"]);
+        let dofs: Vec<(DofKind, usize)> = m.frames[1..]
+            .iter()
+            .filter_map(|f| f.dof.as_ref().map(|d| (d.kind, d.coord)))
+            .collect();
+        assert_eq!(dofs, [(DofKind::Translation, 1), (DofKind::Rotation, 0)]);
+    }
+
+    #[test]
+    fn a_custom_joint_reads_its_motions_in_order() {
+        let m = load_ok(&on_ground(
+            "kind: custom, motions: [{rotate: {axis: y, angle: 0.5}}, {translate: {axis: x, coordinate: s, spring: 2}}, {rotate: {axis: z, coordinate: th}}]",
+        ));
+        let dofs: Vec<(DofKind, [f64; 3])> = m
+            .frames
+            .iter()
+            .filter_map(|f| f.dof.as_ref().map(|d| (d.kind, d.axis)))
+            .collect();
+        assert_eq!(
+            dofs,
+            [
+                (DofKind::Translation, [1.0, 0.0, 0.0]),
+                (DofKind::Rotation, [0.0, 0.0, 1.0])
+            ]
+        );
+        assert_eq!(m.springs.len(), 1);
+        let err = load_err(&on_ground(
+            "kind: custom, motions: [{rotate: {axis: z, angle: 1, coordinate: q}}]",
+        ));
+        assert!(
+            err.contains("a `rotate` motion needs exactly one of `coordinate`"),
+            "{err}"
+        );
+    }
+}

@@ -546,3 +546,18 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> Model 
         absorbers: flex.absorbers,
     }
 }
+
+/// A model that must load (for the unit tests of the passes).
+#[cfg(test)]
+fn load_ok(src: &str) -> Model {
+    load(src, "test.yaml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The errors of a model that must not load, one line each (`ModelErrors::short`).
+#[cfg(test)]
+fn load_err(src: &str) -> String {
+    match load(src, "test.yaml") {
+        Ok(_) => panic!("accepted:\n{src}"),
+        Err(e) => e.short(),
+    }
+}

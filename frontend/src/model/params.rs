@@ -92,3 +92,44 @@ pub(super) fn read_locked(b: &mut Builder, y: &Yaml) -> Vec<Name> {
     }
     names
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{load, load_err, load_ok};
+
+    const PENDULUM: &str = "parameters: {m: 2, l: m/4}\ninputs: [tau, F]\nlocked: {}\nbodies:\n  - {name: b, mass: m, inertia: [1, 1, 1]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: b, coordinate: q}\n";
+
+    #[test]
+    fn parameters_and_inputs_are_read_in_file_order() {
+        let m = load_ok(&PENDULUM.replace("l: m/4", "l: 2/4"));
+        let params: Vec<(&str, f64)> = m
+            .params
+            .iter()
+            .map(|p| (p.name.as_str(), p.default))
+            .collect();
+        assert_eq!(params, [("m", 2.0), ("l", 0.5)]);
+        let inputs: Vec<&str> = m.inputs.iter().map(|i| i.0.as_str()).collect();
+        assert_eq!(inputs, ["tau", "F"]);
+    }
+
+    #[test]
+    fn an_override_replaces_a_default_and_is_checked_like_it() {
+        let src = PENDULUM.replace("l: m/4", "l: 0.5");
+        let m = super::super::load_with(&src, "test.yaml", &[("l".into(), 3.0)]).unwrap();
+        assert_eq!(m.params[1].default, 3.0);
+        let err = match super::super::load_with(&src, "test.yaml", &[("m".into(), -1.0)]) {
+            Ok(_) => panic!("a negative mass was accepted"),
+            Err(e) => e.short(),
+        };
+        assert!(
+            err.contains("mass of body `b` is -1 at the parameters given"),
+            "{err}"
+        );
+        assert!(load(&src, "test.yaml").is_ok());
+        let err = load_err(&PENDULUM.replace("l: m/4", "l: 1e400"));
+        assert!(
+            err.contains("formula `1e400` has a constant that is not finite"),
+            "{err}"
+        );
+    }
+}

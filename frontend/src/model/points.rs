@@ -129,3 +129,45 @@ pub(super) fn location(
     );
     Some((rho, slope, Location::Material { beam, x: x0 }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Location, load_err, load_ok};
+
+    const BEAM: &str = "parameters: {l: 2}\nbodies:\n  - {name: hub, mass: 1, inertia: [1, 1, 1]}\n  - {name: arm, beam: {length: l, mass: 1, EI: 3}}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: hub, coordinate: q}\n  - {name: clamp, kind: fixed, parent: hub, child: arm}\npoints:\n";
+
+    #[test]
+    fn a_point_is_a_vector_on_a_rigid_body_and_an_abscissa_on_a_beam() {
+        let m = load_ok(&format!(
+            "{BEAM}  - {{name: p, body: hub, at: [1, 0, 0]}}\n  - {{name: tip, body: arm, at: l}}\n"
+        ));
+        assert_eq!(m.points.len(), 2);
+        assert!(matches!(m.points[0].location, Location::Rigid(_)));
+        assert!(matches!(
+            m.points[1].location,
+            Location::Material { beam: 0, .. }
+        ));
+        // The tip moves with the deflection u1.
+        let u1 = m.coords[1].q;
+        assert!(m.arena.free_symbols(m.points[1].at[1]).contains(&u1));
+    }
+
+    #[test]
+    fn bad_points_are_refused() {
+        let err = load_err(&format!(
+            "{BEAM}  - {{name: p, body: hub, at: [1, 0, 0]}}\n  - {{name: p, body: hub, at: [0, 0, 0]}}\n"
+        ));
+        assert!(err.contains("point `p` is defined twice"), "{err}");
+        let err = load_err(&format!(
+            "{BEAM}  - {{name: p, body: arm, at: [1, 0, 0]}}\n"
+        ));
+        assert!(
+            err.contains("on a beam, a position is its abscissa along the beam"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{BEAM}  - {{name: p, body: nowhere, at: [1, 0, 0]}}\n"
+        ));
+        assert!(err.contains("unknown body `nowhere`"), "{err}");
+    }
+}

@@ -445,3 +445,65 @@ impl Chain {
         self.current
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{DofKind, load_err, load_ok};
+
+    const TWO_BODIES: &str = "parameters: {th0: 0.5}\nbodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1]}\n  - {name: w, mass: 1, inertia: [1, 1, 1]}\njoints:\n";
+
+    #[test]
+    fn a_fixed_rotation_before_a_slide_gets_a_frame_of_its_own() {
+        let m = load_ok(&format!(
+            "{TWO_BODIES}  - {{name: r, kind: prismatic, parent: ground, child: a, rotation: [{{axis: z, angle: th0}}], axis: x, coordinate: s}}\n  - {{name: f, kind: fixed, parent: a, child: w, origin: [1, 0, 0]}}\n"
+        ));
+        // ground, the fixed rotation, the slide, the weld.
+        assert_eq!(m.frames.len(), 4);
+        assert!(m.frames[1].dof.is_none() && m.frames[1].body.is_none());
+        let slide = &m.frames[2];
+        assert_eq!(slide.parent, 1);
+        assert_eq!(
+            slide.dof.as_ref().map(|d| d.kind),
+            Some(DofKind::Translation)
+        );
+        assert_eq!((m.bodies[1].frame, m.bodies[2].frame), (2, 3));
+        let weld = &m.frames[3];
+        assert_eq!(
+            (weld.parent, weld.dof.is_none(), weld.joint),
+            (2, true, Some(1))
+        );
+    }
+
+    #[test]
+    fn a_locked_coordinate_is_its_value() {
+        let m = load_ok(&format!(
+            "locked: {{c: 0.2}}\n{TWO_BODIES}  - {{name: g, kind: gimbal, parent: ground, child: a, coordinates: [a1, c, a3]}}\n  - {{name: f, kind: fixed, parent: a, child: w}}\n"
+        ));
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["a1", "a3"]);
+        let dofs = m.frames.iter().filter(|f| f.dof.is_some()).count();
+        assert_eq!(dofs, 2);
+    }
+
+    #[test]
+    fn a_body_has_one_parent_and_the_tree_no_loop() {
+        let err = load_err(&format!(
+            "{TWO_BODIES}  - {{name: j1, kind: revolute, parent: ground, child: a, coordinate: q1}}\n  - {{name: j2, kind: revolute, parent: ground, child: a, coordinate: q2}}\n  - {{name: j3, kind: fixed, parent: a, child: w}}\n"
+        ));
+        assert!(
+            err.contains("body `a` has two parent joints (`j1` and `j2`)"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{TWO_BODIES}  - {{name: j1, kind: revolute, parent: w, child: a, coordinate: q1}}\n  - {{name: j2, kind: revolute, parent: a, child: w, coordinate: q2}}\n"
+        ));
+        assert!(
+            err.contains("joints form a closed loop through body `a`"),
+            "{err}"
+        );
+        let err = load_err(&format!(
+            "{TWO_BODIES}  - {{name: j1, kind: revolute, parent: ground, child: a, coordinate: q1}}\n"
+        ));
+        assert!(err.contains("body `w` has no joint to a parent"), "{err}");
+    }
+}
