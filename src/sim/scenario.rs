@@ -403,10 +403,61 @@ fn model_field(
     }
 }
 
-#[allow(clippy::too_many_lines, reason = "one pass over the scenario's fields")]
+/// Reads a scenario's fields, section by section, in the order of their errors.
 fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
     let m = cx.model.clone();
-    let n = m.coordinates().len();
+    let (params, set_in_file) = read_parameters(cx, top);
+    let tune = match top.get("tune") {
+        Some(y) => read_tune(cx, y, &set_in_file),
+        None => None,
+    };
+    check_parameters(cx, top, &params);
+    let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
+    let (duration, output_step, event_window) = read_timing(cx, top);
+    let (q0, qd0) = read_initial(cx, top);
+    // Formulas see t, the coordinates and rates, and the parameters (whose values are
+    // given at each evaluation: a tuned parameter gets its value after reading).
+    let mut formulas = Formulas::new(m.coordinates(), 0, m.parameters());
+    let driven = read_driven(cx, top, &mut formulas);
+    let inputs = read_inputs(cx, top, &mut formulas);
+    let events = read_events(cx, top, event_window);
+    let method = match top.get("integrator") {
+        None => Method::Dopri5 {
+            rtol: 1e-9,
+            atol: 1e-12,
+        },
+        Some(y) => read_method(cx, y)?,
+    };
+    check_work_bounds(cx, top, duration, output_step, method);
+    let outputs = read_outputs(cx, top, &driven);
+    let summary = read_summary(cx, top, &outputs)?;
+    let plot = read_plot(cx, top, &outputs);
+    Some(Scenario {
+        name: stem(origin),
+        model: m,
+        params,
+        q0,
+        qd0,
+        formulas,
+        driven,
+        inputs,
+        events,
+        duration,
+        output_step,
+        method,
+        outputs,
+        summary,
+        plot,
+        tune,
+        tuned: None,
+        optimize,
+    })
+}
+
+/// The parameter values (the model's defaults, the file's `parameters`, then the
+/// command line's overrides) and the names the file sets.
+fn read_parameters(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<String>) {
+    let m = cx.model.clone();
     let mut params = m.default_parameters();
     if let Some(y) = top.get("parameters")
         && let Some(entries) = cx.r.map_any(y, "parameters")
@@ -458,17 +509,18 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             ),
         }
     }
-    let tune = match top.get("tune") {
-        Some(y) => read_tune(cx, y, &set_in_file),
-        None => None,
-    };
-    // The model's own checks (positive masses, points inside beams, …) at these values.
+    (params, set_in_file)
+}
+
+/// The model's own checks (positive masses, points inside beams, …) at these values.
+fn check_parameters(cx: &mut Ctx, top: &Fields<'_>, params: &[f64]) {
+    let m = cx.model.clone();
     if let Err(e) = crate::source::check_parameters(
         m.source(),
         m.origin(),
         m.parameters(),
         &m.default_parameters(),
-        &params,
+        params,
     ) {
         cx.r.error(ModelError::new(
             e,
@@ -476,7 +528,10 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             "parameters",
         ));
     }
-    let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
+}
+
+/// `(duration, output_step, the window in which events may fall)`.
+fn read_timing(cx: &mut Ctx, top: &Fields<'_>) -> (f64, f64, f64) {
     // A missing or unreadable duration has its own error; checks that depend on it are
     // skipped rather than repeated as consequences.
     let duration_read = top.get("duration").and_then(|y| cx.number(y, "duration"));
@@ -502,6 +557,13 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             "output_step",
         ));
     }
+    (duration, output_step, event_window)
+}
+
+/// Initial coordinates and rates (`NAME` and `NAME_d`); zero where not given.
+fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>) {
+    let m = cx.model.clone();
+    let n = m.coordinates().len();
     let (mut q0, mut qd0) = (vec![0.0; n], vec![0.0; n]);
     if let Some(y) = top.get("initial")
         && let Some(entries) = cx.r.map_any(y, "initial")
@@ -519,23 +581,27 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             }
         }
     }
-    // Formulas see t, the coordinates and rates, and the parameters (whose values are
-    // given at each evaluation: a tuned parameter gets its value after reading).
-    let mut formulas = Formulas::new(m.coordinates(), 0, m.parameters());
-    let parse = |cx: &mut Ctx, formulas: &mut Formulas, f: &Formula| -> Option<Expr> {
-        match formulas.parse(&f.text) {
-            Ok(e) => Some(e),
-            Err(pe) => {
-                let at = f.span_at(pe.offset, pe.len);
-                cx.r.error(
-                    ModelError::new(format!("in formula `{}`: {}", f.shown(), pe.message), Some(at), f.path.clone())
-                        .label("here")
-                        .help("formulas may use `t`, the coordinates, their rates `NAME_d` and the parameters"),
-                );
-                None
-            }
+    (q0, qd0)
+}
+
+/// A formula of the scenario, or its located error.
+fn parse_formula(cx: &mut Ctx, formulas: &mut Formulas, f: &Formula) -> Option<Expr> {
+    match formulas.parse(&f.text) {
+        Ok(e) => Some(e),
+        Err(pe) => {
+            let at = f.span_at(pe.offset, pe.len);
+            cx.r.error(
+                ModelError::new(format!("in formula `{}`: {}", f.shown(), pe.message), Some(at), f.path.clone())
+                    .label("here")
+                    .help("formulas may use `t`, the coordinates, their rates `NAME_d` and the parameters"),
+            );
+            None
         }
-    };
+    }
+}
+
+/// Driven coordinates: formulas of `t` with their first two derivatives.
+fn read_driven(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<Driven> {
     let mut driven = Vec::new();
     if let Some(y) = top.get("driven")
         && let Some(entries) = cx.r.map_any(y, "driven")
@@ -549,7 +615,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             let Some(f) = cx.r.formula(&v, &path) else {
                 continue;
             };
-            let Some(e) = parse(cx, &mut formulas, &f) else {
+            let Some(e) = parse_formula(cx, formulas, &f) else {
                 continue;
             };
             let state: Vec<_> = formulas
@@ -577,6 +643,11 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             });
         }
     }
+    driven
+}
+
+/// Inputs as formulas of `t` and the state.
+fn read_inputs(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<(usize, Expr)> {
     let mut inputs = Vec::new();
     if let Some(y) = top.get("inputs")
         && let Some(entries) = cx.r.map_any(y, "inputs")
@@ -587,12 +658,17 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
                 continue;
             };
             if let Some(f) = cx.r.formula(&v, &path)
-                && let Some(e) = parse(cx, &mut formulas, &f)
+                && let Some(e) = parse_formula(cx, formulas, &f)
             {
                 inputs.push((i, e));
             }
         }
     }
+    inputs
+}
+
+/// Events, in time order.
+fn read_events(cx: &mut Ctx, top: &Fields<'_>, event_window: f64) -> Vec<Event> {
     let mut events = Vec::new();
     if let Some(y) = top.get("events")
         && let Some(items) = cx.r.list(y, "events")
@@ -604,14 +680,18 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         }
     }
     events.sort_by(|a, b| event_time(a).total_cmp(&event_time(b)));
-    let method = match top.get("integrator") {
-        None => Method::Dopri5 {
-            rtol: 1e-9,
-            atol: 1e-12,
-        },
-        Some(y) => read_method(cx, y)?,
-    };
-    // Bounded work: a step of 1e-300 would never finish.
+    events
+}
+
+/// Bounded work: at most [`MAX_SAMPLES`] output samples and [`MAX_RK4_STEPS`] rk4 steps.
+fn check_work_bounds(
+    cx: &mut Ctx,
+    top: &Fields<'_>,
+    duration: f64,
+    output_step: f64,
+    method: Method,
+) {
+    // A step of 1e-300 would never finish.
     if duration > 0.0 && output_step > 0.0 && duration / output_step > MAX_SAMPLES {
         cx.r.error(
             ModelError::new(
@@ -641,13 +721,18 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             .help("a larger step, or `dopri5`, which chooses its steps"),
         );
     }
+}
+
+/// The named outputs (the coordinates when none are given).
+fn read_outputs(cx: &mut Ctx, top: &Fields<'_>, driven: &[Driven]) -> Vec<(String, Output)> {
+    let m = cx.model.clone();
     let mut outputs: Vec<(String, Output)> = Vec::new();
     match top.get("outputs").and_then(|y| cx.r.list(y, "outputs")) {
         Some(items) => {
             for (i, item) in items.iter().enumerate() {
                 let path = format!("outputs[{i}]");
                 if let Some(name) = cx.r.text(item, &path)
-                    && let Some(o) = parse_output(cx, &name, item, &path, &driven)
+                    && let Some(o) = parse_output(cx, &name, item, &path, driven)
                 {
                     outputs.push((name, o));
                 }
@@ -659,22 +744,38 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             }
         }
     }
-    let find_output =
-        |cx: &mut Ctx, name: &str, y: &Yaml, path: &str, outputs: &[(String, Output)]| {
-            let i = outputs.iter().position(|(n, _)| n == name);
-            if i.is_none() {
-                let names: Vec<&str> = outputs.iter().map(|(n, _)| n.as_str()).collect();
-                cx.r.error(
-                    ModelError::new(
-                        format!("`{name}` is not among the scenario's outputs"),
-                        Some(y.span.clone()),
-                        path,
-                    )
-                    .help(format!("outputs: {}", list(&names))),
-                );
-            }
-            i
-        };
+    outputs
+}
+
+/// The index of the output `name`, or a located error listing the outputs.
+fn find_output(
+    cx: &mut Ctx,
+    name: &str,
+    y: &Yaml,
+    path: &str,
+    outputs: &[(String, Output)],
+) -> Option<usize> {
+    let i = outputs.iter().position(|(n, _)| n == name);
+    if i.is_none() {
+        let names: Vec<&str> = outputs.iter().map(|(n, _)| n.as_str()).collect();
+        cx.r.error(
+            ModelError::new(
+                format!("`{name}` is not among the scenario's outputs"),
+                Some(y.span.clone()),
+                path,
+            )
+            .help(format!("outputs: {}", list(&names))),
+        );
+    }
+    i
+}
+
+/// Summary measures of outputs; `None` when a measure's number cannot be read.
+fn read_summary(
+    cx: &mut Ctx,
+    top: &Fields<'_>,
+    outputs: &[(String, Output)],
+) -> Option<Vec<Summary>> {
     let mut summary = Vec::new();
     if let Some(y) = top.get("summary")
         && let Some(items) = cx.r.list(y, "summary")
@@ -695,7 +796,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             let Some(oname) = cx.r.text(oy, &f.path("output")) else {
                 continue;
             };
-            let Some(output) = find_output(cx, &oname, oy, &f.path("output"), &outputs) else {
+            let Some(output) = find_output(cx, &oname, oy, &f.path("output"), outputs) else {
                 continue;
             };
             let from = f
@@ -745,13 +846,18 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
             });
         }
     }
+    Some(summary)
+}
+
+/// The plotted outputs (the first four when none are given).
+fn read_plot(cx: &mut Ctx, top: &Fields<'_>, outputs: &[(String, Output)]) -> Vec<usize> {
     let mut plot = Vec::new();
     match top.get("plot").and_then(|y| cx.r.list(y, "plot")) {
         Some(items) => {
             for (i, item) in items.iter().enumerate() {
                 let path = format!("plot[{i}]");
                 if let Some(name) = cx.r.text(item, &path)
-                    && let Some(k) = find_output(cx, &name, item, &path, &outputs)
+                    && let Some(k) = find_output(cx, &name, item, &path, outputs)
                 {
                     plot.push(k);
                 }
@@ -759,26 +865,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         }
         None => plot = (0..outputs.len().min(4)).collect(),
     }
-    Some(Scenario {
-        name: stem(origin),
-        model: m,
-        params,
-        q0,
-        qd0,
-        formulas,
-        driven,
-        inputs,
-        events,
-        duration,
-        output_step,
-        method,
-        outputs,
-        summary,
-        plot,
-        tune,
-        tuned: None,
-        optimize,
-    })
+    plot
 }
 
 /// Reads the `tune` section (without tuning).
