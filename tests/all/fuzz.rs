@@ -667,14 +667,10 @@ mod regressions {
     /// (`derive/src/symbolic/arena.rs`, `last.1 += k`), and `x^-2147483648` wherever the
     /// exponent is negated or decremented (printing, `diff`, `derive/src/cse.rs`).
     ///
-    /// FIXME (still failing): powers of powers multiply their exponents
-    /// (`ExprArena::pow`, `j.checked_mul(k)`), which reaches `i32::MIN` within the limit
-    /// of 10000 per written exponent: `((x^-8192)^8192)^32` has the exponent -2^31, and
-    /// printing it panics ("attempt to negate with overflow",
-    /// `derive/src/symbolic/print.rs:70` and `:120`), as does `generate`
-    /// (`derive/src/cse.rs:277`); `((x^8192)^8192)^32*x^2` overflows when expanded
-    /// (`mul_monomials`, `derive/src/symbolic/expand.rs:77`), so `kanegen derive` panics
-    /// on a model with it.
+    /// Powers of powers multiplied their exponents (`ExprArena::pow`), which reached
+    /// `i32::MIN` within the limit of 10000 per written exponent (`((x^-8192)^8192)^32`)
+    /// and panicked when printed, lowered or expanded; nested powers no longer merge past
+    /// 2^20, and high powers stay atoms in expansions.
     #[test]
     fn exponents_that_overflow_i32() {
         for text in [
@@ -749,11 +745,10 @@ mod regressions {
         }
     }
 
-    /// FIXME (still failing): finite constants whose products overflow during the
-    /// derivation (a centre of mass at 1e200, a point mass at 1e200, gravity 1e300 with an
-    /// offset of 1e10) fold to an infinite constant in the equations, and `generate`
-    /// panics in `emit::lit` (then `derive/src/emit.rs:44`): "assertion failed:
-    /// f.is_finite()". They should be refused with a model error.
+    /// Finite constants whose products overflow during the derivation (a centre of mass
+    /// at 1e200, a point mass at 1e200, gravity 1e300 with an offset of 1e10) folded to an
+    /// infinite constant in the equations, and emission panicked; `generate` now checks
+    /// every constant of the equations and their Jacobians and refuses the model.
     #[test]
     fn constants_that_overflow_in_the_derivation_are_an_error() {
         let pend = include_str!("../bad_models/models/022_negative_mass.yaml")
