@@ -3,24 +3,429 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::builder::{EnumValueParser, PossibleValue};
+use clap::{Arg, ArgAction, ArgMatches, ValueEnum, value_parser};
 use serde_json::json;
 
 use crate::eval::{EvalRequest, evaluate, parse_assignment, parse_vector};
 use crate::source::{Solver, resolve};
 
-/// Kane's equations of multibody systems, from YAML to fast Rust.
-#[derive(Parser, Debug)]
-#[command(name = "kanegen", version, about)]
+/// The parsed command line: one subcommand and its arguments.
+///
+/// Built with clap's builder API (no derive macros, so no proc-macro dependencies):
+/// [`parse_args`] parses the program's arguments, [`Cli::try_parse_from`] any list of them.
+#[derive(Debug)]
 pub struct Cli {
-    #[command(subcommand)]
     command: Command,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+/// Parses the program's arguments; on an error, or for `--help` and `--version`, prints
+/// the message and exits (code 2 for a usage error, as clap does).
+pub fn parse_args() -> Cli {
+    Cli::from_matches(&cli_command().get_matches())
+}
+
+impl Cli {
+    /// Parses `args` (the first is the program name).
+    pub fn try_parse_from<I, T>(args: I) -> Result<Cli, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        Ok(Cli::from_matches(
+            &cli_command().try_get_matches_from(args)?,
+        ))
+    }
+
+    /// Fills the typed arguments from clap's matches (of [`cli_command`]).
+    fn from_matches(m: &ArgMatches) -> Cli {
+        let command = match m.subcommand() {
+            Some(("eval", m)) => Command::Eval {
+                model: string(m, "model"),
+                t: one(m, "t"),
+                q: string(m, "q"),
+                qd: string(m, "qd"),
+                set: strings(m, "set"),
+                input: strings(m, "input"),
+                solver: one(m, "solver"),
+            },
+            Some(("derive", m)) => Command::Derive {
+                model: string(m, "model"),
+                format: one(m, "format"),
+                stats: m.get_flag("stats"),
+                small: optional(m, "small"),
+                order: one(m, "order"),
+                json: m.get_flag("json"),
+            },
+            Some(("simulate", m)) => Command::Simulate {
+                scenario: string(m, "scenario"),
+                out: string(m, "out"),
+                json: m.get_flag("json"),
+                solver: SolverChoice::from_matches(m),
+            },
+            Some(("modes", m)) => Command::Modes {
+                model: string(m, "model"),
+                setup: SetupArgs::from_matches(m),
+                matrices: m.get_flag("matrices"),
+                json: m.get_flag("json"),
+            },
+            Some(("tune", m)) => Command::Tune {
+                model: string(m, "model"),
+                ratio: string(m, "ratio"),
+                param: string(m, "param"),
+                pair: optional(m, "pair"),
+                range: optional(m, "range"),
+                root: one(m, "root"),
+                setup: SetupArgs::from_matches(m),
+                json: m.get_flag("json"),
+            },
+            Some(("optimize", m)) => Command::Optimize {
+                scenario: string(m, "scenario"),
+                params: strings(m, "param"),
+                objective: optional(m, "objective"),
+                swarm: optional(m, "swarm"),
+                iterations: optional(m, "iterations"),
+                seed: optional(m, "seed"),
+                out: string(m, "out"),
+                json: m.get_flag("json"),
+                solver: SolverChoice::from_matches(m),
+            },
+            Some(("sweep", m)) => Command::Sweep {
+                scenario: string(m, "scenario"),
+                params: strings(m, "param"),
+                shard: optional(m, "shard"),
+                out: string(m, "out"),
+                file: optional(m, "file"),
+                solver: SolverChoice::from_matches(m),
+            },
+            Some(("merge", m)) => Command::Merge {
+                files: strings(m, "files"),
+                out: string(m, "out"),
+            },
+            Some(("list", m)) => Command::List {
+                json: m.get_flag("json"),
+            },
+            // `subcommand_required` lets no other case through.
+            other => unreachable!("unknown subcommand {other:?}"),
+        };
+        Cli { command }
+    }
+}
+
+/// The value of a required argument, or of one with a default.
+fn one<T: Clone + Send + Sync + 'static>(m: &ArgMatches, id: &str) -> T {
+    m.get_one::<T>(id)
+        .cloned()
+        .unwrap_or_else(|| unreachable!("`{id}` is required or has a default"))
+}
+
+fn string(m: &ArgMatches, id: &str) -> String {
+    one(m, id)
+}
+
+fn optional<T: Clone + Send + Sync + 'static>(m: &ArgMatches, id: &str) -> Option<T> {
+    m.get_one::<T>(id).cloned()
+}
+
+/// All values of a repeatable argument (none when not given).
+fn strings(m: &ArgMatches, id: &str) -> Vec<String> {
+    m.get_many::<String>(id)
+        .map(|v| v.cloned().collect())
+        .unwrap_or_default()
+}
+
+/// The whole command line: the program and its subcommands.
+pub fn cli_command() -> clap::Command {
+    clap::Command::new("kanegen")
+        .version(env!("CARGO_PKG_VERSION"))
+        .about(env!("CARGO_PKG_DESCRIPTION"))
+        .subcommand_required(true)
+        .arg_required_else_help(true)
+        .subcommands([
+            eval_command(),
+            derive_command(),
+            simulate_command(),
+            modes_command(),
+            tune_command(),
+            optimize_command(),
+            sweep_command(),
+            merge_command(),
+            list_command(),
+        ])
+}
+
+/// A required positional argument.
+fn positional(id: &'static str, value_name: &'static str, help: &'static str) -> Arg {
+    Arg::new(id)
+        .value_name(value_name)
+        .required(true)
+        .help(help)
+}
+
+/// An option `--ID <VALUE_NAME>` taking one value (a string unless a parser is set), given
+/// at most once.
+fn option(id: &'static str, value_name: &'static str, help: &'static str) -> Arg {
+    Arg::new(id).long(id).value_name(value_name).help(help)
+}
+
+/// An option `--ID <VALUE_NAME>` that may be repeated; its values are collected.
+fn repeated(id: &'static str, value_name: &'static str, help: &'static str) -> Arg {
+    option(id, value_name, help).action(ArgAction::Append)
+}
+
+/// A flag `--ID`.
+fn flag(id: &'static str, help: &'static str) -> Arg {
+    Arg::new(id).long(id).action(ArgAction::SetTrue).help(help)
+}
+
+fn json_flag() -> Arg {
+    flag("json", "Print one JSON object")
+}
+
+fn time_option() -> Arg {
+    option("t", "T", "Time")
+        .value_parser(value_parser!(f64))
+        .default_value("0")
+        .allow_hyphen_values(true)
+}
+
+fn set_option() -> Arg {
+    repeated(
+        "set",
+        "NAME=VALUE",
+        "Parameter override NAME=VALUE (repeatable)",
+    )
+    .allow_hyphen_values(true)
+}
+
+fn input_option() -> Arg {
+    repeated(
+        "input",
+        "NAME=VALUE",
+        "Input value NAME=VALUE (repeatable; unset inputs are zero)",
+    )
+    .allow_hyphen_values(true)
+}
+
+fn out_option(help: &'static str) -> Arg {
+    option("out", "OUT", help).default_value("out")
+}
+
+const MODEL_HELP: &str = "Model name or path of a model YAML file";
+const SCENARIO_HELP: &str = "Scenario file (or the stem of one in scenarios/)";
+
+fn eval_command() -> clap::Command {
+    clap::Command::new("eval")
+        .about("Mass matrix, forcing and accelerations at one state, as JSON")
+        .args([
+            positional(
+                "model",
+                "MODEL",
+                "Model name (see `kanegen list`) or path of a model YAML file",
+            ),
+            time_option(),
+            option(
+                "q",
+                "Q",
+                "Coordinates, comma-separated, in model order (default: zeros)",
+            )
+            .default_value("")
+            .allow_hyphen_values(true),
+            option(
+                "qd",
+                "QD",
+                "Coordinate rates, comma-separated (default: zeros)",
+            )
+            .default_value("")
+            .allow_hyphen_values(true),
+            set_option(),
+            input_option(),
+            option("solver", "SOLVER", "Which solver evaluates the model")
+                .value_parser(EnumValueParser::<SolverArg>::new())
+                .default_value("generated"),
+        ])
+}
+
+fn derive_command() -> clap::Command {
+    clap::Command::new("derive")
+        .about("Print the derived equations: each Kane coefficient w_ij and forcing term")
+        .args([
+            positional("model", "MODEL", MODEL_HELP),
+            option("format", "FORMAT", "Output format")
+                .value_parser(EnumValueParser::<Format>::new())
+                .default_value("text"),
+            flag(
+                "stats",
+                "Print the operation counts of each emitted function instead",
+            ),
+            option(
+                "small",
+                "COORDS",
+                "Truncate in these small coordinates (and their rates), comma-separated",
+            ),
+            option(
+                "order",
+                "ORDER",
+                "Highest order kept in the small quantities (with --small)",
+            )
+            .value_parser(value_parser!(u32))
+            .default_value("1"),
+            json_flag(),
+        ])
+}
+
+fn simulate_command() -> clap::Command {
+    clap::Command::new("simulate")
+        .about("Run a scenario: writes DIR/<stem>.csv and DIR/<stem>.svg, prints the summary")
+        .args([
+            positional("scenario", "SCENARIO", SCENARIO_HELP),
+            out_option("Output folder"),
+            json_flag(),
+        ])
+        .arg(SolverChoice::arg())
+}
+
+fn modes_command() -> clap::Command {
+    clap::Command::new("modes")
+        .about("Linearize about a state: M, C, K, natural frequencies, damping ratios, mode shapes")
+        .arg(positional("model", "MODEL", MODEL_HELP))
+        .args(SetupArgs::args())
+        .args([
+            flag(
+                "matrices",
+                "Print the matrices M, C, K and B also for systems of more than 4 free coordinates",
+            ),
+            json_flag(),
+        ])
+}
+
+fn tune_command() -> clap::Command {
+    clap::Command::new("tune")
+        .about(
+            "Find the parameter value that puts two natural frequencies in a ratio (internal resonance)",
+        )
+        .args([
+            positional("model", "MODEL", MODEL_HELP),
+            option(
+                "ratio", "RATIO",
+                "The ratio p:q of the two frequencies (w_i : w_j), e.g. 1:2 for w2 = 2 w1",
+            )
+            .required(true),
+            option("param", "PARAM", "The parameter to tune").required(true),
+            option(
+                "pair", "PAIR",
+                "Which two frequencies, 1-based in ascending order (default 1,2)",
+            ),
+            option(
+                "range", "RANGE",
+                "Allowed range LO..HI of the parameter (default: 1/1000 to 1000 times its value)",
+            )
+            .allow_hyphen_values(true),
+            option("root", "ROOT", "Which value when several achieve the ratio")
+                .value_parser(EnumValueParser::<RootArg>::new())
+                .default_value("largest"),
+        ])
+        .args(SetupArgs::args())
+        .arg(json_flag())
+}
+
+fn optimize_command() -> clap::Command {
+    clap::Command::new("optimize")
+        .about(
+            "Search a scenario's parameters by particle swarm to minimize one of its summary entries",
+        )
+        .args([
+            positional("scenario", "SCENARIO", SCENARIO_HELP),
+            repeated(
+                "param",
+                "NAME=LO..HI",
+                "A searched parameter NAME=LO..HI (repeatable; default: the scenario's `optimize` section)",
+            )
+            .allow_hyphen_values(true),
+            option(
+                "objective", "OBJECTIVE",
+                "What to minimize: a summary entry's name, or MEASURE:OUTPUT[:VALUE][@FROM] such as settling:u1:0.01@10 (default: the section's `objective`)",
+            ),
+            option(
+                "swarm", "SWARM",
+                "Particles in the swarm (default: the section's, else 20)",
+            )
+            .value_parser(value_parser!(usize)),
+            option(
+                "iterations", "ITERATIONS",
+                "Iterations after the initial swarm (default: the section's, else 30)",
+            )
+            .value_parser(value_parser!(usize)),
+            option("seed", "SEED", "Random seed (default: the section's, else 1)")
+                .value_parser(value_parser!(u64)),
+            out_option("Output folder (convergence history CSV and plot)"),
+            json_flag(),
+            SolverChoice::arg(),
+        ])
+}
+
+fn sweep_command() -> clap::Command {
+    clap::Command::new("sweep")
+        .about("Run a scenario over a grid of parameter values, in parallel: one CSV row per run")
+        .args([
+            positional("scenario", "SCENARIO", SCENARIO_HELP),
+            repeated(
+                "param",
+                "NAME=LO..HI:N",
+                "A swept parameter NAME=LO..HI:N (N values, ends included) or NAME=VALUE (repeatable)",
+            )
+            .allow_hyphen_values(true),
+            option(
+                "shard", "K/N",
+                "Run only the K-th of N equal parts of the grid (e.g. a job array's task)",
+            )
+            ,
+            out_option("Output folder"),
+            option(
+                "file", "FILE",
+                "Output file (default DIR/<stem>_sweep.csv, or DIR/<stem>_sweep_K_of_N.csv)",
+            ),
+            SolverChoice::arg(),
+        ])
+}
+
+fn merge_command() -> clap::Command {
+    clap::Command::new("merge")
+        .about(
+            "Join the shard files of one sweep into one file, checking that every run is there once",
+        )
+        .args([
+            Arg::new("files")
+                .value_name("FILES")
+                .help("The shard files")
+                .action(ArgAction::Append),
+            option("out", "OUT", "The merged file").required(true),
+        ])
+}
+
+fn list_command() -> clap::Command {
+    clap::Command::new("list")
+        .about("List the built-in models with their coordinates, parameters and inputs")
+        .arg(json_flag())
+}
+
+#[derive(Clone, Copy, Debug)]
 enum SolverArg {
     Generated,
     Generic,
+}
+
+impl ValueEnum for SolverArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[SolverArg::Generated, SolverArg::Generic]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(match self {
+            SolverArg::Generated => "generated",
+            SolverArg::Generic => "generic",
+        }))
+    }
 }
 
 impl SolverArg {
@@ -33,55 +438,114 @@ impl SolverArg {
 }
 
 /// `--solver` of the commands that choose one when it is not given.
-#[derive(clap::Args, Debug)]
+#[derive(Debug)]
 struct SolverChoice {
-    /// Which solver serves the model (default: the generated code for a built-in model,
-    /// the generic solver for a model file that is not built in).
-    #[arg(long, value_enum)]
     solver: Option<SolverArg>,
 }
 
 impl SolverChoice {
+    fn arg() -> Arg {
+        option(
+            "solver",
+            "SOLVER",
+            "Which solver serves the model (default: the generated code for a built-in model, \
+             the generic solver for a model file that is not built in)",
+        )
+        .value_parser(EnumValueParser::<SolverArg>::new())
+    }
+
+    fn from_matches(m: &ArgMatches) -> SolverChoice {
+        SolverChoice {
+            solver: optional(m, "solver"),
+        }
+    }
+
     fn get(&self) -> Option<Solver> {
         self.solver.map(SolverArg::solver)
     }
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug)]
 enum Format {
     Text,
     Latex,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+impl ValueEnum for Format {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Format::Text, Format::Latex]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(match self {
+            Format::Text => "text",
+            Format::Latex => "latex",
+        }))
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
 enum RootArg {
     Largest,
     Smallest,
 }
 
+impl ValueEnum for RootArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[RootArg::Largest, RootArg::Smallest]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(match self {
+            RootArg::Largest => "largest",
+            RootArg::Smallest => "smallest",
+        }))
+    }
+}
+
 /// The state, locks and values shared by `modes` and `tune`.
-#[derive(clap::Args, Debug)]
+#[derive(Debug)]
 struct SetupArgs {
-    /// State: NAME=VALUE of coordinates and rates (NAME_d), comma-separated (others 0).
-    #[arg(long, value_name = "STATE", allow_hyphen_values = true)]
     at: Vec<String>,
-    /// Coordinates held fixed, comma-separated, or `none` (default: those without stiffness).
-    #[arg(long, value_name = "COORDS")]
     lock: Option<String>,
-    /// Parameter override NAME=VALUE (repeatable).
-    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     set: Vec<String>,
-    /// Input value NAME=VALUE (repeatable; unset inputs are zero).
-    #[arg(long = "input", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     input: Vec<String>,
-    /// Time.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     t: f64,
-    #[command(flatten)]
     solver: SolverChoice,
 }
 
 impl SetupArgs {
+    fn args() -> [Arg; 6] {
+        [
+            repeated(
+                "at",
+                "STATE",
+                "State: NAME=VALUE of coordinates and rates (NAME_d), comma-separated (others 0)",
+            )
+            .allow_hyphen_values(true),
+            option(
+                "lock",
+                "COORDS",
+                "Coordinates held fixed, comma-separated, or `none` (default: those without stiffness)",
+            ),
+            set_option(),
+            input_option(),
+            time_option(),
+            SolverChoice::arg(),
+        ]
+    }
+
+    fn from_matches(m: &ArgMatches) -> SetupArgs {
+        SetupArgs {
+            at: strings(m, "at"),
+            lock: optional(m, "lock"),
+            set: strings(m, "set"),
+            input: strings(m, "input"),
+            t: one(m, "t"),
+            solver: SolverChoice::from_matches(m),
+        }
+    }
+
     fn setup(self) -> crate::analysis::commands::Setup {
         crate::analysis::commands::Setup {
             solver: self.solver.get(),
@@ -94,165 +558,72 @@ impl SetupArgs {
     }
 }
 
-#[derive(Subcommand, Debug)]
+/// A subcommand with its arguments (see the `*_command` functions for their help).
+#[derive(Debug)]
 enum Command {
-    /// Mass matrix, forcing and accelerations at one state, as JSON.
     Eval {
-        /// Model name (see `kanegen list`) or path of a model YAML file.
         model: String,
-        /// Time.
-        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         t: f64,
-        /// Coordinates, comma-separated, in model order (default: zeros).
-        #[arg(long, default_value = "", allow_hyphen_values = true)]
         q: String,
-        /// Coordinate rates, comma-separated (default: zeros).
-        #[arg(long, default_value = "", allow_hyphen_values = true)]
         qd: String,
-        /// Parameter override NAME=VALUE (repeatable).
-        #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
         set: Vec<String>,
-        /// Input value NAME=VALUE (repeatable; unset inputs are zero).
-        #[arg(long = "input", value_name = "NAME=VALUE", allow_hyphen_values = true)]
         input: Vec<String>,
-        /// Which solver evaluates the model.
-        #[arg(long, value_enum, default_value = "generated")]
         solver: SolverArg,
     },
-    /// Print the derived equations: each Kane coefficient w_ij and forcing term.
     Derive {
-        /// Model name or path of a model YAML file.
         model: String,
-        /// Output format.
-        #[arg(long, value_enum, default_value = "text")]
         format: Format,
-        /// Print the operation counts of each emitted function instead.
-        #[arg(long)]
         stats: bool,
-        /// Truncate in these small coordinates (and their rates), comma-separated.
-        #[arg(long, value_name = "COORDS")]
         small: Option<String>,
-        /// Highest order kept in the small quantities (with --small).
-        #[arg(long, default_value_t = 1)]
         order: u32,
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
     },
-    /// Run a scenario: writes DIR/<stem>.csv and DIR/<stem>.svg, prints the summary.
     Simulate {
-        /// Scenario file (or the stem of one in scenarios/).
         scenario: String,
-        /// Output folder.
-        #[arg(long, default_value = "out")]
         out: String,
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
-        #[command(flatten)]
         solver: SolverChoice,
     },
-    /// Linearize about a state: M, C, K, natural frequencies, damping ratios, mode shapes.
     Modes {
-        /// Model name or path of a model YAML file.
         model: String,
-        #[command(flatten)]
         setup: SetupArgs,
-        /// Print the matrices M, C, K and B also for systems of more than 4 free coordinates.
-        #[arg(long)]
         matrices: bool,
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
     },
-    /// Find the parameter value that puts two natural frequencies in a ratio (internal resonance).
     Tune {
-        /// Model name or path of a model YAML file.
         model: String,
-        /// The ratio p:q of the two frequencies (w_i : w_j), e.g. 1:2 for w2 = 2 w1.
-        #[arg(long)]
         ratio: String,
-        /// The parameter to tune.
-        #[arg(long)]
         param: String,
-        /// Which two frequencies, 1-based in ascending order (default 1,2).
-        #[arg(long)]
         pair: Option<String>,
-        /// Allowed range LO..HI of the parameter (default: 1/1000 to 1000 times its value).
-        #[arg(long, allow_hyphen_values = true)]
         range: Option<String>,
-        /// Which value when several achieve the ratio.
-        #[arg(long, value_enum, default_value = "largest")]
         root: RootArg,
-        #[command(flatten)]
         setup: SetupArgs,
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
     },
-    /// Search a scenario's parameters by particle swarm to minimize one of its summary entries.
     Optimize {
-        /// Scenario file (or the stem of one in scenarios/).
         scenario: String,
-        /// A searched parameter NAME=LO..HI (repeatable; default: the scenario's `optimize` section).
-        #[arg(long = "param", value_name = "NAME=LO..HI", allow_hyphen_values = true)]
         params: Vec<String>,
-        /// What to minimize: a summary entry's name, or MEASURE:OUTPUT[:VALUE][@FROM] such as settling:u1:0.01@10 (default: the section's `objective`).
-        #[arg(long)]
         objective: Option<String>,
-        /// Particles in the swarm (default: the section's, else 20).
-        #[arg(long)]
         swarm: Option<usize>,
-        /// Iterations after the initial swarm (default: the section's, else 30).
-        #[arg(long)]
         iterations: Option<usize>,
-        /// Random seed (default: the section's, else 1).
-        #[arg(long)]
         seed: Option<u64>,
-        /// Output folder (convergence history CSV and plot).
-        #[arg(long, default_value = "out")]
         out: String,
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
-        #[command(flatten)]
         solver: SolverChoice,
     },
-    /// Run a scenario over a grid of parameter values, in parallel: one CSV row per run.
     Sweep {
-        /// Scenario file (or the stem of one in scenarios/).
         scenario: String,
-        /// A swept parameter NAME=LO..HI:N (N values, ends included) or NAME=VALUE (repeatable).
-        #[arg(
-            long = "param",
-            value_name = "NAME=LO..HI:N",
-            allow_hyphen_values = true
-        )]
         params: Vec<String>,
-        /// Run only the K-th of N equal parts of the grid (e.g. a job array's task).
-        #[arg(long, value_name = "K/N")]
         shard: Option<String>,
-        /// Output folder.
-        #[arg(long, default_value = "out")]
         out: String,
-        /// Output file (default DIR/<stem>_sweep.csv, or DIR/<stem>_sweep_K_of_N.csv).
-        #[arg(long)]
         file: Option<String>,
-        #[command(flatten)]
         solver: SolverChoice,
     },
-    /// Join the shard files of one sweep into one file, checking that every run is there once.
     Merge {
-        /// The shard files.
         files: Vec<String>,
-        /// The merged file.
-        #[arg(long)]
         out: String,
     },
-    /// List the built-in models with their coordinates, parameters and inputs.
     List {
-        /// Print one JSON object.
-        #[arg(long)]
         json: bool,
     },
 }

@@ -2,8 +2,6 @@
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 fn main() -> ExitCode {
-    kanegen::cli::run(kanegen::cli::Cli::parse())
+    kanegen::cli::run(kanegen::cli::parse_args())
 }
