@@ -169,10 +169,18 @@ fn rk4(
     let mut t = t0;
     // Whole steps from t0; the last one is shortened to land on t1.
     let steps = ((t1 - t0) / step - 1e-9).ceil().max(0.0) as usize;
+    if steps > 0 {
+        rhs.eval(t, y, &mut k1);
+        counts.evaluations += 1;
+    }
     for k in 0..steps {
         let h = if k + 1 == steps { t1 - t } else { step };
+        let t_next = if k + 1 == steps {
+            t1
+        } else {
+            t0 + (k + 1) as f64 * step
+        };
         y0.copy_from_slice(y);
-        rhs.eval(t, y, &mut k1);
         for i in 0..n {
             tmp[i] = y[i] + 0.5 * h * k1[i];
         }
@@ -188,12 +196,15 @@ fn rk4(
         for i in 0..n {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
-        counts.evaluations += 5;
+        counts.evaluations += 3;
         counts.accepted += 1;
         if !finite(y) {
             return Err(Failure::NonFinite { t: t + h });
         }
-        rhs.eval(t + h, y, &mut f1);
+        // f at the step's end: the interpolant's end slope and the next step's k1. It is
+        // taken at the next step's start time, which is where that step used to evaluate it.
+        rhs.eval(t_next, y, &mut f1);
+        counts.evaluations += 1;
         on_step(&Step {
             t0: t,
             h,
@@ -204,11 +215,8 @@ fn rk4(
                 f1: &f1,
             },
         });
-        t = if k + 1 == steps {
-            t1
-        } else {
-            t0 + (k + 1) as f64 * step
-        };
+        std::mem::swap(&mut k1, &mut f1);
+        t = t_next;
     }
     Ok(())
 }
@@ -366,9 +374,8 @@ fn dopri5(
             });
             t += h;
             // First same as last: k7 is f at the new point.
-            let k6 = std::mem::take(&mut k[6]);
-            k[0] = k6;
-            k[6] = vec![0.0; n];
+            // Swap rather than allocate: k[6] is overwritten by the next step's last stage.
+            k.swap(0, 6);
             let fac = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 10.0);
             let next = h * fac;
             if last {
