@@ -1,7 +1,9 @@
 //! Writing a run: CSV (`t` first, then each output by name), an SVG plot of chosen
-//! outputs versus time, and the summary as text or JSON.
+//! outputs versus time (drawn with plotters' SVG backend), and the summary as text or JSON.
 
 use std::fmt::Write as _;
+
+use plotters::prelude::*;
 
 use super::run::{SummaryValue, Trajectory};
 
@@ -29,50 +31,82 @@ pub fn csv_versus(traj: &Trajectory, x_label: &str) -> String {
     out
 }
 
-/// "Nice" tick values covering `[lo, hi]`.
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let span = (hi - lo).max(1e-300);
-    let raw = span / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| span / s <= 6.0)
-        .unwrap_or(10.0 * mag);
-    let start = (lo / step).ceil() as i64;
-    let end = (hi / step).floor() as i64;
-    (start..=end).map(|k| k as f64 * step).collect()
-}
-
 fn fmt_tick(x: f64) -> String {
     let s = format!("{x:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.to_owned() }
 }
 
+/// The line colours, in series order.
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x8c, 0x56, 0x4b),
+];
+
+/// plotters writes font sizes divided by 1.24: these give 15 and 12 px in the SVG.
+const TITLE_FONT: f64 = 15.0 * 1.24;
+const LABEL_FONT: f64 = 12.0 * 1.24;
+
 /// An SVG line chart of the outputs `which` versus time.
 pub fn svg(traj: &Trajectory, which: &[usize], title: &str) -> String {
     svg_versus(traj, which, title, "t (s)")
 }
 
-/// An SVG line chart of the outputs `which` versus the `t` column, labelled `x_label`.
-pub fn svg_versus(traj: &Trajectory, which: &[usize], title: &str, x_label: &str) -> String {
-    let (w, h) = (900.0, 420.0);
-    let (left, right, top, bottom) = (70.0, 20.0, 40.0, 50.0);
-    let colors = [
-        "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
-    ];
-    let t0 = traj.t.first().copied().unwrap_or(0.0);
-    let t1 = traj.t.last().copied().unwrap_or(1.0).max(t0 + 1e-12);
-    let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
-    for r in &traj.rows {
-        for &k in which {
-            lo = lo.min(r[k]);
-            hi = hi.max(r[k]);
+/// The points of output `k` to draw: at most ~1800 chunks of samples, each reduced to its
+/// minimum and maximum (in time order), so every sample's extremes survive while the file
+/// stays small. Non-finite values (NaN, ±inf) are left out.
+fn decimated(traj: &Trajectory, k: usize) -> Vec<(f64, f64)> {
+    let stride = (traj.t.len() / 1800).max(1);
+    let mut out = Vec::with_capacity(2 * traj.t.len() / stride + 2);
+    let pts: Vec<(f64, f64)> = traj
+        .t
+        .iter()
+        .zip(&traj.rows)
+        .map(|(t, r)| (*t, r[k]))
+        .filter(|(t, v)| t.is_finite() && v.is_finite())
+        .collect();
+    for chunk in pts.chunks(stride) {
+        let mut mn = chunk[0];
+        let mut mx = chunk[0];
+        for &p in &chunk[1..] {
+            if p.1 < mn.1 {
+                mn = p;
+            }
+            if p.1 > mx.1 {
+                mx = p;
+            }
+        }
+        let (a, b) = if mn.0 <= mx.0 { (mn, mx) } else { (mx, mn) };
+        out.push(a);
+        if b != a {
+            out.push(b);
         }
     }
-    if !lo.is_finite() || !hi.is_finite() {
+    out
+}
+
+/// An SVG line chart of the outputs `which` versus the `t` column, labelled `x_label`:
+/// 900×420 px, drawn with plotters' SVG backend. The y range covers the finite values only.
+pub fn svg_versus(traj: &Trajectory, which: &[usize], title: &str, x_label: &str) -> String {
+    let series: Vec<(&str, Vec<(f64, f64)>)> = which
+        .iter()
+        .map(|&k| (traj.names[k].as_str(), decimated(traj, k)))
+        .collect();
+    let finite_t = || traj.t.iter().copied().filter(|t| t.is_finite());
+    let t0 = finite_t().next().unwrap_or(0.0);
+    let t1 = finite_t().next_back().unwrap_or(1.0).max(t0 + 1e-12);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, pts) in &series {
+        for &(_, v) in pts {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if lo > hi {
         (lo, hi) = (-1.0, 1.0);
     }
     if hi - lo < 1e-12 * hi.abs().max(1e-300) {
@@ -80,117 +114,69 @@ pub fn svg_versus(traj: &Trajectory, which: &[usize], title: &str, x_label: &str
         hi += 1.0;
     }
     let pad = 0.05 * (hi - lo);
-    let (lo, hi) = (lo - pad, hi + pad);
-    let x = |t: f64| left + (t - t0) / (t1 - t0) * (w - left - right);
-    let y = |v: f64| top + (hi - v) / (hi - lo) * (h - top - bottom);
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>"#,
-        w / 2.0,
-        escape(title)
-    );
-    for tv in ticks(lo, hi) {
-        let yy = y(tv);
-        let _ = writeln!(
-            s,
-            r##"<line x1="{left}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-            w - right,
-            left - 6.0,
-            yy + 4.0,
-            fmt_tick(tv)
-        );
-    }
-    for tv in ticks(t0, t1) {
-        let xx = x(tv);
-        let _ = writeln!(
-            s,
-            r##"<line x1="{xx:.1}" y1="{top}" x2="{xx:.1}" y2="{:.1}" stroke="#eee"/><text x="{xx:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-            h - bottom,
-            h - bottom + 16.0,
-            fmt_tick(tv)
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<rect x="{left}" y="{top}" width="{:.1}" height="{:.1}" fill="none" stroke="black"/>"#,
-        w - left - right,
-        h - top - bottom
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{x_label}</text>"#,
-        (left + w - right) / 2.0,
-        h - 12.0
-    );
-    // At most ~2000 points per line keep the file small; every sample's extremes survive
-    // through min/max decimation per pixel column.
-    let stride = (traj.t.len() / 1800).max(1);
-    for (c, &k) in which.iter().enumerate() {
-        let color = colors[c % colors.len()];
-        let mut path = String::new();
-        for chunk in traj
-            .t
-            .iter()
-            .zip(&traj.rows)
-            .collect::<Vec<_>>()
-            .chunks(stride)
-        {
-            let (tmin, vmin) = chunk
-                .iter()
-                .map(|(t, r)| (**t, r[k]))
-                .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
-            let (tmax, vmax) =
-                chunk
-                    .iter()
-                    .map(|(t, r)| (**t, r[k]))
-                    .fold(
-                        (0.0, f64::NEG_INFINITY),
-                        |a, b| if b.1 > a.1 { b } else { a },
-                    );
-            let (first, second) = if tmin <= tmax {
-                ((tmin, vmin), (tmax, vmax))
-            } else {
-                ((tmax, vmax), (tmin, vmin))
-            };
-            for (t, v) in [first, second] {
-                let _ = write!(
-                    path,
-                    "{}{:.1},{:.1}",
-                    if path.is_empty() { "M" } else { " L" },
-                    x(t),
-                    y(v)
-                );
-            }
-        }
-        let _ = writeln!(
-            s,
-            r#"<path d="{path}" fill="none" stroke="{color}" stroke-width="1.2"/>"#
-        );
-        let ly = top + 16.0 + 16.0 * c as f64;
-        let _ = writeln!(
-            s,
-            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{color}" stroke-width="2"/><text x="{:.1}" y="{:.1}">{}</text>"#,
-            w - right - 150.0,
-            w - right - 125.0,
-            w - right - 120.0,
-            ly + 4.0,
-            escape(&traj.names[k])
-        );
-    }
-    s.push_str("</svg>\n");
+    draw(
+        &mut s,
+        &series,
+        (t0, t1),
+        (lo - pad, hi + pad),
+        title,
+        x_label,
+    )
+    .expect("drawing into a String does not fail");
     s
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+fn draw(
+    out: &mut String,
+    series: &[(&str, Vec<(f64, f64)>)],
+    (t0, t1): (f64, f64),
+    (lo, hi): (f64, f64),
+    title: &str,
+    x_label: &str,
+) -> DrawResult {
+    let root = SVGBackend::with_string(out, (900, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", TITLE_FONT))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(t0..t1, lo..hi)?;
+    let fmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .x_labels(7)
+        .y_labels(7)
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .light_line_style(TRANSPARENT)
+        .bold_line_style(RGBColor(0xdd, 0xdd, 0xdd))
+        .label_style(("sans-serif", LABEL_FONT))
+        .draw()?;
+    // plotters draws only the left and bottom axes: frame the plotting area.
+    chart
+        .plotting_area()
+        .draw(&Rectangle::new([(t0, lo), (t1, hi)], BLACK.stroke_width(1)))?;
+    for (c, (name, pts)) in series.iter().enumerate() {
+        let color = COLORS[c % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1)))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 25, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", LABEL_FONT))
+        .draw()?;
+    root.present()?;
+    Ok(())
 }
 
 /// The summary as aligned text.
