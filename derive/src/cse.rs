@@ -1,6 +1,11 @@
 //! From expressions to straight-line programs: common subexpressions become temporaries
 //! (the arena already shares them; this pass only decides what to name), and every
 //! parameter-only part of a product or sum is hoisted into the bind step.
+//!
+//! On the way, the expressions are simplified exactly ([`crate::rewrite`]: `sin² + cos² = 1`
+//! where one cofactor multiplies both squares), a bind-time constant and its negation share
+//! one entry, and each program is then improved by the passes of [`crate::passes`] (signs
+//! folded into sums and products, shared partial sums and powers computed once).
 
 use rustc_hash::FxHashMap;
 
@@ -137,9 +142,23 @@ pub struct Lowering<'a> {
     arena: &'a mut ExprArena,
     /// Parameter-only expressions computed at bind time, in first-use order.
     pub consts: Vec<Expr>,
-    const_ids: FxHashMap<Expr, usize>,
+    /// Entry of each constant by its canonical sign, and whether the stored value is the
+    /// negation of the canonical one.
+    const_ids: FxHashMap<Expr, (usize, bool)>,
     /// Whether parameter-only parts are hoisted (false while lowering the bind step itself).
     hoist: bool,
+    /// Whether the rewrites and passes run (off: the plain lowering, for comparisons).
+    optimize: bool,
+    /// Whether `sin² + cos² = 1` is applied ([`crate::rewrite::pythagoras`]; on by
+    /// default). It is the one rewrite that changes values, by roundings.
+    pub squares: bool,
+    /// Whether shared subsets of sums are extracted anywhere in them, reassociating the
+    /// sums (off by default: it changes roundings; see [`crate::passes`]).
+    pub reassociate: bool,
+    /// Memo of [`crate::rewrite::pythagoras`].
+    rewritten: FxHashMap<Expr, Expr>,
+    /// Memo of [`crate::rewrite::canonical_sign`].
+    signs: FxHashMap<Expr, (bool, Expr)>,
 }
 
 impl<'a> Lowering<'a> {
@@ -150,6 +169,20 @@ impl<'a> Lowering<'a> {
             consts: Vec::new(),
             const_ids: FxHashMap::default(),
             hoist: true,
+            optimize: true,
+            squares: true,
+            reassociate: false,
+            rewritten: FxHashMap::default(),
+            signs: FxHashMap::default(),
+        }
+    }
+
+    /// The plain lowering: common subexpressions and hoisting only, without the rewrites
+    /// and passes (a reference for tests and measurements).
+    pub fn plain(arena: &'a mut ExprArena) -> Self {
+        Lowering {
+            optimize: false,
+            ..Lowering::new(arena)
         }
     }
 
@@ -160,12 +193,20 @@ impl<'a> Lowering<'a> {
 
     /// A program computing `outputs`.
     pub fn program(&mut self, outputs: &[Expr]) -> Program {
+        let outputs = if self.optimize && self.squares {
+            crate::rewrite::pythagoras(self.arena, outputs, &mut self.rewritten)
+        } else {
+            outputs.to_vec()
+        };
         let mut p = Program::default();
         let mut memo = FxHashMap::default();
         p.outputs = outputs
             .iter()
             .map(|&e| self.lower(e, &mut p, &mut memo))
             .collect();
+        if self.optimize {
+            crate::passes::optimize(&mut p, self.reassociate);
+        }
         p
     }
 
@@ -178,21 +219,51 @@ impl<'a> Lowering<'a> {
         p
     }
 
-    fn constant(&mut self, e: Expr) -> Operand {
-        match self.arena.node(e) {
-            Node::Num(n) => Operand::Lit(n.to_f64()),
+    /// The operand of a parameter-only expression, as `(negative, operand)`: `e` is
+    /// `±operand`. A constant and its negation share one entry, stored with the sign it is
+    /// first used with (so the bind step computes it as before); the other sign goes to the
+    /// use. The negation of a parameter is the parameter with a sign.
+    fn constant(&mut self, e: Expr) -> (bool, Operand) {
+        let (negative, canon) = if self.optimize {
+            crate::rewrite::canonical_sign(self.arena, e, &mut self.signs)
+        } else {
+            (false, e)
+        };
+        match self.arena.node(canon) {
+            Node::Num(n) => {
+                let x = n.to_f64();
+                return (false, Operand::Lit(if negative { -x } else { x }));
+            }
             Node::Sym(s) => match self.arena.symbol_kind(*s) {
-                SymbolKind::Param(i) => Operand::Param(i),
+                SymbolKind::Param(i) => return (negative, Operand::Param(i)),
                 other => unreachable!("parameter-only node holds {other:?}"),
             },
-            _ => {
-                let next = self.consts.len();
-                let id = *self.const_ids.entry(e).or_insert(next);
-                if id == next {
-                    self.consts.push(e);
-                }
-                Operand::Const(id)
-            }
+            _ => {}
+        }
+        if let Some(&(id, stored)) = self.const_ids.get(&canon) {
+            return (negative != stored, Operand::Const(id));
+        }
+        let id = self.consts.len();
+        self.consts.push(e);
+        self.const_ids.insert(canon, (id, negative));
+        (false, Operand::Const(id))
+    }
+
+    /// `−o` for a negated constant: a literal, or a negation that the passes fold into the
+    /// use.
+    fn signed(&mut self, p: &mut Program, (negative, o): (bool, Operand), e: Expr) -> Operand {
+        match (negative, o) {
+            (false, o) => o,
+            (true, Operand::Lit(x)) => Operand::Lit(-x),
+            (true, o) => self.emit(
+                p,
+                Inst::Mul {
+                    coeff: -1.0,
+                    num: vec![o],
+                    den: vec![],
+                },
+                Some(e),
+            ),
         }
     }
 
@@ -207,7 +278,8 @@ impl<'a> Lowering<'a> {
             return o;
         }
         if self.hoist && !self.arena.depends_on_state(e) {
-            let o = self.constant(e);
+            let c = self.constant(e);
+            let o = self.signed(p, c, e);
             memo.insert(e, o);
             return o;
         }
@@ -240,7 +312,9 @@ impl<'a> Lowering<'a> {
                 }
                 if !fixed.is_empty() {
                     let k = self.arena.add_all(&fixed);
-                    plus.insert(0, self.constant(k));
+                    let c = self.constant(k);
+                    let o = self.signed(p, c, k);
+                    plus.insert(0, o);
                 }
                 self.emit(p, Inst::Add { plus, minus }, Some(e))
             }
@@ -271,7 +345,11 @@ impl<'a> Lowering<'a> {
                 }
                 if !fixed.is_empty() {
                     let k = self.arena.mul_all(&fixed);
-                    num.insert(0, self.constant(k));
+                    let (negative, o) = self.constant(k);
+                    if negative {
+                        coeff = -coeff;
+                    }
+                    num.insert(0, o);
                 }
                 if num.is_empty() && coeff.abs() == 1.0 {
                     num.push(Operand::Lit(1.0));
@@ -304,3 +382,76 @@ impl<'a> Lowering<'a> {
         o
     }
 }
+
+/// What a program reads, for evaluating it without emitting it ([`Program::eval`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Env<'a> {
+    /// Parameters, by index.
+    pub params: &'a [f64],
+    /// Bind-time constants (the outputs of the bind program), by index.
+    pub consts: &'a [f64],
+    /// Coordinates.
+    pub q: &'a [f64],
+    /// Rates.
+    pub qd: &'a [f64],
+    /// Accelerations.
+    pub qdd: &'a [f64],
+    /// Inputs.
+    pub u: &'a [f64],
+    /// Time.
+    pub t: f64,
+}
+
+impl Program {
+    /// The outputs at `env`, computed with the operations of the emitted code in its order.
+    pub fn eval(&self, env: &Env<'_>) -> Vec<f64> {
+        let get = |v: &[f64], o: Operand| match o {
+            Operand::Temp(t) => v[t],
+            Operand::Lit(x) => x,
+            Operand::Param(i) => env.params[i],
+            Operand::Const(i) => env.consts[i],
+            Operand::Coord(i) => env.q[i],
+            Operand::Speed(i) => env.qd[i],
+            Operand::Accel(i) => env.qdd[i],
+            Operand::Input(i) => env.u[i],
+            Operand::Time => env.t,
+        };
+        let mut v: Vec<f64> = Vec::with_capacity(self.insts.len());
+        for inst in &self.insts {
+            let x = match inst {
+                Inst::Add { plus, minus } => {
+                    let mut acc: Option<f64> = None;
+                    for &o in plus {
+                        let y = get(&v, o);
+                        acc = Some(acc.map_or(y, |a| a + y));
+                    }
+                    for &o in minus {
+                        let y = get(&v, o);
+                        acc = Some(acc.map_or(-y, |a| a - y));
+                    }
+                    acc.unwrap_or(0.0)
+                }
+                Inst::Mul { coeff, num, den } => {
+                    let mut acc = (coeff.abs() != 1.0).then_some(coeff.abs());
+                    for &o in num {
+                        let y = get(&v, o);
+                        acc = Some(acc.map_or(y, |a| a * y));
+                    }
+                    let mut x = acc.unwrap_or(1.0);
+                    if let Some(d) = den.iter().map(|&o| get(&v, o)).reduce(|a, b| a * b) {
+                        x /= d;
+                    }
+                    if *coeff < 0.0 { -x } else { x }
+                }
+                Inst::Powi(x, k) => get(&v, *x).powi(*k),
+                Inst::Call(f, x) => f.apply(get(&v, *x)),
+            };
+            v.push(x);
+        }
+        self.outputs.iter().map(|&o| get(&v, o)).collect()
+    }
+}
+
+#[cfg(test)]
+#[path = "cse_tests.rs"]
+mod tests;

@@ -7,6 +7,8 @@ pub mod emit;
 pub mod kane;
 pub mod linearize;
 pub mod model;
+pub mod passes;
+pub mod rewrite;
 pub mod schema;
 pub mod symbolic;
 pub mod yaml;
