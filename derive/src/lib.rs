@@ -5,6 +5,8 @@ pub mod cse;
 pub mod emit;
 pub mod kane;
 pub mod linearize;
+pub mod passes;
+pub mod rewrite;
 
 // The front end, under the paths the generator's modules use.
 pub use kanegen_frontend::{ModelError, ModelErrors};
