@@ -18,7 +18,7 @@
 //!   docs/performance.md for what that would save);
 //! - dead instructions are dropped and the rest put in order of first use.
 //!
-//! The passes work on sums as sequences of signed terms ([`Op::Sum`]), which `Inst::Add`
+//! The passes work on sums as sequences of signed terms (`Op::Sum`), which `Inst::Add`
 //! (all added terms, then all subtracted ones) cannot always hold in their order; at the
 //! end each sum becomes a chain of `Inst::Add`s, the first operand of each the one before
 //! (`a - b + c` is `Add{[Add{[a], [b]}, c], []}`, emitted as written).
@@ -28,7 +28,7 @@ use rustc_hash::FxHashMap;
 use crate::cse::{Inst, Operand, Program};
 use crate::symbolic::{Expr, Func};
 
-/// Runs every pass on `p`; `reassociate`: also [`share_subsets`], which changes roundings.
+/// Runs every pass on `p`; `reassociate`: also `share_subsets`, which changes roundings.
 pub fn optimize(p: &mut Program, reassociate: bool) {
     let mut ir = Ir::from_program(std::mem::take(p));
     normalize(&mut ir);
