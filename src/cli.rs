@@ -642,7 +642,9 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// Runs one command; its output, or the message of its error.
 fn dispatch(cli: Cli) -> Result<String, String> {
+    use crate::analysis::{commands, optimize, sweep};
     match cli.command {
         Command::Eval {
             model,
@@ -658,20 +660,11 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                 t,
                 q: parse_vector(&q).map_err(|e| format!("--q: {e}"))?,
                 qd: parse_vector(&qd).map_err(|e| format!("--qd: {e}"))?,
-                set: set
-                    .iter()
-                    .map(|s| parse_assignment(s))
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| format!("--set: {e}"))?,
-                inputs: input
-                    .iter()
-                    .map(|s| parse_assignment(s))
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| format!("--input: {e}"))?,
+                set: parse_assignments(&set).map_err(|e| format!("--set: {e}"))?,
+                inputs: parse_assignments(&input).map_err(|e| format!("--input: {e}"))?,
                 solver: solver.solver(),
             };
-            let v = evaluate(&req)?;
-            Ok(format!("{v}\n"))
+            Ok(format!("{}\n", evaluate(&req)?))
         }
         Command::Derive {
             model,
@@ -685,82 +678,11 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                 Format::Text => kanegen_derive::text::Format::Text,
                 Format::Latex => kanegen_derive::text::Format::Latex,
             };
-            let source = resolve(&model)?;
-            let (text, origin) = (source.text(), source.origin());
             if stats {
-                let (_, st) =
-                    kanegen_derive::generate_with_stats(text, origin).map_err(|e| e.to_string())?;
-                if json {
-                    let fns: serde_json::Map<String, serde_json::Value> = st
-                        .functions
-                        .iter()
-                        .map(|(n, c)| {
-                            (n.clone(), json!({"add": c.add, "mul": c.mul, "div": c.div, "sqrt": c.sqrt, "trig": c.trig, "total": c.total()}))
-                        })
-                        .collect();
-                    return Ok(format!("{}\n", json!({ "model": model, "functions": fns })));
-                }
-                let mut out =
-                    format!("operation counts of the emitted functions of {origin} (after CSE)\n");
-                out += &format!(
-                    "{:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
-                    "function", "add", "mul", "div", "sqrt", "trig", "total"
-                );
-                for (n, c) in &st.functions {
-                    out += &format!(
-                        "{n:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
-                        c.add,
-                        c.mul,
-                        c.div,
-                        c.sqrt,
-                        c.trig,
-                        c.total()
-                    );
-                }
-                return Ok(out);
+                derive_stats(&model, json)
+            } else {
+                derive_equations(&model, format, small.as_deref(), order, json)
             }
-            if small.is_none() && order != 1 {
-                return Err(
-                    "--order applies to a truncation: give the small coordinates with --small"
-                        .into(),
-                );
-            }
-            if json && (small.is_some() || matches!(format, kanegen_derive::text::Format::Latex)) {
-                return Err("--json prints the exact equations as text; it does not combine with --small or --format latex".into());
-            }
-            let mut m = kanegen_frontend::model::load(text, origin).map_err(|e| e.to_string())?;
-            let eq = kanegen_derive::kane::derive(&mut m);
-            if json {
-                let lines = kanegen_derive::text::coefficient_lines(&mut m, &eq);
-                let obj: serde_json::Map<String, serde_json::Value> = lines
-                    .iter()
-                    .map(|l| (l.label.clone(), json!(m.arena.display(l.expr).to_string())))
-                    .collect();
-                return Ok(format!(
-                    "{}\n",
-                    json!({ "model": m.name, "coordinates": m.coords.iter().map(|c| c.name.clone()).collect::<Vec<_>>(), "equations": obj })
-                ));
-            }
-            if let Some(small) = small {
-                let mut idx = Vec::new();
-                for name in small.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-                    match m.coords.iter().position(|c| c.name == name) {
-                        Some(i) => idx.push(i),
-                        None => {
-                            let names: Vec<&str> =
-                                m.coords.iter().map(|c| c.name.as_str()).collect();
-                            return Err(format!(
-                                "--small: unknown coordinate `{name}`; coordinates: {}",
-                                names.join(", ")
-                            ));
-                        }
-                    }
-                }
-                return Ok(kanegen_derive::text::truncated_text(
-                    &mut m, &eq, &idx, order, format,
-                ));
-            }
-            Ok(kanegen_derive::text::equations(&mut m, &eq, format))
         }
         Command::Simulate {
             scenario,
@@ -773,7 +695,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             setup,
             matrices,
             json,
-        } => crate::analysis::commands::modes_command(&model, &setup.setup(), matrices, json),
+        } => commands::modes_command(&model, &setup.setup(), matrices, json),
         Command::Tune {
             model,
             ratio,
@@ -784,7 +706,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             setup,
             json,
         } => {
-            let args = crate::analysis::commands::TuneArgs {
+            let args = commands::TuneArgs {
                 param,
                 ratio,
                 pair,
@@ -794,7 +716,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
                     RootArg::Smallest => crate::analysis::tune::Root::Smallest,
                 },
             };
-            crate::analysis::commands::tune_command(&model, &setup.setup(), &args, json)
+            commands::tune_command(&model, &setup.setup(), &args, json)
         }
         Command::Optimize {
             scenario,
@@ -806,19 +728,17 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             out,
             json,
             solver,
-        } => {
-            crate::analysis::optimize::optimize_command(&crate::analysis::optimize::OptimizeArgs {
-                scenario,
-                params,
-                objective,
-                swarm,
-                iterations,
-                seed,
-                out,
-                json,
-                solver: solver.get(),
-            })
-        }
+        } => optimize::optimize_command(&optimize::OptimizeArgs {
+            scenario,
+            params,
+            objective,
+            swarm,
+            iterations,
+            seed,
+            out,
+            json,
+            solver: solver.get(),
+        }),
         Command::Sweep {
             scenario,
             params,
@@ -826,7 +746,7 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             out,
             file,
             solver,
-        } => crate::analysis::sweep::sweep_command(&crate::analysis::sweep::SweepArgs {
+        } => sweep::sweep_command(&sweep::SweepArgs {
             scenario,
             params,
             shard,
@@ -834,64 +754,163 @@ fn dispatch(cli: Cli) -> Result<String, String> {
             file,
             solver: solver.get(),
         }),
-        Command::Merge { files, out } => crate::analysis::sweep::merge_command(&files, &out),
-        Command::List { json } => {
-            let models = kanegen_models::MODELS;
-            if json {
-                let list: Vec<serde_json::Value> = models
-                    .iter()
-                    .map(|m| {
-                        let params: serde_json::Map<String, serde_json::Value> =
-                            m.parameters().iter().zip(m.default_parameters()).map(|(n, v)| ((*n).to_owned(), json!(v))).collect();
-                        json!({
-                            "name": m.name(), "origin": m.origin(), "description": m.description(),
-                            "coordinates": m.coordinates(), "parameters": params, "inputs": m.inputs(), "points": m.points(),
-                        })
-                    })
-                    .collect();
-                return Ok(format!("{}\n", json!({ "models": list })));
+        Command::Merge { files, out } => sweep::merge_command(&files, &out),
+        Command::List { json } if json => Ok(list_json()),
+        Command::List { .. } => Ok(list_text()),
+    }
+}
+
+/// `NAME=VALUE` assignments.
+fn parse_assignments(list: &[String]) -> Result<Vec<(String, f64)>, String> {
+    list.iter().map(|s| parse_assignment(s)).collect()
+}
+
+/// `derive --stats`: the operation counts of the emitted functions of `model`.
+fn derive_stats(model: &str, json: bool) -> Result<String, String> {
+    let source = resolve(model)?;
+    let (_, st) = kanegen_derive::generate_with_stats(source.text(), source.origin())
+        .map_err(|e| e.to_string())?;
+    if json {
+        let fns: serde_json::Map<String, serde_json::Value> = st
+            .functions
+            .iter()
+            .map(|(n, c)| {
+                let counts = json!({"add": c.add, "mul": c.mul, "div": c.div, "sqrt": c.sqrt, "trig": c.trig, "total": c.total()});
+                (n.clone(), counts)
+            })
+            .collect();
+        return Ok(format!("{}\n", json!({ "model": model, "functions": fns })));
+    }
+    let mut out = format!(
+        "operation counts of the emitted functions of {} (after CSE)\n",
+        source.origin()
+    );
+    out += &format!(
+        "{:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+        "function", "add", "mul", "div", "sqrt", "trig", "total"
+    );
+    for (n, c) in &st.functions {
+        out += &format!(
+            "{n:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+            c.add,
+            c.mul,
+            c.div,
+            c.sqrt,
+            c.trig,
+            c.total()
+        );
+    }
+    Ok(out)
+}
+
+/// `derive`: the exact equations of `model` as text, LaTeX or JSON, or their
+/// truncation in the `small` coordinates to `order`.
+fn derive_equations(
+    model: &str,
+    format: kanegen_derive::text::Format,
+    small: Option<&str>,
+    order: u32,
+    json: bool,
+) -> Result<String, String> {
+    let source = resolve(model)?;
+    if small.is_none() && order != 1 {
+        return Err(
+            "--order applies to a truncation: give the small coordinates with --small".into(),
+        );
+    }
+    if json && (small.is_some() || matches!(format, kanegen_derive::text::Format::Latex)) {
+        return Err("--json prints the exact equations as text; it does not combine with --small or --format latex".into());
+    }
+    let mut m =
+        kanegen_frontend::model::load(source.text(), source.origin()).map_err(|e| e.to_string())?;
+    let eq = kanegen_derive::kane::derive(&mut m);
+    if json {
+        let lines = kanegen_derive::text::coefficient_lines(&mut m, &eq);
+        let obj: serde_json::Map<String, serde_json::Value> = lines
+            .iter()
+            .map(|l| (l.label.clone(), json!(m.arena.display(l.expr).to_string())))
+            .collect();
+        let coords: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        let doc = json!({ "model": m.name, "coordinates": coords, "equations": obj });
+        return Ok(format!("{doc}\n"));
+    }
+    let Some(small) = small else {
+        return Ok(kanegen_derive::text::equations(&mut m, &eq, format));
+    };
+    let mut idx = Vec::new();
+    for name in small.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        match m.coords.iter().position(|c| c.name == name) {
+            Some(i) => idx.push(i),
+            None => {
+                let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+                return Err(format!(
+                    "--small: unknown coordinate `{name}`; coordinates: {}",
+                    names.join(", ")
+                ));
             }
-            let mut out = String::new();
-            for m in models {
-                out += &format!(
-                    "{} ({}, {} coordinates)\n",
-                    m.name(),
-                    m.origin(),
-                    m.coordinates().len()
-                );
-                if let Some(first) = m.description().lines().next() {
-                    out += &format!("  {first}\n");
-                }
-                out += &format!("  coordinates: {}\n", m.coordinates().join(", "));
-                let params: Vec<String> = m
-                    .parameters()
-                    .iter()
-                    .zip(m.default_parameters())
-                    .map(|(n, v)| format!("{n}={v}"))
-                    .collect();
-                out += &format!(
-                    "  parameters:  {}\n",
-                    if params.is_empty() {
-                        "(none)".into()
-                    } else {
-                        params.join(", ")
-                    }
-                );
-                out += &format!(
-                    "  inputs:      {}\n",
-                    if m.inputs().is_empty() {
-                        "(none)".into()
-                    } else {
-                        m.inputs().join(", ")
-                    }
-                );
-                if !m.points().is_empty() {
-                    out += &format!("  points:      {}\n", m.points().join(", "));
-                }
-            }
-            Ok(out)
         }
     }
+    Ok(kanegen_derive::text::truncated_text(
+        &mut m, &eq, &idx, order, format,
+    ))
+}
+
+/// `list --json`: the built-in models with their coordinates, parameters, inputs and
+/// points.
+fn list_json() -> String {
+    let list: Vec<serde_json::Value> = kanegen_models::MODELS
+        .iter()
+        .map(|m| {
+            let params: serde_json::Map<String, serde_json::Value> = m
+                .parameters()
+                .iter()
+                .zip(m.default_parameters())
+                .map(|(n, v)| ((*n).to_owned(), json!(v)))
+                .collect();
+            json!({
+                "name": m.name(), "origin": m.origin(), "description": m.description(),
+                "coordinates": m.coordinates(), "parameters": params, "inputs": m.inputs(), "points": m.points(),
+            })
+        })
+        .collect();
+    format!("{}\n", json!({ "models": list }))
+}
+
+/// `list`: the built-in models, a few lines each.
+fn list_text() -> String {
+    let or_none = |v: Vec<String>| {
+        if v.is_empty() {
+            "(none)".to_owned()
+        } else {
+            v.join(", ")
+        }
+    };
+    let mut out = String::new();
+    for m in kanegen_models::MODELS {
+        out += &format!(
+            "{} ({}, {} coordinates)\n",
+            m.name(),
+            m.origin(),
+            m.coordinates().len()
+        );
+        if let Some(first) = m.description().lines().next() {
+            out += &format!("  {first}\n");
+        }
+        out += &format!("  coordinates: {}\n", m.coordinates().join(", "));
+        let params = m
+            .parameters()
+            .iter()
+            .zip(m.default_parameters())
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect();
+        out += &format!("  parameters:  {}\n", or_none(params));
+        let inputs = m.inputs().iter().map(|s| (*s).to_owned()).collect();
+        out += &format!("  inputs:      {}\n", or_none(inputs));
+        if !m.points().is_empty() {
+            out += &format!("  points:      {}\n", m.points().join(", "));
+        }
+    }
+    out
 }
 
 fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<String, String> {

@@ -2,6 +2,7 @@
 //! generated code or the generic solver), a state, locked coordinates, and their reports.
 
 use kanegen_models::{BoundModel, Model};
+use nalgebra::DMatrix;
 use serde_json::json;
 
 use super::linear::{self, OperatingPoint};
@@ -138,20 +139,68 @@ pub fn modes_command(
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
-    let coords = model.coordinates();
     let sys = model.bind(&params);
     let (locked, auto) = locks(sys.as_ref(), &at, explicit)?;
     let lin = linear::linearize(sys.as_ref(), &at, &locked)?;
-    let modes = linear::modes(&lin)?;
-    let ss = linear::state_space(&lin)?;
-    let free: Vec<&str> = lin.free.iter().map(|&i| coords[i]).collect();
-    let residual = lin.accelerations.iter().fold(0.0f64, |s, a| s.max(a.abs()));
-    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..m.nrows())
-            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-            .collect()
+    let report = ModesReport {
+        model: model.as_ref(),
+        modes: linear::modes(&lin)?,
+        state_space: linear::state_space(&lin)?,
+        lin,
+        at,
+        auto,
     };
     if json {
+        return Ok(format!("{}\n", report.json()));
+    }
+    let mut out = report.header();
+    // Small systems show their matrices; big ones on request.
+    if matrices || report.lin.free.len() <= 4 {
+        out += &report.matrices();
+    }
+    out += &report.undamped();
+    out += &report.damped();
+    Ok(out)
+}
+
+/// What `kanegen modes` found, to be reported.
+struct ModesReport<'a> {
+    model: &'a dyn Model,
+    at: OperatingPoint,
+    lin: linear::Linearized,
+    modes: linear::Modes,
+    state_space: (DMatrix<f64>, DMatrix<f64>),
+    /// Whether the locked coordinates were chosen automatically.
+    auto: bool,
+}
+
+/// The rows of a matrix.
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// `x`, or 0 when it is round-off below the `digits` printed: a zero shown as
+/// -0.000000 reads as a sign.
+fn clean(x: f64, digits: i32) -> f64 {
+    if x.abs() < 0.5 * 10f64.powi(-digits) {
+        0.0
+    } else {
+        x
+    }
+}
+
+impl ModesReport<'_> {
+    /// Names of the free coordinates.
+    fn free(&self) -> Vec<&str> {
+        let coords = self.model.coordinates();
+        self.lin.free.iter().map(|&i| coords[i]).collect()
+    }
+
+    /// The whole report as JSON.
+    fn json(&self) -> serde_json::Value {
+        let (lin, modes, coords) = (&self.lin, &self.modes, self.model.coordinates());
         let undamped: Vec<_> = modes
             .undamped
             .iter()
@@ -169,71 +218,77 @@ pub fn modes_command(
             .iter()
             .map(|e| json!({"re": e.re, "im": e.im, "omega_n": e.omega_n(), "zeta": e.zeta()}))
             .collect();
-        return Ok(format!(
-            "{}\n",
-            json!({
-                "model": model.name(),
-                "solver": model.solver(),
-                "jacobians": lin.method,
-                "free": free,
-                "locked": lin.locked.iter().map(|&i| coords[i]).collect::<Vec<_>>(),
-                "q": at.q, "qd": at.qd,
-                "accelerations": lin.accelerations,
-                "mass": rows(&lin.mass), "damping": rows(&lin.damping), "stiffness": rows(&lin.stiffness),
-                "inputs": model.inputs(), "input": rows(&lin.input),
-                "state_space": {"a": rows(&ss.0), "b": rows(&ss.1)},
-                "undamped": undamped, "damped": damped,
-                "stiffness_asymmetry": modes.asymmetry,
-            })
-        ));
-    }
-    let mut out = format!(
-        "modes of {} ({} solver) about ",
-        model.name(),
-        model.solver()
-    );
-    let state: Vec<String> = coords
-        .iter()
-        .enumerate()
-        .filter(|&(i, _)| at.q[i] != 0.0 || at.qd[i] != 0.0)
-        .map(|(i, c)| {
-            if at.qd[i] != 0.0 {
-                format!("{c} = {}, {c}_d = {}", at.q[i], at.qd[i])
-            } else {
-                format!("{c} = {}", at.q[i])
-            }
+        json!({
+            "model": self.model.name(),
+            "solver": self.model.solver(),
+            "jacobians": lin.method,
+            "free": self.free(),
+            "locked": lin.locked.iter().map(|&i| coords[i]).collect::<Vec<_>>(),
+            "q": self.at.q, "qd": self.at.qd,
+            "accelerations": lin.accelerations,
+            "mass": rows(&lin.mass), "damping": rows(&lin.damping), "stiffness": rows(&lin.stiffness),
+            "inputs": self.model.inputs(), "input": rows(&lin.input),
+            "state_space": {"a": rows(&self.state_space.0), "b": rows(&self.state_space.1)},
+            "undamped": undamped, "damped": damped,
+            "stiffness_asymmetry": modes.asymmetry,
         })
-        .collect();
-    out += &if state.is_empty() {
-        "q = 0 at rest\n".to_owned()
-    } else {
-        format!("{} (others 0, at rest)\n", state.join(", "))
-    };
-    out += &format!("free:   {}\n", free.join(", "));
-    out += &format!(
-        "locked: {}{}\n",
-        names_of(coords, &lin.locked),
-        if auto && !lin.locked.is_empty() {
-            " (no stiffness; --lock none keeps them free)"
+    }
+
+    /// The state, the free and locked coordinates, the Jacobians' method and the notes.
+    fn header(&self) -> String {
+        let (at, lin, coords) = (&self.at, &self.lin, self.model.coordinates());
+        let mut out = format!(
+            "modes of {} ({} solver) about ",
+            self.model.name(),
+            self.model.solver()
+        );
+        let state: Vec<String> = coords
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| at.q[i] != 0.0 || at.qd[i] != 0.0)
+            .map(|(i, c)| {
+                if at.qd[i] != 0.0 {
+                    format!("{c} = {}, {c}_d = {}", at.q[i], at.qd[i])
+                } else {
+                    format!("{c} = {}", at.q[i])
+                }
+            })
+            .collect();
+        out += &if state.is_empty() {
+            "q = 0 at rest\n".to_owned()
         } else {
-            ""
+            format!("{} (others 0, at rest)\n", state.join(", "))
+        };
+        out += &format!("free:   {}\n", self.free().join(", "));
+        out += &format!(
+            "locked: {}{}\n",
+            names_of(coords, &lin.locked),
+            if self.auto && !lin.locked.is_empty() {
+                " (no stiffness; --lock none keeps them free)"
+            } else {
+                ""
+            }
+        );
+        out += &format!("jacobians: {}\n", lin.method);
+        let residual = lin.accelerations.iter().fold(0.0f64, |s, a| s.max(a.abs()));
+        if residual > 1e-9 {
+            out += &format!(
+                "note: not an equilibrium (largest free acceleration {residual:.3e}); the linearization is about the motion through this state\n"
+            );
         }
-    );
-    out += &format!("jacobians: {}\n", lin.method);
-    if residual > 1e-9 {
-        out += &format!(
-            "note: not an equilibrium (largest free acceleration {residual:.3e}); the linearization is about the motion through this state\n"
-        );
+        if self.modes.asymmetry > 1e-9 {
+            out += &format!(
+                "note: K is not symmetric (relative asymmetry {:.3e}); the undamped modes use its symmetric part, the damped eigenvalues all of it\n",
+                self.modes.asymmetry
+            );
+        }
+        out
     }
-    if modes.asymmetry > 1e-9 {
-        out += &format!(
-            "note: K is not symmetric (relative asymmetry {:.3e}); the undamped modes use its symmetric part, the damped eigenvalues all of it\n",
-            modes.asymmetry
-        );
-    }
-    // Small systems show their matrices; big ones on request.
-    if matrices || lin.free.len() <= 4 {
-        let inputs = model.inputs();
+
+    /// `M`, `C`, `K` and `B`.
+    fn matrices(&self) -> String {
+        let lin = &self.lin;
+        let inputs = self.model.inputs();
         let b_name = format!(
             "B = df/du (inputs {})",
             if inputs.is_empty() {
@@ -242,6 +297,7 @@ pub fn modes_command(
                 inputs.join(", ")
             }
         );
+        let mut out = String::new();
         for (name, m) in [
             ("M", &lin.mass),
             ("C", &lin.damping),
@@ -258,56 +314,58 @@ pub fn modes_command(
                 out += &format!("  [{}]\n", cells.join(" "));
             }
         }
+        out
     }
-    out += "undamped modes (K phi = w^2 M phi):\n";
-    out += &format!(
-        "  {:>4} {:>16} {:>14}  shape ({})\n",
-        "mode",
-        "w rad/s",
-        "f Hz",
-        free.join(", ")
-    );
-    // A zero shown as -0.000000 reads as a sign: round-off below the printed digits is 0.
-    let clean = |x: f64, digits: i32| {
-        if x.abs() < 0.5 * 10f64.powi(-digits) {
-            0.0
-        } else {
-            x
-        }
-    };
-    for (k, m) in modes.undamped.iter().enumerate() {
-        let shape: Vec<String> = m
-            .shape
-            .iter()
-            .map(|&x| format!("{:>9.5}", clean(x, 5)))
-            .collect();
-        let (w, f) = match m.omega {
-            Some(w) => (
-                format!("{w:>16.9}"),
-                format!("{:>14.9}", w / std::f64::consts::TAU),
-            ),
-            None => (
-                format!("{:>16}", "unstable"),
-                format!("{:>14}", format!("w^2={:.3e}", m.omega_squared)),
-            ),
-        };
-        out += &format!("  {:>4} {w} {f}  {}\n", k + 1, shape.join(" "));
-    }
-    out += "damped eigenvalues (M, C, K): lambda = -zeta wn +/- i wd\n";
-    out += &format!(
-        "  {:>4} {:>16} {:>12} {:>16}\n",
-        "", "wn rad/s", "zeta", "wd rad/s"
-    );
-    for (k, e) in modes.damped.iter().enumerate() {
+
+    /// The table of undamped modes.
+    fn undamped(&self) -> String {
+        let mut out = "undamped modes (K phi = w^2 M phi):\n".to_owned();
         out += &format!(
-            "  {:>4} {:>16.9} {:>12.6} {:>16.9}\n",
-            k + 1,
-            e.omega_n(),
-            clean(e.zeta(), 6),
-            clean(e.im, 9)
+            "  {:>4} {:>16} {:>14}  shape ({})\n",
+            "mode",
+            "w rad/s",
+            "f Hz",
+            self.free().join(", ")
         );
+        for (k, m) in self.modes.undamped.iter().enumerate() {
+            let shape: Vec<String> = m
+                .shape
+                .iter()
+                .map(|&x| format!("{:>9.5}", clean(x, 5)))
+                .collect();
+            let (w, f) = match m.omega {
+                Some(w) => (
+                    format!("{w:>16.9}"),
+                    format!("{:>14.9}", w / std::f64::consts::TAU),
+                ),
+                None => (
+                    format!("{:>16}", "unstable"),
+                    format!("{:>14}", format!("w^2={:.3e}", m.omega_squared)),
+                ),
+            };
+            out += &format!("  {:>4} {w} {f}  {}\n", k + 1, shape.join(" "));
+        }
+        out
     }
-    Ok(out)
+
+    /// The table of damped eigenvalues.
+    fn damped(&self) -> String {
+        let mut out = "damped eigenvalues (M, C, K): lambda = -zeta wn +/- i wd\n".to_owned();
+        out += &format!(
+            "  {:>4} {:>16} {:>12} {:>16}\n",
+            "", "wn rad/s", "zeta", "wd rad/s"
+        );
+        for (k, e) in self.modes.damped.iter().enumerate() {
+            out += &format!(
+                "  {:>4} {:>16.9} {:>12.6} {:>16.9}\n",
+                k + 1,
+                e.omega_n(),
+                clean(e.zeta(), 6),
+                clean(e.im, 9)
+            );
+        }
+        out
+    }
 }
 
 /// Options of `kanegen tune` beyond the shared setup.
@@ -346,98 +404,134 @@ pub fn tune_command(
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
-    let coords = model.coordinates();
-    let param = position(model.parameters(), &args.param, "parameter", model.name())?;
-    let ratio = tune::parse_ratio(&args.ratio)?;
-    let pair = match &args.pair {
-        None => (0, 1),
-        Some(p) => {
-            let bad = || format!("--pair `{p}` is not two mode numbers such as 1,2");
-            let (i, j) = p.split_once(',').ok_or_else(bad)?;
-            let i: usize = i.trim().parse().map_err(|_| bad())?;
-            let j: usize = j.trim().parse().map_err(|_| bad())?;
-            if i == 0 || j == 0 || i == j {
-                return Err(bad());
-            }
-            (i - 1, j - 1)
-        }
-    };
-    let range = args.range.as_deref().map(parse_range).transpose()?;
     let req = Request {
-        param,
-        ratio,
-        pair,
-        range,
+        param: position(model.parameters(), &args.param, "parameter", model.name())?,
+        ratio: tune::parse_ratio(&args.ratio)?,
+        pair: parse_pair(args.pair.as_deref())?,
+        range: args.range.as_deref().map(parse_range).transpose()?,
         root: args.root,
     };
     let auto = explicit.is_none();
     let (tuned, locked) =
         tune::tune_model(model.as_ref(), &params, &req, &at, explicit.as_deref())?;
-    let free: Vec<&str> = (0..coords.len())
-        .filter(|i| !locked.contains(i))
-        .map(|i| coords[i])
-        .collect();
-    let (i, j) = pair;
-    let achieved = tuned.frequencies[j] / tuned.frequencies[i];
-    if json {
-        return Ok(format!(
-            "{}\n",
-            json!({
-                "model": model.name(), "solver": model.solver(), "parameter": args.param, "value": tuned.value,
-                "ratio": args.ratio, "pair": [i + 1, j + 1], "achieved": achieved,
-                "frequencies": tuned.frequencies, "roots": tuned.roots, "range": [tuned.range.0, tuned.range.1],
-                "free": free, "locked": locked.iter().map(|&k| coords[k]).collect::<Vec<_>>(),
-            })
-        ));
+    let report = TuneReport {
+        model: model.as_ref(),
+        args,
+        pair: req.pair,
+        tuned,
+        locked,
+        auto,
+    };
+    Ok(if json {
+        format!("{}\n", report.json())
+    } else {
+        report.text()
+    })
+}
+
+/// `--pair I,J` (1-based) as 0-based indices; `(0, 1)` when absent.
+fn parse_pair(pair: Option<&str>) -> Result<(usize, usize), String> {
+    let Some(p) = pair else {
+        return Ok((0, 1));
+    };
+    let bad = || format!("--pair `{p}` is not two mode numbers such as 1,2");
+    let (i, j) = p.split_once(',').ok_or_else(bad)?;
+    let i: usize = i.trim().parse().map_err(|_| bad())?;
+    let j: usize = j.trim().parse().map_err(|_| bad())?;
+    if i == 0 || j == 0 || i == j {
+        return Err(bad());
     }
-    let mut out = format!(
-        "{} = {} tunes {} ({} solver) to w{}:w{} = {} (w{}/w{} = {:.12})\n",
-        args.param,
-        tuned.value,
-        model.name(),
-        model.solver(),
-        i + 1,
-        j + 1,
-        args.ratio,
-        j + 1,
-        i + 1,
-        achieved
-    );
-    let ws: Vec<String> = tuned
-        .frequencies
-        .iter()
-        .enumerate()
-        .map(|(k, w)| {
-            format!(
-                "w{} = {w:.9} rad/s ({:.6} Hz)",
-                k + 1,
-                w / std::f64::consts::TAU
-            )
+    Ok((i - 1, j - 1))
+}
+
+/// What `kanegen tune` found, to be reported.
+struct TuneReport<'a> {
+    model: &'a dyn Model,
+    args: &'a TuneArgs,
+    pair: (usize, usize),
+    tuned: tune::Tuned,
+    locked: Vec<usize>,
+    auto: bool,
+}
+
+impl TuneReport<'_> {
+    /// Names of the free coordinates.
+    fn free(&self) -> Vec<&str> {
+        let coords = self.model.coordinates();
+        (0..coords.len())
+            .filter(|i| !self.locked.contains(i))
+            .map(|i| coords[i])
+            .collect()
+    }
+
+    /// The ratio reached, `w_j / w_i`.
+    fn achieved(&self) -> f64 {
+        self.tuned.frequencies[self.pair.1] / self.tuned.frequencies[self.pair.0]
+    }
+
+    /// The report as JSON.
+    fn json(&self) -> serde_json::Value {
+        let (tuned, coords, (i, j)) = (&self.tuned, self.model.coordinates(), self.pair);
+        json!({
+            "model": self.model.name(), "solver": self.model.solver(), "parameter": self.args.param,
+            "value": tuned.value, "ratio": self.args.ratio, "pair": [i + 1, j + 1], "achieved": self.achieved(),
+            "frequencies": tuned.frequencies, "roots": tuned.roots, "range": [tuned.range.0, tuned.range.1],
+            "free": self.free(), "locked": self.locked.iter().map(|&k| coords[k]).collect::<Vec<_>>(),
         })
-        .collect();
-    out += &format!("  {}\n", ws.join(", "));
-    out += &format!(
-        "  free: {}; locked: {}{}\n",
-        free.join(", "),
-        names_of(coords, &locked),
-        if auto && !locked.is_empty() {
-            " (no stiffness)"
-        } else {
-            ""
-        }
-    );
-    if tuned.roots.len() > 1 {
-        let others: Vec<String> = tuned.roots.iter().map(|r| format!("{r}")).collect();
+    }
+
+    /// The report as text.
+    fn text(&self) -> String {
+        let (tuned, args, (i, j)) = (&self.tuned, self.args, self.pair);
+        let mut out = format!(
+            "{} = {} tunes {} ({} solver) to w{}:w{} = {} (w{}/w{} = {:.12})\n",
+            args.param,
+            tuned.value,
+            self.model.name(),
+            self.model.solver(),
+            i + 1,
+            j + 1,
+            args.ratio,
+            j + 1,
+            i + 1,
+            self.achieved()
+        );
+        let ws: Vec<String> = tuned
+            .frequencies
+            .iter()
+            .enumerate()
+            .map(|(k, w)| {
+                format!(
+                    "w{} = {w:.9} rad/s ({:.6} Hz)",
+                    k + 1,
+                    w / std::f64::consts::TAU
+                )
+            })
+            .collect();
+        out += &format!("  {}\n", ws.join(", "));
         out += &format!(
-            "  values with this ratio in [{}, {}]: {} ({} taken; --root smallest|largest)\n",
-            tuned.range.0,
-            tuned.range.1,
-            others.join(", "),
-            match args.root {
-                Root::Largest => "the largest",
-                Root::Smallest => "the smallest",
+            "  free: {}; locked: {}{}\n",
+            self.free().join(", "),
+            names_of(self.model.coordinates(), &self.locked),
+            if self.auto && !self.locked.is_empty() {
+                " (no stiffness)"
+            } else {
+                ""
             }
         );
+        if tuned.roots.len() > 1 {
+            let others: Vec<String> = tuned.roots.iter().map(|r| format!("{r}")).collect();
+            out += &format!(
+                "  values with this ratio in [{}, {}]: {} ({} taken; --root smallest|largest)\n",
+                tuned.range.0,
+                tuned.range.1,
+                others.join(", "),
+                match args.root {
+                    Root::Largest => "the largest",
+                    Root::Smallest => "the smallest",
+                }
+            );
+        }
+        out
     }
-    Ok(out)
 }

@@ -12,7 +12,8 @@ use std::fmt::Write as _;
 
 use rayon::prelude::*;
 
-use super::study::Study;
+use super::study::{RunResult, Study};
+use crate::sim::scenario::Scenario;
 
 /// One swept parameter: `NAME=LO..HI:N` (N values, ends included) or `NAME=V` (one).
 #[derive(Clone, Debug, PartialEq)]
@@ -113,27 +114,7 @@ fn fmt_value(v: Option<f64>) -> String {
 /// Runs the sweep (or one shard of it) and writes its CSV.
 pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
     let (study, sc) = Study::open(&args.scenario, args.solver)?;
-    if args.params.is_empty() {
-        return Err("nothing to sweep: give --param NAME=LO..HI:N (repeatable)".into());
-    }
-    let axes: Vec<Axis> = args
-        .params
-        .iter()
-        .map(|p| parse_axis(p).map_err(|e| format!("--param: {e}")))
-        .collect::<Result<_, _>>()?;
-    for a in &axes {
-        if !sc.model.parameters().contains(&a.name.as_str()) {
-            return Err(format!(
-                "`{}` is not a parameter of model `{}`; parameters: {}",
-                a.name,
-                sc.model.name(),
-                sc.model.parameters().join(", ")
-            ));
-        }
-        if axes.iter().filter(|b| b.name == a.name).count() > 1 {
-            return Err(format!("`{}` is swept twice", a.name));
-        }
-    }
+    let axes = read_axes(&args.params, &sc)?;
     let total = axes
         .iter()
         .try_fold(1usize, |t, a| t.checked_mul(a.values.len()))
@@ -152,6 +133,66 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
     study.load(&overrides(runs.start.min(total.saturating_sub(1))))?;
 
     let start = std::time::Instant::now();
+    let results = run_grid(&study, runs.clone(), &overrides);
+    let wall = start.elapsed().as_secs_f64();
+
+    let grid: Vec<&str> = axes.iter().map(|a| a.text.as_str()).collect();
+    let mut csv = format!(
+        "# kanegen sweep of {} ({} solver): {total} runs over {}; shard {k}/{n}\n",
+        study.origin,
+        sc.model.solver(),
+        grid.join(" ")
+    );
+    let failed = write_rows(&mut csv, &sc, &axes, runs.clone(), &results);
+    let path = match &args.file {
+        Some(f) => f.clone(),
+        None if n == 1 => format!("{}/{}_sweep.csv", args.out, sc.name),
+        None => format!("{}/{}_sweep_{k}_of_{n}.csv", args.out, sc.name),
+    };
+    write_file(&path, &csv)?;
+    Ok(format!(
+        "{} ({}, {} solver): runs {}..{} of {total} (shard {k}/{n}), {} failed, {wall:.1} s wall\nwrote {path}\n",
+        sc.name,
+        sc.model.name(),
+        sc.model.solver(),
+        runs.start,
+        runs.end,
+        failed
+    ))
+}
+
+/// The axes `NAME=LO..HI:N` of a sweep: at least one, each a parameter of the
+/// scenario's model, none twice.
+fn read_axes(params: &[String], sc: &Scenario) -> Result<Vec<Axis>, String> {
+    if params.is_empty() {
+        return Err("nothing to sweep: give --param NAME=LO..HI:N (repeatable)".into());
+    }
+    let axes: Vec<Axis> = params
+        .iter()
+        .map(|p| parse_axis(p).map_err(|e| format!("--param: {e}")))
+        .collect::<Result<_, _>>()?;
+    for a in &axes {
+        if !sc.model.parameters().contains(&a.name.as_str()) {
+            return Err(format!(
+                "`{}` is not a parameter of model `{}`; parameters: {}",
+                a.name,
+                sc.model.name(),
+                sc.model.parameters().join(", ")
+            ));
+        }
+        if axes.iter().filter(|b| b.name == a.name).count() > 1 {
+            return Err(format!("`{}` is swept twice", a.name));
+        }
+    }
+    Ok(axes)
+}
+
+/// Runs `runs` of the grid in parallel, with a progress bar; results in run order.
+fn run_grid(
+    study: &Study,
+    runs: std::ops::Range<usize>,
+    overrides: &(dyn Fn(usize) -> Vec<(String, f64)> + Sync),
+) -> Vec<RunResult> {
     let bar = indicatif::ProgressBar::new(runs.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -159,8 +200,7 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let results: Vec<_> = runs
-        .clone()
+    let results = runs
         .into_par_iter()
         .map(|r| {
             let res = study.run(&overrides(r), None);
@@ -169,28 +209,28 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
         })
         .collect();
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
+    results
+}
 
+/// Writes the header and one row per run to `csv`; the number of failed runs.
+fn write_rows(
+    csv: &mut String,
+    sc: &Scenario,
+    axes: &[Axis],
+    runs: std::ops::Range<usize>,
+    results: &[RunResult],
+) -> usize {
     let tuned_name = sc.tuned.map(|(i, _)| sc.model.parameters()[i]);
-    let mut csv = String::new();
-    let grid: Vec<&str> = axes.iter().map(|a| a.text.as_str()).collect();
-    let _ = writeln!(
-        csv,
-        "# kanegen sweep of {} ({} solver): {total} runs over {}; shard {k}/{n}",
-        study.origin,
-        sc.model.solver(),
-        grid.join(" ")
-    );
     let mut header = vec!["run".to_owned()];
-    header.extend(names.iter().cloned());
+    header.extend(axes.iter().map(|a| a.name.clone()));
     header.extend(tuned_name.map(str::to_owned));
     header.extend(sc.summary.iter().map(|s| s.name.clone()));
     header.push("error".into());
     let _ = writeln!(csv, "{}", header.join(","));
     let mut failed = 0;
-    for (r, res) in runs.clone().zip(&results) {
+    for (r, res) in runs.zip(results) {
         let mut row = vec![r.to_string()];
-        row.extend(grid_point(&axes, r).iter().map(|x| format!("{x}")));
+        row.extend(grid_point(axes, r).iter().map(|x| format!("{x}")));
         if tuned_name.is_some() {
             row.push(fmt_value(res.tuned));
         }
@@ -206,27 +246,18 @@ pub fn sweep_command(args: &SweepArgs) -> Result<String, String> {
         });
         let _ = writeln!(csv, "{}", row.join(","));
     }
-    let path = match &args.file {
-        Some(f) => f.clone(),
-        None if n == 1 => format!("{}/{}_sweep.csv", args.out, sc.name),
-        None => format!("{}/{}_sweep_{k}_of_{n}.csv", args.out, sc.name),
-    };
-    if let Some(dir) = std::path::Path::new(&path).parent()
+    failed
+}
+
+/// Writes `text` to `path`, creating its folder.
+fn write_file(path: &str, text: &str) -> Result<(), String> {
+    if let Some(dir) = std::path::Path::new(path).parent()
         && !dir.as_os_str().is_empty()
     {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
     }
-    std::fs::write(&path, csv).map_err(|e| format!("cannot write `{path}`: {e}"))?;
-    Ok(format!(
-        "{} ({}, {} solver): runs {}..{} of {total} (shard {k}/{n}), {} failed, {wall:.1} s wall\nwrote {path}\n",
-        sc.name,
-        sc.model.name(),
-        sc.model.solver(),
-        runs.start,
-        runs.end,
-        failed
-    ))
+    std::fs::write(path, text).map_err(|e| format!("cannot write `{path}`: {e}"))
 }
 
 /// `kanegen merge`: joins shard files of one sweep into the file the unsharded sweep
@@ -295,13 +326,7 @@ pub fn merge_command(files: &[String], out: &str) -> Result<String, String> {
         csv.push_str(line);
         csv.push('\n');
     }
-    if let Some(dir) = std::path::Path::new(out).parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("cannot create `{}`: {e}", dir.display()))?;
-    }
-    std::fs::write(out, csv).map_err(|e| format!("cannot write `{out}`: {e}"))?;
+    write_file(out, &csv)?;
     Ok(format!(
         "merged {} files: {total} runs\nwrote {out}\n",
         files.len()

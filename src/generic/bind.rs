@@ -17,7 +17,7 @@
 //! With [`super::Options::compress_beams`] off, the 320 quadrature points and the point
 //! masses are used as they are.
 
-use kanegen_frontend::model::{DofKind, Location, Model};
+use kanegen_frontend::model::{Absorber, Beam, DofKind, Frame, Location, Model};
 use kanegen_frontend::shapes::{NODES, PANELS, POINT_NODES, Shapes, gauss_legendre};
 use kanegen_frontend::symbolic::{Evaluator, Expr};
 
@@ -202,6 +202,15 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
             params.len()
         ));
     }
+    let n_elements = model.beams.len() + model.point_masses.len() + model.absorbers.len();
+    if model.elements.len() != n_elements {
+        return Err(format!(
+            "model `{}` has {} moving masses but the generic solver knows {n_elements} \
+             (beams, point masses, absorbers)",
+            model.name,
+            model.elements.len()
+        ));
+    }
     let mut values = model.default_symbol_values();
     for (p, v) in model.params.iter().zip(params) {
         values[p.sym.index()] = *v;
@@ -212,56 +221,9 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
     let frames: Vec<FrameData> = model
         .frames
         .iter()
-        .map(|f| {
-            let mut r = M3::ZERO;
-            for i in 0..3 {
-                for j in 0..3 {
-                    r.0[i][j] = ev.eval(f.fixed_rot[i][j]);
-                }
-            }
-            let dof = f.dof.as_ref().map(|d| {
-                let unit = (0..3)
-                    .find(|&k| d.axis[k] == 1.0 && (0..3).all(|j| j == k || d.axis[j] == 0.0));
-                DofData {
-                    coord: d.coord,
-                    rotation: d.kind == DofKind::Rotation,
-                    axis: V3(d.axis),
-                    unit,
-                }
-            });
-            let fixed_trans = vec3(&mut ev, &f.fixed_trans);
-            let translates = dof.is_some_and(|d| !d.rotation);
-            FrameData {
-                parent: f.parent,
-                dof,
-                fixed_rot: r,
-                fixed_rot_identity: r == M3::IDENTITY,
-                fixed_trans,
-                base_rot: if r == M3::IDENTITY {
-                    Rot::Identity
-                } else {
-                    Rot::General(r)
-                },
-                at_origin: fixed_trans == V3::ZERO && !translates,
-            }
-        })
+        .map(|f| frame_data(&mut ev, f))
         .collect();
-
-    // Rigid bodies about their frame origins: I_o = I_c + m (|c|² 1 − c cᵀ), h = m c.
-    let mut rigid = vec![Inertia::ZERO; frames.len()];
-    for body in model.bodies.iter().skip(1) {
-        let m = ev.eval(body.mass);
-        let c = vec3(&mut ev, &body.com);
-        let mut own = Inertia::ZERO;
-        own.add_point(m, 1.0, c);
-        for i in 0..3 {
-            for j in 0..3 {
-                own.i.0[i][j] += ev.eval(body.inertia[i][j]);
-            }
-        }
-        rigid[body.frame].add(&own);
-    }
-
+    let mut rigid = rigid_inertias(model, &mut ev, frames.len());
     let gravity = model.gravity.map_or(V3::ZERO, |g| vec3(&mut ev, &g));
     let springs = model
         .springs
@@ -273,45 +235,136 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
         .iter()
         .map(|d| (d.coord, ev.eval(d.c)))
         .collect();
-
-    // Beams: geometry, quadrature (or feature) points, modal stiffness.
-    let n_elements = model.beams.len() + model.point_masses.len() + model.absorbers.len();
-    if model.elements.len() != n_elements {
-        return Err(format!(
-            "model `{}` has {} moving masses but the generic solver knows {n_elements} \
-             (beams, point masses, absorbers)",
-            model.name,
-            model.elements.len()
-        ));
+    let Beams {
+        geoms,
+        mut elements,
+        stiffness,
+    } = beam_elements(model, &mut ev);
+    point_masses(model, &geoms, &mut ev, compress, &mut rigid, &mut elements);
+    for ab in &model.absorbers {
+        elements.push(absorber_element(model, &geoms, &mut ev, ab)?);
     }
-    let mut geoms = Vec::new();
-    let mut elements = Vec::new();
-    let mut stiffness = Vec::new();
-    for bm in &model.beams {
-        let n = bm.shapes.len();
-        let fore = bm.foreshortening;
-        let mut pair = vec![0; n * n];
-        let mut next = 2 + n;
-        if fore {
-            for i in 0..n {
-                for j in i..n {
-                    pair[i * n + j] = next;
-                    pair[j * n + i] = next;
-                    next += 1;
+    let points = model
+        .points
+        .iter()
+        .map(|pt| PointData {
+            frame: model.bodies[pt.body].frame,
+            at: match &pt.location {
+                Location::Rigid(at) => PointAt::Rigid(vec3(&mut ev, at)),
+                Location::Material { beam, x } => {
+                    let (geom, feat, _) = material(model, &geoms, &mut ev, *beam, *x);
+                    PointAt::Beam { geom, feat }
                 }
+            },
+        })
+        .collect();
+    let (formulas, gen_forces, loads) = state_formulas(model, &values, &mut ev)?;
+
+    let mut massive: Vec<bool> = rigid.iter().map(|r| *r != Inertia::ZERO).collect();
+    for el in &elements {
+        massive[el.frame] = true;
+    }
+    let data = Data {
+        n_q: model.n_q(),
+        n_inputs: model.inputs.len(),
+        frames,
+        rigid,
+        gravity,
+        springs,
+        dampers,
+        stiffness,
+        gen_forces,
+        need_abs: loads.iter().any(|l| l.components_in.is_some()),
+        loads,
+        max_local: elements.iter().map(|e| e.local.len()).max().unwrap_or(0),
+        elements,
+        massive,
+        max_modes: model
+            .beams
+            .iter()
+            .map(|b| b.shapes.len())
+            .max()
+            .unwrap_or(0),
+        points,
+        bodies: model.bodies.iter().skip(1).map(|b| b.frame).collect(),
+    };
+    Ok((data, formulas))
+}
+
+/// An elementary frame's parameter-only parts: its fixed rotation and offset, and its
+/// degree of freedom.
+fn frame_data(ev: &mut Evaluator<'_>, f: &Frame) -> FrameData {
+    let mut r = M3::ZERO;
+    for i in 0..3 {
+        for j in 0..3 {
+            r.0[i][j] = ev.eval(f.fixed_rot[i][j]);
+        }
+    }
+    let dof = f.dof.as_ref().map(|d| {
+        let unit = (0..3).find(|&k| d.axis[k] == 1.0 && (0..3).all(|j| j == k || d.axis[j] == 0.0));
+        DofData {
+            coord: d.coord,
+            rotation: d.kind == DofKind::Rotation,
+            axis: V3(d.axis),
+            unit,
+        }
+    });
+    let fixed_trans = vec3(ev, &f.fixed_trans);
+    let translates = dof.is_some_and(|d| !d.rotation);
+    FrameData {
+        parent: f.parent,
+        dof,
+        fixed_rot: r,
+        fixed_rot_identity: r == M3::IDENTITY,
+        fixed_trans,
+        base_rot: if r == M3::IDENTITY {
+            Rot::Identity
+        } else {
+            Rot::General(r)
+        },
+        at_origin: fixed_trans == V3::ZERO && !translates,
+    }
+}
+
+/// The rigid inertia of each of `n_frames` frames about its origin, from the bodies
+/// fixed in it: `I_o = I_c + m (|c|² 1 − c cᵀ)`, `h = m c`.
+fn rigid_inertias(model: &Model, ev: &mut Evaluator<'_>, n_frames: usize) -> Vec<Inertia> {
+    let mut rigid = vec![Inertia::ZERO; n_frames];
+    for body in model.bodies.iter().skip(1) {
+        let m = ev.eval(body.mass);
+        let c = vec3(ev, &body.com);
+        let mut own = Inertia::ZERO;
+        own.add_point(m, 1.0, c);
+        for i in 0..3 {
+            for j in 0..3 {
+                own.i.0[i][j] += ev.eval(body.inertia[i][j]);
             }
         }
-        let geom = BeamGeom {
-            axis: bm.axis,
-            defl: bm.deflection,
-            coords: bm.coords.clone(),
-            fore,
-            pair,
-            stride: next,
-        };
+        rigid[body.frame].add(&own);
+    }
+    rigid
+}
+
+/// The beams of a model, bound: one element each (first in the element list, in beam
+/// order) and their modal stiffness entries.
+struct Beams {
+    geoms: Vec<BeamGeom>,
+    elements: Vec<Element>,
+    stiffness: Vec<(usize, usize, f64)>,
+}
+
+/// Geometry, quadrature points and modal stiffness of every beam.
+fn beam_elements(model: &Model, ev: &mut Evaluator<'_>) -> Beams {
+    let mut beams = Beams {
+        geoms: Vec::new(),
+        elements: Vec::new(),
+        stiffness: Vec::new(),
+    };
+    for bm in &model.beams {
+        let geom = beam_geom(bm);
         let (l, m, ei) = (ev.eval(bm.length), ev.eval(bm.mass), ev.eval(bm.ei));
         let (weights, feats) = beam_points(&bm.shapes, &geom, l, m);
-        elements.push(Element {
+        beams.elements.push(Element {
             frame: model.bodies[bm.body].frame,
             local: geom.coords.clone(),
             kind: Kind::Points {
@@ -320,34 +373,79 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
                 feats,
             },
         });
-        // K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ, with the generator's rule for dropping
-        // off-diagonal entries that are rounding.
-        let modes = &bm.shapes;
+        beams.stiffness.extend(modal_stiffness(bm, l, ei));
+        beams.geoms.push(geom);
+    }
+    beams
+}
+
+/// The feature layout of a beam's points.
+fn beam_geom(bm: &Beam) -> BeamGeom {
+    let n = bm.shapes.len();
+    let fore = bm.foreshortening;
+    let mut pair = vec![0; n * n];
+    let mut next = 2 + n;
+    if fore {
         for i in 0..n {
-            for j in 0..n {
-                let kij = modes.integrate(|t| modes.shape(i, 2, t) * modes.shape(j, 2, t));
-                let kii = modes.integrate(|t| modes.shape(i, 2, t).powi(2));
-                if i != j && kij.abs() < 1e-12 * kii {
-                    continue;
-                }
-                stiffness.push((bm.coords[i], bm.coords[j], ei / l.powi(3) * kij));
+            for j in i..n {
+                pair[i * n + j] = next;
+                pair[j * n + i] = next;
+                next += 1;
             }
         }
-        geoms.push(geom);
     }
+    BeamGeom {
+        axis: bm.axis,
+        defl: bm.deflection,
+        coords: bm.coords.clone(),
+        fore,
+        pair,
+        stride: next,
+    }
+}
 
-    // Point masses on a beam are more weighted points of the same features: with
-    // compression they join the beam's Gram matrix (element `beam`, pushed above).
+/// `(coordinate i, coordinate j, K_ij)` of a beam of length `l` and stiffness `ei`:
+/// `K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ`, with the generator's rule for dropping
+/// off-diagonal entries that are rounding.
+fn modal_stiffness(bm: &Beam, l: f64, ei: f64) -> Vec<(usize, usize, f64)> {
+    let modes = &bm.shapes;
+    let n = modes.len();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let kii = modes.integrate(|t| modes.shape(i, 2, t).powi(2));
+        for j in 0..n {
+            let kij = modes.integrate(|t| modes.shape(i, 2, t) * modes.shape(j, 2, t));
+            if i != j && kij.abs() < 1e-12 * kii {
+                continue;
+            }
+            out.push((bm.coords[i], bm.coords[j], ei / l.powi(3) * kij));
+        }
+    }
+    out
+}
+
+/// Binds the point masses: those fixed in a rigid frame join its inertia; those on a
+/// beam are more weighted points of the beam's features. With `compress` they join the
+/// beam's Gram matrix (its element, pushed first), which is then factored into feature
+/// points; without, each is an element of its own.
+fn point_masses(
+    model: &Model,
+    geoms: &[BeamGeom],
+    ev: &mut Evaluator<'_>,
+    compress: bool,
+    rigid: &mut [Inertia],
+    elements: &mut Vec<Element>,
+) {
     for pm in &model.point_masses {
         let frame = model.bodies[pm.body].frame;
         let m = ev.eval(pm.mass);
         match &pm.at {
             Location::Rigid(at) => {
-                let at = vec3(&mut ev, at);
+                let at = vec3(ev, at);
                 rigid[frame].add_point(m, 1.0, at);
             }
             Location::Material { beam, x } => {
-                let (geom, feat, _) = material(model, &geoms, &mut ev, *beam, *x);
+                let (geom, feat, _) = material(model, geoms, ev, *beam, *x);
                 if compress {
                     if let Kind::Points { weights, feats, .. } = &mut elements[*beam].kind {
                         weights.push(m);
@@ -379,67 +477,63 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
             }
         }
     }
+}
 
-    for ab in &model.absorbers {
-        let frame = model.bodies[ab.body].frame;
-        let mass = ev.eval(ab.mass);
-        let offset = ev.eval(ab.offset);
-        let (base, slope, mut local) = match &ab.at {
-            Location::Rigid(at) => (Base::Rigid(vec3(&mut ev, at)), None, Vec::new()),
-            Location::Material { beam, x } => {
-                let (geom, feat, slope) = material(model, &geoms, &mut ev, *beam, *x);
-                let local = geom.coords.clone();
-                let bm = &model.beams[*beam];
-                (
-                    Base::Beam { geom, feat },
-                    Some((bm.axis, bm.deflection, slope)),
-                    local,
-                )
-            }
-        };
-        let dir = match (ab.axis, slope) {
-            (Some(axis), _) => Direction::Fixed(V3(axis)),
-            (None, Some((axis, defl, slope))) => Direction::Normal { axis, defl, slope },
-            (None, None) => {
-                return Err(format!(
-                    "an absorber of model `{}` slides along the normal of a rigid body",
-                    model.name
-                ));
-            }
-        };
-        local.push(ab.coord);
-        elements.push(Element {
-            frame,
-            local,
-            kind: Kind::Slider {
-                mass,
-                base,
-                offset,
-                dir,
-                coord: ab.coord,
-            },
-        });
-    }
+/// A slider absorber, bound: its base point, its direction and its coordinates.
+fn absorber_element(
+    model: &Model,
+    geoms: &[BeamGeom],
+    ev: &mut Evaluator<'_>,
+    ab: &Absorber,
+) -> Result<Element, String> {
+    let (base, slope, mut local) = match &ab.at {
+        Location::Rigid(at) => (Base::Rigid(vec3(ev, at)), None, Vec::new()),
+        Location::Material { beam, x } => {
+            let (geom, feat, slope) = material(model, geoms, ev, *beam, *x);
+            let local = geom.coords.clone();
+            let bm = &model.beams[*beam];
+            (
+                Base::Beam { geom, feat },
+                Some((bm.axis, bm.deflection, slope)),
+                local,
+            )
+        }
+    };
+    let dir = match (ab.axis, slope) {
+        (Some(axis), _) => Direction::Fixed(V3(axis)),
+        (None, Some((axis, defl, slope))) => Direction::Normal { axis, defl, slope },
+        (None, None) => {
+            return Err(format!(
+                "an absorber of model `{}` slides along the normal of a rigid body",
+                model.name
+            ));
+        }
+    };
+    local.push(ab.coord);
+    Ok(Element {
+        frame: model.bodies[ab.body].frame,
+        local,
+        kind: Kind::Slider {
+            mass: ev.eval(ab.mass),
+            base,
+            offset: ev.eval(ab.offset),
+            dir,
+            coord: ab.coord,
+        },
+    })
+}
 
-    // Named points: fixed in their frames, or material points of beams.
-    let mut points = Vec::new();
-    for pt in &model.points {
-        let frame = model.bodies[pt.body].frame;
-        let at = match &pt.location {
-            Location::Rigid(at) => PointAt::Rigid(vec3(&mut ev, at)),
-            Location::Material { beam, x } => {
-                let (geom, feat, _) = material(model, &geoms, &mut ev, *beam, *x);
-                PointAt::Beam { geom, feat }
-            }
-        };
-        points.push(PointData { frame, at });
-    }
-    let bodies = model.bodies.iter().skip(1).map(|b| b.frame).collect();
-
-    // State formulas: generalized forces and load components.
+/// The state formulas of a model (generalized forces and load components), copied into
+/// a runtime [`Formulas`] with the parameters' `values` folded in.
+#[allow(clippy::type_complexity)]
+fn state_formulas(
+    model: &Model,
+    values: &[f64],
+    ev: &mut Evaluator<'_>,
+) -> Result<(Formulas, Vec<(usize, Expr)>, Vec<LoadData>), String> {
     let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
     let mut formulas = Formulas::new(&coords, model.inputs.len(), &[]);
-    let mut import = Import::new(model, &values, &formulas);
+    let mut import = Import::new(model, values, &formulas);
     let mut gen_forces = Vec::new();
     for &(c, e) in &model.gen_forces {
         gen_forces.push((c, import.copy(&mut formulas, e)?));
@@ -454,46 +548,13 @@ pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Form
         }
         loads.push(LoadData {
             frame: model.bodies[ld.body].frame,
-            at: vec3(&mut ev, &ld.at),
+            at: vec3(ev, &ld.at),
             components_in: (ld.frame != ld.body).then(|| model.bodies[ld.frame].frame),
             force,
             torque,
         });
     }
-    let need_abs = loads.iter().any(|l| l.components_in.is_some());
-    let mut massive: Vec<bool> = rigid.iter().map(|r| *r != Inertia::ZERO).collect();
-    for el in &elements {
-        massive[el.frame] = true;
-    }
-    let max_local = elements.iter().map(|e| e.local.len()).max().unwrap_or(0);
-    let max_modes = model
-        .beams
-        .iter()
-        .map(|b| b.shapes.len())
-        .max()
-        .unwrap_or(0);
-    Ok((
-        Data {
-            n_q: model.n_q(),
-            n_inputs: model.inputs.len(),
-            frames,
-            rigid,
-            gravity,
-            springs,
-            dampers,
-            stiffness,
-            gen_forces,
-            loads,
-            need_abs,
-            elements,
-            massive,
-            max_local,
-            max_modes,
-            points,
-            bodies,
-        },
-        formulas,
-    ))
+    Ok((formulas, gen_forces, loads))
 }
 
 /// The material point of beam `beam` at abscissa `x` as the generator writes it: its

@@ -15,7 +15,7 @@
 
 use kanegen_frontend::symbolic::Expr;
 
-use super::bind::{Base, BeamGeom, Data, Direction, Kind};
+use super::bind::{Base, BeamGeom, Data, Direction, Element, FrameData, Kind};
 use super::spatial::{Inertia, M3, Rot, V3, wrench_to_parent};
 use crate::formulas::{Formulas, Values};
 
@@ -40,16 +40,11 @@ pub struct Work {
     wf: Vec<V3>,
     /// Bias generalized forces.
     bias: Vec<f64>,
-    /// Partial velocities `∂ρ/∂q_k` of one element point.
-    d: Vec<V3>,
     /// Per local coordinate of one element: `Σ m ∂ρ/∂q_k` and `Σ m ρ × ∂ρ/∂q_k`.
     cf: Vec<V3>,
     cn: Vec<V3>,
-    /// Modal coordinates and rates of one beam, `B u` and `B u̇`.
-    u: Vec<f64>,
-    ud: Vec<f64>,
-    bu: Vec<f64>,
-    bud: Vec<f64>,
+    /// Kinematics of one element point.
+    point: PointScratch,
 }
 
 impl Work {
@@ -70,15 +65,23 @@ impl Work {
             wn: z.clone(),
             wf: z,
             bias: vec![0.0; data.n_q],
-            d: vec![V3::ZERO; nl],
             cf: vec![V3::ZERO; nl],
             cn: vec![V3::ZERO; nl],
-            u: vec![0.0; nm],
-            ud: vec![0.0; nm],
-            bu: vec![0.0; nm],
-            bud: vec![0.0; nm],
+            point: PointScratch::new(nl, nm),
         }
     }
+}
+
+/// The kinematics of one element point: its partial velocities, and the modal state of
+/// the beam it is on.
+struct PointScratch {
+    /// Partial velocities `∂ρ/∂q_k`.
+    d: Vec<V3>,
+    /// Modal coordinates and rates of one beam, `B u` and `B u̇`.
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    bu: Vec<f64>,
+    bud: Vec<f64>,
 }
 
 /// The frame kinematics of the current state, shared by the element terms.
@@ -106,34 +109,32 @@ pub fn evaluate(
     m: &mut [f64],
     f: &mut [f64],
 ) {
-    let n = data.n_q;
-    let nf = data.frames.len();
     formulas.eval(t, q, qd, u, &[], values);
+    forward_pass(data, w, q, qd);
+    w.inertia.copy_from_slice(&data.rigid);
+    w.wn.fill(V3::ZERO);
+    w.wf.fill(V3::ZERO);
+    w.bias.fill(0.0);
+    m.fill(0.0);
+    for el in &data.elements {
+        element_terms(data, w, el, q, qd, m);
+    }
+    frame_wrenches(data, w, values);
+    backward_pass(data, w);
+    joint_block(data, w, m);
+    active_forces(data, &w.bias, values, q, qd, f);
+}
 
-    // Forward pass.
+/// Forward pass from the ground: each frame's rotation and offset from its parent, and
+/// its angular velocity, bias angular acceleration and bias origin acceleration (gravity
+/// as an upward acceleration of the ground), in its own coordinates.
+fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
     w.omega[0] = V3::ZERO;
     w.alpha[0] = V3::ZERO;
     w.acc[0] = -data.gravity;
-    for i in 1..nf {
+    for i in 1..data.frames.len() {
         let fr = &data.frames[i];
-        let (rot, d) = match fr.dof {
-            Some(dof) if dof.rotation => {
-                let r = match (fr.fixed_rot_identity, dof.unit) {
-                    (true, Some(k)) => {
-                        let (s, c) = q[dof.coord].sin_cos();
-                        Rot::axis(k, c, s)
-                    }
-                    (true, None) => Rot::General(M3::rotation(dof.axis, None, q[dof.coord])),
-                    (false, _) => {
-                        let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
-                        Rot::General(fr.fixed_rot.mul_mat(&r))
-                    }
-                };
-                (r, fr.fixed_trans)
-            }
-            Some(dof) => (fr.base_rot, fr.fixed_trans + q[dof.coord] * dof.axis),
-            None => (fr.base_rot, fr.fixed_trans),
-        };
+        let (rot, d) = joint_transform(fr, q);
         w.rot[i] = rot;
         w.trans[i] = d;
         let p = fr.parent;
@@ -160,129 +161,119 @@ pub fn evaluate(
     }
     if data.need_abs {
         w.abs_rot[0] = M3::IDENTITY;
-        for i in 1..nf {
+        for i in 1..data.frames.len() {
             w.abs_rot[i] = w.rot[i].left_mul(&w.abs_rot[data.frames[i].parent]);
         }
     }
+}
 
-    w.inertia.copy_from_slice(&data.rigid);
-    w.wn.fill(V3::ZERO);
-    w.wf.fill(V3::ZERO);
-    w.bias.fill(0.0);
-    m.fill(0.0);
-
-    // Elements: inertia at their current position, relative-motion wrenches, own rows
-    // and couplings.
-    for el in &data.elements {
-        let fi = el.frame;
-        let nl = el.local.len();
-        let fs = FrameState {
-            omega: w.omega[fi],
-            alpha: w.alpha[fi],
-            acc: w.acc[fi],
-            qd,
-        };
-        w.cf[..nl].fill(V3::ZERO);
-        w.cn[..nl].fill(V3::ZERO);
-        let mut acc = Acc {
-            inertia: &mut w.inertia[fi],
-            ext_n: V3::ZERO,
-            ext_f: V3::ZERO,
-            bias: &mut w.bias,
-            m: &mut *m,
-            n,
-            cf: &mut w.cf[..nl],
-            cn: &mut w.cn[..nl],
-        };
-        match &el.kind {
-            Kind::Points {
-                geom,
-                weights,
-                feats,
-            } => {
-                gather(geom, q, qd, &mut w.u, &mut w.ud);
-                for (k, &wt) in weights.iter().enumerate() {
-                    let feat = &feats[k * geom.stride..(k + 1) * geom.stride];
-                    let (s, rho, rdd) =
-                        beam_point(geom, feat, &w.u, &w.ud, &mut w.bu, &mut w.bud, &mut w.d);
-                    acc.point(&fs, wt, s, rho, rdd, &w.d[..nl], &el.local);
+/// The rotation of a frame relative to its parent and the offset of its origin, at `q`.
+#[inline]
+fn joint_transform(fr: &FrameData, q: &[f64]) -> (Rot, V3) {
+    match fr.dof {
+        Some(dof) if dof.rotation => {
+            let r = match (fr.fixed_rot_identity, dof.unit) {
+                (true, Some(k)) => {
+                    let (s, c) = q[dof.coord].sin_cos();
+                    Rot::axis(k, c, s)
                 }
-            }
-            Kind::Slider {
-                mass,
-                base,
-                offset,
-                dir,
-                coord,
-            } => {
-                let (rho0, rdd0, nb) = match base {
-                    Base::Rigid(r) => (*r, V3::ZERO, 0),
-                    Base::Beam { geom, feat } => {
-                        gather(geom, q, qd, &mut w.u, &mut w.ud);
-                        let (_, rho, rdd) =
-                            beam_point(geom, feat, &w.u, &w.ud, &mut w.bu, &mut w.bud, &mut w.d);
-                        (rho, rdd, geom.n())
-                    }
-                };
-                let tau = offset + q[*coord];
-                let (rho, rdd) = match dir {
-                    Direction::Fixed(e) => {
-                        w.d[nb] = *e;
-                        (rho0 + tau * *e, rdd0)
-                    }
-                    Direction::Normal { axis, defl, slope } => {
-                        // n(α) = −sin α e_a + cos α e_d, n' = dn/dα, n'' = −n.
-                        let (mut a, mut ad) = (0.0, 0.0);
-                        for (k, s) in slope.iter().enumerate() {
-                            a += s * w.u[k];
-                            ad += s * w.ud[k];
-                        }
-                        let (sa, ca) = a.sin_cos();
-                        let mut nrm = V3::ZERO;
-                        nrm[*axis] = -sa;
-                        nrm[*defl] = ca;
-                        let mut dn = V3::ZERO;
-                        dn[*axis] = -ca;
-                        dn[*defl] = -sa;
-                        for (k, s) in slope.iter().enumerate() {
-                            w.d[k] += (tau * s) * dn;
-                        }
-                        w.d[nb] = nrm;
-                        let sd = qd[*coord];
-                        (
-                            rho0 + tau * nrm,
-                            rdd0 - (tau * ad * ad) * nrm + (2.0 * sd * ad) * dn,
-                        )
-                    }
-                };
-                acc.point(&fs, *mass, 1.0, rho, rdd, &w.d[..nl], &el.local);
+                (true, None) => Rot::General(M3::rotation(dof.axis, None, q[dof.coord])),
+                (false, _) => {
+                    let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
+                    Rot::General(fr.fixed_rot.mul_mat(&r))
+                }
+            };
+            (r, fr.fixed_trans)
+        }
+        Some(dof) => (fr.base_rot, fr.fixed_trans + q[dof.coord] * dof.axis),
+        None => (fr.base_rot, fr.fixed_trans),
+    }
+}
+
+/// One element's terms: its points join the frame's inertia at their current position,
+/// the inertia forces of their motion relative to the frame join the frame's bias
+/// wrench, its own coordinates get their rows of `M` and bias, and its couplings with
+/// the joints below it are added to `M`.
+fn element_terms(data: &Data, w: &mut Work, el: &Element, q: &[f64], qd: &[f64], m: &mut [f64]) {
+    let fi = el.frame;
+    let nl = el.local.len();
+    let fs = FrameState {
+        omega: w.omega[fi],
+        alpha: w.alpha[fi],
+        acc: w.acc[fi],
+        qd,
+    };
+    w.cf[..nl].fill(V3::ZERO);
+    w.cn[..nl].fill(V3::ZERO);
+    let mut acc = Acc {
+        inertia: &mut w.inertia[fi],
+        ext_n: V3::ZERO,
+        ext_f: V3::ZERO,
+        bias: &mut w.bias,
+        m: &mut *m,
+        n: data.n_q,
+        cf: &mut w.cf[..nl],
+        cn: &mut w.cn[..nl],
+    };
+    let pt = &mut w.point;
+    match &el.kind {
+        Kind::Points {
+            geom,
+            weights,
+            feats,
+        } => {
+            pt.gather(geom, q, qd);
+            for (k, &wt) in weights.iter().enumerate() {
+                let feat = &feats[k * geom.stride..(k + 1) * geom.stride];
+                let (s, rho, rdd) = pt.beam_point(geom, feat);
+                acc.point(&fs, wt, s, rho, rdd, &pt.d[..nl], &el.local);
             }
         }
-        let (ext_n, ext_f) = (acc.ext_n, acc.ext_f);
-        w.wn[fi] += ext_n;
-        w.wf[fi] += ext_f;
-        // Couplings with the joints below: the wrench of a unit local acceleration.
-        for (j, &k) in el.local.iter().enumerate() {
-            let (mut cn, mut cf) = (w.cn[j], w.cf[j]);
-            let mut fr = fi;
-            loop {
-                let frame = &data.frames[fr];
-                if let Some(dof) = frame.dof {
-                    let x = dof.axis.dot(if dof.rotation { cn } else { cf });
-                    m[dof.coord * n + k] += x;
-                    m[k * n + dof.coord] += x;
-                }
-                if fr == 0 || frame.parent == 0 {
-                    break;
-                }
-                (cn, cf) = wrench_to_parent(&w.rot[fr], w.trans[fr], frame.at_origin, cn, cf);
-                fr = frame.parent;
-            }
+        Kind::Slider {
+            mass,
+            base,
+            offset,
+            dir,
+            coord,
+        } => {
+            let (rho, rdd) = pt.slider(base, *offset, dir, *coord, q, qd);
+            acc.point(&fs, *mass, 1.0, rho, rdd, &pt.d[..nl], &el.local);
         }
     }
+    let (ext_n, ext_f) = (acc.ext_n, acc.ext_f);
+    w.wn[fi] += ext_n;
+    w.wf[fi] += ext_f;
+    element_couplings(data, w, el, m);
+}
 
-    // Inertia wrenches of the frames (about their origins) at the bias accelerations.
-    for i in 1..nf {
+/// The couplings of an element's coordinates with the joints below it: the wrench of a
+/// unit local acceleration (`w.cn`, `w.cf`), carried down to the ground and projected on
+/// every joint axis on the way.
+fn element_couplings(data: &Data, w: &Work, el: &Element, m: &mut [f64]) {
+    let n = data.n_q;
+    for (j, &k) in el.local.iter().enumerate() {
+        let (mut cn, mut cf) = (w.cn[j], w.cf[j]);
+        let mut fr = el.frame;
+        loop {
+            let frame = &data.frames[fr];
+            if let Some(dof) = frame.dof {
+                let x = dof.axis.dot(if dof.rotation { cn } else { cf });
+                m[dof.coord * n + k] += x;
+                m[k * n + dof.coord] += x;
+            }
+            if fr == 0 || frame.parent == 0 {
+                break;
+            }
+            (cn, cf) = wrench_to_parent(&w.rot[fr], w.trans[fr], frame.at_origin, cn, cf);
+            fr = frame.parent;
+        }
+    }
+}
+
+/// The inertia wrench of every massive frame (about its origin) at the bias
+/// accelerations, less the applied loads.
+fn frame_wrenches(data: &Data, w: &mut Work, values: &Values) {
+    for i in 1..data.frames.len() {
         if !data.massive[i] {
             continue;
         }
@@ -291,7 +282,6 @@ pub fn evaluate(
         w.wf[i] += ine.m * a + al.cross(ine.h) + om.cross(om.cross(ine.h));
         w.wn[i] += ine.i.mul_vec(al) + om.cross(ine.i.mul_vec(om)) + ine.h.cross(a);
     }
-    // Applied loads enter with the opposite sign.
     for ld in &data.loads {
         let get = |h: &[Expr; 3]| V3([values.get(h[0]), values.get(h[1]), values.get(h[2])]);
         let (mut force, mut torque) = (get(&ld.force), get(&ld.torque));
@@ -303,9 +293,12 @@ pub fn evaluate(
         w.wf[ld.frame] -= force;
         w.wn[ld.frame] -= torque + ld.at.cross(force);
     }
+}
 
-    // Backward pass: bias forces of the joints, composite inertias.
-    for i in (1..nf).rev() {
+/// Backward pass: the bias force of each joint (its subtree's wrench on its axis), and
+/// the composite inertias.
+fn backward_pass(data: &Data, w: &mut Work) {
+    for i in (1..data.frames.len()).rev() {
         let fr = &data.frames[i];
         if let Some(dof) = fr.dof {
             w.bias[dof.coord] += dof.axis.dot(if dof.rotation { w.wn[i] } else { w.wf[i] });
@@ -319,10 +312,13 @@ pub fn evaluate(
             w.inertia[p].add(&moved);
         }
     }
+}
 
-    // Joint block of M: each DOF's unit-motion wrench of its composite inertia, carried
-    // down the tree and projected on every DOF below.
-    for i in 1..nf {
+/// The joint block of `M`: each joint's unit-motion wrench of its composite inertia,
+/// carried down the tree and projected on every joint below.
+fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
+    let n = data.n_q;
+    for i in 1..data.frames.len() {
         let Some(dof) = data.frames[i].dof else {
             continue;
         };
@@ -347,9 +343,12 @@ pub fn evaluate(
             }
         }
     }
+}
 
-    // Generalized active forces, and f = active − bias.
-    for (fi, b) in f.iter_mut().zip(&w.bias) {
+/// `f` = generalized active forces (springs, dampers, generalized forces, modal
+/// stiffness) less the bias forces.
+fn active_forces(data: &Data, bias: &[f64], values: &Values, q: &[f64], qd: &[f64], f: &mut [f64]) {
+    for (fi, b) in f.iter_mut().zip(bias) {
         *fi = -b;
     }
     for &(c, k, rest) in &data.springs {
@@ -363,6 +362,91 @@ pub fn evaluate(
     }
     for &(i, j, k) in &data.stiffness {
         f[i] -= k * q[j];
+    }
+}
+
+impl PointScratch {
+    /// Buffers for up to `nl` local coordinates and `nm` modes.
+    fn new(nl: usize, nm: usize) -> PointScratch {
+        PointScratch {
+            d: vec![V3::ZERO; nl],
+            u: vec![0.0; nm],
+            ud: vec![0.0; nm],
+            bu: vec![0.0; nm],
+            bud: vec![0.0; nm],
+        }
+    }
+
+    /// Gathers the modal coordinates and rates of a beam.
+    #[inline]
+    fn gather(&mut self, g: &BeamGeom, q: &[f64], qd: &[f64]) {
+        gather(g, q, qd, &mut self.u, &mut self.ud);
+    }
+
+    /// [`beam_point`] on the gathered modal state.
+    #[inline]
+    fn beam_point(&mut self, g: &BeamGeom, feat: &[f64]) -> (f64, V3, V3) {
+        beam_point(
+            g,
+            feat,
+            &self.u,
+            &self.ud,
+            &mut self.bu,
+            &mut self.bud,
+            &mut self.d,
+        )
+    }
+
+    /// A slider's position `ρ` and bias relative acceleration `ρ̈`; its partial
+    /// velocities (those of its base's modes, then its own) go to `d`.
+    fn slider(
+        &mut self,
+        base: &Base,
+        offset: f64,
+        dir: &Direction,
+        coord: usize,
+        q: &[f64],
+        qd: &[f64],
+    ) -> (V3, V3) {
+        let (rho0, rdd0, nb) = match base {
+            Base::Rigid(r) => (*r, V3::ZERO, 0),
+            Base::Beam { geom, feat } => {
+                self.gather(geom, q, qd);
+                let (_, rho, rdd) = self.beam_point(geom, feat);
+                (rho, rdd, geom.n())
+            }
+        };
+        let tau = offset + q[coord];
+        match dir {
+            Direction::Fixed(e) => {
+                self.d[nb] = *e;
+                (rho0 + tau * *e, rdd0)
+            }
+            Direction::Normal { axis, defl, slope } => {
+                // n(α) = −sin α e_a + cos α e_d, n' = dn/dα, n'' = −n.
+                let (mut a, mut ad) = (0.0, 0.0);
+                for (k, s) in slope.iter().enumerate() {
+                    a += s * self.u[k];
+                    ad += s * self.ud[k];
+                }
+                let (sa, ca) = a.sin_cos();
+                let mut nrm = V3::ZERO;
+                nrm[*axis] = -sa;
+                nrm[*defl] = ca;
+                let mut dn = V3::ZERO;
+                dn[*axis] = -ca;
+                dn[*defl] = -sa;
+                for (k, s) in slope.iter().enumerate() {
+                    self.d[k] += (tau * s) * dn;
+                }
+                self.d[nb] = nrm;
+                let sd = qd[coord];
+                (
+                    rho0 + tau * nrm,
+                    rdd0 - (tau * ad * ad) * nrm + (2.0 * sd * ad) * dn,
+                )
+            }
+        }
     }
 }
 

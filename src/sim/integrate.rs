@@ -272,13 +272,86 @@ const D: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
-#[allow(
-    clippy::too_many_arguments,
-    reason = "the integrator's state, passed once"
-)]
+/// The buffers of the Dormand-Prince integrator.
+struct Dopri {
+    /// The seven stage derivatives (the last is `f` at the new point).
+    k: Vec<Vec<f64>>,
+    /// A stage's state.
+    tmp: Vec<f64>,
+    /// The fifth-order solution of the step.
+    y1: Vec<f64>,
+    /// The dense-output coefficients of the accepted step.
+    r: [Vec<f64>; 5],
+}
+
 #[allow(
     clippy::needless_range_loop,
     reason = "stage loops mirror the Butcher tableau"
+)]
+impl Dopri {
+    /// Buffers for `n` states.
+    fn new(n: usize) -> Dopri {
+        Dopri {
+            k: vec![vec![0.0; n]; 7],
+            tmp: vec![0.0; n],
+            y1: vec![0.0; n],
+            r: std::array::from_fn(|_| vec![0.0; n]),
+        }
+    }
+
+    /// Stages 2 to 7 of a step `h` from `(t, y)` (stage 1, `k[0]`, is `f(t, y)`); the
+    /// solution goes to `y1`.
+    fn stages(&mut self, rhs: &mut dyn Rhs, t: f64, h: f64, y: &[f64]) {
+        for s in 1..7 {
+            for i in 0..y.len() {
+                let mut acc = y[i];
+                for j in 0..s {
+                    acc += h * A[s][j] * self.k[j][i];
+                }
+                self.tmp[i] = acc;
+            }
+            rhs.eval(t + C[s] * h, &self.tmp, &mut self.k[s]);
+        }
+        self.y1.copy_from_slice(&self.tmp);
+    }
+
+    /// The RMS norm of the error estimate of the step, scaled by the tolerances.
+    fn error(&self, y: &[f64], h: f64, rtol: f64, atol: f64) -> f64 {
+        let n = y.len();
+        let mut err = 0.0;
+        for i in 0..n {
+            let mut e = 0.0;
+            for s in 0..7 {
+                e += E[s] * self.k[s][i];
+            }
+            let sc = atol + rtol * y[i].abs().max(self.y1[i].abs());
+            err += (h * e / sc).powi(2);
+        }
+        (err / n.max(1) as f64).sqrt()
+    }
+
+    /// The dense-output coefficients of the accepted step `h` from `y`.
+    fn dense(&mut self, y: &[f64], h: f64) {
+        let (k, r) = (&self.k, &mut self.r);
+        for i in 0..y.len() {
+            r[0][i] = y[i];
+            let dy = self.y1[i] - y[i];
+            r[1][i] = dy;
+            let bspl = h * k[0][i] - dy;
+            r[2][i] = bspl;
+            r[3][i] = dy - h * k[6][i] - bspl;
+            let mut d = 0.0;
+            for s in 0..7 {
+                d += D[s] * k[s][i];
+            }
+            r[4][i] = h * d;
+        }
+    }
+}
+
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the integrator's state, passed once"
 )]
 fn dopri5(
     rhs: &mut dyn Rhs,
@@ -291,16 +364,12 @@ fn dopri5(
     on_step: &mut dyn FnMut(&Step<'_>),
     counts: &mut Counts,
 ) -> Result<(), Failure> {
-    let n = y.len();
-    let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; 7];
-    let mut tmp = vec![0.0; n];
-    let mut y1 = vec![0.0; n];
-    let mut r: [Vec<f64>; 5] = std::array::from_fn(|_| vec![0.0; n]);
-    let mut t = t0;
     if t1 <= t0 {
         return Ok(());
     }
-    rhs.eval(t, y, &mut k[0]);
+    let mut dp = Dopri::new(y.len());
+    let mut t = t0;
+    rhs.eval(t, y, &mut dp.k[0]);
     counts.evaluations += 1;
     let span = t1 - t0;
     let mut h = if *h0 > 0.0 {
@@ -314,32 +383,9 @@ fn dopri5(
         if last {
             h = t1 - t;
         }
-        for s in 1..7 {
-            for i in 0..n {
-                let mut acc = y[i];
-                for j in 0..s {
-                    acc += h * A[s][j] * k[j][i];
-                }
-                tmp[i] = acc;
-            }
-            let (head, tail) = k.split_at_mut(s);
-            let _ = head;
-            rhs.eval(t + C[s] * h, &tmp, &mut tail[0]);
-            if s == 6 {
-                y1.copy_from_slice(&tmp);
-            }
-        }
+        dp.stages(rhs, t, h, y);
         counts.evaluations += 6;
-        let mut err = 0.0;
-        for i in 0..n {
-            let mut e = 0.0;
-            for s in 0..7 {
-                e += E[s] * k[s][i];
-            }
-            let sc = atol + rtol * y[i].abs().max(y1[i].abs());
-            err += (h * e / sc).powi(2);
-        }
-        let err = (err / n.max(1) as f64).sqrt();
+        let err = dp.error(y, h, rtol, atol);
         if !err.is_finite() {
             if h <= h_min {
                 return Err(Failure::NonFinite { t });
@@ -348,48 +394,35 @@ fn dopri5(
             h *= 0.25;
             continue;
         }
-        if err <= 1.0 {
-            for i in 0..n {
-                r[0][i] = y[i];
-                let dy = y1[i] - y[i];
-                r[1][i] = dy;
-                let bspl = h * k[0][i] - dy;
-                r[2][i] = bspl;
-                r[3][i] = dy - h * k[6][i] - bspl;
-                let mut d = 0.0;
-                for s in 0..7 {
-                    d += D[s] * k[s][i];
-                }
-                r[4][i] = h * d;
-            }
-            counts.accepted += 1;
-            y.copy_from_slice(&y1);
-            if !finite(y) {
-                return Err(Failure::NonFinite { t: t + h });
-            }
-            on_step(&Step {
-                t0: t,
-                h,
-                kind: StepKind::Dopri(&r),
-            });
-            t += h;
-            // First same as last: k7 is f at the new point.
-            // Swap rather than allocate: k[6] is overwritten by the next step's last stage.
-            k.swap(0, 6);
-            let fac = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 10.0);
-            let next = h * fac;
-            if last {
-                *h0 = next;
-                return Ok(());
-            }
-            h = next;
-        } else {
+        if err > 1.0 {
             counts.rejected += 1;
             h *= (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
             if h < h_min {
                 return Err(Failure::StepTooSmall { t, h });
             }
+            continue;
         }
+        dp.dense(y, h);
+        counts.accepted += 1;
+        y.copy_from_slice(&dp.y1);
+        if !finite(y) {
+            return Err(Failure::NonFinite { t: t + h });
+        }
+        on_step(&Step {
+            t0: t,
+            h,
+            kind: StepKind::Dopri(&dp.r),
+        });
+        t += h;
+        // First same as last: k7 is f at the new point. Swap rather than allocate: k[6]
+        // is overwritten by the next step's last stage.
+        dp.k.swap(0, 6);
+        let next = h * (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 10.0);
+        if last {
+            *h0 = next;
+            return Ok(());
+        }
+        h = next;
     }
 }
 

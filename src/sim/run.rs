@@ -251,50 +251,124 @@ impl System<'_> {
 /// whose `tune` section has not run (`kanegen::analysis::study::apply_tune`) is not run:
 /// its tuned parameter would silently keep its default.
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
-    if sc.tune.is_some() && sc.tuned.is_none() {
-        return Trajectory {
-            names: sc.outputs.iter().map(|o| o.0.clone()).collect(),
-            error: Some(
-                "t = 0: the scenario's `tune` section has not run (read it with \
-                 kanegen::analysis::study::load, or call apply_tune)"
-                    .into(),
-            ),
-            ..Trajectory::default()
-        };
-    }
-    let model = sc.model.bind(&sc.params);
-    let n = sc.model.coordinates().len();
-    let free: Vec<usize> = (0..n)
-        .filter(|i| !sc.driven.iter().any(|d| d.coord == *i))
-        .collect();
-    let mut sys = System {
-        sc,
-        model,
-        free: free.clone(),
-        n,
-        m: vec![0.0; n * n],
-        f: vec![0.0; n],
-        q: sc.q0.clone(),
-        qd: sc.qd0.clone(),
-        qdd: vec![0.0; n],
-        u: vec![0.0; sc.model.inputs().len()],
-        red: Vec::new(),
-        rhs: Vec::new(),
-        values: Values::new(),
-        held: Vec::new(),
-        singular: None,
-    };
-    let nf = free.len();
-    let mut y: Vec<f64> = free
-        .iter()
-        .map(|&i| sc.q0[i])
-        .chain(free.iter().map(|&i| sc.qd0[i]))
-        .collect();
     let mut traj = Trajectory {
         names: sc.outputs.iter().map(|o| o.0.clone()).collect(),
         ..Trajectory::default()
     };
-    // Breakpoints: events and the ends of pulses.
+    if sc.tune.is_some() && sc.tuned.is_none() {
+        traj.error = Some(
+            "t = 0: the scenario's `tune` section has not run (read it with \
+             kanegen::analysis::study::load, or call apply_tune)"
+                .into(),
+        );
+        return traj;
+    }
+    let mut sys = System::new(sc);
+    let nf = sys.free.len();
+    let mut y: Vec<f64> = sys
+        .free
+        .iter()
+        .map(|&i| sc.q0[i])
+        .chain(sys.free.iter().map(|&i| sc.qd0[i]))
+        .collect();
+    let mut sampler = Sampler {
+        step: sc.output_step,
+        last: (sc.duration / sc.output_step + 1e-9).floor() as usize,
+        next: 0,
+        pending: Vec::new(),
+        buf: vec![0.0; 2 * nf],
+        dy: vec![0.0; 2 * nf],
+        row: Vec::new(),
+    };
+    let mut h0 = 0.0;
+    for w in breakpoints(sc).windows(2) {
+        let (a, b) = (w[0], w[1]);
+        // Impulses at the start of this segment (the sample at `a` is the state before).
+        if let Err(e) = sys.impulses_at(a, &mut y) {
+            traj.error = Some(e);
+        }
+        sys.held = held_inputs(sc, a);
+        if sampler.next == 0 && a == 0.0 {
+            sampler.pending.push((0.0, y.clone()));
+            sampler.next = 1;
+        }
+        let result = {
+            let mut on_step = |s: &Step<'_>| sampler.take(s, b);
+            let mut rhs = |t: f64, ys: &[f64], d: &mut [f64]| sys.eval(t, ys, d);
+            integrate(
+                &mut rhs,
+                sc.method,
+                a,
+                b,
+                &mut y,
+                &mut h0,
+                &mut on_step,
+                &mut traj.counts,
+            )
+        };
+        sampler.record(&mut sys, &mut traj);
+        progress(b);
+        if let Err(failure) = result {
+            traj.error = Some(failure_message(failure, sys.singular));
+            break;
+        }
+    }
+    traj
+}
+
+impl<'s> System<'s> {
+    /// The free coordinates' equations of `sc`, at its initial state.
+    fn new(sc: &'s Scenario) -> System<'s> {
+        let n = sc.model.coordinates().len();
+        System {
+            sc,
+            model: sc.model.bind(&sc.params),
+            free: (0..n)
+                .filter(|i| !sc.driven.iter().any(|d| d.coord == *i))
+                .collect(),
+            n,
+            m: vec![0.0; n * n],
+            f: vec![0.0; n],
+            q: sc.q0.clone(),
+            qd: sc.qd0.clone(),
+            qdd: vec![0.0; n],
+            u: vec![0.0; sc.model.inputs().len()],
+            red: Vec::new(),
+            rhs: Vec::new(),
+            values: Values::new(),
+            held: Vec::new(),
+            singular: None,
+        }
+    }
+
+    /// Applies the impulses of time `a` to the free state `y`. An impulse after the
+    /// start that meets a mass matrix not positive definite is an error (the others still
+    /// apply); at `t = 0` such an impulse is skipped.
+    fn impulses_at(&mut self, a: f64, y: &mut [f64]) -> Result<(), String> {
+        let mut result = Ok(());
+        for e in &self.sc.events {
+            if let Event::Impulse {
+                t,
+                point,
+                frame,
+                direction,
+                magnitude,
+            } = e
+                && *t == a
+                && !self.impulse(a, y, *point, *frame, *direction, *magnitude)
+                && a > 0.0
+            {
+                result = Err(format!(
+                    "t = {a}: the mass matrix is not positive definite at the impulse"
+                ));
+            }
+        }
+        result
+    }
+}
+
+/// The breakpoints of a run: its start and end, the events and the ends of pulses.
+fn breakpoints(sc: &Scenario) -> Vec<f64> {
     let mut cuts = vec![0.0, sc.duration];
     for e in &sc.events {
         match e {
@@ -304,113 +378,76 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
     }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
-    let n_samples = (sc.duration / sc.output_step + 1e-9).floor() as usize;
-    let mut next_sample = 0usize;
-    let mut h0 = 0.0;
-    let mut pending: Vec<(f64, Vec<f64>)> = Vec::new();
-    let mut row = Vec::new();
-    let mut dy = vec![0.0; 2 * nf];
-    let mut record =
-        |sys: &mut System<'_>, traj: &mut Trajectory, samples: &mut Vec<(f64, Vec<f64>)>| {
-            for (t, ys) in samples.drain(..) {
-                sys.eval(t, &ys, &mut dy);
-                sys.outputs(&mut row);
-                traj.t.push(t);
-                traj.rows.push(row.clone());
-            }
-        };
-    for w in cuts.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        // Impulses at the start of this segment (the sample at `a` is the state before).
-        for e in &sc.events {
-            if let Event::Impulse {
+    cuts
+}
+
+/// The inputs held by the load pulses acting at the start `a` of a segment.
+fn held_inputs(sc: &Scenario, a: f64) -> Vec<(usize, f64)> {
+    sc.events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Pulse {
                 t,
-                point,
-                frame,
-                direction,
-                magnitude,
-            } = e
-                && *t == a
-                && a > 0.0
-                && !sys.impulse(a, &mut y, *point, *frame, *direction, *magnitude)
-            {
-                traj.error = Some(format!(
-                    "t = {a}: the mass matrix is not positive definite at the impulse"
-                ));
-            }
+                duration,
+                inputs,
+            } if *t <= a && a < t + duration => Some(inputs.clone()),
+            _ => None,
+        })
+        .flatten()
+        .collect()
+}
+
+/// Why the integration stopped, for the trajectory's error.
+fn failure_message(failure: Failure, singular: Option<f64>) -> String {
+    match (failure, singular) {
+        (_, Some(ts)) => {
+            format!("t = {ts}: the mass matrix is not positive definite (singular or indefinite)")
         }
-        if a == 0.0 {
-            for e in &sc.events {
-                if let Event::Impulse {
-                    t: 0.0,
-                    point,
-                    frame,
-                    direction,
-                    magnitude,
-                } = e
-                {
-                    sys.impulse(0.0, &mut y, *point, *frame, *direction, *magnitude);
-                }
-            }
-        }
-        sys.held = sc
-            .events
-            .iter()
-            .filter_map(|e| match e {
-                Event::Pulse {
-                    t,
-                    duration,
-                    inputs,
-                } if *t <= a && a < t + duration => Some(inputs.clone()),
-                _ => None,
-            })
-            .flatten()
-            .collect();
-        if next_sample == 0 && a == 0.0 {
-            pending.push((0.0, y.clone()));
-            next_sample = 1;
-        }
-        let mut buf = vec![0.0; 2 * nf];
-        let mut on_step = |s: &Step<'_>| {
-            while next_sample <= n_samples {
-                let ts = next_sample as f64 * sc.output_step;
-                if ts > s.t0 + s.h + 1e-12 * s.h.abs().max(1e-300) || ts > b + 1e-12 {
-                    break;
-                }
-                s.sample(ts.min(s.t0 + s.h), &mut buf);
-                pending.push((ts, buf.clone()));
-                next_sample += 1;
-            }
-        };
-        let mut rhs = |t: f64, ys: &[f64], d: &mut [f64]| sys.eval(t, ys, d);
-        let result = integrate(
-            &mut rhs,
-            sc.method,
-            a,
-            b,
-            &mut y,
-            &mut h0,
-            &mut on_step,
-            &mut traj.counts,
-        );
-        record(&mut sys, &mut traj, &mut pending);
-        progress(b);
-        if let Err(failure) = result {
-            traj.error = Some(match (failure, sys.singular) {
-                (_, Some(ts)) => format!(
-                    "t = {ts}: the mass matrix is not positive definite (singular or indefinite)"
-                ),
-                (Failure::NonFinite { t }, None) => {
-                    format!("t = {t}: the state is no longer finite")
-                }
-                (Failure::StepTooSmall { t, h }, None) => {
-                    format!("t = {t}: the step size collapsed to {h:e}")
-                }
-            });
-            break;
+        (Failure::NonFinite { t }, None) => format!("t = {t}: the state is no longer finite"),
+        (Failure::StepTooSmall { t, h }, None) => {
+            format!("t = {t}: the step size collapsed to {h:e}")
         }
     }
-    traj
+}
+
+/// The output samples of a run, taken by dense output at multiples of the output step.
+struct Sampler {
+    /// The output step.
+    step: f64,
+    /// Index of the last sample (the one at or before the end).
+    last: usize,
+    /// Index of the next sample to take.
+    next: usize,
+    /// Samples taken and not yet recorded: time and free state.
+    pending: Vec<(f64, Vec<f64>)>,
+    buf: Vec<f64>,
+    dy: Vec<f64>,
+    row: Vec<f64>,
+}
+
+impl Sampler {
+    /// Takes the samples that fall in the step `s`, up to the end `b` of the segment.
+    fn take(&mut self, s: &Step<'_>, b: f64) {
+        while self.next <= self.last {
+            let ts = self.next as f64 * self.step;
+            if ts > s.t0 + s.h + 1e-12 * s.h.abs().max(1e-300) || ts > b + 1e-12 {
+                break;
+            }
+            s.sample(ts.min(s.t0 + s.h), &mut self.buf);
+            self.pending.push((ts, self.buf.clone()));
+            self.next += 1;
+        }
+    }
+
+    /// Evaluates the outputs of the pending samples into `traj`.
+    fn record(&mut self, sys: &mut System<'_>, traj: &mut Trajectory) {
+        for (t, ys) in self.pending.drain(..) {
+            sys.eval(t, &ys, &mut self.dy);
+            sys.outputs(&mut self.row);
+            traj.t.push(t);
+            traj.rows.push(self.row.clone());
+        }
+    }
 }
 
 /// The summary measures of a run.

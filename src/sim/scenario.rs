@@ -870,14 +870,64 @@ fn read_plot(cx: &mut Ctx, top: &Fields<'_>, outputs: &[(String, Output)]) -> Ve
 
 /// Reads the `tune` section (without tuning).
 fn read_tune(cx: &mut Ctx, y: &Yaml, set_in_file: &[String]) -> Option<TuneSpec> {
-    let m = cx.model.clone();
     let f = cx.r.map(
         y,
         "tune",
         &["parameter", "ratio", "lock", "pair", "range", "root"],
         &["parameter", "ratio"],
     )?;
-    let pname = cx.r.name(f.get("parameter")?, "tune.parameter")?;
+    let param = read_tuned_parameter(cx, f.get("parameter")?, set_in_file)?;
+    let ry = f.get("ratio")?;
+    let rtext = cx.r.text(ry, "tune.ratio")?;
+    let ratio = match parse_ratio(&rtext) {
+        Ok(r) => r,
+        Err(e) => {
+            cx.r.error(ModelError::new(e, Some(ry.span.clone()), "tune.ratio"));
+            return None;
+        }
+    };
+    let lock = match f.get("lock") {
+        None => None,
+        Some(ly) => {
+            let items = cx.r.list(ly, "tune.lock")?;
+            let mut idx = Vec::new();
+            for (i, item) in items.iter().enumerate() {
+                let path = format!("tune.lock[{i}]");
+                let n = cx.r.name(item, &path)?;
+                idx.push(cx.coord(&n.text, item, &path)?);
+            }
+            Some(idx)
+        }
+    };
+    let pair = match f.get("pair") {
+        None => (0, 1),
+        Some(py) => read_pair(cx, py)?,
+    };
+    let range = match f.get("range") {
+        None => None,
+        Some(ry) => Some(read_bounds(cx, ry, "tune.range", "`tune.range`")?),
+    };
+    let root = match f.get("root") {
+        None => Root::Largest,
+        Some(ry) => read_root(cx, ry)?,
+    };
+    Some(TuneSpec {
+        request: Request {
+            param,
+            ratio,
+            pair,
+            range,
+            root,
+        },
+        lock,
+        span: y.span.clone(),
+    })
+}
+
+/// `tune.parameter`: a parameter of the model that is not also given a value.
+fn read_tuned_parameter(cx: &mut Ctx, py: &Yaml, set_in_file: &[String]) -> Option<usize> {
+    let m = cx.model.clone();
+    let pname = cx.r.name(py, "tune.parameter")?;
     let Some(param) = m.parameters().iter().position(|p| *p == pname.text) else {
         cx.r.error(
             ModelError::new(
@@ -909,82 +959,46 @@ fn read_tune(cx: &mut Ctx, y: &Yaml, set_in_file: &[String]) -> Option<TuneSpec>
         );
         return None;
     }
-    let ry = f.get("ratio")?;
-    let rtext = cx.r.text(ry, "tune.ratio")?;
-    let ratio = match parse_ratio(&rtext) {
-        Ok(r) => r,
-        Err(e) => {
-            cx.r.error(ModelError::new(e, Some(ry.span.clone()), "tune.ratio"));
-            return None;
-        }
-    };
-    let lock = match f.get("lock") {
-        None => None,
-        Some(ly) => {
-            let items = cx.r.list(ly, "tune.lock")?;
-            let mut idx = Vec::new();
-            for (i, item) in items.iter().enumerate() {
-                let path = format!("tune.lock[{i}]");
-                let n = cx.r.name(item, &path)?;
-                idx.push(cx.coord(&n.text, item, &path)?);
-            }
-            Some(idx)
-        }
-    };
-    let pair = match f.get("pair") {
-        None => (0, 1),
-        Some(py) => {
-            let v = cx.r.formulas(py, "tune.pair", 2)?;
-            let mut k = [0usize; 2];
-            for (i, fm) in v.iter().enumerate() {
-                match fm.text.trim().parse::<usize>() {
-                    Ok(x) if x >= 1 => k[i] = x - 1,
-                    _ => {
-                        cx.r.error(ModelError::new(
-                            format!("`{}` is not a mode number (1, 2, …)", fm.text),
-                            Some(fm.span.clone()),
-                            "tune.pair",
-                        ));
-                        return None;
-                    }
-                }
-            }
-            (k[0], k[1])
-        }
-    };
-    let range = match f.get("range") {
-        None => None,
-        Some(ry) => Some(read_bounds(cx, ry, "tune.range", "`tune.range`")?),
-    };
-    let root = match f.get("root") {
-        None => Root::Largest,
-        Some(ry) => match cx.r.text(ry, "tune.root")?.as_str() {
-            "largest" => Root::Largest,
-            "smallest" => Root::Smallest,
-            other => {
-                cx.r.error(
-                    ModelError::new(
-                        format!("unknown root choice `{other}`"),
-                        Some(ry.span.clone()),
-                        "tune.root",
-                    )
-                    .help("use `largest` or `smallest`"),
-                );
+    Some(param)
+}
+
+/// `tune.pair`: two mode numbers (1-based), as 0-based indices.
+fn read_pair(cx: &mut Ctx, py: &Yaml) -> Option<(usize, usize)> {
+    let v = cx.r.formulas(py, "tune.pair", 2)?;
+    let mut k = [0usize; 2];
+    for (i, fm) in v.iter().enumerate() {
+        match fm.text.trim().parse::<usize>() {
+            Ok(x) if x >= 1 => k[i] = x - 1,
+            _ => {
+                cx.r.error(ModelError::new(
+                    format!("`{}` is not a mode number (1, 2, …)", fm.text),
+                    Some(fm.span.clone()),
+                    "tune.pair",
+                ));
                 return None;
             }
-        },
-    };
-    Some(TuneSpec {
-        request: Request {
-            param,
-            ratio,
-            pair,
-            range,
-            root,
-        },
-        lock,
-        span: y.span.clone(),
-    })
+        }
+    }
+    Some((k[0], k[1]))
+}
+
+/// `tune.root`: `largest` or `smallest`.
+fn read_root(cx: &mut Ctx, ry: &Yaml) -> Option<Root> {
+    match cx.r.text(ry, "tune.root")?.as_str() {
+        "largest" => Some(Root::Largest),
+        "smallest" => Some(Root::Smallest),
+        other => {
+            cx.r.error(
+                ModelError::new(
+                    format!("unknown root choice `{other}`"),
+                    Some(ry.span.clone()),
+                    "tune.root",
+                )
+                .help("use `largest` or `smallest`"),
+            );
+            None
+        }
+    }
 }
 
 /// Reads the `optimize` section.
@@ -1077,127 +1091,8 @@ fn read_event(cx: &mut Ctx, item: &Yaml, path: &str, duration: f64) -> Option<Ev
         return None;
     }
     match (f.get("impulse"), f.get("load")) {
-        (Some(y), None) => {
-            let p = f.path("impulse");
-            let g = cx.r.map(
-                y,
-                &p,
-                &["point", "frame", "direction", "magnitude"],
-                &["point", "direction", "magnitude"],
-            )?;
-            let pname = cx.r.name(g.get("point")?, &g.path("point"))?;
-            let Some(point) = cx.model.points().iter().position(|n| *n == pname.text) else {
-                cx.r.error(
-                    ModelError::new(
-                        format!(
-                            "`{}` is not a point of model `{}`",
-                            pname.text,
-                            cx.model.name()
-                        ),
-                        Some(pname.span.clone()),
-                        pname.path.clone(),
-                    )
-                    .help(format!("points: {}", list(cx.model.points()))),
-                );
-                return None;
-            };
-            let frame = match g.get("frame") {
-                None => None,
-                Some(fy) => {
-                    let fname = cx.r.name(fy, &g.path("frame"))?;
-                    if fname.text == "ground" {
-                        None
-                    } else {
-                        match cx.model.bodies().iter().position(|n| *n == fname.text) {
-                            Some(b) => Some(b),
-                            None => {
-                                cx.r.error(
-                                    ModelError::new(
-                                        format!(
-                                            "`{}` is not a body of model `{}`",
-                                            fname.text,
-                                            cx.model.name()
-                                        ),
-                                        Some(fname.span.clone()),
-                                        fname.path.clone(),
-                                    )
-                                    .help(format!("frames: `ground`, {}", list(cx.model.bodies()))),
-                                );
-                                return None;
-                            }
-                        }
-                    }
-                }
-            };
-            let dy = g.get("direction")?;
-            let fs = cx.r.formulas(dy, &g.path("direction"), 3)?;
-            let mut d = [0.0; 3];
-            for (k, fo) in fs.iter().enumerate() {
-                d[k] = cx.number(
-                    &Yaml {
-                        value: yaml::Value::Scalar {
-                            text: fo.text.clone(),
-                            quoted: false,
-                        },
-                        span: fo.span.clone(),
-                    },
-                    &fo.path,
-                )?;
-            }
-            let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if norm == 0.0 {
-                cx.r.error(ModelError::new(
-                    "the impulse direction is the zero vector",
-                    Some(dy.span.clone()),
-                    g.path("direction"),
-                ));
-                return None;
-            }
-            let magnitude = cx.number(g.get("magnitude")?, &g.path("magnitude"))?;
-            Some(Event::Impulse {
-                t,
-                point,
-                frame,
-                direction: d.map(|x| x / norm),
-                magnitude,
-            })
-        }
-        (None, Some(y)) => {
-            let dur = match f.get("duration") {
-                Some(dy) => cx.number(dy, &f.path("duration"))?,
-                None => {
-                    cx.r.error(ModelError::new(
-                        "a load pulse needs a `duration`",
-                        Some(item.span.clone()),
-                        f.path("duration"),
-                    ));
-                    return None;
-                }
-            };
-            if dur <= 0.0 {
-                cx.r.error(ModelError::new(
-                    "a load pulse's `duration` must be positive",
-                    f.get("duration").map(|y| y.span.clone()),
-                    f.path("duration"),
-                ));
-                return None;
-            }
-            let entries = cx.r.map_any(y, &f.path("load"))?;
-            let mut inputs = Vec::new();
-            for (k, key, v) in entries {
-                let p = format!("{}.{k}", f.path("load"));
-                if let Some(i) = input_index(cx, &k, &key, &p)
-                    && let Some(x) = cx.number(&v, &p)
-                {
-                    inputs.push((i, x));
-                }
-            }
-            Some(Event::Pulse {
-                t,
-                duration: dur,
-                inputs,
-            })
-        }
+        (Some(y), None) => read_impulse(cx, y, &f.path("impulse"), t),
+        (None, Some(y)) => read_pulse(cx, &f, item, y, t),
         _ => {
             cx.r.error(ModelError::new(
                 "an event is exactly one of `impulse` or `load`",
@@ -1207,6 +1102,136 @@ fn read_event(cx: &mut Ctx, item: &Yaml, path: &str, duration: f64) -> Option<Ev
             None
         }
     }
+}
+
+/// An event's `impulse` at time `t`: point, frame, unit direction and magnitude.
+fn read_impulse(cx: &mut Ctx, y: &Yaml, p: &str, t: f64) -> Option<Event> {
+    let g = cx.r.map(
+        y,
+        p,
+        &["point", "frame", "direction", "magnitude"],
+        &["point", "direction", "magnitude"],
+    )?;
+    let pname = cx.r.name(g.get("point")?, &g.path("point"))?;
+    let Some(point) = cx.model.points().iter().position(|n| *n == pname.text) else {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "`{}` is not a point of model `{}`",
+                    pname.text,
+                    cx.model.name()
+                ),
+                Some(pname.span.clone()),
+                pname.path.clone(),
+            )
+            .help(format!("points: {}", list(cx.model.points()))),
+        );
+        return None;
+    };
+    let frame = match g.get("frame") {
+        None => None,
+        Some(fy) => read_impulse_frame(cx, fy, &g.path("frame"))?,
+    };
+    let direction = read_direction(cx, g.get("direction")?, &g.path("direction"))?;
+    let magnitude = cx.number(g.get("magnitude")?, &g.path("magnitude"))?;
+    Some(Event::Impulse {
+        t,
+        point,
+        frame,
+        direction,
+        magnitude,
+    })
+}
+
+/// The frame of an impulse's direction: `None` for the ground, else the body's index.
+/// `None` (the outer one) after an error.
+fn read_impulse_frame(cx: &mut Ctx, fy: &Yaml, path: &str) -> Option<Option<usize>> {
+    let fname = cx.r.name(fy, path)?;
+    if fname.text == "ground" {
+        return Some(None);
+    }
+    if let Some(b) = cx.model.bodies().iter().position(|n| *n == fname.text) {
+        return Some(Some(b));
+    }
+    cx.r.error(
+        ModelError::new(
+            format!(
+                "`{}` is not a body of model `{}`",
+                fname.text,
+                cx.model.name()
+            ),
+            Some(fname.span.clone()),
+            fname.path.clone(),
+        )
+        .help(format!("frames: `ground`, {}", list(cx.model.bodies()))),
+    );
+    None
+}
+
+/// An impulse's direction: three numbers, not all zero, normalized.
+fn read_direction(cx: &mut Ctx, dy: &Yaml, path: &str) -> Option<[f64; 3]> {
+    let fs = cx.r.formulas(dy, path, 3)?;
+    let mut d = [0.0; 3];
+    for (k, fo) in fs.iter().enumerate() {
+        d[k] = cx.number(
+            &Yaml {
+                value: yaml::Value::Scalar {
+                    text: fo.text.clone(),
+                    quoted: false,
+                },
+                span: fo.span.clone(),
+            },
+            &fo.path,
+        )?;
+    }
+    let norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if norm == 0.0 {
+        cx.r.error(ModelError::new(
+            "the impulse direction is the zero vector",
+            Some(dy.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    Some(d.map(|x| x / norm))
+}
+
+/// An event's `load` pulse at time `t`: its positive `duration` and the inputs it holds.
+fn read_pulse(cx: &mut Ctx, f: &Fields<'_>, item: &Yaml, y: &Yaml, t: f64) -> Option<Event> {
+    let dur = match f.get("duration") {
+        Some(dy) => cx.number(dy, &f.path("duration"))?,
+        None => {
+            cx.r.error(ModelError::new(
+                "a load pulse needs a `duration`",
+                Some(item.span.clone()),
+                f.path("duration"),
+            ));
+            return None;
+        }
+    };
+    if dur <= 0.0 {
+        cx.r.error(ModelError::new(
+            "a load pulse's `duration` must be positive",
+            f.get("duration").map(|y| y.span.clone()),
+            f.path("duration"),
+        ));
+        return None;
+    }
+    let entries = cx.r.map_any(y, &f.path("load"))?;
+    let mut inputs = Vec::new();
+    for (k, key, v) in entries {
+        let p = format!("{}.{k}", f.path("load"));
+        if let Some(i) = input_index(cx, &k, &key, &p)
+            && let Some(x) = cx.number(&v, &p)
+        {
+            inputs.push((i, x));
+        }
+    }
+    Some(Event::Pulse {
+        t,
+        duration: dur,
+        inputs,
+    })
 }
 
 fn read_method(cx: &mut Ctx, y: &Yaml) -> Option<Method> {
