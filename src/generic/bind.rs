@@ -523,14 +523,16 @@ fn absorber_element(
     })
 }
 
+/// The runtime formulas, the generalized forces `(coordinate, formula)` and the loads.
+type StateFormulas = (Formulas, Vec<(usize, Expr)>, Vec<LoadData>);
+
 /// The state formulas of a model (generalized forces and load components), copied into
 /// a runtime [`Formulas`] with the parameters' `values` folded in.
-#[allow(clippy::type_complexity)]
 fn state_formulas(
     model: &Model,
     values: &[f64],
     ev: &mut Evaluator<'_>,
-) -> Result<(Formulas, Vec<(usize, Expr)>, Vec<LoadData>), String> {
+) -> Result<StateFormulas, String> {
     let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
     let mut formulas = Formulas::new(&coords, model.inputs.len(), &[]);
     let mut import = Import::new(model, values, &formulas);
