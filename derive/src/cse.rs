@@ -70,6 +70,15 @@ pub struct Program {
     pub outputs: Vec<Operand>,
 }
 
+impl Program {
+    /// Appends `inst`, computing `origin`; the temporary it defines.
+    pub(crate) fn push(&mut self, inst: Inst, origin: Option<Expr>) -> Operand {
+        self.insts.push(inst);
+        self.origin.push(origin);
+        Operand::Temp(self.insts.len() - 1)
+    }
+}
+
 /// Operation counts of a program (after CSE), as `kanegen derive --stats` reports them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OpCount {
@@ -268,9 +277,7 @@ impl<'a> Lowering<'a> {
     }
 
     fn emit(&mut self, p: &mut Program, inst: Inst, origin: Option<Expr>) -> Operand {
-        p.insts.push(inst);
-        p.origin.push(origin);
-        Operand::Temp(p.insts.len() - 1)
+        p.push(inst, origin)
     }
 
     fn lower(&mut self, e: Expr, p: &mut Program, memo: &mut FxHashMap<Expr, Operand>) -> Operand {
@@ -296,66 +303,8 @@ impl<'a> Lowering<'a> {
                     unreachable!("derived and field symbols are substituted before lowering")
                 }
             },
-            Node::Add(terms) => {
-                let (mut fixed, mut plus, mut minus) = (Vec::new(), Vec::new(), Vec::new());
-                for &t in terms.iter() {
-                    if self.hoist && !self.arena.depends_on_state(t) {
-                        fixed.push(t);
-                        continue;
-                    }
-                    let (c, rest) = self.arena.split_coeff(t);
-                    if c == Num::int(-1) {
-                        minus.push(self.lower(rest, p, memo));
-                    } else {
-                        plus.push(self.lower(t, p, memo));
-                    }
-                }
-                if !fixed.is_empty() {
-                    let k = self.arena.add_all(&fixed);
-                    let c = self.constant(k);
-                    let o = self.signed(p, c, k);
-                    plus.insert(0, o);
-                }
-                self.emit(p, Inst::Add { plus, minus }, Some(e))
-            }
-            Node::Mul(factors) => {
-                let (mut fixed, mut num, mut den) = (Vec::new(), Vec::new(), Vec::new());
-                let mut coeff = 1.0;
-                for &f in factors.iter() {
-                    if let Node::Num(n) = self.arena.node(f) {
-                        coeff = n.to_f64();
-                        continue;
-                    }
-                    if self.hoist && !self.arena.depends_on_state(f) {
-                        fixed.push(f);
-                        continue;
-                    }
-                    match self.arena.node(f).clone() {
-                        Node::Pow(b, k) if k < 0 => {
-                            let inv = self.arena.pow(b, -k);
-                            den.push(self.lower(inv, p, memo));
-                        }
-                        _ => num.push(self.lower(f, p, memo)),
-                    }
-                }
-                if !fixed.is_empty() && coeff.abs() != 1.0 {
-                    let c = self.arena.float(coeff);
-                    fixed.push(c);
-                    coeff = 1.0;
-                }
-                if !fixed.is_empty() {
-                    let k = self.arena.mul_all(&fixed);
-                    let (negative, o) = self.constant(k);
-                    if negative {
-                        coeff = -coeff;
-                    }
-                    num.insert(0, o);
-                }
-                if num.is_empty() && coeff.abs() == 1.0 {
-                    num.push(Operand::Lit(1.0));
-                }
-                self.emit(p, Inst::Mul { coeff, num, den }, Some(e))
-            }
+            Node::Add(terms) => self.lower_sum(e, &terms, p, memo),
+            Node::Mul(factors) => self.lower_product(e, &factors, p, memo),
             Node::Pow(b, k) if k < 0 => {
                 let pos = self.arena.pow(b, -k);
                 let x = self.lower(pos, p, memo);
@@ -380,6 +329,85 @@ impl<'a> Lowering<'a> {
         };
         memo.insert(e, o);
         o
+    }
+
+    /// A sum: its terms lowered (a coefficient of −1 as a subtraction), the terms that do
+    /// not depend on the state hoisted as one bind constant.
+    fn lower_sum(
+        &mut self,
+        e: Expr,
+        terms: &[Expr],
+        p: &mut Program,
+        memo: &mut FxHashMap<Expr, Operand>,
+    ) -> Operand {
+        let (mut fixed, mut plus, mut minus) = (Vec::new(), Vec::new(), Vec::new());
+        for &t in terms.iter() {
+            if self.hoist && !self.arena.depends_on_state(t) {
+                fixed.push(t);
+                continue;
+            }
+            let (c, rest) = self.arena.split_coeff(t);
+            if c == Num::int(-1) {
+                minus.push(self.lower(rest, p, memo));
+            } else {
+                plus.push(self.lower(t, p, memo));
+            }
+        }
+        if !fixed.is_empty() {
+            let k = self.arena.add_all(&fixed);
+            let c = self.constant(k);
+            let o = self.signed(p, c, k);
+            plus.insert(0, o);
+        }
+        self.emit(p, Inst::Add { plus, minus }, Some(e))
+    }
+
+    /// A product: its numeric coefficient, its factors lowered (negative powers as
+    /// divisors), the factors that do not depend on the state hoisted as one bind
+    /// constant (with the coefficient, unless it is ±1).
+    fn lower_product(
+        &mut self,
+        e: Expr,
+        factors: &[Expr],
+        p: &mut Program,
+        memo: &mut FxHashMap<Expr, Operand>,
+    ) -> Operand {
+        let (mut fixed, mut num, mut den) = (Vec::new(), Vec::new(), Vec::new());
+        let mut coeff = 1.0;
+        for &f in factors.iter() {
+            if let Node::Num(n) = self.arena.node(f) {
+                coeff = n.to_f64();
+                continue;
+            }
+            if self.hoist && !self.arena.depends_on_state(f) {
+                fixed.push(f);
+                continue;
+            }
+            match self.arena.node(f).clone() {
+                Node::Pow(b, k) if k < 0 => {
+                    let inv = self.arena.pow(b, -k);
+                    den.push(self.lower(inv, p, memo));
+                }
+                _ => num.push(self.lower(f, p, memo)),
+            }
+        }
+        if !fixed.is_empty() && coeff.abs() != 1.0 {
+            let c = self.arena.float(coeff);
+            fixed.push(c);
+            coeff = 1.0;
+        }
+        if !fixed.is_empty() {
+            let k = self.arena.mul_all(&fixed);
+            let (negative, o) = self.constant(k);
+            if negative {
+                coeff = -coeff;
+            }
+            num.insert(0, o);
+        }
+        if num.is_empty() && coeff.abs() == 1.0 {
+            num.push(Operand::Lit(1.0));
+        }
+        self.emit(p, Inst::Mul { coeff, num, den }, Some(e))
     }
 }
 

@@ -144,7 +144,7 @@ fn sin_squared_plus_cos_squared_is_one() {
     let e = s.parse("m*k*sin(q1)^2*u1*q2 + m*k*cos(q1)^2*u1*q2 + u2");
     let (plain, opt) = s.check(&[e]);
     assert!(opt.total() < plain.total(), "{plain:?} → {opt:?}");
-    // m*k (bind) and b.c[0]*u1*q2 + u2: no trig call is left.
+    // m*k (bind) and b.consts[0]*u1*q2 + u2: no trig call is left.
     assert_eq!(opt.trig, 0);
     assert_eq!((opt.add, opt.mul), (1, 3));
 }

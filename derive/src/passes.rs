@@ -194,10 +194,41 @@ impl Ir {
 
     /// The program: each sum a chain of `Inst::Add`s. Needs operands before users.
     fn realize(mut self) -> Program {
-        // A sum read once is emitted inline; added after the first term it would print as
-        // `x + a - b`, which Rust evaluates as `(x + a) - b`. It is subtracted instead, with
-        // its signs flipped (`x - (b - a)`, the same value to the bit).
         let uses = self.uses();
+        self.flip_inline_sums(&uses);
+        self.lead_inline_products(&uses);
+        let mut p = Program::default();
+        let mut at: Vec<Operand> = Vec::with_capacity(self.ops.len());
+        for (op, origin) in self.ops.into_iter().zip(self.origin) {
+            let mut op = op;
+            op.map_operands(|o| {
+                if let Operand::Temp(t) = o {
+                    *o = at[*t];
+                }
+            });
+            let o = match op {
+                Op::Sum(terms) => add_chain(terms, origin, &mut p),
+                Op::Mul { coeff, num, den } => p.push(Inst::Mul { coeff, num, den }, origin),
+                Op::Powi(x, k) => p.push(Inst::Powi(x, k), origin),
+                Op::Call(f, x) => p.push(Inst::Call(f, x), origin),
+            };
+            at.push(o);
+        }
+        p.outputs = self
+            .outputs
+            .iter()
+            .map(|&o| match o {
+                Operand::Temp(t) => at[t],
+                o => o,
+            })
+            .collect();
+        p
+    }
+
+    /// A sum read once is emitted inline; added after the first term it would print as
+    /// `x + a - b`, which Rust evaluates as `(x + a) - b`. It is subtracted instead, with
+    /// its signs flipped (`x - (b - a)`, the same value to the bit).
+    fn flip_inline_sums(&mut self, uses: &[usize]) {
         for t in 0..self.ops.len() {
             let Op::Sum(terms) = &self.ops[t] else {
                 continue;
@@ -222,24 +253,24 @@ impl Ir {
                 }
             }
         }
-        // Likewise a product read once, as the second factor, prints as `x * a * b`: it goes
-        // first (`a * b * x`: the first multiplication swapped, the same value).
+    }
+
+    /// Likewise a product read once, as the second factor, prints as `x * a * b`: it goes
+    /// first (`a * b * x`: the first multiplication swapped, the same value); and
+    /// `c * (a * b)` would print as `c * a * b`: `a * b * c` instead.
+    fn lead_inline_products(&mut self, uses: &[usize]) {
         let inline_product = |o: &Operand, ops: &[Op]| matches!(o, Operand::Temp(u) if uses[*u] == 1 && matches!(ops[*u], Op::Mul { .. }));
         for t in 0..self.ops.len() {
             let swap = |v: &[Operand], ops: &[Op]| {
                 v.len() >= 2 && inline_product(&v[1], ops) && !inline_product(&v[0], ops)
             };
-            let (sn, sd) = match &self.ops[t] {
-                Op::Mul { coeff, num, den } => {
-                    (*coeff == 1.0 && swap(num, &self.ops), swap(den, &self.ops))
-                }
-                _ => (false, false),
-            };
-            let lead = match &self.ops[t] {
-                Op::Mul { coeff, num, .. } => {
-                    *coeff != 1.0 && num.first().is_some_and(|o| inline_product(o, &self.ops))
-                }
-                _ => false,
+            let (sn, sd, lead) = match &self.ops[t] {
+                Op::Mul { coeff, num, den } => (
+                    *coeff == 1.0 && swap(num, &self.ops),
+                    swap(den, &self.ops),
+                    *coeff != 1.0 && num.first().is_some_and(|o| inline_product(o, &self.ops)),
+                ),
+                _ => continue,
             };
             if let Op::Mul { coeff, num, den } = &mut self.ops[t] {
                 if sn {
@@ -248,71 +279,42 @@ impl Ir {
                 if sd {
                     den.swap(0, 1);
                 }
-                // `c * (a * b)` would print as `c * a * b`: `a * b * c` instead.
                 if lead {
                     num.insert(1, Operand::Lit(*coeff));
                     *coeff = 1.0;
                 }
             }
         }
-        let mut p = Program::default();
-        let mut at: Vec<Operand> = Vec::with_capacity(self.ops.len());
-        for (op, origin) in self.ops.into_iter().zip(self.origin) {
-            let mut op = op;
-            op.map_operands(|o| {
-                if let Operand::Temp(t) = o {
-                    *o = at[*t];
-                }
-            });
-            let last = |inst: Inst, p: &mut Program| {
-                p.insts.push(inst);
-                p.origin.push(origin);
-                Operand::Temp(p.insts.len() - 1)
-            };
-            let o = match op {
-                Op::Sum(mut terms) => {
-                    // `−a + b` is `b − a`.
-                    if terms.len() >= 2 && terms[0].0 && !terms[1].0 {
-                        terms.swap(0, 1);
-                    }
-                    let mut cur: Option<Operand> = None;
-                    let mut i = 0;
-                    while i < terms.len() {
-                        let mut plus: Vec<Operand> = cur.into_iter().collect();
-                        while i < terms.len() && !terms[i].0 {
-                            plus.push(terms[i].1);
-                            i += 1;
-                        }
-                        let mut minus = Vec::new();
-                        while i < terms.len() && terms[i].0 {
-                            minus.push(terms[i].1);
-                            i += 1;
-                        }
-                        cur = Some(last(Inst::Add { plus, minus }, &mut p));
-                    }
-                    cur.unwrap_or(Operand::Lit(0.0))
-                }
-                Op::Mul { coeff, num, den } => last(Inst::Mul { coeff, num, den }, &mut p),
-                Op::Powi(x, k) => last(Inst::Powi(x, k), &mut p),
-                Op::Call(f, x) => last(Inst::Call(f, x), &mut p),
-            };
-            at.push(o);
-        }
-        p.outputs = self
-            .outputs
-            .iter()
-            .map(|&o| match o {
-                Operand::Temp(t) => at[t],
-                o => o,
-            })
-            .collect();
-        p
     }
+}
+
+/// A sum as a chain of `Inst::Add`s, each adding a run of positive terms and subtracting
+/// the run of negative terms after it; `−a + b` is `b − a`.
+fn add_chain(mut terms: Vec<(bool, Operand)>, origin: Option<Expr>, p: &mut Program) -> Operand {
+    if terms.len() >= 2 && terms[0].0 && !terms[1].0 {
+        terms.swap(0, 1);
+    }
+    let mut cur: Option<Operand> = None;
+    let mut i = 0;
+    while i < terms.len() {
+        let mut plus: Vec<Operand> = cur.into_iter().collect();
+        while i < terms.len() && !terms[i].0 {
+            plus.push(terms[i].1);
+            i += 1;
+        }
+        let mut minus = Vec::new();
+        while i < terms.len() && terms[i].0 {
+            minus.push(terms[i].1);
+            i += 1;
+        }
+        cur = Some(p.push(Inst::Add { plus, minus }, origin));
+    }
+    cur.unwrap_or(Operand::Lit(0.0))
 }
 
 /// An operand as a hashable, ordered key: literals, parameters and constants first, then
 /// the state, then temporaries (the first two terms of a sum or factors of a product are
-/// put in this order, so `b.c[0] * t3`, `b.p.l2 + t4`).
+/// put in this order, so `b.consts[0] * t3`, `b.p.l2 + t4`).
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 struct Key(u8, u64);
 
@@ -672,110 +674,136 @@ fn share_prefixes_of(ir: &mut Ir, products: bool) {
         .iter()
         .map(|op| fold_of(op, products).filter(|f| f.len() >= 2))
         .collect();
-    let mut nodes = vec![TrieNode {
-        parent: 0,
-        depth: 0,
-        count: 0,
-        children: 0,
-        only_child: 0,
-        ends: Vec::new(),
-        via: 0,
-    }];
-    let mut child: FxHashMap<(usize, Elem), usize> = FxHashMap::default();
-    // The node of each operation's whole sequence.
-    let mut leaf = vec![usize::MAX; ir.ops.len()];
-    for (t, f) in folds.iter().enumerate() {
-        let Some(f) = f else { continue };
-        let mut at = 0;
-        for &(s, o) in f {
-            let next = match child.get(&(at, (s, key(o)))) {
-                Some(&c) => c,
-                None => {
-                    nodes.push(TrieNode {
-                        parent: at,
-                        depth: nodes[at].depth + 1,
-                        count: 0,
-                        children: 0,
-                        only_child: 0,
-                        ends: Vec::new(),
-                        via: t,
-                    });
-                    let c = nodes.len() - 1;
-                    nodes[at].children += 1;
-                    nodes[at].only_child = c;
-                    child.insert((at, (s, key(o))), c);
-                    c
-                }
-            };
-            nodes[next].count += 1;
-            at = next;
-        }
-        nodes[at].ends.push(t);
-        leaf[t] = at;
-    }
-    // A shared prefix gets a value where sequences part (or end): not where all that pass
-    // it go on to the same next term.
-    let shared = |n: &TrieNode, nodes: &[TrieNode]| {
-        n.depth >= 2
-            && n.count >= 2
-            && (!n.ends.is_empty() || n.children != 1 || nodes[n.only_child].count < n.count)
-    };
-    let mut value: Vec<Option<Operand>> = vec![None; nodes.len()];
-    // The nearest shared proper prefix of each node, by walking up.
-    let base_of = |mut n: usize, nodes: &[TrieNode], value: &[Option<Operand>]| loop {
-        n = nodes[n].parent;
-        if n == 0 {
-            return None;
-        }
-        if let Some(v) = value[n] {
-            return Some((n, v));
-        }
-    };
-    // Nodes are created parents first, so increasing ids visit prefixes before their
-    // extensions.
-    for id in 1..nodes.len() {
-        if !shared(&nodes[id], &nodes) {
-            continue;
-        }
-        // Any operation whose whole sequence this is (the others ending here with a
-        // divisor continue from it).
-        let owner = nodes[id].ends.iter().copied().find(|&t| match &ir.ops[t] {
-            Op::Mul { den, .. } => den.is_empty(),
-            _ => true,
-        });
-        let v = match owner {
-            Some(t) => Operand::Temp(t),
-            None => {
-                let t = nodes[id].via;
-                let f = folds[t].as_ref().expect("in the tree");
-                let d = nodes[id].depth;
-                let op = match base_of(id, &nodes, &value) {
-                    Some((b, bv)) => fold_op(Some(bv), &f[nodes[b].depth..d], products, vec![]),
-                    None => fold_op(None, &f[..d], products, vec![]),
-                };
-                ir.push(op)
-            }
-        };
-        value[id] = Some(v);
-    }
+    let trie = Trie::of(&folds);
+    let value = trie.values(ir, &folds, products);
     // Every sequence continues from its longest shared proper prefix (the owner of a
     // shared prefix from the one before).
     for t in 0..folds.len() {
         let Some(f) = &folds[t] else { continue };
-        let l = leaf[t];
+        let l = trie.leaf[t];
         let from = if value[l] == Some(Operand::Temp(t)) {
-            base_of(l, &nodes, &value)
+            trie.base_of(l, &value)
         } else if let Some(v) = value[l] {
             Some((l, v))
         } else {
-            base_of(l, &nodes, &value)
+            trie.base_of(l, &value)
         };
         let Some((b, bv)) = from else { continue };
         let den = match &ir.ops[t] {
             Op::Mul { den, .. } => den.clone(),
             _ => vec![],
         };
-        ir.ops[t] = fold_op(Some(bv), &f[nodes[b].depth..], products, den);
+        ir.ops[t] = fold_op(Some(bv), &f[trie.nodes[b].depth..], products, den);
+    }
+}
+
+/// The prefix tree of the operations' sequences.
+struct Trie {
+    /// Node 0 is the empty prefix; parents are created before their children.
+    nodes: Vec<TrieNode>,
+    /// The node of each operation's whole sequence (`usize::MAX` for none).
+    leaf: Vec<usize>,
+}
+
+impl Trie {
+    /// The tree of `folds` (operation `t`'s sequence, if it has one).
+    fn of(folds: &[Option<Vec<(bool, Operand)>>]) -> Trie {
+        let node = |parent: usize, depth: usize, via: usize| TrieNode {
+            parent,
+            depth,
+            count: 0,
+            children: 0,
+            only_child: 0,
+            ends: Vec::new(),
+            via,
+        };
+        let mut nodes = vec![node(0, 0, 0)];
+        let mut child: FxHashMap<(usize, Elem), usize> = FxHashMap::default();
+        let mut leaf = vec![usize::MAX; folds.len()];
+        for (t, f) in folds.iter().enumerate() {
+            let Some(f) = f else { continue };
+            let mut at = 0;
+            for &(s, o) in f {
+                let next = match child.get(&(at, (s, key(o)))) {
+                    Some(&c) => c,
+                    None => {
+                        nodes.push(node(at, nodes[at].depth + 1, t));
+                        let c = nodes.len() - 1;
+                        nodes[at].children += 1;
+                        nodes[at].only_child = c;
+                        child.insert((at, (s, key(o))), c);
+                        c
+                    }
+                };
+                nodes[next].count += 1;
+                at = next;
+            }
+            nodes[at].ends.push(t);
+            leaf[t] = at;
+        }
+        Trie { nodes, leaf }
+    }
+
+    /// Whether node `n` is a shared prefix that gets a value: where sequences part (or
+    /// end), not where all that pass it go on to the same next term.
+    fn shared(&self, n: usize) -> bool {
+        let n = &self.nodes[n];
+        n.depth >= 2
+            && n.count >= 2
+            && (!n.ends.is_empty() || n.children != 1 || self.nodes[n.only_child].count < n.count)
+    }
+
+    /// The nearest proper prefix of node `n` that has a value, and the value.
+    fn base_of(&self, mut n: usize, value: &[Option<Operand>]) -> Option<(usize, Operand)> {
+        loop {
+            n = self.nodes[n].parent;
+            if n == 0 {
+                return None;
+            }
+            if let Some(v) = value[n] {
+                return Some((n, v));
+            }
+        }
+    }
+
+    /// The value of each shared prefix: the operation whose whole sequence it is, or a new
+    /// operation continuing from the shared prefix before it.
+    fn values(
+        &self,
+        ir: &mut Ir,
+        folds: &[Option<Vec<(bool, Operand)>>],
+        products: bool,
+    ) -> Vec<Option<Operand>> {
+        let mut value: Vec<Option<Operand>> = vec![None; self.nodes.len()];
+        // Increasing ids visit prefixes before their extensions.
+        for id in 1..self.nodes.len() {
+            if !self.shared(id) {
+                continue;
+            }
+            let node = &self.nodes[id];
+            // Any operation whose whole sequence this is (the others ending here with a
+            // divisor continue from it).
+            let owner = node.ends.iter().copied().find(|&t| match &ir.ops[t] {
+                Op::Mul { den, .. } => den.is_empty(),
+                _ => true,
+            });
+            let v = match owner {
+                Some(t) => Operand::Temp(t),
+                None => {
+                    let f = folds[node.via].as_ref().expect("in the tree");
+                    let d = node.depth;
+                    let op = match self.base_of(id, &value) {
+                        Some((b, bv)) => {
+                            fold_op(Some(bv), &f[self.nodes[b].depth..d], products, vec![])
+                        }
+                        None => fold_op(None, &f[..d], products, vec![]),
+                    };
+                    ir.push(op)
+                }
+            };
+            value[id] = Some(v);
+        }
+        value
     }
 }
 

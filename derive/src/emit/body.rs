@@ -256,7 +256,7 @@ impl<'p> Body<'p> {
                 Ctx::Bind => format!("p.{}", self.names_of.params[i]),
                 Ctx::Eval => format!("b.p.{}", self.names_of.params[i]),
             },
-            Operand::Const(i) => format!("b.c[{i}]"),
+            Operand::Const(i) => format!("b.consts[{i}]"),
             Operand::Coord(i) => format!("q[{i}]"),
             Operand::Speed(i) => format!("qd[{i}]"),
             Operand::Accel(i) => format!("qdd[{i}]"),

@@ -263,7 +263,8 @@ const BOUND_HEAD: &str = "\
 pub struct Bound {
     /// The parameters.
     pub p: Params,
-    c: [f64; NC],
+    /// The bind-time constants: the parameter-only subexpressions of the equations.
+    consts: [f64; NC],
 }
 
 impl Bound {
@@ -292,7 +293,7 @@ fn write_bound(code: &mut Code, bind: &Program, names: &Names<'_>) {
     let outs = Doc::array(bind.outputs.iter().map(|&o| body.output(o)).collect());
     code.line(2 * INDENT, "Bound {");
     code.line(3 * INDENT, "p,");
-    code.expr(3 * INDENT, "c: ", &outs, ",");
+    code.expr(3 * INDENT, "consts: ", &outs, ",");
     code.line(2 * INDENT, "}");
     code.block(0, BOUND_TAIL);
     code.blank();

@@ -503,17 +503,17 @@ mod tests {
 
     #[test]
     fn long_sums_break_before_operators_with_a_continuation_indent() {
-        let terms: Vec<String> = (0..30).map(|i| format!("b.c[{i}] * q[{i}]")).collect();
+        let terms: Vec<String> = (0..30).map(|i| format!("b.consts[{i}] * q[{i}]")).collect();
         let refs: Vec<&str> = terms.iter().map(String::as_str).collect();
         let text = laid_out("let t0 = ", &sum(&refs));
         let lines: Vec<&str> = text.lines().collect();
         assert!(lines.len() > 3, "{text}");
         assert!(
-            lines[0].starts_with("    let t0 = b.c[0] * q[0] + "),
+            lines[0].starts_with("    let t0 = b.consts[0] * q[0] + "),
             "{text}"
         );
         for l in &lines[1..] {
-            assert!(l.starts_with("        + b.c["), "{text}");
+            assert!(l.starts_with("        + b.consts["), "{text}");
         }
         assert!(lines.iter().all(|l| l.len() <= WIDTH), "{text}");
         // Same text as the flat form, up to line breaks.
