@@ -72,8 +72,42 @@ struct Builder<'s> {
     nodes: usize,
     error: Option<ModelError>,
     documents: usize,
-    /// Byte offset of each character, when the source is not plain ASCII.
-    char_bytes: Option<Vec<usize>>,
+    /// Where characters are, when the source is not plain ASCII.
+    chars: Option<CharMap>,
+}
+
+/// The byte offset of each character of a source and the character index of the start of
+/// each line, for placing yaml-rust2's markers. Its character `index` is not reliable
+/// (inside block scalars it advances by the bytes of a multi-byte character, so spans
+/// after a `é`, NEL or BOM there were one or two places off); its line and column (in
+/// characters) are.
+struct CharMap {
+    bytes: Vec<usize>,
+    lines: Vec<usize>,
+}
+
+impl CharMap {
+    fn new(src: &str) -> CharMap {
+        let mut bytes = Vec::with_capacity(src.len());
+        let mut lines = vec![0];
+        let mut chars = src.char_indices().peekable();
+        while let Some((i, c)) = chars.next() {
+            bytes.push(i);
+            // yaml-rust2's line breaks: `\n`, `\r\n` and a lone `\r`.
+            if c == '\n' || (c == '\r' && chars.peek().is_none_or(|&(_, d)| d != '\n')) {
+                lines.push(bytes.len());
+            }
+        }
+        CharMap { bytes, lines }
+    }
+
+    /// The byte offset of line `line` (1-based), column `col` (characters, 0-based).
+    fn byte(&self, line: usize, col: usize, len: usize) -> usize {
+        let start = self.lines.get(line.wrapping_sub(1)).copied();
+        start
+            .and_then(|s| self.bytes.get(s + col).copied())
+            .unwrap_or(len)
+    }
 }
 
 fn count(y: &Yaml) -> usize {
@@ -106,11 +140,11 @@ impl Builder<'_> {
         }
     }
 
+    /// The byte offset of a marker (spans are bytes).
     fn byte_index(&self, m: Marker) -> usize {
-        // yaml-rust2 counts characters; spans are bytes.
-        match &self.char_bytes {
+        match &self.chars {
             None => m.index().min(self.src.len()),
-            Some(v) => v.get(m.index()).copied().unwrap_or(self.src.len()),
+            Some(map) => map.byte(m.line(), m.col(), self.src.len()),
         }
     }
 }
@@ -263,7 +297,7 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
             ))
         }));
     }
-    let char_bytes = (!src.is_ascii()).then(|| src.char_indices().map(|(i, _)| i).collect());
+    let chars = (!src.is_ascii()).then(|| CharMap::new(src));
     let mut b = Builder {
         src,
         stack: Vec::new(),
@@ -272,7 +306,7 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
         nodes: 0,
         error: None,
         documents: 0,
-        char_bytes,
+        chars,
     };
     let mut parser = Parser::new_from_str(src);
     if let Err(e) = parser.load(&mut b, true) {

@@ -713,32 +713,39 @@ mod regressions {
     }
 
     /// After a U+0085 (NEL) or U+FEFF (BOM) inside a folded block scalar, later spans
-    /// are off (`derive/src/yaml.rs`, `byte_index` of yaml-rust2's marker). Found by the
-    /// mutation fuzzer in `models/bian2017.yaml`, where such a span started inside a
-    /// multi-byte character and `ModelErrors::short` panicked ("byte index … is not a
-    /// char boundary"); spans are now floored to a character boundary, so no panic.
-    ///
-    /// FIXME: the location is still wrong: `mm` starts at 4:21, but the error is reported
-    /// at 4:22 after a NEL and at 4:23 after a BOM. This asserts today's answer.
+    /// were off (`frontend/src/yaml.rs`): yaml-rust2's marker index advances by the bytes
+    /// of a multi-byte character inside block scalars, not by one. Found by the mutation
+    /// fuzzer in `models/bian2017.yaml`, where such a span started inside a multi-byte
+    /// character and `ModelErrors::short` panicked ("byte index … is not a char
+    /// boundary"). Spans now come from the marker's line and column, which are right: `mm`
+    /// is at 4:21 whatever precedes it.
     #[test]
-    fn a_next_line_or_bom_character_in_a_block_scalar() {
-        for (special, today) in [("\u{85}", "4:22"), ("\u{feff}", "4:23")] {
+    fn a_multibyte_character_in_a_block_scalar_keeps_later_locations() {
+        for special in ["\u{85}", "\u{feff}", "é", "\u{1F600}", ""] {
             let src = format!(
                 "description: >\n  a{special}b\nbodies:\n  - {{name: a, mass: mm}}\njoints:\n  - {{name: j, kind: revolute, parent: ground, child: a, coordinate: q}}\n"
             );
             match no_panic(Loader::Model, &src) {
                 Outcome::Refused { short, .. } => assert!(
-                    short.contains(&format!("models/probe.yaml:{today}: in formula `mm`")),
+                    short.contains("models/probe.yaml:4:21: in formula `mm`"),
                     "{special:?}: {short}"
                 ),
                 other => panic!("{other:?}"),
             }
-            // Without the special character the location is right.
-            let plain = src.replace(special, "");
-            match no_panic(Loader::Model, &plain) {
+        }
+        // In plain and quoted scalars too, and with CR LF line breaks.
+        let joints =
+            "joints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n";
+        for head in [
+            "description: aé\n",
+            "description: \"é\u{85}\"\n",
+            "description: é\r\n",
+        ] {
+            let src = format!("{head}bodies:\n  - {{name: a, mass: mm}}\n{joints}");
+            match no_panic(Loader::Model, &src) {
                 Outcome::Refused { short, .. } => assert!(
-                    short.contains("models/probe.yaml:4:21: in formula `mm`"),
-                    "{short}"
+                    short.contains("models/probe.yaml:3:21: in formula `mm`"),
+                    "{src:?}: {short}"
                 ),
                 other => panic!("{other:?}"),
             }
