@@ -642,7 +642,8 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
-/// Runs one command; its output, or the message of its error.
+/// Runs one command; its output, or the message of its error. One arm per command, each
+/// only handing the parsed arguments to the command's function.
 fn dispatch(cli: Cli) -> Result<String, String> {
     use crate::analysis::{commands, optimize, sweep};
     match cli.command {

@@ -429,13 +429,7 @@ impl PointScratch {
                     a += s * self.u[k];
                     ad += s * self.ud[k];
                 }
-                let (sa, ca) = a.sin_cos();
-                let mut nrm = V3::ZERO;
-                nrm[*axis] = -sa;
-                nrm[*defl] = ca;
-                let mut dn = V3::ZERO;
-                dn[*axis] = -ca;
-                dn[*defl] = -sa;
+                let (nrm, dn) = beam_normal(*axis, *defl, a);
                 for (k, s) in slope.iter().enumerate() {
                     self.d[k] += (tau * s) * dn;
                 }
@@ -448,6 +442,20 @@ impl PointScratch {
             }
         }
     }
+}
+
+/// The local normal `n(α) = −sin α e_axis + cos α e_defl` of a beam deflected by the
+/// angle `α`, and its derivative `dn/dα`.
+#[inline]
+pub fn beam_normal(axis: usize, defl: usize, alpha: f64) -> (V3, V3) {
+    let (sa, ca) = alpha.sin_cos();
+    let mut nrm = V3::ZERO;
+    nrm[axis] = -sa;
+    nrm[defl] = ca;
+    let mut dn = V3::ZERO;
+    dn[axis] = -ca;
+    dn[defl] = -sa;
+    (nrm, dn)
 }
 
 /// Modal coordinates and rates of a beam.

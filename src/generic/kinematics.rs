@@ -295,11 +295,7 @@ fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3
                 Direction::Fixed(e) => rho0 + tau * *e,
                 Direction::Normal { axis, defl, slope } => {
                     let a: f64 = slope.iter().zip(&k.u).map(|(s, u)| s * u).sum();
-                    let (sa, ca) = a.sin_cos();
-                    let mut nrm = V3::ZERO;
-                    nrm[*axis] = -sa;
-                    nrm[*defl] = ca;
-                    rho0 + tau * nrm
+                    rho0 + tau * super::dynamics::beam_normal(*axis, *defl, a).0
                 }
             };
             (*mass, *mass * rho)
