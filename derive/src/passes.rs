@@ -678,8 +678,8 @@ fn share_prefixes_of(ir: &mut Ir, products: bool) {
     let value = trie.values(ir, &folds, products);
     // Every sequence continues from its longest shared proper prefix (the owner of a
     // shared prefix from the one before).
-    for t in 0..folds.len() {
-        let Some(f) = &folds[t] else { continue };
+    for (t, f) in folds.iter().enumerate() {
+        let Some(f) = f else { continue };
         let l = trie.leaf[t];
         let from = if value[l] == Some(Operand::Temp(t)) {
             trie.base_of(l, &value)
