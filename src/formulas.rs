@@ -11,7 +11,7 @@
 
 use std::collections::HashMap;
 
-use kanegen_frontend::model::Model;
+use kanegen_frontend::model::ModelSpec;
 use kanegen_frontend::symbolic::parse::ParseError;
 use kanegen_frontend::symbolic::{Expr, ExprArena, Node, Symbol, SymbolKind};
 
@@ -196,7 +196,7 @@ enum Role {
 /// coordinates and inputs and no parameters), every parameter and derived quantity
 /// replaced by its bound value. Shared subexpressions are copied once.
 pub struct Import<'m> {
-    model: &'m Model,
+    model: &'m ModelSpec,
     values: &'m [f64],
     roles: Vec<Role>,
     copied: HashMap<Expr, Expr>,
@@ -205,7 +205,7 @@ pub struct Import<'m> {
 impl<'m> Import<'m> {
     /// An importer from `model` with the symbol values `values` (indexed by symbol, the
     /// derived quantities filled in) into `formulas`.
-    pub fn new(model: &'m Model, values: &'m [f64], formulas: &Formulas) -> Import<'m> {
+    pub fn new(model: &'m ModelSpec, values: &'m [f64], formulas: &Formulas) -> Import<'m> {
         let mut roles = vec![Role::Other; model.arena.n_symbols()];
         for p in &model.params {
             roles[p.sym.index()] = Role::Value;
@@ -234,7 +234,7 @@ impl<'m> Import<'m> {
         if let Some(&c) = self.copied.get(&e) {
             return Ok(c);
         }
-        let model: &'m Model = self.model;
+        let model: &'m ModelSpec = self.model;
         let a = &model.arena;
         let c = match a.node(e) {
             Node::Num(n) => formulas.arena.num(*n),

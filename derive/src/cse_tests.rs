@@ -5,7 +5,7 @@
 use rustc_hash::FxHashMap;
 
 use super::{Env, Lowering, OpCount, Program};
-use crate::model::Model;
+use crate::model::ModelSpec;
 use crate::symbolic::{Expr, ExprArena, SymbolKind};
 
 /// A small deterministic generator (xorshift64*), uniform in `[lo, hi)`.
@@ -279,7 +279,7 @@ fn printed_as_evaluated(p: &Program) -> Result<(), String> {
 
 /// The outputs of each emitted function of a model, as `emit::module` forms them (the
 /// derived symbols substituted).
-fn model_outputs(m: &mut Model) -> Vec<(&'static str, Vec<Expr>)> {
+fn model_outputs(m: &mut ModelSpec) -> Vec<(&'static str, Vec<Expr>)> {
     let eq = crate::kane::derive(m);
     let jac = crate::linearize::jacobians(m, &eq);
     let map: FxHashMap<_, _> = m.derived.iter().map(|d| (d.sym, d.def)).collect();
@@ -362,7 +362,7 @@ fn lowered_models_equal_their_expressions() {
         let mut m = crate::model::load(&src, &format!("models/{name}.yaml")).unwrap();
         let groups = model_outputs(&mut m);
         let roots: Vec<Expr> = groups.iter().flat_map(|g| g.1.iter().copied()).collect();
-        let lower = |m: &mut Model, plain: bool| {
+        let lower = |m: &mut ModelSpec, plain: bool| {
             let mut low = if plain {
                 Lowering::plain(&mut m.arena)
             } else {
@@ -462,7 +462,7 @@ fn passes_keep_every_value_to_the_bit() {
         let src = std::fs::read_to_string(&path).unwrap();
         let mut m = crate::model::load(&src, &format!("models/{name}.yaml")).unwrap();
         let groups = model_outputs(&mut m);
-        let lower = |m: &mut Model, plain: bool| {
+        let lower = |m: &mut ModelSpec, plain: bool| {
             let mut low = if plain {
                 Lowering::plain(&mut m.arena)
             } else {

@@ -18,7 +18,7 @@ use crate::mass_integrals::MassIntegrals;
 use kanegen_frontend::geometry::{
     Mat3, Vec3, cross, dot, ident, mat_mul, mat_t_vec, mat_vec, scale, sub, sym_mat_vec, vec_add,
 };
-use kanegen_frontend::model::{Constants, Dof, DofKind, Element, Frame, Model};
+use kanegen_frontend::model::{Constants, Dof, DofKind, Element, Frame, ModelSpec};
 use kanegen_frontend::symbolic::{Expr, ExprArena, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
@@ -215,7 +215,7 @@ fn forward(
 /// Derives Kane's equations of a model. The model is changed in two ways only: its arena
 /// interns the new expressions, and the modal constants that the mass integrals create
 /// join its registry of derived constants.
-pub fn derive(model: &mut Model) -> Equations {
+pub fn derive(model: &mut ModelSpec) -> Equations {
     let mut arena = std::mem::take(&mut model.arena);
     // The registry moves into the mass integrals for the derivation and back.
     let constants = std::mem::take(&mut model.derived);
@@ -290,7 +290,7 @@ impl Placements {
 /// The passes run in a fixed order ([`Derivation::run`]); each reads what earlier ones
 /// left and adds its part.
 struct Derivation<'m> {
-    model: &'m Model,
+    model: &'m ModelSpec,
     a: &'m mut ExprArena,
     n_q: usize,
     /// Coordinates `q`, rates `q̇`, as expressions.
@@ -312,7 +312,7 @@ struct Derivation<'m> {
 }
 
 impl<'m> Derivation<'m> {
-    fn new(model: &'m Model, a: &'m mut ExprArena, constants: Constants) -> Self {
+    fn new(model: &'m ModelSpec, a: &'m mut ExprArena, constants: Constants) -> Self {
         let n_q = model.n_q();
         let nf = model.frames.len();
         let z = a.zero();

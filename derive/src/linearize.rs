@@ -7,7 +7,7 @@
 //! that are not equilibria (a steadily spinning hub, a driven trajectory).
 
 use crate::kane::Equations;
-use crate::model::Model;
+use crate::model::ModelSpec;
 use crate::symbolic::Expr;
 
 /// `K = ∂r/∂q` and `C = ∂r/∂q̇` (each row-major `n_q × n_q`) and `∂f/∂u`.
@@ -22,7 +22,7 @@ pub struct Jacobians {
 }
 
 /// The residual's Jacobians of derived equations (in the model's arena).
-pub fn jacobians(model: &mut Model, eq: &Equations) -> Jacobians {
+pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
     let n = model.n_q();
     let a = &mut model.arena;
     let acc: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();

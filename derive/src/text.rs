@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use rustc_hash::FxHashMap;
 
 use crate::kane::Equations;
-use crate::model::Model;
+use crate::model::ModelSpec;
 use crate::symbolic::expand::{Poly, Truncation};
 use crate::symbolic::{Expr, ExprArena, Node, Num};
 
@@ -25,7 +25,7 @@ pub struct Line {
 }
 
 /// The labelled coefficients of a model's equations, each in its most readable form.
-pub fn coefficient_lines(model: &mut Model, eq: &Equations) -> Vec<Line> {
+pub fn coefficient_lines(model: &mut ModelSpec, eq: &Equations) -> Vec<Line> {
     let n = model.n_q();
     let a = &mut model.arena;
     let mut lines = Vec::new();
@@ -110,14 +110,14 @@ fn small(a: &ExprArena, e: Expr) -> bool {
 }
 
 /// The readable equations of a model.
-pub fn equations_text(model: &mut Model, eq: &Equations) -> String {
+pub fn equations_text(model: &mut ModelSpec, eq: &Equations) -> String {
     equations(model, eq, Format::Text)
 }
 
 /// The readable equations of a model in a format: a header (coordinates, parameters,
 /// inputs), the constants bound with the parameters, the shared temporaries, and every
 /// `w_ij` and `f_i`.
-pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
+pub fn equations(model: &mut ModelSpec, eq: &Equations, format: Format) -> String {
     let lines = coefficient_lines(model, eq);
     let mut out = header(model);
     let all: Vec<Expr> = lines.iter().map(|l| l.expr).collect();
@@ -155,7 +155,7 @@ pub fn equations(model: &mut Model, eq: &Equations, format: Format) -> String {
 
 /// The lines naming the model, its coordinates, parameters and inputs, and the form of
 /// the equations.
-fn header(model: &Model) -> String {
+fn header(model: &ModelSpec) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "model {} ({})", model.name, model.origin);
     if !model.description.trim().is_empty() {
@@ -187,7 +187,7 @@ fn header(model: &Model) -> String {
 
 /// The constants bound with the parameters (modal integrals, mode shapes at positions)
 /// that the expressions use: definition when short, meaning, value at the defaults.
-fn constants_section(model: &Model, exprs: &[Expr]) -> String {
+fn constants_section(model: &ModelSpec, exprs: &[Expr]) -> String {
     let a = &model.arena;
     let mut used: Vec<crate::symbolic::Symbol> =
         exprs.iter().flat_map(|&e| a.free_symbols(e)).collect();
@@ -268,7 +268,7 @@ pub enum Format {
 /// counts like its coordinate), each `w_ij` and `f_i` expanded, the right-hand sides grouped
 /// by products of rates, as a paper prints them.
 pub fn truncated_text(
-    model: &mut Model,
+    model: &mut ModelSpec,
     eq: &Equations,
     small: &[usize],
     order: u32,

@@ -1,4 +1,4 @@
-//! kanegen-frontend: from a model file to a validated [`model::Model`], shared by the
+//! kanegen-frontend: from a model file to a validated [`model::ModelSpec`], shared by the
 //! generator (`kanegen-derive`) and the runtime (the numeric solver, the simulator).
 //!
 //! The stages, in order: [`yaml`] reads the text keeping the location of every value;

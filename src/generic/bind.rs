@@ -1,4 +1,4 @@
-//! Binding: every parameter-only quantity of a [`Model`] evaluated once (frame offsets
+//! Binding: every parameter-only quantity of a [`ModelSpec`] evaluated once (frame offsets
 //! and fixed rotations, inertias, spring constants, modal quantities of the beams), so that
 //! an evaluation never touches the model's expression arena.
 //!
@@ -17,7 +17,7 @@
 //! With [`super::Options::compress_beams`] off, the 320 quadrature points and the point
 //! masses are used as they are.
 
-use kanegen_frontend::model::{Absorber, Beam, DofKind, Frame, Location, Model};
+use kanegen_frontend::model::{Absorber, Beam, DofKind, Frame, Location, ModelSpec};
 use kanegen_frontend::shapes::{NODES, PANELS, POINT_NODES, Shapes, gauss_legendre};
 use kanegen_frontend::symbolic::{Evaluator, Expr};
 
@@ -193,7 +193,7 @@ pub struct Data {
 }
 
 /// Binds `params` (model order) to `model`.
-pub fn bind(model: &Model, params: &[f64], compress: bool) -> Result<(Data, Formulas), String> {
+pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, Formulas), String> {
     if params.len() != model.params.len() {
         return Err(format!(
             "model `{}` has {} parameters, {} values were given",
@@ -328,7 +328,7 @@ fn frame_data(ev: &mut Evaluator<'_>, f: &Frame) -> FrameData {
 
 /// The rigid inertia of each of `n_frames` frames about its origin, from the bodies
 /// fixed in it: `I_o = I_c + m (|c|² 1 − c cᵀ)`, `h = m c`.
-fn rigid_inertias(model: &Model, ev: &mut Evaluator<'_>, n_frames: usize) -> Vec<Inertia> {
+fn rigid_inertias(model: &ModelSpec, ev: &mut Evaluator<'_>, n_frames: usize) -> Vec<Inertia> {
     let mut rigid = vec![Inertia::ZERO; n_frames];
     for body in model.bodies.iter().skip(1) {
         let m = ev.eval(body.mass);
@@ -354,7 +354,7 @@ struct Beams {
 }
 
 /// Geometry, quadrature points and modal stiffness of every beam.
-fn beam_elements(model: &Model, ev: &mut Evaluator<'_>) -> Beams {
+fn beam_elements(model: &ModelSpec, ev: &mut Evaluator<'_>) -> Beams {
     let mut beams = Beams {
         geoms: Vec::new(),
         elements: Vec::new(),
@@ -429,7 +429,7 @@ fn modal_stiffness(bm: &Beam, l: f64, ei: f64) -> Vec<(usize, usize, f64)> {
 /// beam's Gram matrix (its element, pushed first), which is then factored into feature
 /// points; without, each is an element of its own.
 fn point_masses(
-    model: &Model,
+    model: &ModelSpec,
     geoms: &[BeamGeom],
     ev: &mut Evaluator<'_>,
     compress: bool,
@@ -481,7 +481,7 @@ fn point_masses(
 
 /// A slider absorber, bound: its base point, its direction and its coordinates.
 fn absorber_element(
-    model: &Model,
+    model: &ModelSpec,
     geoms: &[BeamGeom],
     ev: &mut Evaluator<'_>,
     ab: &Absorber,
@@ -529,7 +529,7 @@ type StateFormulas = (Formulas, Vec<(usize, Expr)>, Vec<LoadData>);
 /// The state formulas of a model (generalized forces and load components), copied into
 /// a runtime [`Formulas`] with the parameters' `values` folded in.
 fn state_formulas(
-    model: &Model,
+    model: &ModelSpec,
     values: &[f64],
     ev: &mut Evaluator<'_>,
 ) -> Result<StateFormulas, String> {
@@ -562,7 +562,7 @@ fn state_formulas(
 /// The material point of beam `beam` at abscissa `x` as the generator writes it: its
 /// features and the slopes `φ_i'(x)`.
 fn material(
-    model: &Model,
+    model: &ModelSpec,
     geoms: &[BeamGeom],
     ev: &mut Evaluator<'_>,
     beam: usize,

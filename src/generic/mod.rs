@@ -3,7 +3,7 @@
 //! independent path of DESIGN.md (for checking and for benchmarks): the generated and
 //! generic `q̈` of every model agree to rounding.
 //!
-//! [`GenericModel::new`] binds parameter values to a validated [`Model`]: every
+//! [`GenericModel::new`] binds parameter values to a validated [`ModelSpec`]: every
 //! parameter-only quantity is evaluated once (frame offsets and fixed rotations, inertias,
 //! springs, the modal quantities of the beams by quadrature) and every buffer of the
 //! evaluation is allocated. [`GenericModel::mass_matrix_and_forcing`] then runs the
@@ -38,7 +38,7 @@ mod ldl;
 mod runtime;
 pub mod spatial;
 
-use kanegen_frontend::model::Model;
+use kanegen_frontend::model::ModelSpec;
 
 use crate::formulas::{Formulas, Values};
 use bind::Data;
@@ -82,13 +82,13 @@ pub struct GenericModel {
 
 impl GenericModel {
     /// Binds `params` (in the order of `model.params`) with the default [`Options`].
-    pub fn new(model: &Model, params: &[f64]) -> Result<GenericModel, String> {
+    pub fn new(model: &ModelSpec, params: &[f64]) -> Result<GenericModel, String> {
         GenericModel::with_options(model, params, Options::default())
     }
 
     /// Binds `params` (in the order of `model.params`).
     pub fn with_options(
-        model: &Model,
+        model: &ModelSpec,
         params: &[f64],
         options: Options,
     ) -> Result<GenericModel, String> {

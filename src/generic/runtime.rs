@@ -22,7 +22,7 @@ pub const SOLVER: &str = "generic";
 
 /// What a [`Generic`] model shares with its bound models.
 struct Inner {
-    model: kanegen_frontend::model::Model,
+    model: kanegen_frontend::model::ModelSpec,
     text: String,
     origin: String,
     defaults: Vec<f64>,
@@ -67,7 +67,7 @@ impl Generic {
     /// bound once at its defaults here, so that binding it later cannot fail: what the
     /// solver can refuse does not depend on parameter values.
     pub fn new(
-        model: kanegen_frontend::model::Model,
+        model: kanegen_frontend::model::ModelSpec,
         text: &str,
         origin: &str,
     ) -> Result<Generic, String> {
@@ -88,7 +88,7 @@ impl Generic {
     }
 
     /// The validated model.
-    pub fn model(&self) -> &kanegen_frontend::model::Model {
+    pub fn model(&self) -> &kanegen_frontend::model::ModelSpec {
         &self.0.model
     }
 

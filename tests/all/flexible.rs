@@ -78,7 +78,7 @@ fn clamped_free_mode_is_exact_without_tip_mass() {
 }
 
 fn bian() -> (
-    kanegen_frontend::model::Model,
+    kanegen_frontend::model::ModelSpec,
     kanegen_derive::kane::Equations,
 ) {
     let src = kanegen_models::find("bian2017").unwrap().source();
@@ -95,7 +95,7 @@ fn bian() -> (
 fn truncated_absorber_equation_is_the_papers() {
     use kanegen_frontend::symbolic::expand::Truncation;
     let (mut m, eq) = bian();
-    let c = |m: &kanegen_frontend::model::Model, name: &str| {
+    let c = |m: &kanegen_frontend::model::ModelSpec, name: &str| {
         m.coords.iter().position(|c| c.name == name).unwrap()
     };
     let (u1, s) = (c(&m, "u1"), c(&m, "s"));

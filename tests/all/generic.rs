@@ -6,7 +6,7 @@
 use std::process::Command;
 
 use kanegen::generic::{GenericModel, Options};
-use kanegen_frontend::model::Model;
+use kanegen_frontend::model::ModelSpec;
 use kanegen_frontend::symbolic::Evaluator;
 use kanegen_models::MODELS;
 use serde_json::Value;
@@ -18,7 +18,7 @@ const CASES: usize = 1000;
 
 /// Coordinates that must stay small for the state to be physical: modal coordinates of
 /// beams and absorber displacements.
-fn small_coordinates(model: &Model) -> Vec<bool> {
+fn small_coordinates(model: &ModelSpec) -> Vec<bool> {
     let mut small = vec![false; model.n_q()];
     for b in &model.beams {
         for &c in &b.coords {
@@ -274,7 +274,7 @@ forces:
 
 /// `M` (row-major) and `f` of the generator's symbolic equations, evaluated numerically.
 struct Symbolic {
-    model: Model,
+    model: ModelSpec,
     eq: kanegen_derive::kane::Equations,
 }
 

@@ -20,7 +20,7 @@ use writer::{Code, Doc, INDENT, ident, lit, str_lit};
 use crate::cse::{Lowering, OpCount, Program};
 use crate::kane::Equations;
 use crate::linearize::Jacobians;
-use kanegen_frontend::model::Model;
+use kanegen_frontend::model::ModelSpec;
 use kanegen_frontend::symbolic::Expr;
 
 /// Operation counts of each emitted function.
@@ -33,7 +33,7 @@ pub struct Stats {
 /// Emits the module of a model (without the header; see [`render`]).
 /// `jac` are the Jacobians of `eq` (formed once by [`crate::generate_with_stats`], which
 /// also checks their constants).
-pub fn module(model: &mut Model, eq: &Equations, jac: &Jacobians) -> (String, Stats) {
+pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String, Stats) {
     let (eq, jac) = with_derived_substituted(model, eq, jac);
     let mass: Vec<Expr> = Function::MassMatrix.outputs(&eq, &jac);
     let (progs, bind, n_const) = {
@@ -95,7 +95,7 @@ fn write_consts(code: &mut Code, constants: &[(&str, &str, &str, Doc)]) {
 
 /// The constants: the model's name, origin and description and its sizes, then the name
 /// lists (see [`write_name_lists`]).
-fn write_constants(code: &mut Code, model: &Model, n_const: usize) {
+fn write_constants(code: &mut Code, model: &ModelSpec, n_const: usize) {
     let text = |s: &str| Doc::Text(str_lit(s));
     let size = |n: usize| Doc::Text(n.to_string());
     let nq_doc = "Number of generalized coordinates (and speeds, the coordinate rates).";
@@ -143,7 +143,7 @@ fn write_constants(code: &mut Code, model: &Model, n_const: usize) {
 
 /// The names of the coordinates, parameters, inputs, points and bodies, and the number of
 /// bodies.
-fn write_name_lists(code: &mut Code, model: &Model) {
+fn write_name_lists(code: &mut Code, model: &ModelSpec) {
     let bodies: Vec<&str> = model
         .bodies
         .iter()
@@ -212,7 +212,7 @@ fn write_struct_literal(code: &mut Code, indent: usize, name: &str, fields: &[(S
 }
 
 /// `Params`, a field per parameter, and its `Default`: the model file's values.
-fn write_params(code: &mut Code, model: &Model, names: &Names<'_>) {
+fn write_params(code: &mut Code, model: &ModelSpec, names: &Names<'_>) {
     let fields = &names.params;
     code.doc(
         0,
@@ -314,7 +314,7 @@ pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [
 /// substitution commutes with `∂/∂q`: the Jacobians need not be formed again. One memo
 /// serves all expressions, which share most of their nodes.
 fn with_derived_substituted(
-    model: &mut Model,
+    model: &mut ModelSpec,
     eq: &Equations,
     jac: &Jacobians,
 ) -> (Equations, Jacobians) {

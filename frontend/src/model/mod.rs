@@ -276,8 +276,11 @@ pub enum FieldAtom {
     Fore(usize, usize),
 }
 
-/// A validated model.
-pub struct Model {
+/// A validated model as the front end builds it from its file: every quantity an
+/// expression of its arena. The generator derives its equations from it and the numeric
+/// solver evaluates it; the runtime's `Model` trait (of `kanegen-models`) is what either
+/// of them serves to the simulator.
+pub struct ModelSpec {
     /// Name (file stem).
     pub name: String,
     /// Where it was read from (workspace-relative).
@@ -329,7 +332,7 @@ pub struct Model {
     pub absorbers: Vec<Absorber>,
 }
 
-impl Model {
+impl ModelSpec {
     /// Number of coordinates.
     pub fn n_q(&self) -> usize {
         self.coords.len()
@@ -377,7 +380,7 @@ const TOP_FIELDS: &[&str] = &[
 ];
 
 /// Reads and validates a model file. `origin` names the file in messages.
-pub fn load(src: &str, origin: &str) -> Result<Model, ModelErrors> {
+pub fn load(src: &str, origin: &str) -> Result<ModelSpec, ModelErrors> {
     load_with(src, origin, &[])
 }
 
@@ -389,7 +392,7 @@ pub fn load_with(
     src: &str,
     origin: &str,
     overrides: &[(String, f64)],
-) -> Result<Model, ModelErrors> {
+) -> Result<ModelSpec, ModelErrors> {
     let result = build_model(src, origin, overrides);
     if overrides.is_empty() {
         return result;
@@ -404,7 +407,11 @@ pub fn load_with(
     })
 }
 
-fn build_model(src: &str, origin: &str, overrides: &[(String, f64)]) -> Result<Model, ModelErrors> {
+fn build_model(
+    src: &str,
+    origin: &str,
+    overrides: &[(String, f64)],
+) -> Result<ModelSpec, ModelErrors> {
     let fail = |errors: Vec<ModelError>| ModelErrors::new(origin, src, errors);
     let root = yaml::parse(src).map_err(|e| fail(vec![*e]))?;
     let mut b = Builder::new(overrides);
@@ -425,7 +432,7 @@ fn build_model(src: &str, origin: &str, overrides: &[(String, f64)]) -> Result<M
 /// The passes, in order: each reads its part of the file with what the earlier ones
 /// defined (formulas name parameters, joints name bodies, positions on beams need the
 /// modal coordinates). The order is also that of the expressions in the arena.
-fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
+fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
     let top = b.r.map(root, "", TOP_FIELDS, &["bodies", "joints"])?;
     let description = top
         .get("description")
@@ -492,7 +499,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<Model> {
     Some(assemble(b, stem(origin), origin, parts))
 }
 
-/// What the passes made, to be assembled into a [`Model`].
+/// What the passes made, to be assembled into a [`ModelSpec`].
 struct Parts {
     description: String,
     time: Symbol,
@@ -506,7 +513,7 @@ struct Parts {
 
 /// The model of the passes' parts: the joint springs and dampers come before the
 /// flexible parts'.
-fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> Model {
+fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelSpec {
     let Parts {
         description,
         time,
@@ -519,7 +526,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> Model 
     } = parts;
     tree.springs.append(&mut flex.springs);
     tree.dampers.append(&mut flex.dampers);
-    Model {
+    ModelSpec {
         name,
         origin: origin.to_owned(),
         description,
@@ -549,7 +556,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> Model 
 
 /// A model that must load (for the unit tests of the passes).
 #[cfg(test)]
-fn load_ok(src: &str) -> Model {
+fn load_ok(src: &str) -> ModelSpec {
     load(src, "test.yaml").unwrap_or_else(|e| panic!("{e}"))
 }
 
