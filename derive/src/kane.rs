@@ -823,3 +823,7 @@ fn project(a: &mut ExprArena, dof: &Dof, n: &Vec3, fo: &Vec3) -> Expr {
         DofKind::Translation => dot(a, &axis, fo),
     }
 }
+
+#[cfg(test)]
+#[path = "kane_tests.rs"]
+mod tests;

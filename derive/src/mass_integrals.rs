@@ -338,3 +338,7 @@ fn modal_name(bm: &Beam, px: i32, atoms: &[(FieldAtom, u32)]) -> (String, String
         }
     }
 }
+
+#[cfg(test)]
+#[path = "mass_integrals_tests.rs"]
+mod tests;
