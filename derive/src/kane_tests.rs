@@ -479,3 +479,45 @@ fn inertia_to_parent_is_the_parallel_axis_theorem() {
         }
     }
 }
+
+/// A one-mode cantilever under gravity along its deflection, with a generalized force
+/// on its modal coordinate; `coord` names the coordinate and `force` the parameter of
+/// the force.
+fn named_cantilever(coord: &str, force: &str) -> String {
+    format!(
+        "
+parameters: {{l: 1.2, rho: 0.6, EI: 4.0, g: 9.81, {force}: 0.5}}
+gravity: [0, -g, 0]
+bodies:
+  - name: arm
+    beam: {{length: l, mass_per_length: rho, EI: EI, coordinates: [{coord}]}}
+joints:
+  - {{name: clamp, kind: fixed, parent: ground, child: arm}}
+forces:
+  - {{coordinate: {coord}, value: {force}}}
+"
+    )
+}
+
+/// The generator's modal constants `B2 = ∫ρφ²dx` (in `M`) and `B4 = ∫ρφ dx` (in the
+/// weight's generalized force `−g B4`) keep their meaning when a coordinate is named `B2`
+/// and a parameter `B4`: the equations equal those of the same model with the names
+/// `u1` and `F`, at every state; the constants are renamed `B2[2]` and `B4[2]`.
+#[test]
+fn modal_constants_do_not_take_the_names_of_coordinates_or_parameters() {
+    let (m, eq) = derived(&named_cantilever("B2", "B4"));
+    let (r, req) = derived(&named_cantilever("u1", "F"));
+    let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
+    assert!(
+        names.contains(&"B2[2]") && names.contains(&"B4[2]"),
+        "{names:?}"
+    );
+    for (q, qd) in [(0.0, 0.0), (0.3, -1.2), (-0.05, 4.0)] {
+        let (v, rv) = (state(&m, &[q], &[qd], &[]), state(&r, &[q], &[qd], &[]));
+        let got = [eq.mass_matrix[0][0], eq.forcing[0], eq.potential_energy];
+        let want = [req.mass_matrix[0][0], req.forcing[0], req.potential_energy];
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(ev(&m, *g, &v), ev(&r, *w, &rv), "at q = {q}, q̇ = {qd}");
+        }
+    }
+}

@@ -636,3 +636,65 @@ fn generic_bound_model_agrees_with_the_generated_one_for_every_built_in_model() 
         );
     }
 }
+
+/// `kanegen eval --solver generic` of `models/cantilever_tip_mass.yaml` with a parameter
+/// `name: 3.0` added as the modal damping, at a moving state (with `--set name=value` if
+/// given): the mass matrix, forcing and accelerations.
+fn eval_tip_mass_with(dir: &std::path::Path, name: &str, set: Option<f64>) -> [Value; 3] {
+    let src = include_str!("../../models/cantilever_tip_mass.yaml")
+        .replace("parameters:\n", &format!("parameters:\n  {name}: 3.0\n"))
+        .replace(
+            "      coordinates: [u1, u2, u3]\n",
+            &format!("      coordinates: [u1, u2, u3]\n      damping: {name}\n"),
+        );
+    assert!(src.contains(&format!("damping: {name}")));
+    let path = dir.join(format!("tip_mass_{name}.yaml"));
+    std::fs::write(&path, src).unwrap();
+    let mut args: Vec<String> = [
+        "eval",
+        path.to_str().unwrap(),
+        "--solver",
+        "generic",
+        "--q=0.01,-0.002,0.0005",
+        "--qd=0.3,-0.5,0.8",
+    ]
+    .map(str::to_owned)
+    .to_vec();
+    if let Some(v) = set {
+        args.extend(["--set".to_owned(), format!("{name}={v}")]);
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_kanegen"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    [
+        v["mass_matrix"].clone(),
+        v["forcing"].clone(),
+        v["qdd"].clone(),
+    ]
+}
+
+/// A parameter named like a derived constant (`k11`, the beam's first modal stiffness)
+/// changes nothing: the numeric solver's results equal those of the same model with the
+/// parameter named `c`, at its default and set on the command line, and setting it
+/// changes the damping (before the fix, the stiffness overwrote the parameter).
+#[test]
+fn generic_eval_of_a_parameter_named_like_a_modal_constant() {
+    let dir = std::env::temp_dir().join(format!("kanegen-clash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for set in [None, Some(0.25)] {
+        let clash = eval_tip_mass_with(&dir, "k11", set);
+        let reference = eval_tip_mass_with(&dir, "c", set);
+        assert_eq!(clash, reference, "--set {set:?}");
+    }
+    let default = eval_tip_mass_with(&dir, "k11", None);
+    let set = eval_tip_mass_with(&dir, "k11", Some(0.25));
+    assert_ne!(default[1], set[1], "the parameter acts");
+    std::fs::remove_dir_all(&dir).ok();
+}

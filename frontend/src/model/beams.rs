@@ -439,6 +439,7 @@ fn foreshortening_at(
 #[cfg(test)]
 mod tests {
     use super::super::{FieldAtom, load_err, load_ok};
+    use crate::symbolic::SymbolKind;
 
     /// A cantilever `arm` clamped to the ground, its `beam` entry's extra fields `extra`.
     fn cantilever(extra: &str) -> String {
@@ -536,5 +537,52 @@ mod tests {
             err.contains("position 6 is outside the beam (0 to 2 at the default parameters)"),
             "{err}"
         );
+    }
+    /// `models/cantilever_tip_mass.yaml` with the parameter `name: 3.0` added, used as
+    /// the modal damping of the beam if `damped`.
+    fn tip_mass_with(name: &str, damped: bool) -> super::super::Model {
+        let src = include_str!("../../../models/cantilever_tip_mass.yaml");
+        let coords = "      coordinates: [u1, u2, u3]\n";
+        assert!(
+            src.contains(coords),
+            "the model file still has its coordinates line"
+        );
+        let mut src = src.replace("parameters:\n", &format!("parameters:\n  {name}: 3.0\n"));
+        if damped {
+            src = src.replace(coords, &format!("{coords}      damping: {name}\n"));
+        }
+        load_ok(&src)
+    }
+
+    /// A parameter named like a derived constant (`k11`, the first modal stiffness's
+    /// name) stays the parameter, and the constant stays the stiffness: the constant is
+    /// renamed `k11[2]`. Compared with the same model whose parameter is named `c`, with
+    /// the parameter unused and used (as the modal damping).
+    #[test]
+    fn a_parameter_named_like_a_derived_constant_keeps_its_meaning() {
+        for damped in [false, true] {
+            let (m, reference) = (tip_mass_with("k11", damped), tip_mass_with("c", damped));
+            let (v, rv) = (m.default_symbol_values(), reference.default_symbol_values());
+            let p = m.params.iter().find(|p| p.name == "k11").expect("k11");
+            assert_eq!(v[p.sym.index()], 3.0, "the parameter keeps its value");
+            for (i, d) in m.derived.iter().enumerate() {
+                assert_eq!(m.arena.symbol_kind(d.sym), SymbolKind::Derived(i));
+                assert!(
+                    m.params.iter().all(|p| p.sym != d.sym),
+                    "{} is no parameter",
+                    d.name
+                );
+            }
+            let names: Vec<&str> = m.derived.iter().map(|d| d.name.as_str()).collect();
+            let mut want: Vec<String> = reference.derived.iter().map(|d| d.name.clone()).collect();
+            want[0] = "k11[2]".into();
+            assert_eq!(names, want);
+            let stiffness = |m: &super::super::Model, v: &[f64]| -> Vec<f64> {
+                m.stiffness.iter().map(|s| m.arena.eval(s.2, v)).collect()
+            };
+            assert_eq!(stiffness(&m, &v), stiffness(&reference, &rv));
+            let damping: Vec<f64> = m.dampers.iter().map(|d| m.arena.eval(d.c, &v)).collect();
+            assert_eq!(damping, if damped { vec![3.0; 3] } else { vec![] });
+        }
     }
 }

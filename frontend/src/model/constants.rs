@@ -26,6 +26,9 @@ pub struct Derived {
 #[derive(Clone, Debug, Default)]
 pub struct Constants {
     entries: Vec<Derived>,
+    /// The name each entry was registered under, before [`Constants::register`] made it
+    /// distinct (what [`Constants::intern`] matches).
+    requested: Vec<String>,
 }
 
 impl Constants {
@@ -35,7 +38,11 @@ impl Constants {
     }
 
     /// A new constant `name` defined by `def` (parameters only): its symbol, of kind
-    /// [`SymbolKind::Derived`] with the next index, as an expression.
+    /// [`SymbolKind::Derived`] with the next index, as an expression. The arena looks
+    /// symbols up by name, so a name that any symbol already has (a parameter, input or
+    /// coordinate named `k11` or `B2`, or another constant) is never reused: the constant
+    /// is named `name[2]`, `name[3]`… instead, the first of these that is free. No
+    /// parameter, input or coordinate can take such a name, as those are identifiers.
     pub fn register(
         &mut self,
         a: &mut ExprArena,
@@ -43,33 +50,34 @@ impl Constants {
         def: Expr,
         meaning: String,
     ) -> Expr {
-        let sym = a.symbol(&name, SymbolKind::Derived(self.entries.len()));
+        let mut free = name.clone();
+        let mut k = 2;
+        while a.symbol_named(&free).is_some() {
+            free = format!("{name}[{k}]");
+            k += 1;
+        }
+        let sym = a.symbol(&free, SymbolKind::Derived(self.entries.len()));
         self.entries.push(Derived {
             sym,
-            name,
+            name: free,
             def,
             meaning,
         });
+        self.requested.push(name);
         a.sym(sym)
     }
 
-    /// [`Constants::register`], but a definition that is a number stays that number, the
-    /// same name with the same definition is the same constant (reused), and the same
+    /// [`Constants::register`], but a definition that is a number stays that number, and
+    /// the same name with the same definition is the same constant (reused). The same
     /// name for another definition (two beams, two positions written alike) gets a
-    /// distinct name, `name[2]`, `name[3]`…
+    /// distinct name, `name[2]`, `name[3]`…, as does a name taken by any other symbol.
     pub fn intern(&mut self, a: &mut ExprArena, name: String, def: Expr, meaning: String) -> Expr {
         if let Some(v) = a.as_num(def) {
             return a.num(v);
         }
-        if let Some(d) = self.entries.iter().find(|d| d.name == name && d.def == def) {
+        let mut same = self.entries.iter().zip(&self.requested);
+        if let Some((d, _)) = same.find(|(d, r)| **r == name && d.def == def) {
             return a.sym(d.sym);
-        }
-        let mut name = name;
-        let base = name.clone();
-        let mut k = 2;
-        while self.entries.iter().any(|d| d.name == name) {
-            name = format!("{base}[{k}]");
-            k += 1;
         }
         self.register(a, name, def, meaning)
     }
@@ -146,5 +154,27 @@ mod tests {
         for (i, d) in c.as_slice().iter().enumerate() {
             assert_eq!(a.symbol_kind(d.sym), SymbolKind::Derived(i));
         }
+    }
+    #[test]
+    fn a_name_taken_by_another_symbol_is_not_reused() {
+        let mut a = ExprArena::new();
+        let p = a.symbol("k", SymbolKind::Param(0));
+        let q = a.symbol("q", SymbolKind::Coord(0));
+        let (pe, qe) = (a.sym(p), a.sym(q));
+        let mut c = Constants::new();
+        let first = c.intern(&mut a, "k".into(), qe, String::new());
+        assert_ne!(first, pe, "the constant is not the parameter");
+        assert_eq!(c.intern(&mut a, "k".into(), qe, String::new()), first);
+        c.intern(&mut a, "k".into(), pe, String::new());
+        c.register(&mut a, "k".into(), qe, String::new());
+        let names: Vec<&str> = c.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["k[2]", "k[3]", "k[4]"]);
+        for (i, d) in c.iter().enumerate() {
+            assert_eq!(a.symbol_kind(d.sym), SymbolKind::Derived(i));
+        }
+        assert_eq!(a.symbol_kind(p), SymbolKind::Param(0));
+        let values = [5.0, 7.0, 0.0, 0.0, 0.0];
+        let defs: Vec<f64> = c.iter().map(|d| a.eval(d.def, &values)).collect();
+        assert_eq!(defs, [7.0, 5.0, 7.0]);
     }
 }
