@@ -8,7 +8,7 @@
 //! the evaluation (each comparison is relative to the size of the terms, to [`TOL`]).
 
 use super::{Equations, Inertia, derive};
-use crate::model::{self, Model};
+use crate::model::{self, ModelSpec};
 use crate::symbolic::{Expr, ExprArena};
 
 /// Relative tolerance of the comparisons with the hand-derived closed forms. The largest
@@ -20,7 +20,7 @@ use crate::symbolic::{Expr, ExprArena};
 const TOL: f64 = 5e-15;
 
 /// A model read from `src` and its equations.
-fn derived(src: &str) -> (Model, Equations) {
+fn derived(src: &str) -> (ModelSpec, Equations) {
     let mut m = model::load(src, "test.yaml").unwrap_or_else(|e| panic!("{e}"));
     let eq = derive(&mut m);
     (m, eq)
@@ -28,7 +28,7 @@ fn derived(src: &str) -> (Model, Equations) {
 
 /// Symbol values: the parameters at their defaults, the derived constants filled in,
 /// the coordinates at `q`, the rates at `qd`, the inputs at `u` (file order), `t = 0`.
-fn state(m: &Model, q: &[f64], qd: &[f64], u: &[f64]) -> Vec<f64> {
+fn state(m: &ModelSpec, q: &[f64], qd: &[f64], u: &[f64]) -> Vec<f64> {
     assert_eq!(
         (q.len(), qd.len(), u.len()),
         (m.n_q(), m.n_q(), m.inputs.len())
@@ -45,7 +45,7 @@ fn state(m: &Model, q: &[f64], qd: &[f64], u: &[f64]) -> Vec<f64> {
 }
 
 /// The default value of parameter `name`.
-fn param(m: &Model, name: &str) -> f64 {
+fn param(m: &ModelSpec, name: &str) -> f64 {
     m.params
         .iter()
         .find(|p| p.name == name)
@@ -54,7 +54,7 @@ fn param(m: &Model, name: &str) -> f64 {
 }
 
 /// Evaluates `e` at the symbol values `v`.
-fn ev(m: &Model, e: Expr, v: &[f64]) -> f64 {
+fn ev(m: &ModelSpec, e: Expr, v: &[f64]) -> f64 {
     m.arena.eval(e, v)
 }
 
@@ -70,7 +70,7 @@ fn close(got: f64, want: f64, scale: f64, what: &str) -> f64 {
 }
 
 /// `[x, y, z]` of three expressions at `v`.
-fn ev3(m: &Model, e: &[Expr; 3], v: &[f64]) -> [f64; 3] {
+fn ev3(m: &ModelSpec, e: &[Expr; 3], v: &[f64]) -> [f64; 3] {
     e.map(|x| ev(m, x, v))
 }
 

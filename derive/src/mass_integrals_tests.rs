@@ -13,7 +13,7 @@
 //! normalization (its `∫Φ²` is already 1).
 
 use super::MassIntegrals;
-use crate::model::{self, FieldAtom, Model};
+use crate::model::{self, FieldAtom, ModelSpec};
 use crate::shapes::Shapes;
 use crate::symbolic::Expr;
 
@@ -52,7 +52,7 @@ const TOL: f64 = 1e-14;
 
 /// A uniform cantilever of `modes` modes, clamped to the ground: length 1.3, 0.7 per
 /// length (mass 0.91), EI 5.
-fn cantilever(shapes: &str, normalization: &str, modes: usize) -> Model {
+fn cantilever(shapes: &str, normalization: &str, modes: usize) -> ModelSpec {
     let coords: Vec<String> = (1..=modes).map(|i| format!("u{i}")).collect();
     let src = format!(
         "
@@ -77,9 +77,12 @@ const MASS: f64 = 1.3 * 0.7;
 const EI: f64 = 5.0;
 
 /// `∫ e dm` over the beam for each integrand that `make` builds from the beam's field
-/// expressions (`x`, `φ_i`, `B_ij` through [`Model::field`]), evaluated at the default
+/// expressions (`x`, `φ_i`, `B_ij` through [`ModelSpec::field`]), evaluated at the default
 /// parameters; and the names the modal constants got.
-fn integrate(m: &mut Model, make: impl FnOnce(&mut Model) -> Vec<Expr>) -> (Vec<f64>, Vec<String>) {
+fn integrate(
+    m: &mut ModelSpec,
+    make: impl FnOnce(&mut ModelSpec) -> Vec<Expr>,
+) -> (Vec<f64>, Vec<String>) {
     let integrands = make(m);
     let mut a = std::mem::take(&mut m.arena);
     let before = m.derived.len();
@@ -102,12 +105,12 @@ fn integrate(m: &mut Model, make: impl FnOnce(&mut Model) -> Vec<Expr>) -> (Vec<
 }
 
 /// `φ_i` of beam 0.
-fn phi(m: &mut Model, i: usize) -> Expr {
+fn phi(m: &mut ModelSpec, i: usize) -> Expr {
     m.field(0, FieldAtom::Phi(i))
 }
 
 /// `x` of beam 0.
-fn x(m: &mut Model) -> Expr {
+fn x(m: &mut ModelSpec) -> Expr {
     m.field(0, FieldAtom::X)
 }
 

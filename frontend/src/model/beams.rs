@@ -540,7 +540,7 @@ mod tests {
     }
     /// `models/cantilever_tip_mass.yaml` with the parameter `name: 3.0` added, used as
     /// the modal damping of the beam if `damped`.
-    fn tip_mass_with(name: &str, damped: bool) -> super::super::Model {
+    fn tip_mass_with(name: &str, damped: bool) -> super::super::ModelSpec {
         let src = include_str!("../../../models/cantilever_tip_mass.yaml");
         let coords = "      coordinates: [u1, u2, u3]\n";
         assert!(
@@ -577,7 +577,7 @@ mod tests {
             let mut want: Vec<String> = reference.derived.iter().map(|d| d.name.clone()).collect();
             want[0] = "k11[2]".into();
             assert_eq!(names, want);
-            let stiffness = |m: &super::super::Model, v: &[f64]| -> Vec<f64> {
+            let stiffness = |m: &super::super::ModelSpec, v: &[f64]| -> Vec<f64> {
                 m.stiffness.iter().map(|s| m.arena.eval(s.2, v)).collect()
             };
             assert_eq!(stiffness(&m, &v), stiffness(&reference, &rv));
