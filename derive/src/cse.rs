@@ -9,7 +9,7 @@
 
 use rustc_hash::FxHashMap;
 
-use crate::symbolic::{Expr, ExprArena, Func, Node, Num, SymbolKind};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Node, Num, SymbolKind};
 
 /// A value used by an instruction.
 #[derive(Clone, Copy, Debug, PartialEq)]

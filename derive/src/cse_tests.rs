@@ -5,8 +5,8 @@
 use rustc_hash::FxHashMap;
 
 use super::{Env, Lowering, OpCount, Program};
-use crate::model::ModelSpec;
-use crate::symbolic::{Expr, ExprArena, SymbolKind};
+use kanegen_frontend::model::ModelSpec;
+use kanegen_frontend::symbolic::{Expr, ExprArena, SymbolKind};
 
 /// A small deterministic generator (xorshift64*), uniform in `[lo, hi)`.
 struct Rng(u64);
@@ -359,7 +359,7 @@ fn lowered_models_equal_their_expressions() {
     for path in model_files() {
         let name = path.file_stem().unwrap().to_str().unwrap().to_owned();
         let src = std::fs::read_to_string(&path).unwrap();
-        let mut m = crate::model::load(&src, &format!("models/{name}.yaml")).unwrap();
+        let mut m = kanegen_frontend::model::load(&src, &format!("models/{name}.yaml")).unwrap();
         let groups = model_outputs(&mut m);
         let roots: Vec<Expr> = groups.iter().flat_map(|g| g.1.iter().copied()).collect();
         let lower = |m: &mut ModelSpec, plain: bool| {
@@ -417,7 +417,7 @@ fn lowered_models_equal_their_expressions() {
             }
             symbols[m.time.index()] = t;
             m.fill_derived(&mut symbols);
-            let mut ev = crate::symbolic::Evaluator::new(&m.arena, &symbols);
+            let mut ev = kanegen_frontend::symbolic::Evaluator::new(&m.arena, &symbols);
             let expected: Vec<f64> = roots.iter().map(|&e| ev.eval(e)).collect();
             let base = Env {
                 params: &params,
@@ -460,7 +460,7 @@ fn passes_keep_every_value_to_the_bit() {
     for path in model_files() {
         let name = path.file_stem().unwrap().to_str().unwrap().to_owned();
         let src = std::fs::read_to_string(&path).unwrap();
-        let mut m = crate::model::load(&src, &format!("models/{name}.yaml")).unwrap();
+        let mut m = kanegen_frontend::model::load(&src, &format!("models/{name}.yaml")).unwrap();
         let groups = model_outputs(&mut m);
         let lower = |m: &mut ModelSpec, plain: bool| {
             let mut low = if plain {

@@ -8,8 +8,8 @@
 //! the evaluation (each comparison is relative to the size of the terms, to [`TOL`]).
 
 use super::{Equations, Inertia, derive};
-use crate::model::{self, ModelSpec};
-use crate::symbolic::{Expr, ExprArena};
+use kanegen_frontend::model::{self, ModelSpec};
+use kanegen_frontend::symbolic::{Expr, ExprArena};
 
 /// Relative tolerance of the comparisons with the hand-derived closed forms. The largest
 /// error measured over every comparison of this file is 8.1e-16 (`M12` of the double

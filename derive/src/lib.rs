@@ -8,9 +8,8 @@ pub mod linearize;
 pub mod passes;
 pub mod rewrite;
 
-// The front end, under the paths the generator's modules use.
 pub use kanegen_frontend::{ModelError, ModelErrors};
-pub(crate) use kanegen_frontend::{model, shapes, symbolic};
+use kanegen_frontend::{model, symbolic};
 
 /// Reads, validates, derives and emits one model: the text of its Rust module.
 /// `origin` names the file in messages and in the header (workspace-relative).

@@ -7,8 +7,8 @@
 //! that are not equilibria (a steadily spinning hub, a driven trajectory).
 
 use crate::kane::Equations;
-use crate::model::ModelSpec;
-use crate::symbolic::Expr;
+use kanegen_frontend::model::ModelSpec;
+use kanegen_frontend::symbolic::Expr;
 
 /// `K = ∂r/∂q` and `C = ∂r/∂q̇` (each row-major `n_q × n_q`) and `∂f/∂u`.
 #[derive(Clone)]

@@ -9,8 +9,8 @@ use std::rc::Rc;
 
 use rustc_hash::FxHashMap;
 
-use crate::model::{Beam, Constants, Element, FieldAtom};
-use crate::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
+use kanegen_frontend::model::{Beam, Constants, Element, FieldAtom};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Node, Num, Symbol, SymbolKind};
 
 /// A monomial in field symbols: (field index, power), sorted.
 type Mono = Vec<(usize, u32)>;
@@ -178,7 +178,7 @@ impl MassIntegrals {
             a.mul_all(&[r, bm.mass, lp])
         } else {
             // The atoms' values at the rule's nodes are computed once per beam and atom.
-            let rule = crate::shapes::Shapes::composite_rule();
+            let rule = kanegen_frontend::shapes::Shapes::composite_rule();
             let tables: Vec<(Rc<Vec<f64>>, i32)> = atoms
                 .iter()
                 .map(|&(atom, p)| {

@@ -13,9 +13,9 @@
 //! normalization (its `∫Φ²` is already 1).
 
 use super::MassIntegrals;
-use crate::model::{self, FieldAtom, ModelSpec};
-use crate::shapes::Shapes;
-use crate::symbolic::Expr;
+use kanegen_frontend::model::{self, FieldAtom, ModelSpec};
+use kanegen_frontend::shapes::Shapes;
+use kanegen_frontend::symbolic::Expr;
 
 /// Roots of `cos β cosh β = −1` (mpmath, 30 digits, rounded to f64).
 const BETA: [f64; 4] = [

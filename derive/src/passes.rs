@@ -26,7 +26,7 @@
 use rustc_hash::FxHashMap;
 
 use crate::cse::{Inst, Operand, Program};
-use crate::symbolic::{Expr, Func};
+use kanegen_frontend::symbolic::{Expr, Func};
 
 /// Runs every pass on `p`; `reassociate`: also `share_subsets`, which changes roundings.
 pub fn optimize(p: &mut Program, reassociate: bool) {

@@ -12,7 +12,7 @@
 
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use crate::symbolic::{Expr, ExprArena, Func, Node, Num};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Node, Num};
 
 /// Pairs of functions whose squares combine: `a² + sign·b² = 1`.
 const SQUARE_PAIRS: [(Func, Func, i64); 2] =

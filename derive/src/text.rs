@@ -7,9 +7,9 @@ use std::fmt::Write as _;
 use rustc_hash::FxHashMap;
 
 use crate::kane::Equations;
-use crate::model::ModelSpec;
-use crate::symbolic::expand::{Poly, Truncation};
-use crate::symbolic::{Expr, ExprArena, Node, Num};
+use kanegen_frontend::model::ModelSpec;
+use kanegen_frontend::symbolic::expand::{Poly, Truncation};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Node, Num};
 
 /// Largest expansion (in terms) printed in expanded form.
 pub const EXPAND_LIMIT: usize = 60;
@@ -189,12 +189,12 @@ fn header(model: &ModelSpec) -> String {
 /// that the expressions use: definition when short, meaning, value at the defaults.
 fn constants_section(model: &ModelSpec, exprs: &[Expr]) -> String {
     let a = &model.arena;
-    let mut used: Vec<crate::symbolic::Symbol> =
+    let mut used: Vec<kanegen_frontend::symbolic::Symbol> =
         exprs.iter().flat_map(|&e| a.free_symbols(e)).collect();
     used.sort();
     used.dedup();
     let values = model.default_symbol_values();
-    let derived: Vec<&crate::model::Derived> = model
+    let derived: Vec<&kanegen_frontend::model::Derived> = model
         .derived
         .iter()
         .filter(|d| used.contains(&d.sym))
@@ -278,7 +278,8 @@ pub fn truncated_text(
     for &k in small {
         syms.extend([model.coords[k].q, model.coords[k].u, model.coords[k].a]);
     }
-    let speeds: Vec<crate::symbolic::Symbol> = model.coords.iter().map(|c| c.u).collect();
+    let speeds: Vec<kanegen_frontend::symbolic::Symbol> =
+        model.coords.iter().map(|c| c.u).collect();
     let t = Truncation {
         small: &syms,
         order,
@@ -331,7 +332,7 @@ type RateGroups = std::collections::BTreeMap<Vec<(usize, i32)>, Poly>;
 pub fn grouped(
     a: &mut ExprArena,
     p: &Poly,
-    speeds: &[crate::symbolic::Symbol],
+    speeds: &[kanegen_frontend::symbolic::Symbol],
     format: Format,
 ) -> String {
     let speed_exprs: Vec<Expr> = speeds.iter().map(|&s| a.sym(s)).collect();
@@ -623,7 +624,7 @@ fn latex_factor(a: &ExprArena, e: Expr, nm: &FxHashMap<Expr, String>) -> String 
         }
         Node::Fn(f, x) => {
             let name = match f {
-                crate::symbolic::Func::Sqrt => {
+                kanegen_frontend::symbolic::Func::Sqrt => {
                     return format!("\\sqrt{{{}}}", latex_with(a, *x, nm));
                 }
                 other => other.name(),
