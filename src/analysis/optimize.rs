@@ -5,10 +5,11 @@
 
 use serde_json::json;
 
-use super::pso::{self, Settings};
-use super::study::Study;
+use super::pso::{self, Outcome, Settings};
+use super::study::{RunResult, Study};
 use crate::sim::report;
 use crate::sim::run::Trajectory;
+use crate::sim::scenario::{OptimizeSpec, Scenario};
 
 /// Options of `kanegen optimize`.
 #[derive(Clone, Debug, Default)]
@@ -47,6 +48,45 @@ pub fn parse_bound(text: &str) -> Result<(String, f64, f64), String> {
 pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
     let (mut study, sc) = Study::open(&args.scenario, args.solver)?;
     let spec = sc.optimize.clone().unwrap_or_default();
+    let bounds = searched_bounds(args, &spec, &study, &sc)?;
+    let objective = args.objective.clone().or(spec.objective.clone()).ok_or(
+        "no objective: give --objective SUMMARY_NAME or `objective` in the `optimize` section",
+    )?;
+    let objective = study.objective(&sc, &objective)?;
+    let settings = swarm_settings(args, &spec)?;
+    let names: Vec<String> = bounds.iter().map(|b| b.0.clone()).collect();
+    // Fail early (with the file's message) if the bounds' centre does not even load.
+    let centre: Vec<f64> = bounds.iter().map(|b| 0.5 * (b.1 + b.2)).collect();
+    study.load(&overrides(&names, &centre))?;
+
+    let (outcome, wall) = run_swarm(&study, &objective, &bounds, &settings);
+    let at_best = study.run(&overrides(&names, &outcome.best), Some(&objective));
+    let (csv_path, svg_path) = write_history(&args.out, &sc.name, &objective, &names, &outcome)?;
+    let found = Found {
+        sc: &sc,
+        objective: &objective,
+        bounds: &bounds,
+        settings: &settings,
+        outcome: &outcome,
+        at_best: &at_best,
+        wall,
+        files: (&csv_path, &svg_path),
+    };
+    Ok(if args.json {
+        json_report(&found)
+    } else {
+        text_report(&found)
+    })
+}
+
+/// The searched parameters and their bounds: `--param` if given, else the `optimize`
+/// section's; each must be a parameter of the model, searched once.
+fn searched_bounds(
+    args: &OptimizeArgs,
+    spec: &OptimizeSpec,
+    study: &Study,
+    sc: &Scenario,
+) -> Result<Vec<(String, f64, f64)>, String> {
     let bounds: Vec<(String, f64, f64)> = if args.params.is_empty() {
         spec.parameters.clone()
     } else {
@@ -73,10 +113,12 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
             return Err(format!("`{name}` is searched twice"));
         }
     }
-    let objective = args.objective.clone().or(spec.objective.clone()).ok_or(
-        "no objective: give --objective SUMMARY_NAME or `objective` in the `optimize` section",
-    )?;
-    let objective = study.objective(&sc, &objective)?;
+    Ok(bounds)
+}
+
+/// The swarm's size, iterations and seed: the command line's, else the section's, else
+/// [`Settings::default`]'s.
+fn swarm_settings(args: &OptimizeArgs, spec: &OptimizeSpec) -> Result<Settings, String> {
     let defaults = Settings::default();
     let settings = Settings {
         swarm: args.swarm.or(spec.swarm).unwrap_or(defaults.swarm),
@@ -90,14 +132,22 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
     if settings.swarm == 0 {
         return Err("--swarm must be at least 1".into());
     }
-    let names: Vec<String> = bounds.iter().map(|b| b.0.clone()).collect();
-    let overrides = |x: &[f64]| -> Vec<(String, f64)> {
-        names.iter().cloned().zip(x.iter().copied()).collect()
-    };
-    // Fail early (with the file's message) if the bounds' centre does not even load.
-    let centre: Vec<f64> = bounds.iter().map(|b| 0.5 * (b.1 + b.2)).collect();
-    study.load(&overrides(&centre))?;
+    Ok(settings)
+}
 
+/// The scenario's overrides for the searched `names` at the point `x`.
+fn overrides(names: &[String], x: &[f64]) -> Vec<(String, f64)> {
+    names.iter().cloned().zip(x.iter().copied()).collect()
+}
+
+/// The particle swarm over the scenario's runs, with a progress bar; the outcome and the
+/// wall time in seconds.
+fn run_swarm(
+    study: &Study,
+    objective: &str,
+    bounds: &[(String, f64, f64)],
+    settings: &Settings,
+) -> (Outcome, f64) {
     let start = std::time::Instant::now();
     let total = settings.swarm * (settings.iterations + 1);
     let bar = indicatif::ProgressBar::new(total as u64);
@@ -107,18 +157,27 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    let names: Vec<String> = bounds.iter().map(|b| b.0.clone()).collect();
     let box_: Vec<(f64, f64)> = bounds.iter().map(|b| (b.1, b.2)).collect();
     let outcome = pso::minimize(
-        |x: &[f64]| study.run(&overrides(x), Some(&objective)).objective,
+        |x: &[f64]| study.run(&overrides(&names, x), Some(objective)).objective,
         &box_,
-        &settings,
+        settings,
         &mut |done, _| bar.set_position(done as u64),
     );
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let best = study.run(&overrides(&outcome.best), Some(&objective));
+    (outcome, start.elapsed().as_secs_f64())
+}
 
-    // History: CSV and convergence plot.
+/// Writes the convergence history (best value, swarm mean and best point per iteration)
+/// to `OUT/<stem>_optimize.csv` and its plot to `OUT/<stem>_optimize.svg`; their paths.
+fn write_history(
+    out: &str,
+    stem: &str,
+    objective: &str,
+    names: &[String],
+    outcome: &Outcome,
+) -> Result<(String, String), String> {
     let mut traj = Trajectory {
         names: vec!["best".into(), "mean".into()],
         ..Trajectory::default()
@@ -130,72 +189,96 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
         row.extend(&it.best);
         traj.rows.push(row);
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("cannot create `{}`: {e}", args.out))?;
-    let csv_path = format!("{}/{}_optimize.csv", args.out, sc.name);
-    let svg_path = format!("{}/{}_optimize.svg", args.out, sc.name);
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{out}`: {e}"))?;
+    let csv_path = format!("{out}/{stem}_optimize.csv");
+    let svg_path = format!("{out}/{stem}_optimize.svg");
     let csv = report::csv_versus(&traj, "iteration");
     std::fs::write(&csv_path, csv).map_err(|e| format!("cannot write `{csv_path}`: {e}"))?;
-    std::fs::write(
-        &svg_path,
-        report::svg_versus(
-            &traj,
-            &[0, 1],
-            &format!("{}: {objective} (best and swarm mean)", sc.name),
-            "iteration",
-        ),
-    )
-    .map_err(|e| format!("cannot write `{svg_path}`: {e}"))?;
+    let title = format!("{stem}: {objective} (best and swarm mean)");
+    let svg = report::svg_versus(&traj, &[0, 1], &title, "iteration");
+    std::fs::write(&svg_path, svg).map_err(|e| format!("cannot write `{svg_path}`: {e}"))?;
+    Ok((csv_path, svg_path))
+}
 
-    let tuned_name = sc.tuned.map(|(i, _)| sc.model.parameters()[i]);
-    if args.json {
-        let values: serde_json::Map<String, serde_json::Value> = names
-            .iter()
-            .cloned()
-            .zip(outcome.best.iter().map(|x| json!(x)))
-            .collect();
-        let summary: serde_json::Map<String, serde_json::Value> = best
-            .summary
-            .iter()
-            .map(|v| (v.name.clone(), json!(v.value)))
-            .collect();
-        return Ok(format!(
-            "{}\n",
-            json!({
-                "scenario": sc.name, "model": sc.model.name(), "solver": sc.model.solver(),
-                "objective": objective, "best_value": outcome.best_value,
-                "best": values, "tuned": tuned_name.map(|n| json!({ n: best.tuned })),
-                "summary": summary, "evaluations": outcome.evaluations,
-                "swarm": settings.swarm, "iterations": settings.iterations, "seed": settings.seed,
-                "wall_seconds": wall, "history": csv_path, "plot": svg_path,
-            })
-        ));
+/// What a finished search reports.
+struct Found<'a> {
+    sc: &'a Scenario,
+    objective: &'a str,
+    bounds: &'a [(String, f64, f64)],
+    settings: &'a Settings,
+    outcome: &'a Outcome,
+    /// The scenario run again at the optimum (its summary and tuned value).
+    at_best: &'a RunResult,
+    /// Wall time of the search, in seconds.
+    wall: f64,
+    /// The history's CSV and SVG paths.
+    files: (&'a str, &'a str),
+}
+
+impl Found<'_> {
+    /// The name of the scenario's tuned parameter, if it tunes one.
+    fn tuned_name(&self) -> Option<&str> {
+        self.sc.tuned.map(|(i, _)| self.sc.model.parameters()[i])
     }
+}
+
+/// The report of `--json`, one line.
+fn json_report(f: &Found) -> String {
+    let values: serde_json::Map<String, serde_json::Value> = f
+        .bounds
+        .iter()
+        .map(|b| b.0.clone())
+        .zip(f.outcome.best.iter().map(|x| json!(x)))
+        .collect();
+    let summary: serde_json::Map<String, serde_json::Value> = f
+        .at_best
+        .summary
+        .iter()
+        .map(|v| (v.name.clone(), json!(v.value)))
+        .collect();
+    let (s, sc) = (f.settings, f.sc);
+    format!(
+        "{}\n",
+        json!({
+            "scenario": sc.name, "model": sc.model.name(), "solver": sc.model.solver(),
+            "objective": f.objective, "best_value": f.outcome.best_value,
+            "best": values, "tuned": f.tuned_name().map(|n| json!({ n: f.at_best.tuned })),
+            "summary": summary, "evaluations": f.outcome.evaluations,
+            "swarm": s.swarm, "iterations": s.iterations, "seed": s.seed,
+            "wall_seconds": f.wall, "history": f.files.0, "plot": f.files.1,
+        })
+    )
+}
+
+/// The report for a person: the settings, the table of the optimum and the summary there.
+fn text_report(f: &Found) -> String {
+    let (s, sc, objective) = (f.settings, f.sc, f.objective);
     let mut out = format!(
         "{} ({}, {} solver): minimized {objective} by particle swarm (swarm {}, {} iterations, seed {}): {} runs, {:.1} s wall\n",
         sc.name,
         sc.model.name(),
         sc.model.solver(),
-        settings.swarm,
-        settings.iterations,
-        settings.seed,
-        outcome.evaluations,
-        wall
+        s.swarm,
+        s.iterations,
+        s.seed,
+        f.outcome.evaluations,
+        f.wall
     );
     out += &format!(
         "  {:<12} {:>14} {:>14} {:>14}\n",
         "parameter", "optimum", "low", "high"
     );
-    for (k, (name, lo, hi)) in bounds.iter().enumerate() {
-        out += &format!("  {name:<12} {:>14.6} {lo:>14} {hi:>14}\n", outcome.best[k]);
+    for ((name, lo, hi), x) in f.bounds.iter().zip(&f.outcome.best) {
+        out += &format!("  {name:<12} {x:>14.6} {lo:>14} {hi:>14}\n");
     }
-    if let (Some(n), Some(v)) = (tuned_name, best.tuned) {
+    if let (Some(n), Some(v)) = (f.tuned_name(), f.at_best.tuned) {
         out += &format!("  {n:<12} {v:>14.6} (tuned)\n");
     }
-    out += &format!("  {objective} = {}\n", outcome.best_value);
-    if !best.summary.is_empty() {
+    out += &format!("  {objective} = {}\n", f.outcome.best_value);
+    if !f.at_best.summary.is_empty() {
         out += "summary at the optimum:\n";
-        out += &report::summary_text(&best.summary);
+        out += &report::summary_text(&f.at_best.summary);
     }
-    out += &format!("wrote {csv_path} and {svg_path}\n");
-    Ok(out)
+    out += &format!("wrote {} and {}\n", f.files.0, f.files.1);
+    out
 }
