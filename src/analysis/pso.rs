@@ -154,61 +154,91 @@ where
             "pso::minimize: bounds of coordinate {k} must be finite with lo < hi, got ({lo}, {hi})"
         );
     }
-
-    let swarm = settings.swarm;
-    let total = swarm * (settings.iterations + 1);
-    let vmax: Vec<f64> = bounds
-        .iter()
-        .map(|&(lo, hi)| settings.max_velocity * (hi - lo))
-        .collect();
+    let total = settings.swarm * (settings.iterations + 1);
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
-
-    let mut positions = Vec::with_capacity(swarm);
-    let mut velocities = Vec::with_capacity(swarm);
-    for _ in 0..swarm {
-        let x: Vec<f64> = bounds
-            .iter()
-            .map(|&(lo, hi)| (lo + rng.random::<f64>() * (hi - lo)).clamp(lo, hi))
-            .collect();
-        let v: Vec<f64> = vmax
-            .iter()
-            .map(|&m| (2.0 * rng.random::<f64>() - 1.0) * m)
-            .collect();
-        positions.push(x);
-        velocities.push(v);
+    let mut swarm = Swarm::new(bounds, settings, &mut rng);
+    let mut history = Vec::with_capacity(settings.iterations + 1);
+    for iteration in 0..=settings.iterations {
+        if iteration > 0 {
+            swarm.fly(bounds, settings, &mut rng);
+        }
+        let values = evaluate(&f, &swarm.positions);
+        swarm.remember(&values, iteration == 0);
+        history.push(Iteration {
+            iteration,
+            best_value: swarm.best_value,
+            mean_value: finite_mean(&values),
+            best: swarm.best.clone(),
+        });
+        progress(settings.swarm * (iteration + 1), total);
     }
+    Outcome {
+        best: swarm.best,
+        best_value: swarm.best_value,
+        evaluations: total,
+        history,
+    }
+}
 
-    let values = evaluate(&f, &positions);
-    let mut evaluations = swarm;
-    let mut personal = positions.clone();
-    let mut personal_values = values.clone();
-    let mut global = 0;
-    for (i, &y) in values.iter().enumerate() {
-        if y < personal_values[global] {
-            global = i;
+/// The particles: positions, velocities, their own bests and the swarm's best.
+struct Swarm {
+    positions: Vec<Vec<f64>>,
+    velocities: Vec<Vec<f64>>,
+    /// Largest velocity component of each coordinate.
+    vmax: Vec<f64>,
+    personal: Vec<Vec<f64>>,
+    personal_values: Vec<f64>,
+    best: Vec<f64>,
+    best_value: f64,
+}
+
+impl Swarm {
+    /// The initial swarm: for each particle in turn, its coordinates uniform in the box,
+    /// then its velocity components uniform in `±max_velocity * (hi - lo)`.
+    fn new(bounds: &[(f64, f64)], settings: &Settings, rng: &mut ChaCha8Rng) -> Swarm {
+        let vmax: Vec<f64> = bounds
+            .iter()
+            .map(|&(lo, hi)| settings.max_velocity * (hi - lo))
+            .collect();
+        let mut positions = Vec::with_capacity(settings.swarm);
+        let mut velocities = Vec::with_capacity(settings.swarm);
+        for _ in 0..settings.swarm {
+            let x: Vec<f64> = bounds
+                .iter()
+                .map(|&(lo, hi)| (lo + rng.random::<f64>() * (hi - lo)).clamp(lo, hi))
+                .collect();
+            let v: Vec<f64> = vmax
+                .iter()
+                .map(|&m| (2.0 * rng.random::<f64>() - 1.0) * m)
+                .collect();
+            positions.push(x);
+            velocities.push(v);
+        }
+        Swarm {
+            personal: positions.clone(),
+            personal_values: vec![f64::INFINITY; settings.swarm],
+            best: positions[0].clone(),
+            best_value: f64::INFINITY,
+            positions,
+            velocities,
+            vmax,
         }
     }
-    let mut best = personal[global].clone();
-    let mut best_value = personal_values[global];
-    let mut history = Vec::with_capacity(settings.iterations + 1);
-    history.push(Iteration {
-        iteration: 0,
-        best_value,
-        mean_value: finite_mean(&values),
-        best: best.clone(),
-    });
-    progress(evaluations, total);
 
-    for iteration in 1..=settings.iterations {
-        for ((x, v), p) in positions.iter_mut().zip(&mut velocities).zip(&personal) {
+    /// One synchronous update of every particle (`r1`, `r2` drawn per particle and
+    /// coordinate, in that order); a coordinate that would leave the box is clamped to
+    /// the bound and its velocity set to zero.
+    fn fly(&mut self, bounds: &[(f64, f64)], settings: &Settings, rng: &mut ChaCha8Rng) {
+        let particles = self.positions.iter_mut().zip(&mut self.velocities);
+        for ((x, v), p) in particles.zip(&self.personal) {
             for d in 0..bounds.len() {
                 let (lo, hi) = bounds[d];
                 let r1 = rng.random::<f64>();
                 let r2 = rng.random::<f64>();
                 let mut vd = settings.inertia * v[d]
                     + settings.cognitive * r1 * (p[d] - x[d])
-                    + settings.social * r2 * (best[d] - x[d]);
-                vd = vd.clamp(-vmax[d], vmax[d]);
+                    + settings.social * r2 * (self.best[d] - x[d]);
+                vd = vd.clamp(-self.vmax[d], self.vmax[d]);
                 let mut xd = x[d] + vd;
                 if xd < lo {
                     xd = lo;
@@ -221,33 +251,34 @@ where
                 v[d] = vd;
             }
         }
-
-        let values = evaluate(&f, &positions);
-        evaluations += swarm;
-        for (i, &y) in values.iter().enumerate() {
-            if y < personal_values[i] {
-                personal_values[i] = y;
-                personal[i].clone_from(&positions[i]);
-            }
-            if y < best_value {
-                best_value = y;
-                best.clone_from(&positions[i]);
-            }
-        }
-        history.push(Iteration {
-            iteration,
-            best_value,
-            mean_value: finite_mean(&values),
-            best: best.clone(),
-        });
-        progress(evaluations, total);
     }
 
-    Outcome {
-        best,
-        best_value,
-        evaluations,
-        history,
+    /// Takes the values of the current positions into the particles' and the swarm's
+    /// bests. The initial swarm's best is its first smallest value (particle 0 when no
+    /// value is below `+inf`).
+    fn remember(&mut self, values: &[f64], initial: bool) {
+        if initial {
+            self.personal_values = values.to_vec();
+            let mut global = 0;
+            for (i, &y) in values.iter().enumerate() {
+                if y < values[global] {
+                    global = i;
+                }
+            }
+            self.best = self.personal[global].clone();
+            self.best_value = values[global];
+            return;
+        }
+        for (i, &y) in values.iter().enumerate() {
+            if y < self.personal_values[i] {
+                self.personal_values[i] = y;
+                self.personal[i].clone_from(&self.positions[i]);
+            }
+            if y < self.best_value {
+                self.best_value = y;
+                self.best.clone_from(&self.positions[i]);
+            }
+        }
     }
 }
 
