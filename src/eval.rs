@@ -94,7 +94,16 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     let (mut m, mut f, mut a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
     let bound = model.bind(&params);
     bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
+    crate::diagnose::check_dynamics(model.as_ref(), &q, &m, &f)?;
     bound.qdd(req.t, &q, &qd, &u, &mut a);
+    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+        return Err(format!(
+            "the accelerations are not finite at this state (`{}`: {}), though the mass \
+             matrix and forcing are: the mass matrix is too close to singular",
+            model.coordinates()[i],
+            a[i]
+        ));
+    }
     let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
     Ok(json!({
         "model": model.name(),

@@ -17,6 +17,7 @@
 
 pub mod analysis;
 pub mod cli;
+pub mod diagnose;
 pub mod eval;
 pub mod formulas;
 pub mod generic;

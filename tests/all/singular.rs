@@ -1,0 +1,89 @@
+//! States where the equations are not usable: `eval` and `modes` refuse them with the
+//! cause (a gimbal lock, a singular or subnormal mass matrix, a forcing that is not
+//! finite) instead of printing `null` accelerations with exit status 0.
+
+use crate::support::{kanegen, stderr};
+
+/// A model file written to a fresh temporary folder; its path.
+fn model_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("kanegen-singular-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(format!("{name}.yaml"));
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// soft_capture_2joint's base is parametrized by the angles a0, b0, c0 (R = Rx Ry Rz):
+/// at b0 = ±π/2 the axes of a0 and c0 line up.
+#[test]
+fn the_euler_angle_singularity_of_a_floating_base_is_named() {
+    for b0 in ["1.5707963267948966", "-1.5707963267948966", "1.5707963"] {
+        let q = format!("--q=0,0,0,0,{b0},0,0,0,0,0,0,0,0,0");
+        let e = stderr(&kanegen(&["eval", "soft_capture_2joint", &q]));
+        assert!(e.contains("gimbal lock"), "{b0}: {e}");
+        assert!(
+            e.contains("`a0`, `b0`, `c0`") && e.contains("joint `float`"),
+            "{e}"
+        );
+        assert!(e.contains(&format!("`b0` = {b0}")), "{e}");
+        assert!(e.contains("`rotation`"), "the way out: {e}");
+    }
+    // Away from it the evaluation is fine.
+    let q = "--q=0,0,0,0,1.2,0,0,0,0,0,0,0,0,0";
+    assert!(
+        kanegen(&["eval", "soft_capture_2joint", q])
+            .status
+            .success()
+    );
+}
+
+#[test]
+fn coaxial_joints_through_a_body_without_inertia_are_singular() {
+    let p = model_file(
+        "coaxial",
+        "bodies:\n  - {name: a, mass: 1, inertia: [1, 1, 0]}\n  - {name: b, mass: 1, inertia: [1, 1, 1], com: [1, 0, 0]}\njoints:\n  - {name: j1, kind: revolute, parent: ground, child: a, axis: z, coordinate: q1}\n  - {name: j2, kind: revolute, parent: a, child: b, axis: z, coordinate: q2}\n",
+    );
+    let e = stderr(&kanegen(&["eval", &p, "--solver", "generic"]));
+    assert!(e.contains("singular") && e.contains("`q1`, `q2`"), "{e}");
+    // With an inertia about the common axis it is not.
+    let fine = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("[1, 1, 0]", "[1, 1, 1]");
+    let p = model_file("coaxial_fine", &fine);
+    assert!(
+        kanegen(&["eval", &p, "--solver", "generic"])
+            .status
+            .success()
+    );
+}
+
+#[test]
+fn subnormal_masses_are_refused() {
+    let p = model_file(
+        "subnormal",
+        "parameters: {m: 1e-310}\nbodies:\n  - {name: a, mass: m, inertia: [m, m, m]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}\n",
+    );
+    let e = stderr(&kanegen(&["eval", &p, "--solver", "generic"]));
+    assert!(e.contains("subnormal"), "{e}");
+}
+
+#[test]
+fn a_forcing_that_is_not_finite_is_named() {
+    for (value, q, shown) in [("1/q", "0", "inf"), ("sqrt(q - 1)", "0", "NaN")] {
+        let p = model_file(
+            "force",
+            &format!(
+                "bodies:\n  - {{name: a, mass: 1, inertia: [1, 1, 1]}}\njoints:\n  - {{name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}}\nforces:\n  - {{coordinate: q, value: {value}}}\n"
+            ),
+        );
+        let q = format!("--q={q}");
+        let e = stderr(&kanegen(&["eval", &p, "--solver", "generic", &q]));
+        assert!(
+            e.contains("the forcing is not finite") && e.contains(&format!("`q` is {shown}")),
+            "{value}: {e}"
+        );
+        // At a state where the formula is finite the evaluation is fine.
+        let ok = kanegen(&["eval", &p, "--solver", "generic", "--q=2"]);
+        assert!(ok.status.success(), "{value}");
+    }
+}
