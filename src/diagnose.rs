@@ -13,8 +13,28 @@ const SINGULAR: f64 = 1e-12;
 /// Checks `M` (row-major `n × n`) and `f` of `model` at `q`: `Ok` when both are finite
 /// and `M` is positive definite, else the cause as a message.
 pub fn check_dynamics(model: &dyn Model, q: &[f64], m: &[f64], f: &[f64]) -> Result<(), String> {
-    let coords = model.coordinates();
-    let n = coords.len();
+    let all: Vec<usize> = (0..model.coordinates().len()).collect();
+    check_free(model, q, m, f, &all)
+}
+
+/// [`check_dynamics`] for the coordinates `free` only (the others held): their block of
+/// `M` and their entries of `f`.
+pub fn check_free(
+    model: &dyn Model,
+    q: &[f64],
+    m: &[f64],
+    f: &[f64],
+    free: &[usize],
+) -> Result<(), String> {
+    let all = model.coordinates();
+    let coords: Vec<&str> = free.iter().map(|&i| all[i]).collect();
+    let nq = all.len();
+    let n = free.len();
+    let m: Vec<f64> = free
+        .iter()
+        .flat_map(|&i| free.iter().map(move |&j| m[i * nq + j]))
+        .collect();
+    let f: Vec<f64> = free.iter().map(|&i| f[i]).collect();
     if let Some(k) = m.iter().position(|x| !x.is_finite()) {
         return Err(format!(
             "the mass matrix is not finite at this state: its entry ({}, {}) is {} \
@@ -42,7 +62,7 @@ pub fn check_dynamics(model: &dyn Model, q: &[f64], m: &[f64], f: &[f64]) -> Res
             coords[i], f[i]
         ));
     }
-    let mat = DMatrix::from_row_slice(n, n, m);
+    let mat = DMatrix::from_row_slice(n, n, &m);
     let eig = SymmetricEigen::new(mat);
     let largest = eig.eigenvalues.iter().fold(0.0f64, |s, x| s.max(x.abs()));
     let (k, smallest) =
@@ -59,23 +79,26 @@ pub fn check_dynamics(model: &dyn Model, q: &[f64], m: &[f64], f: &[f64]) -> Res
     }
     let v = eig.eigenvectors.column(k);
     let vmax = v.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-    let involved: Vec<usize> = (0..n).filter(|&i| v[i].abs() > 0.1 * vmax).collect();
+    let involved: Vec<usize> = (0..n)
+        .filter(|&i| v[i].abs() > 0.1 * vmax)
+        .map(|i| free[i])
+        .collect();
     if smallest < -SINGULAR * largest {
         return Err(format!(
             "the mass matrix is not positive definite at this state (an eigenvalue {smallest:e} \
              against {largest:e}; a negative or subnormal mass or inertia), mostly in {}",
-            names(coords, &involved)
+            names(all, &involved)
         ));
     }
     if let Some(spec) = spec_of(model)
-        && let Some(msg) = gimbal_lock(&spec, coords, q, &involved)
+        && let Some(msg) = gimbal_lock(&spec, all, q, &involved)
     {
         return Err(msg);
     }
     Err(format!(
         "the mass matrix is singular at this state: the rates of {} together move no mass \
          (a massless body, or joint axes that line up here)",
-        names(coords, &involved)
+        names(all, &involved)
     ))
 }
 

@@ -141,6 +141,14 @@ pub fn modes_command(
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
     let sys = model.bind(&params);
     let (locked, auto) = locks(sys.as_ref(), &at, explicit)?;
+    if locked.len() == model.coordinates().len() {
+        return Err(format!(
+            "every coordinate of model `{}` is locked ({}), so there is nothing to analyze: \
+             lock fewer (`--lock none` keeps them all free)",
+            model.name(),
+            names_of(model.coordinates(), &locked)
+        ));
+    }
     let lin = linear::linearize(sys.as_ref(), &at, &locked)?;
     let report = ModesReport {
         model: model.as_ref(),

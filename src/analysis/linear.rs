@@ -59,6 +59,7 @@ fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Ful
     let mut m = vec![0.0; n * n];
     let mut f = vec![0.0; n];
     sys.dynamics(at.t, &at.q, &at.qd, &at.u, &mut m, &mut f);
+    crate::diagnose::check_free(sys.model(), &at.q, &m, &f, free)?;
     let nf = free.len();
     let mut qdd = vec![0.0; n];
     if nf > 0 {

@@ -87,3 +87,37 @@ fn a_forcing_that_is_not_finite_is_named() {
         assert!(ok.status.success(), "{value}");
     }
 }
+
+#[test]
+fn modes_name_the_cause_too() {
+    let e = stderr(&kanegen(&[
+        "modes",
+        "soft_capture_2joint",
+        "--at",
+        "b0=1.5707963267948966",
+    ]));
+    assert!(e.contains("gimbal lock") && e.contains("`b0`"), "{e}");
+    // A singular block of locked coordinates does not matter: only the free block counts.
+    let ok = kanegen(&[
+        "modes",
+        "soft_capture_2joint",
+        "--at",
+        "b0=1.5707963267948966",
+        "--lock",
+        "a0,b0,c0",
+    ]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
+
+#[test]
+fn modes_with_every_coordinate_locked_is_refused() {
+    let e = stderr(&kanegen(&["modes", "double_pendulum", "--lock", "q1,q2"]));
+    assert!(
+        e.contains("every coordinate") && e.contains("q1, q2"),
+        "{e}"
+    );
+}
