@@ -822,9 +822,8 @@ fn derive_equations(
     if json && (small.is_some() || matches!(format, kanegen_derive::text::Format::Latex)) {
         return Err("--json prints the exact equations as text; it does not combine with --small or --format latex".into());
     }
-    let mut m =
-        kanegen_frontend::model::load(source.text(), source.origin()).map_err(|e| e.to_string())?;
-    let eq = kanegen_derive::kane::derive(&mut m);
+    let (mut m, eq) = kanegen_derive::derive_checked(source.text(), source.origin())
+        .map_err(|e| e.to_string())?;
     if json {
         let lines = kanegen_derive::text::coefficient_lines(&mut m, &eq);
         let obj: serde_json::Map<String, serde_json::Value> = lines

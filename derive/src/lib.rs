@@ -20,10 +20,31 @@ pub fn generate(yaml: &str, origin: &str) -> Result<String, ModelErrors> {
 
 /// [`generate`], also returning the operation counts of each emitted function.
 pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::Stats), ModelErrors> {
+    let (mut model, eq) = derive_checked(yaml, origin)?;
+    // The Jacobians can overflow where the equations do not (1e308 q² gives 2e308 q).
+    let jac = linearize::jacobians(&mut model, &eq);
+    let roots: Vec<symbolic::Expr> = (jac.stiffness.iter())
+        .chain(&jac.damping)
+        .chain(&jac.input)
+        .copied()
+        .collect();
+    if model.arena.any_non_finite(&roots) {
+        return Err(overflow(yaml, origin));
+    }
+    let (text, stats) = emit::module(&mut model, &eq, &jac);
+    Ok((emit::render(origin, &text), stats))
+}
+
+/// Reads and validates a model and derives its equations, refusing a model whose
+/// equations, energies, point kinematics or derived constants overflow to a constant that
+/// is not finite (finite inputs can still overflow while the equations are formed: 1e200
+/// squared).
+pub fn derive_checked(
+    yaml: &str,
+    origin: &str,
+) -> Result<(model::ModelSpec, kane::Equations), ModelErrors> {
     let mut model = model::load(yaml, origin)?;
     let eq = kane::derive(&mut model);
-    // Finite inputs can still overflow while the equations are formed (1e200 squared):
-    // refuse the model rather than emit infinities.
     let mut roots: Vec<symbolic::Expr> = eq.mass_matrix.iter().flatten().copied().collect();
     roots.extend(eq.forcing.iter().copied());
     roots.extend([eq.kinetic_energy, eq.potential_energy]);
@@ -36,29 +57,25 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
             .copied(),
     );
     roots.extend(model.derived.iter().map(|d| d.def));
-    // The Jacobians can overflow where the equations do not (1e308 q² gives 2e308 q).
-    let jac = linearize::jacobians(&mut model, &eq);
-    roots.extend(
-        jac.stiffness
-            .iter()
-            .chain(&jac.damping)
-            .chain(&jac.input)
-            .copied(),
-    );
     if model.arena.any_non_finite(&roots) {
-        return Err(ModelErrors::new(
-            origin,
-            yaml,
-            vec![ModelError::new(
-                "a constant of the derived equations overflows to infinity: some values of the model are too large",
-                None,
-                "",
-            )
-            .help("use units in which masses, lengths and inertias are of moderate size")],
-        ));
+        return Err(overflow(yaml, origin));
     }
-    let (text, stats) = emit::module(&mut model, &eq, &jac);
-    Ok((emit::render(origin, &text), stats))
+    Ok((model, eq))
 }
+
+/// The error of a model whose derived constants overflow.
+fn overflow(yaml: &str, origin: &str) -> ModelErrors {
+    ModelErrors::new(
+        origin,
+        yaml,
+        vec![ModelError::new(
+            "a constant of the derived equations overflows to infinity: some values of the model are too large",
+            None,
+            "",
+        )
+        .help("use units in which masses, lengths and inertias are of moderate size")],
+    )
+}
+
 pub mod mass_integrals;
 pub mod text;

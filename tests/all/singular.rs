@@ -121,3 +121,19 @@ fn modes_with_every_coordinate_locked_is_refused() {
         "{e}"
     );
 }
+
+/// `derive` printed `w11 = NaN` with exit status 0 for constants that overflow while the
+/// equations are formed; it refuses them as the code generator does.
+#[test]
+fn derive_refuses_equations_that_overflow() {
+    let p = model_file(
+        "huge",
+        "bodies:\n  - {name: a, mass: 1e200, inertia: [1, 1, 1], com: [1e200, 0, 0]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, axis: z, coordinate: q}\n",
+    );
+    for extra in [&[][..], &["--json"][..], &["--format", "latex"][..]] {
+        let mut args = vec!["derive", p.as_str()];
+        args.extend_from_slice(extra);
+        let e = stderr(&kanegen(&args));
+        assert!(e.contains("overflows to infinity"), "{extra:?}: {e}");
+    }
+}
