@@ -239,6 +239,7 @@ impl ModesReport<'_> {
             "state_space": {"a": rows(&self.state_space.0), "b": rows(&self.state_space.1)},
             "undamped": undamped, "damped": damped,
             "stiffness_asymmetry": modes.asymmetry,
+            "damping_skew": modes.gyroscopic,
         })
     }
 
@@ -262,10 +263,11 @@ impl ModesReport<'_> {
                 }
             })
             .collect();
-        out += &if state.is_empty() {
-            "q = 0 at rest\n".to_owned()
-        } else {
-            format!("{} (others 0, at rest)\n", state.join(", "))
+        let moving = at.qd.iter().any(|&v| v != 0.0);
+        out += &match (state.is_empty(), moving) {
+            (true, _) => "q = 0 at rest\n".to_owned(),
+            (false, false) => format!("{} (others 0, at rest)\n", state.join(", ")),
+            (false, true) => format!("{} (others 0)\n", state.join(", ")),
         };
         out += &format!("free:   {}\n", self.free().join(", "));
         out += &format!(
@@ -288,6 +290,12 @@ impl ModesReport<'_> {
             out += &format!(
                 "note: K is not symmetric (relative asymmetry {:.3e}); the undamped modes use its symmetric part, the damped eigenvalues all of it\n",
                 self.modes.asymmetry
+            );
+        }
+        if self.modes.gyroscopic > 1e-9 {
+            out += &format!(
+                "note: C has a skew-symmetric (gyroscopic) part (relative size {:.3e}); the undamped modes leave C out, so they can call a gyroscopically stable motion unstable: the damped eigenvalues include it\n",
+                self.modes.gyroscopic
             );
         }
         out

@@ -163,6 +163,23 @@ pub struct Modes {
     /// Largest `|K − Kᵀ|` relative to `|K|`: non-zero for circulatory or gyroscopic
     /// terms, which the undamped modes (of the symmetric part) leave out.
     pub asymmetry: f64,
+    /// Largest `|C − Cᵀ| / 2` relative to `|C|` (1 for a purely skew-symmetric `C`):
+    /// non-zero for gyroscopic terms (a spinning body), which the undamped modes leave out
+    /// too.
+    pub gyroscopic: f64,
+}
+
+/// QR iterations allowed per row of the state matrix (LAPACK allows 30 per eigenvalue).
+const SCHUR_ITERATIONS_PER_ROW: usize = 1000;
+
+/// Largest `|A − Aᵀ|` relative to the largest `|A|` (0 for a zero matrix).
+fn skew_part(a: &DMatrix<f64>) -> f64 {
+    let norm = a.amax();
+    if norm > 0.0 {
+        (a - a.transpose()).amax() / norm
+    } else {
+        0.0
+    }
 }
 
 /// Undamped modes of `K φ = ω² M φ` with `M = L Lᵀ`: eigenvalues and vectors of the
@@ -216,23 +233,28 @@ pub fn modes(lin: &Linearized) -> Result<Modes, String> {
     let mut damped = Vec::new();
     if n > 0 {
         let (a, _) = state_space(lin)?;
-        for l in a.complex_eigenvalues().iter() {
+        // The QR iteration of `complex_eigenvalues` has no iteration cap; bound it.
+        let dim = a.nrows();
+        let max_niter = SCHUR_ITERATIONS_PER_ROW * dim;
+        let schur =
+            nalgebra::linalg::Schur::try_new(a, f64::EPSILON, max_niter).ok_or_else(|| {
+                format!(
+                    "the eigenvalues of the {dim} x {dim} state matrix did not converge within \
+                 {max_niter} QR iterations"
+                )
+            })?;
+        for l in schur.complex_eigenvalues().iter() {
             if l.im >= 0.0 {
                 damped.push(Eigenvalue { re: l.re, im: l.im });
             }
         }
         damped.sort_by(|x, y| x.omega_n().total_cmp(&y.omega_n()));
     }
-    let norm = lin.stiffness.amax();
-    let asymmetry = if norm > 0.0 {
-        (&lin.stiffness - lin.stiffness.transpose()).amax() / norm
-    } else {
-        0.0
-    };
     Ok(Modes {
         undamped,
         damped,
-        asymmetry,
+        asymmetry: skew_part(&lin.stiffness),
+        gyroscopic: skew_part(&lin.damping) / 2.0,
     })
 }
 

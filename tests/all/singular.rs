@@ -137,3 +137,65 @@ fn derive_refuses_equations_that_overflow() {
         assert!(e.contains("overflows to infinity"), "{extra:?}: {e}");
     }
 }
+
+/// A symmetric top on a pivot (gimbal angles a, b, c; spin c_d = ω about its axis): the
+/// linearized transverse motion has `A' λ² − C ω λ i … `, i.e. the eigenvalues
+/// `λ = i (C ω ± sqrt(C² ω² − 4 A' m g h)) / (2 A')` with `A' = A + m h²` about the pivot:
+/// stable (purely imaginary) above `ω* = 2 sqrt(A' m g h) / C`, one growing pair below.
+/// The undamped modes leave the gyroscopic matrix out (they call it unstable at any
+/// spin), and `modes` says so.
+#[test]
+fn the_gyroscopic_top_is_reported_truthfully() {
+    let (m, h, a, c, g) = (1.0f64, 0.1, 0.01, 0.02, 9.81);
+    let p = model_file(
+        "top",
+        &format!(
+            "parameters: {{m: {m}, h: {h}, A: {a}, C: {c}, g: {g}}}\ngravity: [0, 0, -g]\nbodies:\n  - {{name: top, mass: m, com: [0, 0, h], inertia: [A, A, C]}}\njoints:\n  - {{name: pivot, kind: gimbal, parent: ground, child: top, coordinates: [a, b, c]}}\n"
+        ),
+    );
+    let ap = a + m * h * h;
+    let threshold = 2.0 * (ap * m * g * h).sqrt() / c;
+    for w in [0.5 * threshold, 2.0 * threshold] {
+        let at = format!("c_d={w}");
+        let args = ["modes", p.as_str(), "--solver", "generic", "--at", &at];
+        let out = kanegen(&args);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains("gyroscopic"), "{text}");
+        assert!(!text.contains("at rest"), "{text}");
+        let mut json_args = args.to_vec();
+        json_args.push("--json");
+        let v = crate::support::json_of(&kanegen(&json_args));
+        let damped = v["damped"].as_array().unwrap();
+        let disc = (c * w).powi(2) - 4.0 * ap * m * g * h;
+        if disc > 0.0 {
+            // Two purely imaginary pairs at the closed-form frequencies.
+            let mut expect = [
+                (c * w - disc.sqrt()) / (2.0 * ap),
+                (c * w + disc.sqrt()) / (2.0 * ap),
+            ];
+            expect.sort_by(f64::total_cmp);
+            assert_eq!(damped.len(), 2, "{v}");
+            for (e, x) in damped.iter().zip(expect) {
+                let (re, im) = (e["re"].as_f64().unwrap(), e["im"].as_f64().unwrap());
+                assert!(
+                    re.abs() < 1e-6 * x && (im - x).abs() < 1e-6 * x,
+                    "{e} vs {x}"
+                );
+            }
+        } else {
+            // λ = (± sqrt(−disc) + i C ω) / (2 A'): one pair grows.
+            let grow = (-disc).sqrt() / (2.0 * ap);
+            let largest = damped
+                .iter()
+                .map(|e| e["re"].as_f64().unwrap())
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!((largest - grow).abs() < 1e-6 * grow, "{v}");
+        }
+        assert!(v["damping_skew"].as_f64().unwrap() > 0.99, "{v}");
+    }
+}
