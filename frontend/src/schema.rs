@@ -266,14 +266,23 @@ impl Reader {
                     .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
                     && text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
                 if !ok {
+                    // A character that does not show would make the message read as if
+                    // a valid name were refused: name it.
+                    let hidden = text.chars().find(|&c| is_invisible(c));
+                    let message = match hidden {
+                        Some(c) => format!(
+                            "`{}` is not a valid name: it contains the invisible character U+{:04X}",
+                            text.escape_debug(),
+                            c as u32
+                        ),
+                        None => format!("`{text}` is not a valid name"),
+                    };
                     self.error(
-                        ModelError::new(
-                            format!("`{text}` is not a valid name"),
-                            Some(y.span.clone()),
-                            path,
-                        )
-                        .label("invalid name")
-                        .help("names use letters, digits and `_`, and do not start with a digit"),
+                        ModelError::new(message, Some(y.span.clone()), path)
+                            .label("invalid name")
+                            .help(
+                                "names use letters, digits and `_`, and do not start with a digit",
+                            ),
                     );
                     return None;
                 }
@@ -343,4 +352,12 @@ impl Reader {
             }
         }
     }
+}
+
+/// Whether `c` does not show when printed: control characters (C0, DEL, C1) and the
+/// zero-width and format characters (soft hyphen, zero-width space and joiners, marks of
+/// direction, word joiner, byte order mark).
+fn is_invisible(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{ad}' | '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{2064}' | '\u{feff}')
 }
