@@ -40,6 +40,8 @@ fn point_of(req: &EvalRequest, m: &dyn Model) -> Result<Point, String> {
             names.join(", ")
         }
     };
+    once_each(req.set.iter().map(|(n, _)| n.as_str()), "--set")?;
+    once_each(req.inputs.iter().map(|(n, _)| n.as_str()), "--input")?;
     let mut params = m.default_parameters();
     for (name, v) in &req.set {
         match m.parameters().iter().position(|p| p == name) {
@@ -113,6 +115,18 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
         "forcing": f,
         "qdd": a,
     }))
+}
+
+/// An error when a name is given twice (the later value would silently win).
+pub fn once_each<'a>(names: impl Iterator<Item = &'a str>, flag: &str) -> Result<(), String> {
+    let mut seen: Vec<&str> = Vec::new();
+    for n in names {
+        if seen.contains(&n) {
+            return Err(format!("{flag}: `{n}` is given twice; give each name once"));
+        }
+        seen.push(n);
+    }
+    Ok(())
 }
 
 fn vector_or_zeros(v: &[f64], n: usize, flag: &str, names: &[&str]) -> Result<Vec<f64>, String> {

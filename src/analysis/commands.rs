@@ -7,7 +7,7 @@ use serde_json::json;
 
 use super::linear::{self, OperatingPoint};
 use super::tune::{self, Request, Root};
-use crate::eval::parse_assignment;
+use crate::eval::{once_each, parse_assignment};
 use crate::source::{Solver, resolve_model};
 
 /// What the `modes` and `tune` commands share: the state, parameters and locks.
@@ -49,10 +49,13 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
     let coords = m.coordinates();
     let n = coords.len();
     let mut params = m.default_parameters();
+    let mut given = Vec::new();
     for a in &s.set {
         let (name, v) = parse_assignment(a).map_err(|e| format!("--set: {e}"))?;
         params[position(m.parameters(), &name, "parameter", model)?] = v;
+        given.push(name);
     }
+    once_each(given.iter().map(String::as_str), "--set")?;
     crate::source::check_parameters(
         m.source(),
         m.origin(),
@@ -61,16 +64,26 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
         &params,
     )?;
     let mut u = vec![0.0; m.inputs().len()];
+    let mut given = Vec::new();
     for a in &s.inputs {
         let (name, v) = parse_assignment(a).map_err(|e| format!("--input: {e}"))?;
         u[position(m.inputs(), &name, "input", model)?] = v;
+        given.push(name);
     }
+    once_each(given.iter().map(String::as_str), "--input")?;
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    let mut at_names: Vec<String> = Vec::new();
     for item in s.at.iter().flat_map(|a| a.split(',')) {
         if item.trim().is_empty() {
             continue;
         }
         let (name, v) = parse_assignment(item).map_err(|e| format!("--at: {e}"))?;
+        if at_names.contains(&name) {
+            return Err(format!(
+                "--at: `{name}` is given twice; give each name once"
+            ));
+        }
+        at_names.push(name.clone());
         if let Some(i) = coords.iter().position(|c| *c == name) {
             q[i] = v;
         } else if let Some(i) = name

@@ -199,3 +199,29 @@ fn the_gyroscopic_top_is_reported_truthfully() {
         assert!(v["damping_skew"].as_f64().unwrap() > 0.99, "{v}");
     }
 }
+
+/// A name given twice silently took the later value.
+#[test]
+fn a_name_given_twice_is_refused() {
+    for (args, what) in [
+        (
+            &["eval", "double_pendulum", "--set", "m1=2", "--set", "m1=3"][..],
+            "--set: `m1`",
+        ),
+        (
+            &["eval", "bian2017", "--input", "tau1=1", "--input", "tau1=2"][..],
+            "--input: `tau1`",
+        ),
+        (
+            &["modes", "double_pendulum", "--set", "m1=2", "--set", "m1=3"][..],
+            "--set: `m1`",
+        ),
+        (
+            &["modes", "double_pendulum", "--at", "q1=0.1,q1=0.2"][..],
+            "--at: `q1`",
+        ),
+    ] {
+        let e = stderr(&kanegen(args));
+        assert!(e.contains(what) && e.contains("twice"), "{args:?}: {e}");
+    }
+}
