@@ -786,13 +786,20 @@ fn derive_stats(model: &str, json: bool) -> Result<String, String> {
         "operation counts of the emitted functions of {} (after CSE)\n",
         source.origin()
     );
+    let w = st
+        .functions
+        .iter()
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(0)
+        .max(18);
     out += &format!(
-        "{:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+        "{:<w$} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
         "function", "add", "mul", "div", "sqrt", "trig", "total"
     );
     for (n, c) in &st.functions {
         out += &format!(
-            "{n:<18} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
+            "{n:<w$} {:>7} {:>7} {:>5} {:>5} {:>5} {:>7}\n",
             c.add,
             c.mul,
             c.div,
@@ -849,6 +856,13 @@ fn derive_equations(
                 ));
             }
         }
+    }
+    if idx.is_empty() {
+        let names: Vec<&str> = m.coords.iter().map(|c| c.name.as_str()).collect();
+        return Err(format!(
+            "--small names no coordinate; give the small ones, comma-separated (coordinates: {})",
+            names.join(", ")
+        ));
     }
     Ok(kanegen_derive::text::truncated_text(
         &mut m, &eq, &idx, order, format,

@@ -225,3 +225,30 @@ fn a_name_given_twice_is_refused() {
         assert!(e.contains(what) && e.contains("twice"), "{args:?}: {e}");
     }
 }
+
+#[test]
+fn derive_small_without_names_is_refused() {
+    for small in ["", " , "] {
+        let e = stderr(&kanegen(&["derive", "double_pendulum", "--small", small]));
+        assert!(
+            e.contains("--small names no coordinate") && e.contains("q1, q2"),
+            "{e}"
+        );
+    }
+}
+
+/// The `--stats` table stays aligned when a function name is longer than its column.
+#[test]
+fn derive_stats_columns_line_up() {
+    let out = kanegen(&["derive", "double_pendulum", "--stats"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(
+        rows.iter()
+            .any(|r| r.starts_with("body_angular_velocities ")),
+        "{text}"
+    );
+    let width = rows[0].len();
+    assert!(rows.iter().all(|r| r.len() == width), "{text}");
+}
