@@ -13,5 +13,5 @@ mod physics;
 mod properties;
 mod reference;
 mod simulate;
-mod singular;
+mod refusals;
 mod support;

@@ -1,12 +1,13 @@
-//! States where the equations are not usable: `eval` and `modes` refuse them with the
-//! cause (a gimbal lock, a singular or subnormal mass matrix, a forcing that is not
-//! finite) instead of printing `null` accelerations with exit status 0.
+//! What the commands refuse rather than print meaningless output: states where the
+//! equations are not usable (`eval` and `modes` name the cause: a gimbal lock, a singular
+//! or subnormal mass matrix, a forcing that is not finite, instead of `null` accelerations
+//! with exit status 0), equations that overflow, names given twice, empty options.
 
 use crate::support::{kanegen, stderr};
 
 /// A model file written to a fresh temporary folder; its path.
 fn model_file(name: &str, text: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("kanegen-singular-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("kanegen-refusals-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join(format!("{name}.yaml"));
     std::fs::write(&p, text).unwrap();
