@@ -12,6 +12,6 @@ mod generic;
 mod physics;
 mod properties;
 mod reference;
-mod simulate;
 mod refusals;
+mod simulate;
 mod support;

@@ -289,6 +289,18 @@ impl Builder {
             ));
             return None;
         }
+        if vals.iter().any(|c| !c.is_finite()) {
+            self.err(ModelError::new(
+                "axis components must be finite numbers",
+                Some(y.span.clone()),
+                path,
+            ));
+            return None;
+        }
+        // Scaled by the largest component first, so that the norm neither overflows
+        // (1e200) nor underflows (1e-200).
+        let scale = vals.iter().fold(0.0f64, |s, c| s.max(c.abs()));
+        let vals = vals.map(|c| if scale > 0.0 { c / scale } else { c });
         let norm = (vals[0] * vals[0] + vals[1] * vals[1] + vals[2] * vals[2]).sqrt();
         if norm == 0.0 {
             self.err(
@@ -434,7 +446,7 @@ fn has_non_finite(a: &ExprArena, e: Expr) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::super::load_err;
+    use super::super::{load_err, load_ok};
 
     const PENDULUM: &str = "parameters: {m: 1}\ninputs: [tau]\nbodies:\n  - {name: b, mass: m, inertia: [1, 1, 1]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: b, coordinate: q}\n";
 
@@ -482,5 +494,30 @@ mod tests {
         assert!(err.contains("axis is the zero vector"), "{err}");
         let err = load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: [m, 0, 0]"));
         assert!(err.contains("axis components must be numbers"), "{err}");
+    }
+
+    /// The norm of [1e200, 1e200, 0] overflowed to infinity and the axis became zero
+    /// (a model with `w11 = 0`), that of [1e-200, 1e-200, 0] underflowed to "the zero
+    /// vector": both are the axis (1, 1, 0)/√2.
+    #[test]
+    fn axes_of_extreme_size_are_normalized_safely() {
+        for big in ["1e200", "1e-200", "1"] {
+            let axis = format!("axis: [{big}, {big}, 0]");
+            let m = load_ok(&PENDULUM.replace("coordinate: q", &format!("coordinate: q, {axis}")));
+            let dof = m
+                .frames
+                .iter()
+                .find_map(|f| f.dof.clone())
+                .expect("a joint DOF");
+            let h = 1.0 / 2f64.sqrt();
+            assert_eq!(dof.axis, [h, h, 0.0], "{axis}");
+        }
+        // A component that overflows is already refused as a formula, with its place.
+        let err =
+            load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: [1e400, 0, 0]"));
+        assert!(
+            err.contains("formula `1e400` has a constant that is not finite"),
+            "{err}"
+        );
     }
 }

@@ -221,6 +221,8 @@ fn report_unplaced(
                 .label("not attached")
                 .help("add a joint with this body as `child` (kind `free` for a floating body)"),
             ),
+            // A body below one without a parent is not in a loop: that body is reported.
+            Some(_) if !in_loop(id, links) => {}
             Some(ji) => {
                 let child = &joints.specs[ji].child;
                 b.err(
@@ -229,6 +231,24 @@ fn report_unplaced(
             }
         }
     }
+}
+
+/// Whether following the parent joints up from `body` comes back to it (rather than to a
+/// body without a parent).
+fn in_loop(body: BodyId, links: &Links) -> bool {
+    let parent = |b: BodyId| {
+        let ji = links.parent_of[b]?;
+        links.resolved.iter().find(|r| r.0 == ji).map(|r| r.1)
+    };
+    let mut at = body;
+    for _ in 0..links.parent_of.len() {
+        match parent(at) {
+            None => return false,
+            Some(p) if p == body => return true,
+            Some(p) => at = p,
+        }
+    }
+    false
 }
 
 /// The frames of joint `j` from `parent`'s frame to `child`'s, with the springs and
@@ -483,6 +503,17 @@ mod tests {
         assert_eq!(names, ["a1", "a3"]);
         let dofs = m.frames.iter().filter(|f| f.dof.is_some()).count();
         assert_eq!(dofs, 2);
+    }
+
+    #[test]
+    fn a_subtree_without_a_parent_is_not_a_loop() {
+        let src = TWO_BODIES.replace(
+            "joints:\n",
+            "  - {name: x, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: j1, kind: revolute, parent: ground, child: a, coordinate: q1}\n  - {name: j2, kind: revolute, parent: w, child: x, coordinate: q2}\n",
+        );
+        let err = load_err(&src);
+        assert!(err.contains("body `w` has no joint to a parent"), "{err}");
+        assert!(!err.contains("loop"), "a cascade: {err}");
     }
 
     #[test]
