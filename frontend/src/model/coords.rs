@@ -83,6 +83,19 @@ pub(super) fn order_coordinates(b: &mut Builder, y: &Yaml, coord_names: Vec<Name
                 ));
             }
             Some(_) => order.push(n),
+            None if b.locked.contains_key(&n.text) => {
+                b.err(
+                    ModelError::new(
+                        format!(
+                            "coordinate `{}` is locked (held at its value by `locked`), so it is not one of the model's coordinates",
+                            n.text
+                        ),
+                        Some(n.span.clone()),
+                        n.path.clone(),
+                    )
+                    .help("remove it from `coordinates`, or from `locked`"),
+                );
+            }
             None => {
                 let names: Vec<&str> = coord_names.iter().map(|c| c.text.as_str()).collect();
                 b.err(
@@ -197,5 +210,28 @@ mod tests {
             err.contains("locked coordinate `q3` is not a coordinate of any joint"),
             "{err}"
         );
+    }
+
+    /// A locked value in error made the name "defined twice" (the joint's coordinate was
+    /// claimed again); a force on a locked coordinate, or a locked coordinate in
+    /// `coordinates`, was an "unknown coordinate".
+    #[test]
+    fn a_locked_coordinate_is_said_to_be_locked() {
+        let gimbal = "bodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: g, kind: gimbal, parent: ground, child: a, coordinates: [a1, c, a3]}\n";
+        let err = load_err(&format!("locked: {{c: 1e400}}\n{gimbal}"));
+        assert!(
+            err.contains("formula `1e400` has a constant that is not finite"),
+            "{err}"
+        );
+        assert!(!err.contains("defined twice"), "a cascade: {err}");
+        let err = load_err(&format!(
+            "locked: {{c: 0.5}}\n{gimbal}forces:\n  - {{coordinate: c, value: 1}}\n"
+        ));
+        assert!(err.contains("coordinate `c` is locked"), "{err}");
+        let err = load_err(&format!(
+            "locked: {{c: 0.5}}\ncoordinates: [a3, c, a1]\n{gimbal}"
+        ));
+        assert!(err.contains("coordinate `c` is locked"), "{err}");
+        assert!(!err.contains("unknown coordinate"), "{err}");
     }
 }

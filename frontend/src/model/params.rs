@@ -83,11 +83,13 @@ pub(super) fn read_locked(b: &mut Builder, y: &Yaml) -> Vec<Name> {
         if !b.claim(&n, "coordinate") {
             continue;
         }
-        if let Some(f) = b.r.formula(&v, &path)
-            && let Some(e) = b.value(&f, Scope::Params)
-        {
-            b.locked.insert(k.clone(), e);
-        }
+        // A value in error still locks the name (as 0, the error stops the build), so
+        // the joint's coordinate of that name is not claimed a second time.
+        let value =
+            b.r.formula(&v, &path)
+                .and_then(|f| b.value(&f, Scope::Params));
+        let value = value.unwrap_or_else(|| b.arena.zero());
+        b.locked.insert(k.clone(), value);
         names.push(n);
     }
     names
