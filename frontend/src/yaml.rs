@@ -14,6 +14,10 @@ pub const MAX_FILE_BYTES: usize = 1 << 20;
 pub const MAX_DEPTH: usize = 64;
 /// Most nodes a file may expand to, aliases included.
 pub const MAX_NODES: usize = 200_000;
+/// Most bytes of scalar text a file may expand to, aliases included (64 MiB: 64 times
+/// [`MAX_FILE_BYTES`]). The copies of anchored values kept for later aliases are held to
+/// the same two limits, so a file costs at most a small multiple of them in memory.
+pub const MAX_EXPANDED_BYTES: usize = 64 << 20;
 
 /// A YAML value with the span of its text.
 #[derive(Clone, Debug)]
@@ -57,19 +61,31 @@ impl Yaml {
     }
 }
 
+/// What a value adds to the tree: its nodes and the bytes of its scalar text.
+#[derive(Clone, Copy, Default)]
+struct Cost {
+    nodes: usize,
+    bytes: usize,
+}
+
+/// An open sequence or mapping: its items so far, where it starts, its anchor, and the
+/// tree's cost when it opened (what it adds is the cost since).
 enum Frame {
-    Seq(Vec<Yaml>, usize, usize),
-    Map(Vec<(Yaml, Yaml)>, Option<Yaml>, usize, usize),
+    Seq(Vec<Yaml>, usize, usize, Cost),
+    Map(Vec<(Yaml, Yaml)>, Option<Yaml>, usize, usize, Cost),
 }
 
 struct Builder<'s> {
     src: &'s str,
     stack: Vec<Frame>,
-    /// Each anchored value by anchor id, with its node count (a lookup per alias: a
-    /// linear search made many aliases of many anchors quadratic).
-    anchors: FxHashMap<usize, (Yaml, usize)>,
+    /// Each anchored value by anchor id, with its cost (a lookup per alias: a linear
+    /// search made many aliases of many anchors quadratic).
+    anchors: FxHashMap<usize, (Yaml, Cost)>,
     root: Option<Yaml>,
-    nodes: usize,
+    /// The tree's nodes and text so far, aliases expanded.
+    cost: Cost,
+    /// What the copies in `anchors` hold.
+    held: Cost,
     error: Option<ModelError>,
     documents: usize,
     /// Where characters are, when the source is not plain ASCII.
@@ -110,11 +126,22 @@ impl CharMap {
     }
 }
 
-fn count(y: &Yaml) -> usize {
-    match &y.value {
-        Value::Scalar { .. } => 1,
-        Value::Seq(v) => 1 + v.iter().map(count).sum::<usize>(),
-        Value::Map(v) => 1 + v.iter().map(|(k, x)| count(k) + count(x)).sum::<usize>(),
+/// Which limit a file passes.
+enum Limit {
+    Nodes,
+    Bytes,
+}
+
+/// `a + b` when it is within the limits on nodes and text, else which limit it passes.
+fn within(a: Cost, b: Cost) -> Result<Cost, Limit> {
+    let nodes = a.nodes.saturating_add(b.nodes);
+    let bytes = a.bytes.saturating_add(b.bytes);
+    if nodes > MAX_NODES {
+        Err(Limit::Nodes)
+    } else if bytes > MAX_EXPANDED_BYTES {
+        Err(Limit::Bytes)
+    } else {
+        Ok(Cost { nodes, bytes })
     }
 }
 
@@ -125,10 +152,26 @@ impl Builder<'_> {
         }
     }
 
-    fn push_value(&mut self, y: Yaml, anchor: usize) {
+    /// Adds a finished value to its parent; `cost` is what it added to the tree. An
+    /// anchored value is copied for its aliases once the copy is known to fit.
+    fn push_value(&mut self, y: Yaml, anchor: usize, cost: Cost, at: usize) {
         if anchor > 0 {
-            let n = count(&y);
-            self.anchors.insert(anchor, (y.clone(), n));
+            match within(self.held, cost) {
+                Ok(held) => {
+                    self.held = held;
+                    self.anchors.insert(anchor, (y.clone(), cost));
+                }
+                Err(what) => {
+                    let limit = match what {
+                        Limit::Nodes => format!("{MAX_NODES} values"),
+                        Limit::Bytes => format!("{} MiB of text", MAX_EXPANDED_BYTES >> 20),
+                    };
+                    return self.fail(
+                        &format!("the anchored values of this file hold more than {limit}"),
+                        at,
+                    );
+                }
+            }
         }
         match self.stack.last_mut() {
             None => self.root = Some(y),
@@ -137,6 +180,14 @@ impl Builder<'_> {
                 None => *key = Some(y),
                 Some(k) => v.push((k, y)),
             },
+        }
+    }
+
+    /// What the tree gained since it cost `open`.
+    fn since(&self, open: Cost) -> Cost {
+        Cost {
+            nodes: self.cost.nodes - open.nodes,
+            bytes: self.cost.bytes - open.bytes,
         }
     }
 
@@ -166,7 +217,15 @@ impl MarkedEventReceiver for Builder<'_> {
                 }
             }
             Event::Scalar(text, style, anchor, _) => {
-                self.nodes += 1;
+                let cost = Cost {
+                    nodes: 1,
+                    bytes: text.len(),
+                };
+                // Unreachable without aliases: the file's own text is within both limits.
+                self.cost = match within(self.cost, cost) {
+                    Ok(c) => c,
+                    Err(_) => return self.fail(&too_many(), at),
+                };
                 let quoted = !matches!(style, TScalarStyle::Plain);
                 // The span covers the scalar as written when its text is verbatim in the
                 // source; escapes, folded lines and block scalars change the text, and then
@@ -192,24 +251,29 @@ impl MarkedEventReceiver for Builder<'_> {
                         span: at..end,
                     },
                     anchor,
+                    cost,
+                    at,
                 );
             }
             Event::SequenceStart(anchor, _) => {
                 if self.stack.len() >= MAX_DEPTH {
                     return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
                 }
-                self.nodes += 1;
-                self.stack.push(Frame::Seq(Vec::new(), at, anchor));
+                let open = self.cost;
+                self.cost.nodes += 1;
+                self.stack.push(Frame::Seq(Vec::new(), at, anchor, open));
             }
             Event::MappingStart(anchor, _) => {
                 if self.stack.len() >= MAX_DEPTH {
                     return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
                 }
-                self.nodes += 1;
-                self.stack.push(Frame::Map(Vec::new(), None, at, anchor));
+                let open = self.cost;
+                self.cost.nodes += 1;
+                self.stack
+                    .push(Frame::Map(Vec::new(), None, at, anchor, open));
             }
             Event::SequenceEnd => {
-                if let Some(Frame::Seq(v, start, anchor)) = self.stack.pop() {
+                if let Some(Frame::Seq(v, start, anchor, open)) = self.stack.pop() {
                     let end = v.last().map_or(start + 1, |y| y.span.end);
                     self.push_value(
                         Yaml {
@@ -217,11 +281,13 @@ impl MarkedEventReceiver for Builder<'_> {
                             span: start..end.max(start + 1),
                         },
                         anchor,
+                        self.since(open),
+                        at,
                     );
                 }
             }
             Event::MappingEnd => {
-                if let Some(Frame::Map(v, _, start, anchor)) = self.stack.pop() {
+                if let Some(Frame::Map(v, _, start, anchor, open)) = self.stack.pop() {
                     let end = v.last().map_or(start + 1, |(_, y)| y.span.end);
                     self.push_value(
                         Yaml {
@@ -229,28 +295,54 @@ impl MarkedEventReceiver for Builder<'_> {
                             span: start..end.max(start + 1),
                         },
                         anchor,
+                        self.since(open),
+                        at,
                     );
                 }
             }
             Event::Alias(id) => {
-                let Some((y, n)) = self.anchors.get(&id).cloned() else {
+                // The limits are checked on the anchored value's recorded cost before it
+                // is copied: a copy too large is never made.
+                let Some(&(_, cost)) = self.anchors.get(&id) else {
                     return self.fail("alias to an unknown anchor", at);
                 };
-                self.nodes += n;
-                if self.nodes > MAX_NODES {
-                    return self.fail(
-                        &format!("file expands to more than {MAX_NODES} values (aliases included)"),
-                        at,
-                    );
+                match within(self.cost, cost) {
+                    Ok(c) => self.cost = c,
+                    Err(Limit::Nodes) => {
+                        return self.fail(
+                            &format!(
+                                "file expands to more than {MAX_NODES} values (aliases included)"
+                            ),
+                            at,
+                        );
+                    }
+                    Err(Limit::Bytes) => {
+                        return self.fail(
+                            &format!(
+                                "aliases expand to more than {} MiB of text (this alias passes the limit)",
+                                MAX_EXPANDED_BYTES >> 20
+                            ),
+                            at,
+                        );
+                    }
                 }
-                self.push_value(y, 0);
+                let y = self.anchors[&id].0.clone();
+                self.push_value(y, 0, cost, at);
             }
             _ => {}
         }
-        if self.nodes > MAX_NODES {
-            self.fail(&format!("file expands to more than {MAX_NODES} values"), at);
+        if self.cost.nodes > MAX_NODES {
+            self.fail(&too_many(), at);
         }
     }
+}
+
+/// The message of a file that expands past the limit on nodes or text.
+fn too_many() -> String {
+    format!(
+        "file expands to more than {MAX_NODES} values or {} MiB of text",
+        MAX_EXPANDED_BYTES >> 20
+    )
 }
 
 /// Parses one YAML document into a [`Yaml`] tree.
@@ -303,7 +395,8 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
         stack: Vec::new(),
         anchors: FxHashMap::default(),
         root: None,
-        nodes: 0,
+        cost: Cost::default(),
+        held: Cost::default(),
         error: None,
         documents: 0,
         chars,
@@ -354,6 +447,61 @@ mod tests {
     fn error_at(src: &str) -> (String, usize) {
         let e = parse(src).expect_err("must be refused");
         (e.message, e.span.expect("located").start)
+    }
+
+    /// `s: &a '<len x>'` then a flow list of `n` aliases `*a`, and where alias `i` is.
+    fn aliases_of_one_string(len: usize, n: usize) -> (String, impl Fn(usize) -> usize) {
+        let head = format!("s: &a '{}'\nl: [", "x".repeat(len));
+        let start = head.len();
+        let mut src = head;
+        src.push_str(&vec!["*a"; n].join(","));
+        src.push_str("]\n");
+        (src, move |i| start + 3 * i)
+    }
+
+    #[test]
+    fn aliases_are_limited_by_the_text_they_expand_to() {
+        // 300 aliases of a 300 kB string would be 90 MB of text in 300 values: few nodes,
+        // much memory. The alias that passes 64 MiB is refused, where it is written.
+        let len = 300_000;
+        let (src, alias_at) = aliases_of_one_string(len, 300);
+        assert!(src.len() < MAX_FILE_BYTES);
+        let (msg, at) = error_at(&src);
+        assert_eq!(
+            msg,
+            "aliases expand to more than 64 MiB of text (this alias passes the limit)"
+        );
+        // The string itself is the first copy; alias k (0-based) makes k + 2.
+        let first_over = MAX_EXPANDED_BYTES / len - 1;
+        assert_eq!(at, alias_at(first_over), "{}", &src[at..at + 2]);
+        // Within the limit the same file shape reads.
+        let (ok, _) = aliases_of_one_string(len, first_over);
+        assert!(parse(&ok).is_ok());
+    }
+
+    #[test]
+    fn copies_kept_for_aliases_count_against_the_limits() {
+        // Each anchor keeps a copy of its value for later aliases: nested anchors around
+        // 50 MiB of expanded text would keep 50 MiB per level.
+        let len = 250_000;
+        let n = (50 << 20) / len;
+        let mut src = format!("s: &a '{}'\nl: &b0 [&b1 [&b2 [", "x".repeat(len));
+        src.push_str(&vec!["*a"; n].join(","));
+        src.push_str("]]]\n");
+        let (msg, _) = error_at(&src);
+        assert_eq!(
+            msg,
+            "the anchored values of this file hold more than 64 MiB of text"
+        );
+        // Without the anchors the same text is within the limit.
+        assert!(
+            parse(
+                &src.replace("&b0 ", "")
+                    .replace("&b1 ", "")
+                    .replace("&b2 ", "")
+            )
+            .is_ok()
+        );
     }
 
     #[test]
