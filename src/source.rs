@@ -102,17 +102,30 @@ pub fn resolve(arg: &str) -> Result<ModelSource, String> {
     })
 }
 
-/// A file's text, read no further than the loader's size limit (a path such as
-/// `/dev/zero` is refused instead of read forever).
-fn read_bounded(path: &Path) -> Result<String, String> {
+/// A model or scenario file's text: the path must name a regular file (a FIFO would block,
+/// a device such as `/dev/zero` read forever), of at most the loader's size limit
+/// ([`kanegen_frontend::yaml::MAX_FILE_BYTES`]); it is read no further than that limit
+/// even if it grows meanwhile.
+pub fn read_bounded(path: &Path) -> Result<String, String> {
     use std::io::Read;
     let limit = kanegen_frontend::yaml::MAX_FILE_BYTES;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if meta.is_dir() {
+        return Err("it is a folder, not a file".into());
+    }
+    if !meta.is_file() {
+        return Err("it is not a regular file (a pipe, a device or a socket is not read)".into());
+    }
+    let too_big = |n: u64| format!("file is {n} bytes, more than the limit of {limit}");
+    if meta.len() > limit as u64 {
+        return Err(too_big(meta.len()));
+    }
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
         .map_err(|e| e.to_string())?;
     if bytes.len() > limit {
-        return Err(format!("it is more than the limit of {limit} bytes"));
+        return Err(too_big(bytes.len() as u64));
     }
     String::from_utf8(bytes).map_err(|_| "it is not UTF-8 text".to_owned())
 }

@@ -101,7 +101,7 @@ impl Study {
         } else {
             format!("scenarios/{arg}.yaml")
         };
-        let src = std::fs::read_to_string(&path)
+        let src = crate::source::read_bounded(std::path::Path::new(&path))
             .map_err(|e| format!("cannot read scenario `{path}`: {e}"))?;
         let options = scenario::Options {
             solver,
