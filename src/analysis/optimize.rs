@@ -61,6 +61,17 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
 
     let (outcome, wall) = run_swarm(&study, &objective, &bounds, &settings);
     let at_best = study.run(&overrides(&names, &outcome.best), Some(&objective));
+    if !outcome.best_value.is_finite() {
+        return Err(format!(
+            "every one of the {} runs failed, so there is no optimum (at {}: {})",
+            outcome.evaluations,
+            point_text(&names, &outcome.best),
+            at_best
+                .error
+                .as_deref()
+                .unwrap_or("the objective has no finite value")
+        ));
+    }
     let (csv_path, svg_path) = write_history(&args.out, &sc.name, &objective, &names, &outcome)?;
     let found = Found {
         sc: &sc,
@@ -72,6 +83,11 @@ pub fn optimize_command(args: &OptimizeArgs) -> Result<String, String> {
         wall,
         files: (&csv_path, &svg_path),
     };
+    if args.json {
+        for (name, which) in on_bounds(&bounds, &outcome.best) {
+            eprintln!("warning: the optimum of `{name}` lies on its {which} bound");
+        }
+    }
     Ok(if args.json {
         json_report(&found)
     } else {
@@ -129,10 +145,78 @@ fn swarm_settings(args: &OptimizeArgs, spec: &OptimizeSpec) -> Result<Settings, 
         seed: args.seed.or(spec.seed).unwrap_or(defaults.seed),
         ..defaults
     };
-    if settings.swarm == 0 {
+    check_settings(&settings)?;
+    Ok(settings)
+}
+
+/// Most particles in a swarm (each keeps its position, velocity and best point).
+pub const MAX_SWARM: usize = 1_000_000;
+/// Most iterations of a search (each keeps an entry of the history).
+pub const MAX_ITERATIONS: usize = 1_000_000;
+/// Most evaluations of a search, `swarm × (iterations + 1)`: as many as the runs of the
+/// largest sweep.
+pub const MAX_EVALUATIONS: usize = super::sweep::MAX_RUNS;
+
+/// Checks the swarm's size and iterations, from the command line or the file, before
+/// anything is allocated for them: `1 ≤ swarm ≤ 10^6`, `iterations ≤ 10^6`, and at most
+/// 10^8 evaluations (computed without overflow).
+fn check_settings(s: &Settings) -> Result<(), String> {
+    if s.swarm == 0 {
         return Err("--swarm must be at least 1".into());
     }
-    Ok(settings)
+    if s.swarm > MAX_SWARM {
+        return Err(format!(
+            "a swarm of {} particles is more than the limit of {MAX_SWARM}",
+            s.swarm
+        ));
+    }
+    if s.iterations > MAX_ITERATIONS {
+        return Err(format!(
+            "{} iterations are more than the limit of {MAX_ITERATIONS}",
+            s.iterations
+        ));
+    }
+    let evaluations = s
+        .iterations
+        .checked_add(1)
+        .and_then(|i| i.checked_mul(s.swarm))
+        .filter(|&e| e <= MAX_EVALUATIONS);
+    if evaluations.is_none() {
+        return Err(format!(
+            "swarm {} × ({} iterations + 1) is more than the limit of 10^8 runs",
+            s.swarm, s.iterations
+        ));
+    }
+    Ok(())
+}
+
+/// `name=value, …` of a point.
+fn point_text(names: &[String], x: &[f64]) -> String {
+    let parts: Vec<String> = names
+        .iter()
+        .zip(x)
+        .map(|(n, v)| format!("{n}={v}"))
+        .collect();
+    parts.join(", ")
+}
+
+/// The searched parameters whose optimum lies on a bound of the search (within 10^-9 of
+/// the range), with the bound's name: the true optimum may lie outside the range.
+pub fn on_bounds(bounds: &[(String, f64, f64)], best: &[f64]) -> Vec<(String, &'static str)> {
+    bounds
+        .iter()
+        .zip(best)
+        .filter_map(|((name, lo, hi), &x)| {
+            let tol = 1e-9 * (hi - lo).abs();
+            if (x - lo).abs() <= tol {
+                Some((name.clone(), "lower"))
+            } else if (x - hi).abs() <= tol {
+                Some((name.clone(), "upper"))
+            } else {
+                None
+            }
+        })
+        .collect()
 }
 
 /// The scenario's overrides for the searched `names` at the point `x`.
@@ -237,6 +321,10 @@ fn json_report(f: &Found) -> String {
         .map(|v| (v.name.clone(), json!(v.value)))
         .collect();
     let (s, sc) = (f.settings, f.sc);
+    let on_bound: serde_json::Map<String, serde_json::Value> = on_bounds(f.bounds, &f.outcome.best)
+        .into_iter()
+        .map(|(n, b)| (n, json!(b)))
+        .collect();
     format!(
         "{}\n",
         json!({
@@ -246,6 +334,7 @@ fn json_report(f: &Found) -> String {
             "summary": summary, "evaluations": f.outcome.evaluations,
             "swarm": s.swarm, "iterations": s.iterations, "seed": s.seed,
             "wall_seconds": f.wall, "history": f.files.0, "plot": f.files.1,
+            "on_bound": on_bound,
         })
     )
 }
@@ -275,6 +364,11 @@ fn text_report(f: &Found) -> String {
         out += &format!("  {n:<12} {v:>14.6} (tuned)\n");
     }
     out += &format!("  {objective} = {}\n", f.outcome.best_value);
+    for (name, which) in on_bounds(f.bounds, &f.outcome.best) {
+        out += &format!(
+            "warning: the optimum of `{name}` lies on its {which} bound: the best value may lie outside the range searched\n"
+        );
+    }
     if !f.at_best.summary.is_empty() {
         out += "summary at the optimum:\n";
         out += &report::summary_text(&f.at_best.summary);
