@@ -804,6 +804,9 @@ fn derive_stats(model: &str, json: bool) -> Result<String, String> {
     Ok(out)
 }
 
+/// The highest truncation order `derive --order` accepts.
+pub const MAX_ORDER: u32 = 16;
+
 /// `derive`: the exact equations of `model` as text, LaTeX or JSON, or their
 /// truncation in the `small` coordinates to `order`.
 fn derive_equations(
@@ -813,6 +816,11 @@ fn derive_equations(
     order: u32,
     json: bool,
 ) -> Result<String, String> {
+    if order > MAX_ORDER {
+        return Err(format!(
+            "--order {order} is more than {MAX_ORDER}: a truncation keeps terms up to a small order (the number of terms grows combinatorially with it)"
+        ));
+    }
     let source = resolve(model)?;
     if small.is_none() && order != 1 {
         return Err(
