@@ -407,7 +407,7 @@ fn a_sweep_in_three_shards_merged_equals_the_unsharded_sweep() {
         "--out",
         merged.to_str().unwrap(),
     ]));
-    assert!(e.contains("in more than one file"), "{e}");
+    assert!(e.contains("is given twice"), "{e}");
     let e = stderr(&kanegen(&["sweep", sc, "--param", "m2=1..2:1"]));
     assert!(e.contains("N ≥ 2"), "{e}");
     let e = stderr(&kanegen(&["sweep", sc, "--param", "mm=1..2:3"]));

@@ -9,6 +9,7 @@ mod errors;
 mod flexible;
 mod fuzz;
 mod generic;
+mod limits;
 mod physics;
 mod properties;
 mod reference;
