@@ -18,12 +18,14 @@ use crate::resonance::{Request, Root, parse_ratio};
 use crate::source::Solver;
 
 /// A driven coordinate: its formula and the formula's first two time derivatives.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Driven {
     /// Coordinate index.
     pub coord: usize,
     /// q(t), q̇(t), q̈(t).
     pub exprs: [Expr; 3],
+    /// The formula as written (for messages).
+    pub text: String,
 }
 
 /// An event.
@@ -124,6 +126,8 @@ pub struct Scenario {
     pub driven: Vec<Driven>,
     /// Inputs given by formulas: (input index, formula).
     pub inputs: Vec<(usize, Expr)>,
+    /// The text of each of `inputs`' formulas, in the same order (for messages).
+    pub input_texts: Vec<String>,
     /// Events, by time.
     pub events: Vec<Event>,
     /// End time (start is 0).
@@ -210,6 +214,11 @@ const FIELDS: &[&str] = &[
 const MAX_SAMPLES: f64 = 1e7;
 /// Most fixed steps a run may take.
 const MAX_RK4_STEPS: f64 = 1e8;
+/// The smallest relative tolerance of `dopri5`: about 50 units of rounding; below it the
+/// error estimate is rounding noise and the step collapses.
+const MIN_RTOL: f64 = 1e-14;
+/// The largest relative tolerance of `dopri5`: above it there is no accuracy left.
+const MAX_RTOL: f64 = 0.1;
 
 struct Ctx {
     r: Reader,
@@ -414,12 +423,13 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
     check_parameters(cx, top, &params);
     let optimize = top.get("optimize").and_then(|y| read_optimize(cx, y));
     let (duration, output_step, event_window) = read_timing(cx, top);
-    let (q0, qd0) = read_initial(cx, top);
+    let (q0, qd0, given) = read_initial(cx, top);
     // Formulas see t, the coordinates and rates, and the parameters (whose values are
     // given at each evaluation: a tuned parameter gets its value after reading).
     let mut formulas = Formulas::new(m.coordinates(), 0, m.parameters());
     let driven = read_driven(cx, top, &mut formulas);
-    let inputs = read_inputs(cx, top, &mut formulas);
+    check_initial_not_driven(cx, &given, &driven);
+    let (inputs, input_texts) = read_inputs(cx, top, &mut formulas);
     let events = read_events(cx, top, event_window);
     let method = match top.get("integrator") {
         None => Method::Dopri5 {
@@ -430,7 +440,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
     };
     check_work_bounds(cx, top, duration, output_step, method);
     let outputs = read_outputs(cx, top, &driven);
-    let summary = read_summary(cx, top, &outputs)?;
+    let summary = read_summary(cx, top, &outputs, duration)?;
     let plot = read_plot(cx, top, &outputs);
     Some(Scenario {
         name: stem(origin),
@@ -441,6 +451,7 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         formulas,
         driven,
         inputs,
+        input_texts,
         events,
         duration,
         output_step,
@@ -560,11 +571,23 @@ fn read_timing(cx: &mut Ctx, top: &Fields<'_>) -> (f64, f64, f64) {
     (duration, output_step, event_window)
 }
 
-/// Initial coordinates and rates (`NAME` and `NAME_d`); zero where not given.
-fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>) {
+/// An initial value given in the file: the coordinate, whether it is a rate, the key's
+/// text, span and field path.
+struct Given {
+    coord: usize,
+    rate: bool,
+    key: String,
+    span: Span,
+    path: String,
+}
+
+/// Initial coordinates and rates (`NAME` and `NAME_d`); zero where not given. Also the
+/// entries given, for the check against the driven coordinates.
+fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Given>) {
     let m = cx.model.clone();
     let n = m.coordinates().len();
     let (mut q0, mut qd0) = (vec![0.0; n], vec![0.0; n]);
+    let mut given = Vec::new();
     if let Some(y) = top.get("initial")
         && let Some(entries) = cx.r.map_any(y, "initial")
     {
@@ -577,11 +600,45 @@ fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>) {
             if let Some(i) = cx.coord(&name, &key, &path)
                 && let Some(x) = cx.number(&v, &path)
             {
-                if rate { qd0[i] = x } else { q0[i] = x }
+                if rate {
+                    qd0[i] = x
+                } else {
+                    q0[i] = x
+                }
+                given.push(Given {
+                    coord: i,
+                    rate,
+                    key: k.clone(),
+                    span: key.span.clone(),
+                    path,
+                });
             }
         }
     }
-    (q0, qd0)
+    (q0, qd0, given)
+}
+
+/// A driven coordinate takes its initial value and rate from its formula: one given in
+/// `initial` as well would be dropped, so it is refused.
+fn check_initial_not_driven(cx: &mut Ctx, given: &[Given], driven: &[Driven]) {
+    let m = cx.model.clone();
+    for g in given {
+        if driven.iter().any(|d| d.coord == g.coord) {
+            let c = m.coordinates()[g.coord];
+            let what = if g.rate { "rate" } else { "value" };
+            cx.r.error(
+                ModelError::new(
+                    format!(
+                        "`{c}` is driven, its initial {what} comes from its formula (`{}` is given here too)",
+                        g.key
+                    ),
+                    Some(g.span.clone()),
+                    g.path.clone(),
+                )
+                .help(format!("remove `{}` from `initial`, or `{c}` from `driven`", g.key)),
+            );
+        }
+    }
 }
 
 /// A formula of the scenario, or its located error.
@@ -640,6 +697,7 @@ fn read_driven(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<D
             driven.push(Driven {
                 coord: i,
                 exprs: [e, d1, d2],
+                text: f.text.clone(),
             });
         }
     }
@@ -647,8 +705,13 @@ fn read_driven(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<D
 }
 
 /// Inputs as formulas of `t` and the state.
-fn read_inputs(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<(usize, Expr)> {
+fn read_inputs(
+    cx: &mut Ctx,
+    top: &Fields<'_>,
+    formulas: &mut Formulas,
+) -> (Vec<(usize, Expr)>, Vec<String>) {
     let mut inputs = Vec::new();
+    let mut texts = Vec::new();
     if let Some(y) = top.get("inputs")
         && let Some(entries) = cx.r.map_any(y, "inputs")
     {
@@ -661,10 +724,11 @@ fn read_inputs(cx: &mut Ctx, top: &Fields<'_>, formulas: &mut Formulas) -> Vec<(
                 && let Some(e) = parse_formula(cx, formulas, &f)
             {
                 inputs.push((i, e));
+                texts.push(f.text.clone());
             }
         }
     }
-    inputs
+    (inputs, texts)
 }
 
 /// Events, in time order.
@@ -673,14 +737,75 @@ fn read_events(cx: &mut Ctx, top: &Fields<'_>, event_window: f64) -> Vec<Event> 
     if let Some(y) = top.get("events")
         && let Some(items) = cx.r.list(y, "events")
     {
+        let mut pulses = Vec::new();
         for (i, item) in items.iter().enumerate() {
             if let Some(e) = read_event(cx, item, &format!("events[{i}]"), event_window) {
+                if let Event::Pulse { .. } = e {
+                    pulses.push((i, events.len(), item));
+                }
                 events.push(e);
             }
         }
+        check_pulses_overlap(cx, &events, &pulses);
     }
     events.sort_by(|a, b| event_time(a).total_cmp(&event_time(b)));
     events
+}
+
+/// Two load pulses holding the same input at the same time are refused (one would be
+/// dropped), naming both. `pulses` are (index in the file, index in `events`, node).
+fn check_pulses_overlap(cx: &mut Ctx, events: &[Event], pulses: &[(usize, usize, &Yaml)]) {
+    // By start time; for each input, the pulse seen last that holds it (its end, its
+    // index in `pulses`): a pulse that starts before that end overlaps it.
+    let mut order: Vec<usize> = (0..pulses.len()).collect();
+    let start = |k: usize| event_time(&events[pulses[k].1]);
+    order.sort_by(|&a, &b| start(a).total_cmp(&start(b)).then(a.cmp(&b)));
+    let mut holding: Vec<Option<(f64, usize)>> = vec![None; cx.model.inputs().len()];
+    for k in order {
+        let (i, e, item) = pulses[k];
+        let Event::Pulse {
+            t,
+            duration,
+            inputs,
+        } = &events[e]
+        else {
+            continue;
+        };
+        for &(input, _) in inputs {
+            if let Some((end, other)) = holding[input]
+                && *t < end
+            {
+                let (a, b) = (pulses[other].0.min(i), pulses[other].0.max(i));
+                let later = if pulses[other].0 > i {
+                    pulses[other].2
+                } else {
+                    item
+                };
+                cx.r.error(
+                    ModelError::new(
+                        format!(
+                            "load pulses `events[{a}]` and `events[{b}]` both hold input `{}` from t = {t} to {}: one would be dropped",
+                            cx.model.inputs()[input],
+                            end.min(t + duration)
+                        ),
+                        Some(
+                            map_value(later, "load")
+                                .and_then(|l| map_key(l, cx.model.inputs()[input]))
+                                .unwrap_or(later)
+                                .span
+                                .clone(),
+                        ),
+                        format!("events[{b}].load.{}", cx.model.inputs()[input]),
+                    )
+                    .help("load pulses on one input must not overlap: merge them, or give them disjoint times"),
+                );
+            }
+            let end = t + duration;
+            if holding[input].is_none_or(|(e0, _)| end > e0) {
+                holding[input] = Some((end, k));
+            }
+        }
+    }
 }
 
 /// Bounded work: at most [`MAX_SAMPLES`] output samples and [`MAX_RK4_STEPS`] rk4 steps.
@@ -703,6 +828,34 @@ fn check_work_bounds(
                 "output_step",
             )
             .help("a larger output step (the integrator's own steps do not depend on it)"),
+        );
+    }
+    if duration > 0.0 && output_step > duration {
+        cx.r.error(
+            ModelError::new(
+                format!(
+                    "`output_step` {output_step} is longer than the duration {duration}: the run would have one sample"
+                ),
+                top.get("output_step").map(|y| y.span.clone()),
+                "output_step",
+            )
+            .help("an output step at most the duration"),
+        );
+    }
+    if let Method::Rk4 { step } = method
+        && duration > 0.0
+        && step > duration
+    {
+        cx.r.error(
+            ModelError::new(
+                format!("the rk4 `step` {step} is longer than the duration {duration}"),
+                top.get("integrator")
+                    .map(|y| map_value(y, "step").unwrap_or(y).span.clone()),
+                "integrator.step",
+            )
+            .help(
+                "a step at most the duration (a fixed step is a fraction of the shortest period)",
+            ),
         );
     }
     if let Method::Rk4 { step } = method
@@ -775,6 +928,7 @@ fn read_summary(
     cx: &mut Ctx,
     top: &Fields<'_>,
     outputs: &[(String, Output)],
+    duration: f64,
 ) -> Option<Vec<Summary>> {
     let mut summary = Vec::new();
     if let Some(y) = top.get("summary")
@@ -803,6 +957,20 @@ fn read_summary(
                 .get("from")
                 .and_then(|y| cx.number(y, &f.path("from")))
                 .unwrap_or(0.0);
+            if duration > 0.0 && from >= duration {
+                cx.r.error(
+                    ModelError::new(
+                        format!(
+                            "the summary window starts at `from` {from}, not before the end of the run ({duration})"
+                        ),
+                        f.get("from").map(|y| y.span.clone()),
+                        f.path("from"),
+                    )
+                    .label("outside the run")
+                    .help(format!("a `from` below the duration {duration}")),
+                );
+                continue;
+            }
             let measure = match (
                 f.get("peak"),
                 f.get("settling"),
@@ -813,7 +981,23 @@ fn read_summary(
                 (None, Some(y), None, None) => {
                     Measure::Settling(cx.number(y, &f.path("settling"))?)
                 }
-                (None, None, Some(y), None) => Measure::Decay(cx.number(y, &f.path("decay"))?),
+                (None, None, Some(y), None) => {
+                    let fraction = cx.number(y, &f.path("decay"))?;
+                    if !(fraction > 0.0 && fraction <= 1.0) {
+                        cx.r.error(
+                            ModelError::new(
+                                format!(
+                                    "`decay` {fraction} is not a fraction of the peak: it must be above 0 and at most 1"
+                                ),
+                                Some(y.span.clone()),
+                                f.path("decay"),
+                            )
+                            .help("`decay: 0.5` is the time the envelope takes to fall by 50 %"),
+                        );
+                        continue;
+                    }
+                    Measure::Decay(fraction)
+                }
                 (None, None, None, Some(y)) => Measure::Steady(cx.number(y, &f.path("steady"))?),
                 _ => {
                     cx.r.error(ModelError::new(
@@ -1090,6 +1274,18 @@ fn read_event(cx: &mut Ctx, item: &Yaml, path: &str, duration: f64) -> Option<Ev
         );
         return None;
     }
+    if t == duration {
+        cx.r.error(
+            ModelError::new(
+                format!("an event at the end time t = {t} would never act: the run ends there"),
+                f.get("at").map(|y| y.span.clone()),
+                f.path("at"),
+            )
+            .label("the end of the run")
+            .help("an event before the end, or a longer `duration`"),
+        );
+        return None;
+    }
     match (f.get("impulse"), f.get("load")) {
         (Some(y), None) => read_impulse(cx, y, &f.path("impulse"), t),
         (None, Some(y)) => read_pulse(cx, &f, item, y, t),
@@ -1252,12 +1448,28 @@ fn read_method(cx: &mut Ctx, y: &Yaml) -> Option<Method> {
                 .get("atol")
                 .and_then(|v| cx.number(v, "integrator.atol"))
                 .unwrap_or(1e-12);
-            if rtol <= 0.0 || atol <= 0.0 {
-                cx.r.error(ModelError::new(
-                    "tolerances must be positive",
-                    Some(y.span.clone()),
-                    "integrator",
-                ));
+            let at = |key: &str| f.get(key).map(|v| v.span.clone()).or(Some(y.span.clone()));
+            if !(MIN_RTOL..=MAX_RTOL).contains(&rtol) {
+                cx.r.error(
+                    ModelError::new(
+                        format!(
+                            "`rtol` {rtol:e} is outside what double precision can do: it must be from {MIN_RTOL:e} to {MAX_RTOL}"
+                        ),
+                        at("rtol"),
+                        "integrator.rtol",
+                    )
+                    .help("below 1e-14 the error estimate is rounding (the step collapses); above 0.1 there is no accuracy left"),
+                );
+            }
+            if !(atol > 0.0 && atol.is_finite()) {
+                cx.r.error(
+                    ModelError::new(
+                        format!("`atol` {atol:e} must be positive and finite"),
+                        at("atol"),
+                        "integrator.atol",
+                    )
+                    .help("the error allowed where the state is near zero, e.g. 1e-12"),
+                );
             }
             Some(Method::Dopri5 { rtol, atol })
         }
@@ -1376,6 +1588,28 @@ fn read_bounds(cx: &mut Ctx, y: &Yaml, path: &str, what: &str) -> Option<(f64, f
         return None;
     }
     Some((lo, hi))
+}
+
+/// The value of `key` in the mapping `y`, if `y` is one and has it.
+fn map_value<'y>(y: &'y Yaml, key: &str) -> Option<&'y Yaml> {
+    match &y.value {
+        Value::Map(entries) => entries
+            .iter()
+            .find(|(k, _)| matches!(&k.value, Value::Scalar { text, .. } if text == key))
+            .map(|(_, v)| v),
+        _ => None,
+    }
+}
+
+/// The key node `key` in the mapping `y`, if `y` is one and has it.
+fn map_key<'y>(y: &'y Yaml, key: &str) -> Option<&'y Yaml> {
+    match &y.value {
+        Value::Map(entries) => entries
+            .iter()
+            .find(|(k, _)| matches!(&k.value, Value::Scalar { text, .. } if text == key))
+            .map(|(k, _)| k),
+        _ => None,
+    }
 }
 
 fn seq_item(y: &Yaml, i: usize) -> Option<&Yaml> {

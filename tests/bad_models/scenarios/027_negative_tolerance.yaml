@@ -1,4 +1,5 @@
-# expect: tolerances must be positive
+# expect: `rtol` -1e-8 is outside what double precision can do: it must be from 1e-14 to 0.1
+# at: 14:36
 model: double_pendulum
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}

@@ -1,0 +1,5 @@
+# expect: `1e999` is not finite
+# at: 5:36
+model: double_pendulum
+duration: 1
+integrator: {method: dopri5, atol: 1e999}
