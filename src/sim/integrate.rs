@@ -104,7 +104,19 @@ pub enum Failure {
         /// The step.
         h: f64,
     },
+    /// The adaptive integrator used up its budget of steps ([`MAX_DOPRI5_STEPS`]).
+    TooManySteps {
+        /// Time reached.
+        t: f64,
+        /// The budget: accepted and rejected steps.
+        steps: usize,
+    },
 }
+
+/// Most steps, accepted and rejected, that `dopri5` takes over the integrations sharing one
+/// [`Counts`] (a run's segments): the adaptive counterpart of the fixed-step budget, so that
+/// a stiff problem or a tolerance too tight for it stops instead of running for days.
+pub const MAX_DOPRI5_STEPS: usize = 10_000_000;
 
 /// Counters of one integration.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -134,7 +146,16 @@ pub fn integrate(
     counts: &mut Counts,
 ) -> Result<(), Failure> {
     match method {
-        Method::Dopri5 { rtol, atol } => dopri5(rhs, rtol, atol, t0, t1, y, h0, on_step, counts),
+        Method::Dopri5 { rtol, atol } => dopri5(
+            rhs,
+            (rtol, atol),
+            MAX_DOPRI5_STEPS,
+            (t0, t1),
+            y,
+            h0,
+            on_step,
+            counts,
+        ),
         Method::Rk4 { step } => rk4(rhs, step, t0, t1, y, on_step, counts),
     }
 }
@@ -353,12 +374,13 @@ impl Dopri {
     clippy::too_many_arguments,
     reason = "the integrator's state, passed once"
 )]
+/// Dormand-Prince from `t0` to `t1`, within `budget` steps (accepted and rejected, counted
+/// in `counts`, so over every call sharing it).
 fn dopri5(
     rhs: &mut dyn Rhs,
-    rtol: f64,
-    atol: f64,
-    t0: f64,
-    t1: f64,
+    (rtol, atol): (f64, f64),
+    budget: usize,
+    (t0, t1): (f64, f64),
     y: &mut [f64],
     h0: &mut f64,
     on_step: &mut dyn FnMut(&Step<'_>),
@@ -379,6 +401,9 @@ fn dopri5(
     };
     let h_min = 1e-14 * t1.abs().max(1.0);
     loop {
+        if counts.accepted + counts.rejected >= budget {
+            return Err(Failure::TooManySteps { t, steps: budget });
+        }
         let last = t + h >= t1 - 1e-12 * h;
         if last {
             h = t1 - t;
@@ -569,6 +594,43 @@ mod tests {
         )
         .unwrap();
         assert!((y[0] - 1.0).abs() < 1e-14);
+    }
+
+    /// A stiff problem (a time constant of 1e-7 over a run of 10) needs far more steps than
+    /// the budget: dopri5 stops at the budget with the time reached, instead of running on.
+    #[test]
+    fn dopri5_stops_at_its_step_budget() {
+        let mut f = |t: f64, y: &[f64], dy: &mut [f64]| dy[0] = -1e7 * (y[0] - t.cos());
+        let mut y = [0.0];
+        let mut h0 = 0.0;
+        let mut counts = Counts::default();
+        let r = dopri5(
+            &mut f,
+            (1e-10, 1e-12),
+            1000,
+            (0.0, 10.0),
+            &mut y,
+            &mut h0,
+            &mut |_| {},
+            &mut counts,
+        );
+        assert!(
+            matches!(r, Err(Failure::TooManySteps { t, steps: 1000 }) if t > 0.0 && t < 10.0),
+            "{r:?}"
+        );
+        assert_eq!(counts.accepted + counts.rejected, 1000);
+        // The budget is over the calls sharing the counters (a run's segments).
+        let r = dopri5(
+            &mut f,
+            (1e-10, 1e-12),
+            1000,
+            (10.0, 11.0),
+            &mut y,
+            &mut h0,
+            &mut |_| {},
+            &mut counts,
+        );
+        assert!(matches!(r, Err(Failure::TooManySteps { .. })), "{r:?}");
     }
 
     #[test]

@@ -2,6 +2,9 @@
 //! segments between events, impulses through the impulse-momentum equations, outputs
 //! sampled by dense output.
 
+use std::cell::Cell;
+use std::rc::Rc;
+
 use kanegen_models::BoundModel;
 
 use super::integrate::{Counts, Failure, Step, integrate};
@@ -87,14 +90,64 @@ struct System<'s> {
     values: Values,
     /// Inputs held by the load pulses of the current segment.
     held: Vec<(usize, f64)>,
-    /// Time at which the mass matrix was found not positive definite.
-    singular: Option<f64>,
+    /// The earliest evaluation since the last accepted step that was not finite, and why
+    /// (shared with the step callback, which clears what an accepted step resolved).
+    found: Found,
 }
+
+/// Why an evaluation of the equations was not finite. The checks run in this order, so
+/// what is named is the first cause, not one of its consequences.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Cause {
+    /// A driven coordinate's formula (index in `sc.driven`; 0 value, 1 rate, 2
+    /// acceleration) is not finite, or beyond [`MAX_DRIVEN`]: the formula of `t` alone.
+    Driven(usize, usize),
+    /// The state handed to the equations is not finite.
+    State,
+    /// An input's formula (index in `sc.inputs`) is not finite at a finite state.
+    Input(usize),
+    /// The forcing (coordinate index) is not finite at a finite state and inputs.
+    Forcing(usize),
+    /// The mass matrix has an entry that is not finite at a finite state.
+    MassNotFinite,
+    /// The free coordinates' mass matrix is not positive definite.
+    Singular,
+    /// The accelerations overflowed although the mass matrix and forcing are finite.
+    Accelerations,
+}
+
+/// The earliest non-finite evaluation (time, cause), shared between the right-hand side
+/// and the step callback.
+type Found = Rc<Cell<Option<(f64, Cause)>>>;
+
+/// Notes a cause at `t`, keeping the earliest (the first on a tie).
+fn note(found: &Found, t: f64, cause: Cause) {
+    if found.get().is_none_or(|(t0, _)| t < t0) {
+        found.set(Some((t, cause)));
+    }
+}
+
+/// An accepted step resolved the causes met inside it by its rejected trials (a step
+/// that met one is not accepted): forget those before its end.
+fn accepted(found: &Found, s: &Step<'_>) {
+    if let Some((t, _)) = found.get()
+        && t < s.t0 + s.h * (1.0 - 1e-9)
+    {
+        found.set(None);
+    }
+}
+
+/// The largest value, rate or acceleration of a driven coordinate (in the model's units):
+/// beyond it the run stops, naming the formula, which has a pole there. (Near a pole such
+/// as tan(t)'s at π/2 the values stay finite in floating point while the steps shrink
+/// towards it without end.)
+pub const MAX_DRIVEN: f64 = 1e12;
 
 impl System<'_> {
     /// Full q, q̇ at `t` from the free state `y` and the driven formulas; also q̈ of the
-    /// driven coordinates, and the inputs.
-    fn state(&mut self, t: f64, y: &[f64]) {
+    /// driven coordinates, and the inputs. The first thing found not finite (a driven
+    /// coordinate, the state, an input), if any.
+    fn state(&mut self, t: f64, y: &[f64]) -> Option<Cause> {
         let nf = self.free.len();
         for (k, &i) in self.free.iter().enumerate() {
             self.q[i] = y[k];
@@ -104,28 +157,59 @@ impl System<'_> {
         // evaluate once for the driven values, then once more on the completed state.
         let (formulas, p) = (&self.sc.formulas, &self.sc.params);
         formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
-        for d in &self.sc.driven {
+        let mut cause = None;
+        for (k, d) in self.sc.driven.iter().enumerate() {
             self.q[d.coord] = self.values.get(d.exprs[0]);
             self.qd[d.coord] = self.values.get(d.exprs[1]);
             self.qdd[d.coord] = self.values.get(d.exprs[2]);
+            if cause.is_none()
+                && let Some(order) = [self.q[d.coord], self.qd[d.coord], self.qdd[d.coord]]
+                    .iter()
+                    .position(|x| !(x.abs() <= MAX_DRIVEN))
+            {
+                cause = Some(Cause::Driven(k, order));
+            }
+        }
+        if cause.is_none() && !y.iter().all(|x| x.is_finite()) {
+            cause = Some(Cause::State);
         }
         self.u.iter_mut().for_each(|x| *x = 0.0);
         if !self.sc.inputs.is_empty() {
             formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
-            for &(i, e) in &self.sc.inputs {
+            for (k, &(i, e)) in self.sc.inputs.iter().enumerate() {
                 self.u[i] = self.values.get(e);
+                if cause.is_none() && !self.u[i].is_finite() {
+                    cause = Some(Cause::Input(k));
+                }
             }
         }
         for &(i, v) in &self.held {
             self.u[i] = v;
         }
+        cause
     }
 
-    /// Accelerations of the free coordinates at the current state (after `state`).
-    fn accelerations(&mut self, t: f64) {
+    /// Accelerations of the free coordinates at the current state (after `state`); what
+    /// is not finite (forcing, mass matrix, the solve), if anything.
+    fn accelerations(&mut self, t: f64) -> Option<Cause> {
         let n = self.n;
         self.model
             .dynamics(t, &self.q, &self.qd, &self.u, &mut self.m, &mut self.f);
+        // The free coordinates' rows are the equations solved (the driven ones' rows give
+        // only their efforts).
+        let mut cause = self
+            .free
+            .iter()
+            .find(|&&i| !self.f[i].is_finite())
+            .map(|&i| Cause::Forcing(i));
+        if cause.is_none()
+            && !self
+                .free
+                .iter()
+                .all(|&i| self.m[i * n..(i + 1) * n].iter().all(|x| x.is_finite()))
+        {
+            cause = Some(Cause::MassNotFinite);
+        }
         let nf = self.free.len();
         self.red.resize(nf * nf, 0.0);
         self.rhs.resize(nf, 0.0);
@@ -140,22 +224,109 @@ impl System<'_> {
             }
         }
         if !solve_in_place(&mut self.red, &mut self.rhs, nf) {
-            self.singular.get_or_insert(t);
+            cause = cause.or(Some(Cause::Singular));
             self.rhs.iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        if cause.is_none() && !self.rhs.iter().all(|x| x.is_finite()) {
+            cause = Some(Cause::Accelerations);
         }
         for (a, &i) in self.free.iter().enumerate() {
             self.qdd[i] = self.rhs[a];
         }
+        cause
     }
 
+    /// The free state's derivative at `(t, y)`; NaN where something is not finite, whose
+    /// first cause is noted (see [`Cause`]).
     fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let nf = self.free.len();
-        self.state(t, y);
-        self.accelerations(t);
+        let cause = self.state(t, y);
+        let cause = cause.or(self.accelerations(t));
         for (k, &i) in self.free.iter().enumerate() {
             dy[k] = self.qd[i];
             dy[nf + k] = self.qdd[i];
         }
+        if let Some(c) = cause {
+            dy.iter_mut().for_each(|x| *x = f64::NAN);
+            note(&self.found, t, c);
+        }
+    }
+
+    /// Why the run stopped, from the integrator's failure and the causes noted: the first
+    /// cause met, or else a driven coordinate that grows without bound there.
+    fn failure_message(&mut self, failure: &Failure) -> String {
+        let found = self.found.get();
+        let named = |sys: &Self, (t, c): (f64, Cause)| sys.describe(t, c);
+        match *failure {
+            Failure::NonFinite { t } => match found {
+                Some(f) => named(self, f),
+                None => format!("t = {t}: the state is no longer finite"),
+            },
+            Failure::StepTooSmall { t, h } => {
+                let base = format!("t = {t}: the step size collapsed to {h:e}");
+                match found {
+                    Some(f) if f.1 != Cause::State => format!("{base}; {}", named(self, f)),
+                    _ => base,
+                }
+            }
+            Failure::TooManySteps { t, steps } => format!(
+                "t = {t}: more than {steps:e} steps (accepted and rejected) of dopri5: the problem may be stiff or the tolerances too tight"
+            ),
+        }
+    }
+
+    /// The message of a cause met at `t`.
+    fn describe(&self, t: f64, cause: Cause) -> String {
+        let coords = self.sc.model.coordinates();
+        match cause {
+            Cause::Driven(k, order) => {
+                let d = &self.sc.driven[k];
+                let what = ["value", "rate", "acceleration"][order];
+                let (q, qd, qdd) = self.values_at(t, k);
+                let v = [q, qd, qdd][order];
+                if v.is_finite() {
+                    format!(
+                        "t = {t}: driven coordinate `{}` = `{}` grows without bound there (its {what} is {v:e}, beyond {MAX_DRIVEN:e}): its formula may have a pole",
+                        coords[d.coord], d.text
+                    )
+                } else {
+                    format!(
+                        "t = {t}: driven coordinate `{}` = `{}` is not finite there (its {what} is {v})",
+                        coords[d.coord], d.text
+                    )
+                }
+            }
+            Cause::State => format!("t = {t}: the state is no longer finite"),
+            Cause::Input(k) => format!(
+                "t = {t}: input `{}` = `{}` is not finite there (at a finite state)",
+                self.sc.model.inputs()[self.sc.inputs[k].0],
+                self.sc.input_texts[k]
+            ),
+            Cause::Forcing(i) => format!(
+                "t = {t}: the forcing is not finite (the row of `{}`), at a finite state and inputs",
+                coords[i]
+            ),
+            Cause::MassNotFinite => {
+                format!("t = {t}: the mass matrix is not finite, at a finite state")
+            }
+            Cause::Singular => {
+                format!(
+                    "t = {t}: the mass matrix is not positive definite (singular or indefinite)"
+                )
+            }
+            Cause::Accelerations => format!(
+                "t = {t}: the accelerations are not finite (they overflow), with a finite mass matrix and forcing"
+            ),
+        }
+    }
+
+    /// The value, rate and acceleration of the `k`-th driven coordinate at `t`.
+    fn values_at(&self, t: f64, k: usize) -> (f64, f64, f64) {
+        let mut values = Values::new();
+        let (formulas, p) = (&self.sc.formulas, &self.sc.params);
+        formulas.eval(t, &self.q, &self.qd, &[], p, &mut values);
+        let e = self.sc.driven[k].exprs;
+        (values.get(e[0]), values.get(e[1]), values.get(e[2]))
     }
 
     /// The outputs at the current state (after `eval`).
@@ -200,7 +371,9 @@ impl System<'_> {
         }
     }
 
-    /// Applies an impulse: only the free rates jump, `M_FF Δq̇_F = J_Fᵀ P`.
+    /// Applies an impulse: only the free rates jump, `M_FF Δq̇_F = J_Fᵀ P`. Refused (with
+    /// the cause) where the state, a driven coordinate or an input is not finite, or the
+    /// mass matrix is not positive definite.
     fn impulse(
         &mut self,
         t: f64,
@@ -209,8 +382,10 @@ impl System<'_> {
         frame: Option<usize>,
         direction: [f64; 3],
         magnitude: f64,
-    ) -> bool {
-        self.state(t, y);
+    ) -> Result<(), Cause> {
+        if let Some(c) = self.state(t, y) {
+            return Err(c);
+        }
         let n = self.n;
         let mut rot = vec![[[0.0; 3]; 3]; self.sc.model.bodies().len()];
         self.model.body_rotations(&self.q, &mut rot);
@@ -238,12 +413,12 @@ impl System<'_> {
             }
         }
         if !solve_in_place(&mut red, &mut jump, nf) {
-            return false;
+            return Err(Cause::Singular);
         }
         for a in 0..nf {
             y[nf + a] += jump[a];
         }
-        true
+        Ok(())
     }
 }
 
@@ -283,6 +458,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
     let mut h0 = 0.0;
     for w in breakpoints(sc).windows(2) {
         let (a, b) = (w[0], w[1]);
+        sys.found.set(None);
         // Impulses at the start of this segment (the sample at `a` is the state before).
         if let Err(e) = sys.impulses_at(a, &mut y) {
             traj.error = Some(e);
@@ -292,8 +468,12 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
             sampler.pending.push((0.0, y.clone()));
             sampler.next = 1;
         }
+        let found = sys.found.clone();
         let result = {
-            let mut on_step = |s: &Step<'_>| sampler.take(s, b);
+            let mut on_step = |s: &Step<'_>| {
+                accepted(&found, s);
+                sampler.take(s, b);
+            };
             let mut rhs = |t: f64, ys: &[f64], d: &mut [f64]| sys.eval(t, ys, d);
             integrate(
                 &mut rhs,
@@ -306,10 +486,12 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
                 &mut traj.counts,
             )
         };
+        // The message first: recording the samples evaluates the equations again.
+        let message = result.err().map(|f| sys.failure_message(&f));
         sampler.record(&mut sys, &mut traj);
         progress(b);
-        if let Err(failure) = result {
-            traj.error = Some(failure_message(failure, sys.singular));
+        if let Some(m) = message {
+            traj.error = Some(m);
             break;
         }
     }
@@ -337,13 +519,14 @@ impl<'s> System<'s> {
             rhs: Vec::new(),
             values: Values::new(),
             held: Vec::new(),
-            singular: None,
+            found: Found::default(),
         }
     }
 
     /// Applies the impulses of time `a` to the free state `y`. An impulse after the
-    /// start that meets a mass matrix not positive definite is an error (the others still
-    /// apply); at `t = 0` such an impulse is skipped.
+    /// start that meets a mass matrix not positive definite, or a state, driven coordinate
+    /// or input that is not finite, is an error naming that (the others still apply); at
+    /// `t = 0` such an impulse is skipped.
     fn impulses_at(&mut self, a: f64, y: &mut [f64]) -> Result<(), String> {
         let mut result = Ok(());
         for e in &self.sc.events {
@@ -355,12 +538,15 @@ impl<'s> System<'s> {
                 magnitude,
             } = e
                 && *t == a
-                && !self.impulse(a, y, *point, *frame, *direction, *magnitude)
+                && let Err(c) = self.impulse(a, y, *point, *frame, *direction, *magnitude)
                 && a > 0.0
             {
-                result = Err(format!(
-                    "t = {a}: the mass matrix is not positive definite at the impulse"
-                ));
+                result = Err(match c {
+                    Cause::Singular => {
+                        format!("t = {a}: the mass matrix is not positive definite at the impulse")
+                    }
+                    c => format!("{} (at the impulse)", self.describe(a, c)),
+                });
             }
         }
         result
@@ -395,19 +581,6 @@ fn held_inputs(sc: &Scenario, a: f64) -> Vec<(usize, f64)> {
         })
         .flatten()
         .collect()
-}
-
-/// Why the integration stopped, for the trajectory's error.
-fn failure_message(failure: Failure, singular: Option<f64>) -> String {
-    match (failure, singular) {
-        (_, Some(ts)) => {
-            format!("t = {ts}: the mass matrix is not positive definite (singular or indefinite)")
-        }
-        (Failure::NonFinite { t }, None) => format!("t = {t}: the state is no longer finite"),
-        (Failure::StepTooSmall { t, h }, None) => {
-            format!("t = {t}: the step size collapsed to {h:e}")
-        }
-    }
 }
 
 /// The output samples of a run, taken by dense output at multiples of the output step.
@@ -528,4 +701,28 @@ pub fn summarize(sc: &Scenario, traj: &Trajectory) -> Vec<SummaryValue> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step budget's failure names the budget and the likely reasons.
+    #[test]
+    fn a_spent_step_budget_is_reported_with_its_reasons() {
+        let sc = crate::sim::scenario::load(
+            "model: double_pendulum\nduration: 1\n",
+            "scenarios/test.yaml",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let mut sys = System::new(&sc);
+        let m = sys.failure_message(&Failure::TooManySteps {
+            t: 0.25,
+            steps: super::super::integrate::MAX_DOPRI5_STEPS,
+        });
+        assert_eq!(
+            m,
+            "t = 0.25: more than 1e7 steps (accepted and rejected) of dopri5: the problem may be stiff or the tolerances too tight"
+        );
+    }
 }

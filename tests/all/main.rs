@@ -12,5 +12,6 @@ mod generic;
 mod physics;
 mod properties;
 mod reference;
+mod run_errors;
 mod simulate;
 mod support;
