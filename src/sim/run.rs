@@ -165,7 +165,7 @@ impl System<'_> {
             if cause.is_none()
                 && let Some(order) = [self.q[d.coord], self.qd[d.coord], self.qdd[d.coord]]
                     .iter()
-                    .position(|x| !(x.abs() <= MAX_DRIVEN))
+                    .position(|x| x.is_nan() || x.abs() > MAX_DRIVEN)
             {
                 cause = Some(Cause::Driven(k, order));
             }
