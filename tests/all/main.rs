@@ -14,5 +14,6 @@ mod physics;
 mod properties;
 mod reference;
 mod refusals;
+mod run_errors;
 mod simulate;
 mod support;
