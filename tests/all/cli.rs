@@ -145,7 +145,7 @@ fn eval_of_a_yaml_path() {
         "{e}"
     );
     let other = dir.join("pendulum.yaml");
-    std::fs::write(&other, "bodies:\n  - {name: a, mass: 1}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n").unwrap();
+    std::fs::write(&other, "bodies:\n  - {name: a, mass: 1, com: [1, 0, 0]}\njoints:\n  - {name: j, kind: revolute, parent: ground, child: a, coordinate: q}\n").unwrap();
     let e = stderr(&kanegen(&["eval", other.to_str().unwrap()]));
     assert!(
         e.contains("not built in") && e.contains("--solver generic"),

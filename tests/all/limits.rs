@@ -274,7 +274,8 @@ optimize:
     .unwrap();
     let e = stderr(&kanegen(&["optimize", s(&sc), "--out", s(&dir)]));
     assert!(e.contains("every one of the 6 runs failed"), "{e}");
-    assert!(e.contains("no longer finite"), "{e}");
+    // The first cause met: the forcing overflows at a still finite state.
+    assert!(e.contains("the forcing is not finite"), "{e}");
     let e = stderr(&kanegen(&["optimize", s(&sc), "--out", s(&dir), "--json"]));
     assert!(e.contains("every one of the 6 runs failed"), "{e}");
 }
