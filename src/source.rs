@@ -127,7 +127,17 @@ pub fn read_bounded(path: &Path) -> Result<String, String> {
     if bytes.len() > limit {
         return Err(too_big(bytes.len() as u64));
     }
-    String::from_utf8(bytes).map_err(|_| "it is not UTF-8 text".to_owned())
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+        let start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let col = 1 + String::from_utf8_lossy(&before[start..]).chars().count();
+        format!(
+            "it is not UTF-8 text: the byte 0x{:02X} at line {line}, column {col} is not valid UTF-8",
+            e.as_bytes()[at]
+        )
+    })
 }
 
 /// Checks a model at parameter values other than its file's defaults: every check the

@@ -183,6 +183,23 @@ impl Builder<'_> {
         }
     }
 
+    /// Refuses a tag: a model is plain YAML, and a tag (`!!binary`, `!include`, even
+    /// `!!str`) would otherwise be dropped silently.
+    fn fail_tag(&mut self, tag: &yaml_rust2::parser::Tag, at: usize) {
+        // The reader resolves `!!` to the YAML core schema's prefix: show it as written.
+        let handle = match tag.handle.as_str() {
+            "tag:yaml.org,2002:" => "!!",
+            h => h,
+        };
+        self.fail(
+            &format!(
+                "YAML tags are not supported (`{handle}{}`): write the value without it",
+                tag.suffix
+            ),
+            at,
+        );
+    }
+
     /// What the tree gained since it cost `open`.
     fn since(&self, open: Cost) -> Cost {
         Cost {
@@ -216,7 +233,10 @@ impl MarkedEventReceiver for Builder<'_> {
                     );
                 }
             }
-            Event::Scalar(text, style, anchor, _) => {
+            Event::Scalar(text, style, anchor, tag) => {
+                if let Some(tag) = tag {
+                    return self.fail_tag(&tag, at);
+                }
                 let cost = Cost {
                     nodes: 1,
                     bytes: text.len(),
@@ -255,7 +275,10 @@ impl MarkedEventReceiver for Builder<'_> {
                     at,
                 );
             }
-            Event::SequenceStart(anchor, _) => {
+            Event::SequenceStart(anchor, tag) => {
+                if let Some(tag) = tag {
+                    return self.fail_tag(&tag, at);
+                }
                 if self.stack.len() >= MAX_DEPTH {
                     return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
                 }
@@ -263,7 +286,10 @@ impl MarkedEventReceiver for Builder<'_> {
                 self.cost.nodes += 1;
                 self.stack.push(Frame::Seq(Vec::new(), at, anchor, open));
             }
-            Event::MappingStart(anchor, _) => {
+            Event::MappingStart(anchor, tag) => {
+                if let Some(tag) = tag {
+                    return self.fail_tag(&tag, at);
+                }
                 if self.stack.len() >= MAX_DEPTH {
                     return self.fail(&format!("nesting deeper than {MAX_DEPTH} levels"), at);
                 }
@@ -304,6 +330,17 @@ impl MarkedEventReceiver for Builder<'_> {
                 // The limits are checked on the anchored value's recorded cost before it
                 // is copied: a copy too large is never made.
                 let Some(&(_, cost)) = self.anchors.get(&id) else {
+                    let open = self.stack.iter().any(|f| match f {
+                        Frame::Seq(_, _, anchor, _) | Frame::Map(_, _, _, anchor, _) => {
+                            *anchor == id
+                        }
+                    });
+                    if open {
+                        return self.fail(
+                            "this alias is inside the value of its own anchor (a recursive alias): it has no finite expansion",
+                            at,
+                        );
+                    }
                     return self.fail("alias to an unknown anchor", at);
                 };
                 match within(self.cost, cost) {
@@ -373,6 +410,24 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
     }
     // The YAML reader takes a NUL for the end of the text and would silently drop the
     // rest of the file; refuse it, and the other C0 controls YAML forbids, up front.
+    // Likewise DEL and the C1 controls but NEL (YAML's printable set leaves them out).
+    let c1 = |c: char| c == '\u{7f}' || (('\u{80}'..='\u{9f}').contains(&c) && c != '\u{85}');
+    if let Some((at, c)) = src.char_indices().find(|&(_, c)| c1(c)) {
+        let e = ModelError::new(
+            format!(
+                "the file contains a control character (U+{:04X}), which YAML does not allow",
+                c as u32
+            ),
+            Some(at..at + c.len_utf8()),
+            "",
+        )
+        .label("here")
+        .help(format!(
+            "remove it, or write it as the escape `\\u{:04X}` in a double-quoted string",
+            c as u32
+        ));
+        return Err(Box::new(e));
+    }
     if let Some(at) = src.bytes().position(is_forbidden_control) {
         let b = src.as_bytes()[at];
         let message = if b == 0 {
@@ -406,6 +461,21 @@ pub fn parse(src: &str) -> Result<Yaml, Box<ModelError>> {
         let at = b.byte_index(*e.marker());
         if e.info().contains("recursion limit") {
             return fail(format!("nesting deeper than {MAX_DEPTH} levels"), Some(at));
+        }
+        if e.info()
+            .contains("must be followed by a valid YAML whitespace")
+            && (src[..at].ends_with('\t') || src[at..].starts_with('\t'))
+        {
+            let tab = if src[at..].starts_with('\t') {
+                at
+            } else {
+                at - 1
+            };
+            return fail(
+                "a tab after `:`: YAML separates a key from its value with a space, not a tab"
+                    .into(),
+                Some(tab),
+            );
         }
         return fail(format!("YAML syntax error: {}", e.info()), Some(at));
     }

@@ -253,3 +253,26 @@ fn derive_stats_columns_line_up() {
     let width = rows[0].len();
     assert!(rows.iter().all(|r| r.len() == width), "{text}");
 }
+
+/// A model file that is not UTF-8 says where the first invalid byte is.
+#[test]
+fn invalid_utf8_is_located() {
+    let dir = std::env::temp_dir().join(format!("kanegen-refusals-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("latin1.yaml");
+    std::fs::write(
+        &p,
+        b"description: ok\nparameters: {m: 1}\n# caf\xe9\nbodies: []\n",
+    )
+    .unwrap();
+    let e = stderr(&kanegen(&[
+        "eval",
+        p.to_str().unwrap(),
+        "--solver",
+        "generic",
+    ]));
+    assert!(
+        e.contains("the byte 0xE9 at line 3, column 6 is not valid UTF-8"),
+        "{e}"
+    );
+}

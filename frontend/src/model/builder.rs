@@ -516,7 +516,7 @@ mod tests {
         let err =
             load_err(&PENDULUM.replace("coordinate: q", "coordinate: q, axis: [1e400, 0, 0]"));
         assert!(
-            err.contains("formula `1e400` has a constant that is not finite"),
+            err.contains("`1e400` is too large for double precision"),
             "{err}"
         );
     }

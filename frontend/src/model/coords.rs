@@ -220,7 +220,7 @@ mod tests {
         let gimbal = "bodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1]}\njoints:\n  - {name: g, kind: gimbal, parent: ground, child: a, coordinates: [a1, c, a3]}\n";
         let err = load_err(&format!("locked: {{c: 1e400}}\n{gimbal}"));
         assert!(
-            err.contains("formula `1e400` has a constant that is not finite"),
+            err.contains("`1e400` is too large for double precision"),
             "{err}"
         );
         assert!(!err.contains("defined twice"), "a cascade: {err}");

@@ -130,7 +130,7 @@ mod tests {
         assert!(load(&src, "test.yaml").is_ok());
         let err = load_err(&PENDULUM.replace("l: m/4", "l: 1e400"));
         assert!(
-            err.contains("formula `1e400` has a constant that is not finite"),
+            err.contains("`1e400` is too large for double precision"),
             "{err}"
         );
     }

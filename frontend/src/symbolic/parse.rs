@@ -237,6 +237,11 @@ impl<'s, F: FnMut(&str, &mut ExprArena) -> Option<Expr>> Parser<'s, F> {
                     }
                     return self.err(format!("`{text}` is not a number"));
                 };
+                if !n.to_f64().is_finite() {
+                    return self.err(format!(
+                        "`{text}` is too large for double precision (the largest number is about 1.8e308)"
+                    ));
+                }
                 self.advance()?;
                 Ok(a.num(n))
             }

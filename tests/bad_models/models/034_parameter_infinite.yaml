@@ -1,4 +1,4 @@
-# expect: has a constant that is not finite
+# expect: is too large for double precision
 # at: 4:6
 parameters:
   m: 1e400

@@ -1,4 +1,4 @@
-# expect: not finite
+# expect: is too large for double precision
 # at: 9:11
 parameters:
   m: 1.0

@@ -1,4 +1,4 @@
-# expect: has a constant that is not finite
+# expect: is too large for double precision
 parameters:
   m1: 1.0     # kg
   m2: 1.0

@@ -1,4 +1,4 @@
-# expect: is not finite
+# expect: `1e400` is too large for double precision
 model: double_pendulum
 parameters: {m1: 1.5}
 initial: {q1: 0.1, q2_d: 0.2}

@@ -1,4 +1,4 @@
-# expect: `1e999` is not finite
+# expect: `1e999` is too large for double precision
 # at: 5:36
 model: double_pendulum
 duration: 1
