@@ -111,6 +111,33 @@ impl ModelErrors {
         (line, offset - starts[line - 1] + 1)
     }
 
+    /// For a span on a line longer than [`MAX_SNIPPET_LINE`] bytes, a note with its
+    /// place and an excerpt of the text around it (from `shown`), instead of a snippet.
+    fn long_line(&self, starts: &[usize], s: &Span, shown: &str, label: &str) -> Option<String> {
+        let (line, col) = self.line_col_in(starts, s.start);
+        let line_start = starts[line - 1];
+        let line_end = starts.get(line).map_or(self.source.len(), |&e| e - 1);
+        if line_end - line_start <= MAX_SNIPPET_LINE {
+            return None;
+        }
+        let from = floor_char(shown, s.start.saturating_sub(EXCERPT).max(line_start));
+        let to = floor_char(shown, (s.start.max(s.end) + EXCERPT).min(line_end));
+        let dots = |cut: bool| if cut { "…" } else { "" };
+        Some(format!(
+            "at {}:{line}:{col}{}: {}{}{} (a line of {} bytes, not shown whole)",
+            self.origin,
+            if label.is_empty() {
+                String::new()
+            } else {
+                format!(" ({label})")
+            },
+            dots(from > line_start),
+            &shown[from..to],
+            dots(to < line_end),
+            line_end - line_start
+        ))
+    }
+
     /// One line per error: `file:line:col: message (field path)`.
     pub fn short(&self) -> String {
         // Once for all errors: counting lines again for each made many errors quadratic.
@@ -144,21 +171,29 @@ impl fmt::Display for ModelErrors {
         let file = SimpleFile::new(self.origin.as_str(), shown.as_ref());
         let config = Config::default();
         let mut out = NoColor::new(Vec::<u8>::new());
+        let starts = line_starts(&self.source);
         for e in &self.errors {
             let mut d = Diagnostic::error().with_message(&e.message);
             let mut labels = Vec::new();
-            if let Some(span) = &e.span {
+            let mut notes = Vec::new();
+            let spans = e.span.iter().map(|s| (s, true, &e.label));
+            let spans = spans.chain(e.secondary.iter().map(|(s, m)| (s, false, m)));
+            for (span, primary, msg) in spans {
                 let start = floor_char(&self.source, span.start);
                 let s = start..floor_char(&self.source, span.end).max(start);
-                labels.push(Label::primary((), s).with_message(&e.label));
-            }
-            for (span, msg) in &e.secondary {
-                let start = floor_char(&self.source, span.start);
-                let span = start..floor_char(&self.source, span.end).max(start);
-                labels.push(Label::secondary((), span).with_message(msg));
+                // A snippet of a very long line would print all of it (a 650 kB line for
+                // one error): give its place and an excerpt instead.
+                if let Some(note) = self.long_line(&starts, &s, &shown, msg) {
+                    notes.push(note);
+                    continue;
+                }
+                labels.push(if primary {
+                    Label::primary((), s).with_message(msg)
+                } else {
+                    Label::secondary((), s).with_message(msg)
+                });
             }
             d = d.with_labels(labels);
-            let mut notes = Vec::new();
             if let Some(p) = &e.path {
                 notes.push(format!("field: {p}"));
             }
@@ -277,6 +312,12 @@ pub fn stem(origin: &str) -> String {
         .to_owned()
 }
 
+/// Lines longer than this (in bytes) are not shown in snippets.
+const MAX_SNIPPET_LINE: usize = 400;
+
+/// Bytes of text shown on each side of a span on such a line.
+const EXCERPT: usize = 40;
+
 /// The byte offset of each line of `s`: 0, then one past each line feed.
 fn line_starts(s: &str) -> Vec<usize> {
     std::iter::once(0)
@@ -323,5 +364,30 @@ mod tests {
         assert!(text.contains("a: x?[31my?"), "{text}");
         assert!(!text.contains(['\u{1b}', '\0']), "{text}");
         assert!(text.contains("^ here"), "{text}");
+    }
+
+    /// One error on a 650 kB line printed the whole line twice (1.3 MB); it prints its
+    /// place and an excerpt.
+    #[test]
+    fn an_error_on_a_very_long_line_stays_small() {
+        let src = format!("a: \"{}\", bogus: 1\nb: 2\n", "x".repeat(650_000));
+        let at = src.find("bogus").unwrap();
+        let e = ModelErrors::new(
+            "long.yaml",
+            &src,
+            vec![ModelError::new("unknown field `bogus`", Some(at..at + 5), "bogus").label("here")],
+        );
+        let text = e.to_string();
+        assert!(text.len() < 1000, "{} bytes", text.len());
+        assert!(text.contains(&format!("long.yaml:1:{}", at + 1)), "{text}");
+        assert!(text.contains("bogus: 1"), "{text}");
+        assert!(text.contains("a line of 650015 bytes"), "{text}");
+        // A short line keeps its snippet.
+        let e = ModelErrors::new(
+            "short.yaml",
+            "a: 1\nbogus: 2\n",
+            vec![ModelError::new("unknown field `bogus`", Some(5..10), "bogus").label("here")],
+        );
+        assert!(e.to_string().contains("2 │ bogus: 2"), "{e}");
     }
 }
