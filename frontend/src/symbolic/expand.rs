@@ -332,9 +332,9 @@ impl ExprArena {
                 }
                 acc
             }
-            // High powers stay atoms: expanding them is slow and their products' exponents
-            // could overflow.
-            Node::Pow(_, k) if k > 64 => Poly::atom(e, 1),
+            // High powers are not multiplied out: (x0 + xs)^k, with xs the part of the
+            // base in the small quantities, is its binomial series up to the order.
+            Node::Pow(b, k) if k > 64 => self.trunc_high_power(e, b, k, t, limit, memo)?,
             Node::Pow(b, k) if k > 0 => {
                 let base = self.trunc_rec(b, t, limit, memo)?;
                 let mut acc = Poly::constant(Num::ONE);
@@ -351,6 +351,57 @@ impl ExprArena {
         let p = t.cut(self, p);
         memo.insert(e, p.clone());
         Some(p)
+    }
+
+    /// `e = b^k` (`k > 64`) truncated: with `b = x0 + xs`, `x0` free of the small
+    /// quantities, `Σ_j C(k, j) x0^(k−j) xs^j` for `j` up to the order (the terms
+    /// beyond are of higher degree). A base free of small quantities stays an atom; a base
+    /// without `x0` gives 0 (its degree is at least `k`, above any order).
+    fn trunc_high_power(
+        &mut self,
+        e: Expr,
+        b: Expr,
+        k: i32,
+        t: &Truncation<'_>,
+        limit: usize,
+        memo: &mut BTreeMap<Expr, Poly>,
+    ) -> Option<Poly> {
+        let pb = self.trunc_rec(b, t, limit, memo)?;
+        let (mut p0, mut ps) = (Poly::default(), Poly::default());
+        for (m, c) in pb.terms {
+            if t.degree(self, &m) == 0 {
+                p0.add_term(m, c)
+            } else {
+                ps.add_term(m, c)
+            }
+        }
+        if ps.terms.is_empty() {
+            return Some(Poly::atom(e, 1));
+        }
+        let mut acc = Poly::default();
+        if p0.terms.is_empty() {
+            return Some(acc);
+        }
+        let x0 = self.from_poly(&p0);
+        let (mut psj, mut binom) = (Poly::constant(Num::ONE), Num::ONE);
+        for j in 0..=t.order.min(k as u32) {
+            if j > 0 {
+                psj = t.cut(self, psj.mul(&ps, limit)?);
+                binom = binom.times(Num::ratio(i128::from(k) - i128::from(j) + 1, i128::from(j)));
+            }
+            if psj.terms.is_empty() {
+                break;
+            }
+            let x0k = self.pow(x0, k - j as i32);
+            let term = Poly::atom(x0k, 1)
+                .mul(&psj, limit)?
+                .mul(&Poly::constant(binom), limit)?;
+            acc = acc.add(&t.cut(self, term));
+            if acc.terms.len() > limit {
+                return None;
+            }
+        }
+        Some(acc)
     }
 
     /// Taylor series of `sin x` and `cos x` for a polynomial `x` of degree ≥ 1 in the
@@ -398,6 +449,26 @@ mod truncation_tests {
             .unwrap();
         let r = a.from_poly(&p);
         a.display(r).to_string()
+    }
+
+    #[test]
+    fn powers_above_64_are_truncated() {
+        // q^70 is of degree 70: gone at order 3 (it was kept whole).
+        assert_eq!(
+            trunc("q^70 + q^2 + q", &["q"], 3),
+            trunc("q^2 + q", &["q"], 3)
+        );
+        // (a + q)^70 to order 2: a^70 + 70 a^69 q + 2415 a^68 q^2.
+        assert_eq!(
+            trunc("(a + q)^70", &["q"], 2),
+            trunc("a^70 + 70*a^69*q + 2415*a^68*q^2", &["q"], 2)
+        );
+        // A base without a small quantity stays a power.
+        assert_eq!(
+            trunc("(a + 1)^70 * q", &["q"], 2),
+            trunc("(a + 1)^70 * q", &["q"], 2)
+        );
+        assert!(trunc("(a + 1)^70 * q", &["q"], 2).contains("70"));
     }
 
     #[test]
