@@ -76,6 +76,22 @@ impl Builder {
         }
     }
 
+    /// The error of a locked coordinate named where a coordinate is expected: `so` says
+    /// what that means here.
+    pub(super) fn locked_here(&mut self, n: &Name, so: &str, help: &str) {
+        self.err(
+            ModelError::new(
+                format!(
+                    "coordinate `{}` is locked (held at its value by `locked`), so {so}",
+                    n.text
+                ),
+                Some(n.span.clone()),
+                n.path.clone(),
+            )
+            .help(help),
+        );
+    }
+
     pub(super) fn err(&mut self, e: ModelError) {
         self.r.error(e);
     }

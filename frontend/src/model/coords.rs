@@ -83,19 +83,11 @@ pub(super) fn order_coordinates(b: &mut Builder, y: &Yaml, coord_names: Vec<Name
                 ));
             }
             Some(_) => order.push(n),
-            None if b.locked.contains_key(&n.text) => {
-                b.err(
-                    ModelError::new(
-                        format!(
-                            "coordinate `{}` is locked (held at its value by `locked`), so it is not one of the model's coordinates",
-                            n.text
-                        ),
-                        Some(n.span.clone()),
-                        n.path.clone(),
-                    )
-                    .help("remove it from `coordinates`, or from `locked`"),
-                );
-            }
+            None if b.locked.contains_key(&n.text) => b.locked_here(
+                &n,
+                "it is not one of the model's coordinates",
+                "remove it from `coordinates`, or from `locked`",
+            ),
             None => {
                 let names: Vec<&str> = coord_names.iter().map(|c| c.text.as_str()).collect();
                 b.err(

@@ -64,16 +64,10 @@ fn generalized_force(b: &mut Builder, f: &Fields<'_>, item: &Yaml) -> Option<(us
     let n = b.r.name(f.get("coordinate")?, &f.path("coordinate"))?;
     let Some(&ci) = b.coord_index.get(&n.text) else {
         if b.locked.contains_key(&n.text) {
-            b.err(
-                ModelError::new(
-                    format!(
-                        "coordinate `{}` is locked (held at its value by `locked`), so it has no equation for a force to enter",
-                        n.text
-                    ),
-                    Some(n.span.clone()),
-                    n.path.clone(),
-                )
-                .help("remove the force, or remove the coordinate from `locked`"),
+            b.locked_here(
+                &n,
+                "it has no equation for a force to enter",
+                "remove the force, or remove the coordinate from `locked`",
             );
             return None;
         }
