@@ -979,7 +979,11 @@ fn read_summary(
             ) {
                 (Some(_), None, None, None) => Measure::Peak,
                 (None, Some(y), None, None) => {
-                    Measure::Settling(cx.number(y, &f.path("settling"))?)
+                    let threshold = cx.number(y, &f.path("settling"))?;
+                    if !positive(cx, threshold, y, &f.path("settling"), "threshold") {
+                        continue;
+                    }
+                    Measure::Settling(threshold)
                 }
                 (None, None, Some(y), None) => {
                     let fraction = cx.number(y, &f.path("decay"))?;
@@ -998,7 +1002,13 @@ fn read_summary(
                     }
                     Measure::Decay(fraction)
                 }
-                (None, None, None, Some(y)) => Measure::Steady(cx.number(y, &f.path("steady"))?),
+                (None, None, None, Some(y)) => {
+                    let tolerance = cx.number(y, &f.path("steady"))?;
+                    if !positive(cx, tolerance, y, &f.path("steady"), "tolerance") {
+                        continue;
+                    }
+                    Measure::Steady(tolerance)
+                }
                 _ => {
                     cx.r.error(ModelError::new(
                         "a summary entry is exactly one of `peak: true`, `settling: THRESHOLD`, `decay: FRACTION` or `steady: TOLERANCE`",
@@ -1236,6 +1246,23 @@ fn read_optimize(cx: &mut Ctx, y: &Yaml) -> Option<OptimizeSpec> {
     spec.iterations = count(cx, "iterations").map(|x| x as usize);
     spec.seed = count(cx, "seed");
     Some(spec)
+}
+
+/// Whether a summary's `threshold` or `tolerance` `x` is positive; an error at `y` if not
+/// (|x(t)| < 0 never holds: the measure would silently be "never").
+fn positive(cx: &mut Ctx, x: f64, y: &Yaml, path: &str, what: &str) -> bool {
+    if x > 0.0 {
+        return true;
+    }
+    cx.r.error(
+        ModelError::new(
+            format!("the {what} {x} is not positive: no output ever stays below it"),
+            Some(y.span.clone()),
+            path,
+        )
+        .label("not positive"),
+    );
+    false
 }
 
 fn input_index(cx: &mut Ctx, name: &str, y: &Yaml, path: &str) -> Option<usize> {
