@@ -488,9 +488,9 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
         };
         // The message first: recording the samples evaluates the equations again.
         let message = result.err().map(|f| sys.failure_message(&f));
-        sampler.record(&mut sys, &mut traj);
+        let bad_output = sampler.record(&mut sys, &mut traj);
         progress(b);
-        if let Some(m) = message {
+        if let Some(m) = message.or(bad_output) {
             traj.error = Some(m);
             break;
         }
@@ -613,13 +613,26 @@ impl Sampler {
     }
 
     /// Evaluates the outputs of the pending samples into `traj`.
-    fn record(&mut self, sys: &mut System<'_>, traj: &mut Trajectory) {
+    /// Evaluates the outputs of the pending samples into `traj`; the first output that is
+    /// not finite (at a finite state, e.g. the effort of a driven coordinate whose forcing
+    /// overflows) is an error, with its name and time.
+    fn record(&mut self, sys: &mut System<'_>, traj: &mut Trajectory) -> Option<String> {
+        let mut bad = None;
         for (t, ys) in self.pending.drain(..) {
             sys.eval(t, &ys, &mut self.dy);
             sys.outputs(&mut self.row);
+            if bad.is_none()
+                && let Some(k) = self.row.iter().position(|x| !x.is_finite())
+            {
+                bad = Some(format!(
+                    "t = {t}: the output `{}` is not finite ({})",
+                    traj.names[k], self.row[k]
+                ));
+            }
             traj.t.push(t);
             traj.rows.push(self.row.clone());
         }
+        bad
     }
 }
 

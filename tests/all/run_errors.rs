@@ -96,3 +96,26 @@ fn a_state_that_overflows_is_still_named() {
     );
     assert_has(&e, &["the forcing is not finite (the row of `q1`)"]);
 }
+
+/// The effort of a driven coordinate comes from its own row of the forcing, which the
+/// free equations do not read: when only that row overflows, the run goes on but the
+/// output is not finite, and that stops the run, naming the output.
+#[test]
+fn an_output_that_is_not_finite_is_named() {
+    let dir = std::env::temp_dir().join(format!("kanegen-run-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("two_links.yaml");
+    std::fs::write(
+        &model,
+        "bodies:\n  - {name: a, mass: 1, inertia: [1, 1, 1], com: [0.5, 0, 0]}\n  - {name: b, mass: 1, inertia: [1, 1, 1], com: [0.5, 0, 0]}\njoints:\n  - {name: j1, kind: revolute, parent: ground, child: a, axis: z, coordinate: q1}\n  - {name: j2, kind: revolute, parent: a, child: b, axis: z, origin: [1, 0, 0], coordinate: q2}\nforces:\n  - {coordinate: q1, value: exp(1000*q1)}\n",
+    )
+    .unwrap();
+    let (e, _) = error_of(&format!(
+        "model: {}\ndriven: {{q1: t}}\nduration: 2\noutputs: [q2, effort.q1]\n",
+        model.display()
+    ));
+    assert_has(&e, &["the output `effort.q1` is not finite"]);
+    let t: f64 = e["t = ".len()..e.find(':').unwrap()].parse().unwrap();
+    // exp(1000 q1) overflows past q1 = ln(f64::MAX)/1000 = 0.7097.
+    assert!((0.70..0.73).contains(&t), "{e}");
+}
