@@ -93,6 +93,8 @@ struct System<'s> {
     /// The earliest evaluation since the last accepted step that was not finite, and why
     /// (shared with the step callback, which clears what an accepted step resolved).
     found: Found,
+    /// The coordinates where the free mass matrix was last found singular, to name why.
+    singular_at: Vec<f64>,
 }
 
 /// Why an evaluation of the equations was not finite. The checks run in this order, so
@@ -248,6 +250,9 @@ impl System<'_> {
         }
         if let Some(c) = cause {
             dy.iter_mut().for_each(|x| *x = f64::NAN);
+            if c == Cause::Singular && self.found.get().is_none_or(|(t0, _)| t < t0) {
+                self.singular_at.clone_from(&self.q);
+            }
             note(&self.found, t, c);
         }
     }
@@ -309,14 +314,28 @@ impl System<'_> {
             Cause::MassNotFinite => {
                 format!("t = {t}: the mass matrix is not finite, at a finite state")
             }
-            Cause::Singular => {
-                format!(
-                    "t = {t}: the mass matrix is not positive definite (singular or indefinite)"
-                )
-            }
+            Cause::Singular => self.why_singular(t),
             Cause::Accelerations => format!(
                 "t = {t}: the accelerations are not finite (they overflow), with a finite mass matrix and forcing"
             ),
+        }
+    }
+
+    /// The message of a free mass matrix found singular at `t`, with its cause where
+    /// [`crate::diagnose`] names one (a gimbal lock, the coordinates that move no mass).
+    fn why_singular(&self, t: f64) -> String {
+        let base =
+            format!("t = {t}: the mass matrix is not positive definite (singular or indefinite)");
+        let q = &self.singular_at;
+        if q.len() != self.n {
+            return base;
+        }
+        let mut m = vec![0.0; self.n * self.n];
+        self.model.mass_matrix(q, &mut m);
+        let f = vec![0.0; self.n];
+        match crate::diagnose::check_free(self.sc.model.as_ref(), q, &m, &f, &self.free) {
+            Err(why) => format!("{base}: {why}"),
+            Ok(()) => base,
         }
     }
 
@@ -520,6 +539,7 @@ impl<'s> System<'s> {
             values: Values::new(),
             held: Vec::new(),
             found: Found::default(),
+            singular_at: Vec::new(),
         }
     }
 

@@ -79,6 +79,8 @@ fn a_singular_mass_matrix_is_still_named() {
     let (e, _) =
         error_of("model: soft_capture_2joint\ninitial: {b0: pi/2}\nduration: 1\noutputs: [x0]\n");
     assert_has(&e, &["mass matrix is not positive definite"]);
+    // And why: the floating base's Euler angles are at their singularity.
+    assert_has(&e, &["gimbal lock", "joint `float`", "`b0` = 1.57"]);
 }
 
 #[test]
