@@ -101,7 +101,7 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     if let Some(i) = a.iter().position(|x| !x.is_finite()) {
         return Err(format!(
             "the accelerations are not finite at this state (`{}`: {}), though the mass \
-             matrix and forcing are: the mass matrix is too close to singular",
+             matrix and forcing are: they overflow",
             model.coordinates()[i],
             a[i]
         ));

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Extra numbers and plots for docs/studies.md, from the CSVs of `kanegen simulate`.
 
-Usage: python3 docs/figures/make_extra.py /tmp/studies docs/figures
+Usage: python3 docs/figures/make_extra.py out/studies docs/figures
 Standard library only; writes two SVGs and prints the tables used in studies.md.
 """
 import csv, os, sys
 
-SRC = sys.argv[1] if len(sys.argv) > 1 else "/tmp/studies"
+SRC = sys.argv[1] if len(sys.argv) > 1 else "out/studies"
 DST = sys.argv[2] if len(sys.argv) > 2 else os.path.dirname(os.path.abspath(__file__))
 COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#000000"]
 

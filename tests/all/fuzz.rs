@@ -16,7 +16,6 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
 use kanegen_frontend::symbolic::ExprArena;
 
@@ -407,7 +406,6 @@ fn mutated_models_and_scenarios_never_panic_or_hang() {
     if let Some(dir) = &out_dir {
         std::fs::create_dir_all(dir).expect("create KANEGEN_FUZZ_OUT");
     }
-    let start = Instant::now();
     // Each lane takes every `lanes`-th case; a case's input depends on its index only.
     let mut findings: Vec<Finding> = std::thread::scope(|sc| {
         let handles: Vec<_> = (0..lanes)
@@ -445,10 +443,9 @@ fn mutated_models_and_scenarios_never_panic_or_hang() {
             .flat_map(|h| h.join().expect("a fuzz lane"))
             .collect()
     });
-    let took = start.elapsed();
     if std::env::var_os("KANEGEN_FUZZ_VERBOSE").is_some() {
         eprintln!(
-            "{cases} mutants in {took:?}: {} accepted, {} failing",
+            "{cases} mutants: {} accepted, {} failing",
             ACCEPTED.load(Ordering::Relaxed),
             findings.len()
         );
@@ -586,7 +583,6 @@ fn random_formulas_never_panic() {
     let seed = env_or("KANEGEN_FUZZ_SEED", 0x6b61_6e65_6765_6e31);
     let mut rng = Rng(seed ^ 0xf0f0);
     let mut failures: Vec<(String, String)> = Vec::new();
-    let start = Instant::now();
     for _ in 0..cases {
         let text = random_formula(&mut rng);
         if let Err(why) = exercise_formula(&text) {
@@ -594,7 +590,7 @@ fn random_formulas_never_panic() {
         }
     }
     if std::env::var_os("KANEGEN_FUZZ_VERBOSE").is_some() {
-        eprintln!("{cases} formulas in {:?}", start.elapsed());
+        eprintln!("{cases} formulas");
     }
     failures.sort_by_key(|f| (f.0.clone(), f.1.len()));
     let total = failures.len();

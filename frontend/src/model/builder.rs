@@ -305,14 +305,6 @@ impl Builder {
             ));
             return None;
         }
-        if vals.iter().any(|c| !c.is_finite()) {
-            self.err(ModelError::new(
-                "axis components must be finite numbers",
-                Some(y.span.clone()),
-                path,
-            ));
-            return None;
-        }
         // Scaled by the largest component first, so that the norm neither overflows
         // (1e200) nor underflows (1e-200).
         let scale = vals.iter().fold(0.0f64, |s, c| s.max(c.abs()));
