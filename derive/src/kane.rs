@@ -18,9 +18,7 @@ use crate::mass_integrals::MassIntegrals;
 use kanegen_frontend::geometry::{
     Mat3, Vec3, cross, dot, ident, mat_mul, mat_t_vec, mat_vec, scale, sub, sym_mat_vec, vec_add,
 };
-use kanegen_frontend::model::{
-    BodyId, Constants, Dof, DofKind, Element, Frame, Location, ModelSpec,
-};
+use kanegen_frontend::model::{BodyId, Constants, DofKind, Element, Frame, Location, ModelSpec};
 use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
@@ -153,10 +151,16 @@ struct Kinematics {
 fn forward(
     frames: &[Frame],
     a: &mut ExprArena,
-    qd: &[Expr],
+    (syms, qd): (&[(Symbol, Symbol)], &[Expr]),
     qdd: Option<&[Expr]>,
     gravity: Option<Vec3>,
 ) -> Kinematics {
+    // q → q̇ (and q̇ → q̈ for true accelerations), for the frames that follow beams.
+    let first: Vec<(Symbol, Expr)> = syms.iter().zip(qd).map(|(s, &e)| (s.0, e)).collect();
+    let mut rates = first.clone();
+    if let Some(qdd) = qdd {
+        rates.extend(syms.iter().zip(qdd).map(|(s, &x)| (s.1, x)));
+    }
     let nf = frames.len();
     let z = a.zero();
     let zero3 = [z; 3];
@@ -180,6 +184,29 @@ fn forward(
         at = vec_add(a, &at, &w_wxd);
         let mut w = mat_t_vec(a, &rot, &wp);
         let mut al = mat_t_vec(a, &rot, &ap);
+        if let Some(m) = &f.mount {
+            // The material point moves in the beam's frame (ρ̇, ρ̈), and the section turns
+            // about e_normal at the rate of the slope.
+            let rd = d.map(|e| a.time_derivative(e, &first));
+            let rdd = rd.map(|e| a.time_derivative(e, &rates));
+            vt = vec_add(a, &vt, &rd);
+            let two = a.int(2);
+            let wxr = cross(a, &wp, &rd);
+            let cor = scale(a, two, &wxr);
+            at = vec_add(a, &at, &cor);
+            at = vec_add(a, &at, &rdd);
+            let z = a.zero();
+            let mut rate = [z; 3];
+            rate[m.normal] = a.time_derivative(m.angle, &first);
+            let wxr = cross(a, &w, &rate);
+            al = vec_add(a, &al, &wxr);
+            if qdd.is_some() {
+                let mut acc = [z; 3];
+                acc[m.normal] = a.time_derivative(rate[m.normal], &rates);
+                al = vec_add(a, &al, &acc);
+            }
+            w = vec_add(a, &w, &rate);
+        }
         if let Some(dof) = &f.dof {
             let axis = dof.axis.map(|c| a.float(c));
             let rate = scale(a, qd[dof.coord], &axis);
@@ -304,6 +331,8 @@ struct Derivation<'m> {
     qd: Vec<Expr>,
     /// Forward kinematics at `q̈ = 0` (gravity as an upward acceleration of the ground).
     kin: Kinematics,
+    /// The partial twists of each frame relative to its parent.
+    partials: Vec<Vec<Partial>>,
     /// Rigid and instantaneous element inertia of each frame, about its origin.
     inertia: Vec<Inertia>,
     integ: MassIntegrals,
@@ -329,7 +358,14 @@ impl<'m> Derivation<'m> {
         let z = a.zero();
         let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
         let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
-        let kin = forward(&model.frames, a, &qd, None, model.gravity);
+        let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+        let pairs: Vec<(Symbol, Symbol)> = model.coords.iter().map(|c| (c.q, c.u)).collect();
+        let kin = forward(&model.frames, a, (&pairs, &qd), None, model.gravity);
+        let partials = model
+            .frames
+            .iter()
+            .map(|f| frame_partials(a, f, &coord_syms))
+            .collect();
         let inertia = (0..nf).map(|_| Inertia::zero(a)).collect();
         let integ = MassIntegrals::new(&model.beams, &model.fields, constants);
         let placements = Placements::new(a, nf);
@@ -340,6 +376,7 @@ impl<'m> Derivation<'m> {
             q,
             qd,
             kin,
+            partials,
             inertia,
             integ,
             elems: Vec::new(),
@@ -593,8 +630,9 @@ impl<'m> Derivation<'m> {
         let mut composite = self.inertia.clone();
         for i in (1..frames.len()).rev() {
             let f = &frames[i];
-            if let Some(dof) = &f.dof {
-                self.bias[dof.coord] = project(a, dof, &self.wn[i], &self.wf[i]);
+            for p in &self.partials[i] {
+                let x = project(a, p, &self.wn[i], &self.wf[i]);
+                self.bias[p.coord] = a.add(self.bias[p.coord], x);
             }
             let p = f.parent;
             if p != 0 {
@@ -615,26 +653,28 @@ impl<'m> Derivation<'m> {
         let frames = &self.model.frames;
         let mm = &mut self.mass_matrix;
         for i in 1..frames.len() {
-            let Some(dof) = &frames[i].dof else { continue };
-            let ci = dof.coord;
-            let axis = dof.axis.map(|c| a.float(c));
-            let ine = composite[i];
-            let (mut n, mut fo) = match dof.kind {
-                DofKind::Rotation => (sym_mat_vec(a, &ine.i, &axis), cross(a, &axis, &ine.h)),
-                DofKind::Translation => (cross(a, &ine.h, &axis), scale(a, ine.m, &axis)),
-            };
-            mm[ci][ci] = project(a, dof, &n, &fo);
-            let mut k = i;
-            while frames[k].parent != 0 {
-                let fk = &frames[k];
-                (n, fo) = wrench_to_parent(a, &fk.rot, &fk.trans, &n, &fo);
-                k = fk.parent;
-                if let Some(dk) = &frames[k].dof {
-                    let w = project(a, dk, &n, &fo);
-                    let cur = mm[dk.coord][ci];
-                    mm[dk.coord][ci] = a.add(cur, w);
-                    if dk.coord != ci {
-                        mm[ci][dk.coord] = mm[dk.coord][ci];
+            for (j, pj) in self.partials[i].iter().enumerate() {
+                let ci = pj.coord;
+                let ine = composite[i];
+                // The wrench of the unit twist (ω, v): (I ω + h × v, m v + ω × h).
+                let iw = sym_mat_vec(a, &ine.i, &pj.ang);
+                let hv = cross(a, &ine.h, &pj.lin);
+                let mut n = vec_add(a, &iw, &hv);
+                let mv = scale(a, ine.m, &pj.lin);
+                let wh = cross(a, &pj.ang, &ine.h);
+                let mut fo = vec_add(a, &mv, &wh);
+                for pl in &self.partials[i][..=j] {
+                    let x = project(a, pl, &n, &fo);
+                    add_sym(a, mm, pl.coord, ci, x);
+                }
+                let mut k = i;
+                while frames[k].parent != 0 {
+                    let fk = &frames[k];
+                    (n, fo) = wrench_to_parent(a, &fk.rot, &fk.trans, &n, &fo);
+                    k = fk.parent;
+                    for pk in &self.partials[k] {
+                        let x = project(a, pk, &n, &fo);
+                        add_sym(a, mm, pk.coord, ci, x);
                     }
                 }
             }
@@ -676,10 +716,9 @@ impl<'m> Derivation<'m> {
                 let mut n = self.integ.integrate3(a, el, &rxd);
                 let mut f = fi;
                 loop {
-                    if let Some(dk) = &frames[f].dof {
-                        let x = project(a, dk, &n, &fo);
-                        mm[dk.coord][k] = a.add(mm[dk.coord][k], x);
-                        mm[k][dk.coord] = mm[dk.coord][k];
+                    for pk in &self.partials[f] {
+                        let x = project(a, pk, &n, &fo);
+                        add_sym(a, mm, pk.coord, k, x);
                     }
                     if f == 0 || frames[f].parent == 0 {
                         break;
@@ -877,7 +916,8 @@ impl<'m> Derivation<'m> {
         } else {
             let a = &mut *self.a;
             let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
-            Some(forward(&model.frames, a, &self.qd, Some(&qdd), None))
+            let pairs: Vec<(Symbol, Symbol)> = model.coords.iter().map(|c| (c.q, c.u)).collect();
+            Some(forward(&model.frames, a, (&pairs, &self.qd), Some(&qdd), None))
         };
         for pt in &model.points {
             // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it
@@ -924,13 +964,64 @@ impl<'m> Derivation<'m> {
     }
 }
 
+/// The partial twist of a frame relative to its parent for one coordinate, in the
+/// frame's coordinates: angular velocity `ang` and velocity `lin` of its origin per unit
+/// rate.
+#[derive(Clone, Copy)]
+struct Partial {
+    coord: usize,
+    ang: Vec3,
+    lin: Vec3,
+}
+
+/// The partial twists of frame `f`: its DOF's axis (angular for a rotation, linear for a
+/// translation), or for a frame that follows a beam's material point one per modal
+/// coordinate, `(e_normal ∂θ/∂u_k, Rᵀ ∂ρ/∂u_k)`.
+fn frame_partials(a: &mut ExprArena, f: &Frame, q: &[Symbol]) -> Vec<Partial> {
+    let z = a.zero();
+    let mut out = Vec::new();
+    if let Some(dof) = &f.dof {
+        let axis = dof.axis.map(|c| a.float(c));
+        let (ang, lin) = match dof.kind {
+            DofKind::Rotation => (axis, [z; 3]),
+            DofKind::Translation => ([z; 3], axis),
+        };
+        out.push(Partial {
+            coord: dof.coord,
+            ang,
+            lin,
+        });
+    }
+    if let Some(m) = &f.mount {
+        let mut free: Vec<Symbol> = f.trans.iter().flat_map(|&e| a.free_symbols(e)).collect();
+        free.extend(a.free_symbols(m.angle));
+        for (coord, &qk) in q.iter().enumerate() {
+            if !free.contains(&qk) {
+                continue;
+            }
+            let mut ang = [z; 3];
+            ang[m.normal] = a.diff(m.angle, qk);
+            let dr = f.trans.map(|e| a.diff(e, qk));
+            let lin = mat_t_vec(a, &f.rot, &dr);
+            out.push(Partial { coord, ang, lin });
+        }
+    }
+    out
+}
+
 /// The component of a wrench (moment `n` about the frame origin, force `fo`) along a
-/// DOF's axis: the moment for a rotation, the force for a translation.
-fn project(a: &mut ExprArena, dof: &Dof, n: &Vec3, fo: &Vec3) -> Expr {
-    let axis = dof.axis.map(|c| a.float(c));
-    match dof.kind {
-        DofKind::Rotation => dot(a, &axis, n),
-        DofKind::Translation => dot(a, &axis, fo),
+/// partial twist: `ang · n + lin · fo`.
+fn project(a: &mut ExprArena, p: &Partial, n: &Vec3, fo: &Vec3) -> Expr {
+    let an = dot(a, &p.ang, n);
+    let lf = dot(a, &p.lin, fo);
+    a.add(an, lf)
+}
+
+/// Adds `x` to the mass matrix entry `(r, c)` and keeps `(c, r)` the same expression.
+fn add_sym(a: &mut ExprArena, mm: &mut [Vec<Expr>], r: usize, c: usize, x: Expr) {
+    mm[r][c] = a.add(mm[r][c], x);
+    if r != c {
+        mm[c][r] = mm[r][c];
     }
 }
 

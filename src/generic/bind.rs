@@ -49,6 +49,19 @@ pub struct FrameData {
     pub base_rot: Rot,
     /// Whether the origin never moves from the parent's (no offset, no translation).
     pub at_origin: bool,
+    /// For a frame that follows a beam's material point: where on the beam.
+    pub mount: Option<MountData>,
+}
+
+/// The material point a frame follows: its features and the slopes `φ_k'(x)` (signed
+/// as the turn about `e_normal`).
+#[derive(Clone, Debug)]
+pub struct MountData {
+    pub geom: BeamGeom,
+    pub feat: Vec<f64>,
+    pub slope: Vec<f64>,
+    /// The body axis the cross-section turns about.
+    pub normal: usize,
 }
 
 /// How the features of a beam point are laid out and used.
@@ -248,7 +261,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
     model.fill_derived(&mut values);
     let mut ev = Evaluator::new(&model.arena, &values);
 
-    let frames: Vec<FrameData> = model
+    let mut frames: Vec<FrameData> = model
         .frames
         .iter()
         .map(|f| frame_data(&mut ev, f))
@@ -270,6 +283,22 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         mut elements,
         stiffness,
     } = beam_elements(model, &mut ev);
+    for (fd, f) in frames.iter_mut().zip(&model.frames) {
+        if let Some(m) = &f.mount {
+            let (geom, feat, mut slope) = material(model, &geoms, &mut ev, m.beam, m.x);
+            let bm = &model.beams[m.beam];
+            if (bm.deflection + 3 - bm.axis) % 3 != 1 {
+                slope.iter_mut().for_each(|s| *s = -*s);
+            }
+            fd.mount = Some(MountData {
+                geom,
+                feat,
+                slope,
+                normal: m.normal,
+            });
+            fd.at_origin = false;
+        }
+    }
     point_masses(model, &geoms, &mut ev, compress, &mut rigid, &mut elements);
     for ab in &model.absorbers {
         elements.push(absorber_element(model, &geoms, &mut ev, ab)?);
@@ -368,6 +397,7 @@ fn frame_data(ev: &mut Evaluator<'_>, f: &Frame) -> FrameData {
             Rot::General(r)
         },
         at_origin: fixed_trans == V3::ZERO && !translates,
+        mount: None,
     }
 }
 

@@ -47,6 +47,9 @@ pub struct Work {
     point: PointScratch,
     /// Absolute kinematics, for the springs between points.
     kin: super::kinematics::Kin,
+    /// Of a frame that follows a beam: its partial velocities `Rᵀ ∂ρ/∂u_k` (own
+    /// coordinates; empty for the other frames).
+    mount_lin: Vec<Vec<V3>>,
 }
 
 impl Work {
@@ -71,6 +74,9 @@ impl Work {
             cn: vec![V3::ZERO; nl],
             point: PointScratch::new(nl, nm),
             kin: super::kinematics::Kin::new(data),
+            mount_lin: (data.frames.iter())
+                .map(|f| vec![V3::ZERO; f.mount.as_ref().map_or(0, |m| m.geom.n())])
+                .collect(),
         }
     }
 }
@@ -138,11 +144,15 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
     w.acc[0] = -data.gravity;
     for i in 1..data.frames.len() {
         let fr = &data.frames[i];
+        let p = fr.parent;
+        let (wp, ap, lp) = (w.omega[p], w.alpha[p], w.acc[p]);
+        if let Some(mt) = &fr.mount {
+            mounted_frame(w, i, mt, (wp, ap, lp), q, qd);
+            continue;
+        }
         let (rot, d) = joint_transform(fr, q);
         w.rot[i] = rot;
         w.trans[i] = d;
-        let p = fr.parent;
-        let (wp, ap, lp) = (w.omega[p], w.alpha[p], w.acc[p]);
         let mut at = if fr.at_origin {
             lp
         } else {
@@ -167,6 +177,59 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
         w.abs_rot[0] = M3::IDENTITY;
         for i in 1..data.frames.len() {
             w.abs_rot[i] = w.rot[i].left_mul(&w.abs_rot[data.frames[i].parent]);
+        }
+    }
+}
+
+/// The forward step of frame `i`, which follows the material point `mt` of a beam: the
+/// point's position `ρ`, velocity and bias acceleration in the parent (the beam's frame)
+/// and the turn of its section, `θ = Σ φ_k' u_k` about `e_normal`.
+fn mounted_frame(
+    w: &mut Work,
+    i: usize,
+    mt: &super::bind::MountData,
+    (wp, ap, lp): (V3, V3, V3),
+    q: &[f64],
+    qd: &[f64],
+) {
+    let pt = &mut w.point;
+    pt.gather(&mt.geom, q, qd);
+    let (_, rho, rdd) = pt.beam_point(&mt.geom, &mt.feat);
+    let n = mt.geom.n();
+    let (mut th, mut thd, mut rd) = (0.0, 0.0, V3::ZERO);
+    for k in 0..n {
+        th += mt.slope[k] * pt.u[k];
+        thd += mt.slope[k] * pt.ud[k];
+        rd += pt.ud[k] * pt.d[k];
+    }
+    let (s, c) = th.sin_cos();
+    let rot = Rot::axis(mt.normal, c, s);
+    for k in 0..n {
+        w.mount_lin[i][k] = rot.tr_mul_vec(pt.d[k]);
+    }
+    let at = lp + ap.cross(rho) + wp.cross(wp.cross(rho)) + 2.0 * wp.cross(rd) + rdd;
+    let mut om = rot.tr_mul_vec(wp);
+    let mut rate = V3::ZERO;
+    rate[mt.normal] = thd;
+    w.alpha[i] = rot.tr_mul_vec(ap) + om.cross(rate);
+    om += rate;
+    w.omega[i] = om;
+    w.acc[i] = rot.tr_mul_vec(at);
+    w.rot[i] = rot;
+    w.trans[i] = rho;
+}
+
+/// Calls `f(coordinate, value)` with the component of the wrench `(wn, wf)` (own
+/// coordinates, about the origin) on each partial twist of frame `fr` (index `i`): its
+/// DOF's axis, or for a frame that follows a beam `(φ_k' e_normal, Rᵀ ∂ρ/∂u_k)`.
+#[inline]
+fn project(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(usize, f64)) {
+    if let Some(dof) = fr.dof {
+        f(dof.coord, dof.axis.dot(if dof.rotation { wn } else { wf }));
+    }
+    if let Some(mt) = &fr.mount {
+        for (k, &c) in mt.geom.coords.iter().enumerate() {
+            f(c, mt.slope[k] * wn[mt.normal] + lin[k].dot(wf));
         }
     }
 }
@@ -260,11 +323,10 @@ fn element_couplings(data: &Data, w: &Work, el: &Element, m: &mut [f64]) {
         let mut fr = el.frame;
         loop {
             let frame = &data.frames[fr];
-            if let Some(dof) = frame.dof {
-                let x = dof.axis.dot(if dof.rotation { cn } else { cf });
-                m[dof.coord * n + k] += x;
-                m[k * n + dof.coord] += x;
-            }
+            project(frame, &w.mount_lin[fr], cn, cf, |c, x| {
+                m[c * n + k] += x;
+                m[k * n + c] += x;
+            });
             if fr == 0 || frame.parent == 0 {
                 break;
             }
@@ -357,9 +419,8 @@ fn spring_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
 fn backward_pass(data: &Data, w: &mut Work) {
     for i in (1..data.frames.len()).rev() {
         let fr = &data.frames[i];
-        if let Some(dof) = fr.dof {
-            w.bias[dof.coord] += dof.axis.dot(if dof.rotation { w.wn[i] } else { w.wf[i] });
-        }
+        let bias = &mut w.bias;
+        project(fr, &w.mount_lin[i], w.wn[i], w.wf[i], |c, x| bias[c] += x);
         let p = fr.parent;
         if p != 0 {
             let (dn, df) = wrench_to_parent(&w.rot[i], w.trans[i], fr.at_origin, w.wn[i], w.wf[i]);
@@ -376,27 +437,41 @@ fn backward_pass(data: &Data, w: &mut Work) {
 fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
     let n = data.n_q;
     for i in 1..data.frames.len() {
-        let Some(dof) = data.frames[i].dof else {
-            continue;
-        };
-        let ci = dof.coord;
+        let fr = &data.frames[i];
         let ine = &w.inertia[i];
-        let (mut wn, mut wf) = if dof.rotation {
-            (ine.i.mul_vec(dof.axis), dof.axis.cross(ine.h))
-        } else {
-            (ine.h.cross(dof.axis), ine.m * dof.axis)
+        // The wrench of the unit twist (ω, v) of the composite: (I ω + h × v, m v + ω × h).
+        let mut column = |ci: usize, ang: V3, lin: V3| {
+            let (mut wn, mut wf) = (
+                ine.i.mul_vec(ang) + ine.h.cross(lin),
+                ine.m * lin + ang.cross(ine.h),
+            );
+            project(fr, &w.mount_lin[i], wn, wf, |c, x| m[c * n + ci] += x);
+            let mut k = i;
+            while data.frames[k].parent != 0 {
+                let fk = &data.frames[k];
+                (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], fk.at_origin, wn, wf);
+                k = fk.parent;
+                project(&data.frames[k], &w.mount_lin[k], wn, wf, |c, x| {
+                    m[c * n + ci] += x;
+                    if c != ci {
+                        m[ci * n + c] += x;
+                    }
+                });
+            }
         };
-        m[ci * n + ci] += dof.axis.dot(if dof.rotation { wn } else { wf });
-        let mut k = i;
-        while data.frames[k].parent != 0 {
-            (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], data.frames[k].at_origin, wn, wf);
-            k = data.frames[k].parent;
-            if let Some(dk) = data.frames[k].dof {
-                let x = dk.axis.dot(if dk.rotation { wn } else { wf });
-                m[dk.coord * n + ci] += x;
-                if dk.coord != ci {
-                    m[ci * n + dk.coord] += x;
-                }
+        if let Some(dof) = fr.dof {
+            let (ang, lin) = if dof.rotation {
+                (dof.axis, V3::ZERO)
+            } else {
+                (V3::ZERO, dof.axis)
+            };
+            column(dof.coord, ang, lin);
+        }
+        if let Some(mt) = &fr.mount {
+            for (k, &c) in mt.geom.coords.iter().enumerate() {
+                let mut ang = V3::ZERO;
+                ang[mt.normal] = mt.slope[k];
+                column(c, ang, w.mount_lin[i][k]);
             }
         }
     }

@@ -57,6 +57,10 @@ impl Kin {
 pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Option<&[f64]>) {
     for i in 1..data.frames.len() {
         let fr = &data.frames[i];
+        if let Some(mt) = &fr.mount {
+            mounted(k, i, fr.parent, mt, q, qd, qdd);
+            continue;
+        }
         let (rel, d) = match fr.dof {
             Some(dof) if dof.rotation => {
                 let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
@@ -113,6 +117,64 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
         k.alpha[i] = al;
         k.acc[i] = ac;
     }
+}
+
+/// [`frames`] for frame `i` (parent `p`), which follows the material point `mt` of a beam.
+fn mounted(
+    k: &mut Kin,
+    i: usize,
+    p: usize,
+    mt: &super::bind::MountData,
+    q: &[f64],
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+) {
+    let n = mt.geom.n();
+    let (mut th, mut thd, mut thdd) = (0.0, 0.0, 0.0);
+    for (j, &c) in mt.geom.coords.iter().enumerate() {
+        k.u[j] = q[c];
+        k.ud[j] = qd.map_or(0.0, |v| v[c]);
+        th += mt.slope[j] * k.u[j];
+        thd += mt.slope[j] * k.ud[j];
+        thdd += mt.slope[j] * qdd.map_or(0.0, |v| v[c]);
+    }
+    let (_, rho, bias) = beam_point(
+        &mt.geom,
+        &mt.feat,
+        &k.u[..n],
+        &k.ud[..n],
+        &mut k.bu,
+        &mut k.bud,
+        &mut k.d,
+    );
+    let mut e = V3::ZERO;
+    e[mt.normal] = 1.0;
+    let rel = M3::rotation(e, Some(mt.normal), th);
+    let rp = k.rot[p];
+    let ri = rp.mul_mat(&rel);
+    let r = rp.mul_vec(rho);
+    k.rot[i] = ri;
+    k.origin[i] = k.origin[p] + r;
+    if qd.is_none() {
+        return;
+    }
+    let (mut rd, mut rdd) = (V3::ZERO, bias);
+    for (j, &c) in mt.geom.coords.iter().enumerate() {
+        rd += k.ud[j] * k.d[j];
+        rdd += qdd.map_or(0.0, |v| v[c]) * k.d[j];
+    }
+    let (wp, vp) = (k.omega[p], k.vel[p]);
+    let axis = ri.mul_vec(e);
+    let rdg = rp.mul_vec(rd);
+    k.omega[i] = wp + thd * axis;
+    k.vel[i] = vp + wp.cross(r) + rdg;
+    if qdd.is_none() {
+        return;
+    }
+    let ap = k.alpha[p];
+    k.alpha[i] = ap + wp.cross(thd * axis) + thdd * axis;
+    k.acc[i] =
+        k.acc[p] + ap.cross(r) + wp.cross(wp.cross(r)) + 2.0 * wp.cross(rdg) + rp.mul_vec(rdd);
 }
 
 /// Where point `p` is in its frame, with its velocity and acceleration relative to the

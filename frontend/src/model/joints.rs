@@ -20,6 +20,8 @@ const JOINT_FIELDS: &[&str] = &[
     "child",
     "origin",
     "rotation",
+    "at",
+    "follow",
     "axis",
     "coordinate",
     "coordinates",
@@ -29,7 +31,9 @@ const JOINT_FIELDS: &[&str] = &[
     "rest",
 ];
 /// The fields of every kind of joint.
-const COMMON_FIELDS: &[&str] = &["name", "kind", "parent", "child", "origin", "rotation"];
+const COMMON_FIELDS: &[&str] = &[
+    "name", "kind", "parent", "child", "origin", "rotation", "at", "follow",
+];
 /// The DOF keys of a compliant joint, in kinematic order: translations along x, y, z,
 /// then rotations about x, y, z.
 const COMPLIANT_DOFS: &[&str] = &["sx", "sy", "sz", "ax", "ay", "az"];
@@ -148,6 +152,17 @@ pub(super) struct JointSpec {
     pub(super) motions: Vec<MotionSpec>,
     /// Order of the joint's coordinates in the model, when not the motion order.
     pub(super) coord_order: Option<Vec<String>>,
+    /// Where on a beam parent it is mounted, as written.
+    pub(super) mount: MountSpec,
+}
+
+/// `at` and `follow` of a joint (they apply to a joint whose parent is a beam).
+pub(super) struct MountSpec {
+    /// The abscissa as written, with its path.
+    pub(super) at: Option<(Yaml, String)>,
+    /// `follow` as read (default `true`), with its value's location when written.
+    pub(super) follow: bool,
+    pub(super) follow_at: Option<(Yaml, String)>,
 }
 
 /// The joints of a model as read.
@@ -213,13 +228,41 @@ fn read_joint(b: &mut Builder, item: &Yaml, path: &str) -> Option<JointSpec> {
     };
     let (dofs, coord_order) = entry.motions(b)?;
     motions.extend(dofs);
+    let mount = MountSpec {
+        at: f.get("at").map(|y| (y.clone(), f.path("at"))),
+        follow: follow(b, &f)?,
+        follow_at: f.get("follow").map(|y| (y.clone(), f.path("follow"))),
+    };
     Some(JointSpec {
         name,
         parent,
         child,
         motions,
         coord_order,
+        mount,
     })
+}
+
+/// `follow`: `true` (the default) or `false`.
+fn follow(b: &mut Builder, f: &Fields<'_>) -> Option<bool> {
+    let Some(y) = f.get("follow") else {
+        return Some(true);
+    };
+    match b.r.text(y, &f.path("follow"))?.as_str() {
+        "true" => Some(true),
+        "false" => Some(false),
+        t => {
+            b.err(
+                ModelError::new(
+                    format!("`follow` is `true` or `false`, found `{t}`"),
+                    Some(y.span.clone()),
+                    f.path("follow"),
+                )
+                .label("expected `true` or `false`"),
+            );
+            None
+        }
+    }
 }
 
 /// The kind written `kind`, or an error listing the kinds.
@@ -259,7 +302,7 @@ fn check_kind_fields(b: &mut Builder, f: &Fields<'_>, kind: JointKind) {
             )
             .label("not used by this kind")
             .help(format!(
-                "fields of a `{}` joint: `name`, `kind`, `parent`, `child`, `origin`, `rotation`{}",
+                "fields of a `{}` joint: `name`, `kind`, `parent`, `child`, `origin`, `rotation`, `at`, `follow`{}",
                 kind.name(),
                 if allowed.is_empty() {
                     String::new()

@@ -118,6 +118,27 @@ pub struct Frame {
     pub body: Option<BodyId>,
     /// The joint that created it (`None` for the ground).
     pub joint: Option<usize>,
+    /// For the first frame of a joint mounted on a beam: the material point it follows
+    /// (then `trans` is that point's position `ρ(x, u)` and `rot` the turn of its
+    /// cross-section, both functions of the beam's modal coordinates).
+    pub mount: Option<Mount>,
+}
+
+/// How the first frame of a joint on a beam follows the beam's material point at `x`:
+/// its origin is at the point, `ρ(x, u)` (deflection and foreshortening), and it turns
+/// about the beam's normal by the slope there, `rot = R(e_normal, angle)`.
+#[derive(Clone, Debug)]
+pub struct Mount {
+    /// Index of the beam in `ModelSpec::beams`.
+    pub beam: usize,
+    /// The abscissa (a formula of parameters).
+    pub x: Expr,
+    /// The body axis `e_normal` the section turns about: the beam's normal
+    /// `axis × deflection` up to its sign.
+    pub normal: usize,
+    /// The angle of the turn about `e_normal`: `± Σ φ_i'(x) u_i`, signed so that the
+    /// beam's axis turns towards its deflection.
+    pub angle: Expr,
 }
 
 /// A joint between two bodies.
@@ -517,7 +538,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
     let time = coords::create_state_symbols(b, &coord_names);
 
     let mut flex = flex::build_flex(b, &bodies.list, absorbers);
-    let tree = tree::build_tree(b, &top, &joints, &mut bodies, &flex);
+    let tree = tree::build_tree(b, &top, &joints, &mut bodies, &mut flex);
     let gravity = top
         .get("gravity")
         .and_then(|y| b.vec3(y, "gravity", builder::Scope::Params));

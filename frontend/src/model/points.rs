@@ -99,6 +99,29 @@ pub(super) fn location(
         );
         return None;
     }
+    let (x0, label) = abscissa(b, flex, beam, y, path, label)?;
+    let (rho, slope) = material_point(
+        &mut b.arena,
+        &mut flex.derived,
+        &flex.beams[beam],
+        x0,
+        &label,
+        &b.coords,
+    );
+    Some((rho, slope, Location::Material { beam, x: x0 }))
+}
+
+/// An abscissa on beam `beam`: a formula of parameters within the beam at the defaults,
+/// and the label its derived values are named after (the formula as written, as in
+/// `phi(r)`, or `label` when it has no text).
+pub(super) fn abscissa(
+    b: &mut Builder,
+    flex: &Flex,
+    beam: usize,
+    y: &Yaml,
+    path: &str,
+    label: &str,
+) -> Option<(Expr, String)> {
     let f = b.r.formula(y, path)?;
     let x0 = b.value(&f, Scope::Params)?;
     let (v, l) = (b.default_of(x0), b.default_of(flex.beams[beam].length));
@@ -113,21 +136,12 @@ pub(super) fn location(
         );
         return None;
     }
-    // Derived values at the position are named after it as written (`phi(r)`).
     let label = if f.text.trim().is_empty() {
         label.to_owned()
     } else {
         f.text.trim().replace(' ', "")
     };
-    let (rho, slope) = material_point(
-        &mut b.arena,
-        &mut flex.derived,
-        &flex.beams[beam],
-        x0,
-        &label,
-        &b.coords,
-    );
-    Some((rho, slope, Location::Material { beam, x: x0 }))
+    Some((x0, label))
 }
 
 #[cfg(test)]

@@ -1,13 +1,15 @@
 //! The kinematic tree: each joint's parent and child resolved (one parent per body, no
-//! loops, no joint on a beam), the joints ordered from the ground outwards, and each
-//! joint lowered into elementary frames (one per degree of freedom, fixed motions folded
-//! into the next frame) with the springs and dampers of its coordinates.
+//! loops), the joints ordered from the ground outwards, and each joint lowered into
+//! elementary frames (one per degree of freedom, fixed motions folded into the next
+//! frame) with the springs and dampers of its coordinates. A joint on a beam starts with
+//! a frame that follows the material point it is mounted at ([`Mount`]).
 
 use super::bodies::Bodies;
 use super::builder::{Builder, Scope};
 use super::flex::Flex;
 use super::joints::{Amount, JointSpec, Joints, MotionSpec};
-use super::{Body, BodyId, Damper, Dof, DofKind, Frame, FrameId, Joint, Spring};
+use super::points::{abscissa, location};
+use super::{Body, BodyId, Damper, Dof, DofKind, Frame, FrameId, Joint, Location, Mount, Spring};
 use crate::diagnostics::{ModelError, closest, list};
 use crate::geometry::{
     Mat3, Vec3, ident, is_identity, mat_mul, mat_vec, rotation, scale_axis, vec_add,
@@ -43,7 +45,7 @@ pub(super) fn build_tree(
     top: &Fields<'_>,
     joints: &Joints,
     bodies: &mut Bodies,
-    flex: &Flex,
+    flex: &mut Flex,
 ) -> Tree {
     let ground = ground_frame(b);
     let mut tree = Tree {
@@ -66,6 +68,7 @@ pub(super) fn build_tree(
             parent,
             child,
             &mut bodies.list,
+            flex,
         );
     }
     tree
@@ -83,6 +86,7 @@ fn ground_frame(b: &mut Builder) -> Frame {
         fixed_trans: [b.arena.zero(); 3],
         body: Some(0),
         joint: None,
+        mount: None,
     }
 }
 
@@ -132,14 +136,16 @@ fn resolve_joints(b: &mut Builder, joints: &Joints, bodies: &[Body], flex: &Flex
             );
             continue;
         }
-        if flex.beams.iter().any(|bm| bm.body == parent) {
-            b.err(
-                ModelError::new(format!("joint `{}` hangs on the flexible body `{}`; joints on beams are not supported yet", j.name.text, bodies[parent].name), Some(j.parent.span.clone()), j.parent.path.clone())
-                    .label("a beam"),
-            );
-            // The body's parent joint may be this one: not "without a parent".
-            links.unresolved = true;
-            continue;
+        if !flex.beams.iter().any(|bm| bm.body == parent) {
+            for (key, written) in [("at", &j.mount.at), ("follow", &j.mount.follow_at)] {
+                if let Some((y, path)) = written {
+                    b.err(
+                        ModelError::new(format!("`{key}` applies to a joint on a beam; the parent `{}` of joint `{}` is rigid", bodies[parent].name, j.name.text), Some(y.span.clone()), path.clone())
+                            .label("not on a beam")
+                            .help("on a rigid body the joint's place is its `origin` (a vector in the parent's frame)"),
+                    );
+                }
+            }
         }
         links.parent_of[child] = Some(ji);
         links.resolved.push((ji, parent, child));
@@ -264,6 +270,7 @@ fn lower_joint(
     parent: BodyId,
     child: BodyId,
     bodies: &mut [Body],
+    flex: &mut Flex,
 ) {
     let joint_index = tree.joints.len();
     tree.joints.push(Joint {
@@ -271,8 +278,24 @@ fn lower_joint(
         parent,
         child,
     });
-    let start = bodies[parent].frame;
+    let mut start = bodies[parent].frame;
+    let mut undeformed = None;
+    if let Some(beam) = flex.beams.iter().position(|bm| bm.body == parent) {
+        match mount_frame(b, j, beam, start, joint_index, flex) {
+            Mounting::Follow(frame) => {
+                tree.frames.push(*frame);
+                start = tree.frames.len() - 1;
+            }
+            Mounting::Undeformed(x) => undeformed = x.map(|x| (flex.beams[beam].axis, x)),
+            Mounting::Refused => {}
+        }
+    }
     let mut chain = Chain::new(b, start, joint_index);
+    if let Some((axis, x)) = undeformed {
+        let mut e = [0.0; 3];
+        e[axis] = 1.0;
+        chain.translate(b, e, x);
+    }
     for m in &j.motions {
         let Some((coord, amount)) = motion_amount(b, m, tree) else {
             continue;
@@ -297,6 +320,86 @@ fn lower_joint(
     let frame = chain.finish(&mut tree.frames, start);
     tree.frames[frame].body = Some(child);
     bodies[child].frame = frame;
+}
+
+/// How a joint on a beam is mounted.
+enum Mounting {
+    /// On the material point: the frame that follows it.
+    Follow(Box<Frame>),
+    /// On the undeformed beam frame (`follow: false`), at the abscissa if one is given.
+    Undeformed(Option<Expr>),
+    /// The mounting was refused (reported); the joint goes on as on a rigid body.
+    Refused,
+}
+
+/// The mounting of joint `j` on beam `beam` (whose body frame is `parent_frame`): with
+/// `follow` (the default), the frame at the material point of abscissa `at`, turned with
+/// its cross-section; without, the undeformed point `at` on the beam's axis.
+fn mount_frame(
+    b: &mut Builder,
+    j: &JointSpec,
+    beam: usize,
+    parent_frame: FrameId,
+    joint: usize,
+    flex: &mut Flex,
+) -> Mounting {
+    let Some((y, path)) = &j.mount.at else {
+        if !j.mount.follow {
+            return Mounting::Undeformed(None);
+        }
+        b.err(
+            ModelError::new(
+                format!(
+                    "joint `{}` hangs on the beam `{}` but does not say where: `at` (an abscissa along the beam) is required",
+                    j.name.text, flex.beams[beam].name
+                ),
+                Some(j.parent.span.clone()),
+                j.parent.path.clone(),
+            )
+            .label("a beam")
+            .help("e.g. `at: L` for the tip; the child then follows the deflection and the slope there (`follow: false` mounts it on the undeformed beam frame)"),
+        );
+        return Mounting::Refused;
+    };
+    if !j.mount.follow {
+        return match abscissa(b, flex, beam, y, path, "") {
+            Some((x, _)) => Mounting::Undeformed(Some(x)),
+            None => Mounting::Refused,
+        };
+    }
+    let Some((rho, slope, Location::Material { x, .. })) =
+        location(b, flex, y, path, flex.beams[beam].body, &j.name.text)
+    else {
+        return Mounting::Refused;
+    };
+    let bm = &flex.beams[beam];
+    // The section turns about the normal n = axis × deflection by the slope; about the
+    // body axis e_k = ±n by ± the slope.
+    let normal = 3 - bm.axis - bm.deflection;
+    let positive = (bm.deflection + 3 - bm.axis) % 3 == 1;
+    let angle = if positive { slope } else { b.arena.neg(slope) };
+    let mut e = [0.0; 3];
+    e[normal] = 1.0;
+    let rot = rotation(&mut b.arena, e, angle);
+    let mut fixed_trans = [b.arena.zero(); 3];
+    fixed_trans[bm.axis] = x;
+    let fixed_rot = ident(&mut b.arena);
+    Mounting::Follow(Box::new(Frame {
+        parent: parent_frame,
+        rot,
+        trans: rho,
+        dof: None,
+        fixed_rot,
+        fixed_trans,
+        body: None,
+        joint: Some(joint),
+        mount: Some(Mount {
+            beam,
+            x,
+            normal,
+            angle,
+        }),
+    }))
 }
 
 /// The coordinate of a motion (`None` for a fixed one) and its amount: the coordinate,
@@ -428,6 +531,7 @@ impl Chain {
             fixed_trans: self.trans,
             body: None,
             joint: Some(self.joint),
+            mount: None,
         };
         self.push(b, frames, frame);
         self.rot = ident(&mut b.arena);
@@ -458,6 +562,7 @@ impl Chain {
             fixed_trans: self.trans,
             body: None,
             joint: Some(self.joint),
+            mount: None,
         };
         self.push(b, frames, frame);
         self.rot = ident(&mut b.arena);
@@ -475,6 +580,7 @@ impl Chain {
             fixed_trans: self.trans,
             body: None,
             joint: Some(self.joint),
+            mount: None,
         }
     }
 
