@@ -917,7 +917,13 @@ impl<'m> Derivation<'m> {
             let a = &mut *self.a;
             let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
             let pairs: Vec<(Symbol, Symbol)> = model.coords.iter().map(|c| (c.q, c.u)).collect();
-            Some(forward(&model.frames, a, (&pairs, &self.qd), Some(&qdd), None))
+            Some(forward(
+                &model.frames,
+                a,
+                (&pairs, &self.qd),
+                Some(&qdd),
+                None,
+            ))
         };
         for pt in &model.points {
             // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it

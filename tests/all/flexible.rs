@@ -18,7 +18,7 @@ fn cantilever(n: usize, shapes: &str) -> String {
 
 /// Natural frequencies (rad/s, ascending) of a model linearized about q = 0: M(0) and
 /// K = −∂f/∂q at rest, differentiated symbolically.
-fn frequencies(src: &str) -> Vec<f64> {
+pub fn frequencies(src: &str) -> Vec<f64> {
     let mut m = kanegen_frontend::model::load(src, "models/cantilever.yaml").unwrap();
     let eq = kanegen_derive::kane::derive(&mut m);
     let n = m.n_q();
@@ -394,15 +394,6 @@ fn unsupported_flexible_combinations_are_refused() {
         .to_string();
     assert!(
         err.contains("a load on the beam `beam` needs `at`"),
-        "{err}"
-    );
-    let joint = good.replace("bodies:\n", "bodies:\n  - {name: tipbody, mass: 1}\n")
-        + "  - {name: on_beam, kind: revolute, parent: beam, child: tipbody, coordinate: th}\n";
-    let err = kanegen_derive::generate(&joint, "models/bad.yaml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("joints on beams are not supported yet"),
         "{err}"
     );
     let rigid = "bodies:\n  - {name: cart, mass: 1}\njoints:\n  - {name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x}\nabsorbers:\n  - {name: a, body: cart, at: [0, 0, 0], mass: 0.1, coordinate: s}\n";

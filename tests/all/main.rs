@@ -11,6 +11,7 @@ mod flexible;
 mod fuzz;
 mod generic;
 mod limits;
+mod mounts;
 mod physics;
 mod piecewise;
 mod properties;
