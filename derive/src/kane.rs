@@ -646,16 +646,17 @@ impl<'m> Derivation<'m> {
         composite
     }
 
-    /// Mass matrix of the joint coordinates: for each DOF, the composite-inertia wrench
-    /// of its unit motion carried up the tree and projected on every ancestor DOF.
+    /// Mass matrix of the joint coordinates (and of the modal coordinates a frame mounted
+    /// on a beam moves with): for each partial twist of a frame, the composite-inertia
+    /// wrench of its unit motion, projected on the frame's own partial twists and carried
+    /// up the tree onto every ancestor's.
     fn joint_mass_matrix(&mut self, composite: &[Inertia]) {
         let a = &mut *self.a;
         let frames = &self.model.frames;
         let mm = &mut self.mass_matrix;
-        for i in 1..frames.len() {
+        for (i, &ine) in composite.iter().enumerate().skip(1) {
             for (j, pj) in self.partials[i].iter().enumerate() {
                 let ci = pj.coord;
-                let ine = composite[i];
                 // The wrench of the unit twist (ω, v): (I ω + h × v, m v + ω × h).
                 let iw = sym_mat_vec(a, &ine.i, &pj.ang);
                 let hv = cross(a, &ine.h, &pj.lin);
