@@ -149,7 +149,8 @@ impl Eigenvalue {
     }
     /// `−Re λ / |λ|` (NaN for λ = 0).
     pub fn zeta(&self) -> f64 {
-        -self.re / self.omega_n()
+        // `+ 0.0`: an undamped mode's ratio is 0, not −0.
+        -self.re / self.omega_n() + 0.0
     }
 }
 
@@ -231,30 +232,60 @@ pub fn modes(lin: &Linearized) -> Result<Modes, String> {
     let n = lin.mass.nrows();
     let undamped = undamped(&lin.mass, &lin.stiffness)?;
     let mut damped = Vec::new();
-    if n > 0 {
+    if n > 0 && lin.damping.iter().all(|&c| c == 0.0) {
+        // Without damping or gyroscopic terms the eigenvalues are ±i ω (±√(−ω²) for an
+        // unstable mode) of the undamped problem, exactly; the QR iteration can cycle on
+        // that structure (a diagonal `K` with `C = 0`).
+        for m in &undamped {
+            let w2 = m.omega_squared;
+            damped.push(if w2 >= 0.0 {
+                Eigenvalue { re: 0.0, im: w2.sqrt() }
+            } else {
+                Eigenvalue { re: (-w2).sqrt(), im: 0.0 }
+            });
+        }
+    } else if n > 0 {
         let (a, _) = state_space(lin)?;
-        // The QR iteration of `complex_eigenvalues` has no iteration cap; bound it.
-        let dim = a.nrows();
-        let max_niter = SCHUR_ITERATIONS_PER_ROW * dim;
-        let schur =
-            nalgebra::linalg::Schur::try_new(a, f64::EPSILON, max_niter).ok_or_else(|| {
-                format!(
-                    "the eigenvalues of the {dim} x {dim} state matrix did not converge within \
-                 {max_niter} QR iterations"
-                )
-            })?;
-        for l in schur.complex_eigenvalues().iter() {
+        for l in state_eigenvalues(a)? {
             if l.im >= 0.0 {
                 damped.push(Eigenvalue { re: l.re, im: l.im });
             }
         }
-        damped.sort_by(|x, y| x.omega_n().total_cmp(&y.omega_n()));
     }
+    damped.sort_by(|x, y| x.omega_n().total_cmp(&y.omega_n()));
     Ok(Modes {
         undamped,
         damped,
         asymmetry: skew_part(&lin.stiffness),
         gyroscopic: skew_part(&lin.damping) / 2.0,
+    })
+}
+
+/// The eigenvalues of a state matrix by the Schur form, with a bounded QR iteration; if
+/// it does not converge, once more on an orthogonally similar matrix (the same
+/// eigenvalues; the QR iteration cycles on some exactly structured matrices).
+fn state_eigenvalues(a: DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, String> {
+    let dim = a.nrows();
+    let max_niter = SCHUR_ITERATIONS_PER_ROW * dim;
+    let schur = |m: DMatrix<f64>| {
+        nalgebra::linalg::Schur::try_new(m, f64::EPSILON, max_niter)
+            .map(|s| s.complex_eigenvalues().iter().copied().collect::<Vec<_>>())
+    };
+    if let Some(l) = schur(a.clone()) {
+        return Ok(l);
+    }
+    // A fixed orthogonal matrix: the QR factor of a deterministic pseudo-random one.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let r = DMatrix::from_fn(dim, dim, |_, _| {
+        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    });
+    let q = r.qr().q();
+    schur(q.transpose() * a * &q).ok_or_else(|| {
+        format!(
+            "the eigenvalues of the {dim} x {dim} state matrix did not converge within \
+             {max_niter} QR iterations"
+        )
     })
 }
 

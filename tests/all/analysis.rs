@@ -612,3 +612,41 @@ fn a_scenario_tunes_its_spring_for_its_own_parameters() {
     .expect("k is tuned");
     assert!(e.to_string().contains("`k` is tuned here"), "{e}");
 }
+
+#[test]
+fn a_spinning_cantilever_has_the_published_centrifugally_stiffened_frequencies() {
+    // Wright, Smith, Thresher and Wang (1982), "Vibration modes of centrifugally stiffened
+    // beams", J. Appl. Mech. 49: the first flapwise frequency of a uniform cantilever on a
+    // hub of zero radius, ω / √(EI/(ρL⁴)), at spin rates Ω / √(EI/(ρL⁴)).
+    let published = [(1.0, 3.6816), (2.0, 4.1373), (3.0, 4.7973), (5.0, 6.4495)];
+    let dir = scratch("spinning_cantilever");
+    let path = dir.join("flap.yaml");
+    std::fs::write(
+        &path,
+        "parameters: {L: 10.0, rho: 1.2, EI: 14000}\nbodies:\n  - name: beam\n    beam: {length: L, mass_per_length: rho, EI: EI, modes: 6, shapes: clamped_free, deflection: z}\njoints:\n  - {name: hub, kind: revolute, parent: ground, child: beam, axis: z, coordinate: th}\n",
+    )
+    .unwrap();
+    let unit = (14000.0f64 / (1.2 * 1e4)).sqrt();
+    for (spin, w) in published {
+        let at = format!("th_d={}", spin * unit);
+        let v = json_of(&kanegen(&[
+            "modes",
+            path.to_str().unwrap(),
+            "--lock",
+            "th",
+            "--at",
+            &at,
+            "--json",
+        ]));
+        let got = v["undamped"][0]["omega"].as_f64().unwrap() / unit;
+        assert!(((got - w) / w).abs() < 2e-5, "spin {spin}: {got} vs {w}");
+        // Without damping the damped eigenvalues are the undamped frequencies.
+        let wn = v["damped"][0]["omega_n"].as_f64().unwrap() / unit;
+        assert!(((wn - got) / got).abs() < 1e-12, "{wn} vs {got}");
+    }
+    // At rest, without spin: the clamped-free root β₁² (the eigenvalue solve of the
+    // undamped state matrix used to cycle there).
+    let v = json_of(&kanegen(&["modes", "spinup_beam", "--lock", "th", "--json"]));
+    let w0 = v["damped"][0]["omega_n"].as_f64().unwrap() / unit;
+    assert!((w0 - 1.875_104_068_711_961f64.powi(2)).abs() < 1e-9, "{w0}");
+}
