@@ -237,8 +237,8 @@ fn powers_of_one_base_share_their_squares() {
 
 /// Whether the emitted code of `p` evaluates the way [`Program::eval`] does: an inlined sum
 /// (read once) that is added after the first term prints without parentheses
-/// (`x + a - b`, evaluated as `(x + a) - b`), and so does an inlined product after the
-/// first factor or after a coefficient.
+/// (`x + a - b`, evaluated as `(x + a) - b`). (An inlined product after the first factor
+/// prints in parentheses, `a * (b * c)`: the body writer sees to that.)
 fn printed_as_evaluated(p: &Program) -> Result<(), String> {
     use super::{Inst, Operand};
     let uses = p.uses();
@@ -257,19 +257,6 @@ fn printed_as_evaluated(p: &Program) -> Result<(), String> {
             Inst::Add { plus, .. } => {
                 if let Some(i @ Inst::Add { .. }) = plus.iter().skip(1).find_map(inline) {
                     return Err(format!("instruction {k} adds the inlined sum {i:?}"));
-                }
-            }
-            Inst::Mul { coeff, num, den } => {
-                let skip = usize::from(*coeff == 1.0);
-                if let Some(i @ Inst::Mul { .. }) = num.iter().skip(skip).find_map(inline) {
-                    return Err(format!(
-                        "instruction {k} {inst:?} multiplies by the inlined {i:?}"
-                    ));
-                }
-                if den.len() > 1
-                    && let Some(i @ Inst::Mul { .. }) = den.iter().skip(1).find_map(inline)
-                {
-                    return Err(format!("instruction {k} divides by the inlined {i:?}"));
                 }
             }
             _ => {}

@@ -239,9 +239,15 @@ pub fn modes(lin: &Linearized) -> Result<Modes, String> {
         for m in &undamped {
             let w2 = m.omega_squared;
             damped.push(if w2 >= 0.0 {
-                Eigenvalue { re: 0.0, im: w2.sqrt() }
+                Eigenvalue {
+                    re: 0.0,
+                    im: w2.sqrt(),
+                }
             } else {
-                Eigenvalue { re: (-w2).sqrt(), im: 0.0 }
+                Eigenvalue {
+                    re: (-w2).sqrt(),
+                    im: 0.0,
+                }
             });
         }
     } else if n > 0 {
@@ -277,7 +283,9 @@ fn state_eigenvalues(a: DMatrix<f64>) -> Result<Vec<nalgebra::Complex<f64>>, Str
     // A fixed orthogonal matrix: the QR factor of a deterministic pseudo-random one.
     let mut state = 0x9e37_79b9_7f4a_7c15u64;
     let r = DMatrix::from_fn(dim, dim, |_, _| {
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     });
     let q = r.qr().q();

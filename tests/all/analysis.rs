@@ -646,7 +646,13 @@ fn a_spinning_cantilever_has_the_published_centrifugally_stiffened_frequencies()
     }
     // At rest, without spin: the clamped-free root β₁² (the eigenvalue solve of the
     // undamped state matrix used to cycle there).
-    let v = json_of(&kanegen(&["modes", "spinup_beam", "--lock", "th", "--json"]));
+    let v = json_of(&kanegen(&[
+        "modes",
+        "spinup_beam",
+        "--lock",
+        "th",
+        "--json",
+    ]));
     let w0 = v["damped"][0]["omega_n"].as_f64().unwrap() / unit;
     assert!((w0 - 1.875_104_068_711_961f64.powi(2)).abs() < 1e-9, "{w0}");
 }

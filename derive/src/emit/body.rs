@@ -391,8 +391,10 @@ impl<'p> Body<'p> {
                 parts.push(("", Doc::text("1.0")));
                 continue;
             }
-            let op = if parts.is_empty() { "" } else { "*" };
-            parts.push((op, self.at_least(o, 2)));
+            // A product read after the first factor is parenthesized: `a * (b * c)` is
+            // not `a * b * c` in floating point.
+            let (op, min) = if parts.is_empty() { ("", 2) } else { ("*", 3) };
+            parts.push((op, self.at_least(o, min)));
         }
         match den {
             [] => {}
@@ -401,7 +403,10 @@ impl<'p> Body<'p> {
                 let d = den
                     .iter()
                     .enumerate()
-                    .map(|(i, &o)| (if i > 0 { "*" } else { "" }, self.at_least(o, 2)))
+                    .map(|(i, &o)| {
+                        let (op, min) = if i > 0 { ("*", 3) } else { ("", 2) };
+                        (op, self.at_least(o, min))
+                    })
                     .collect();
                 parts.push(("/", Doc::paren(Doc::chain(Kind::Product, d))));
             }
