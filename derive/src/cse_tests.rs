@@ -253,13 +253,10 @@ fn printed_as_evaluated(p: &Program) -> Result<(), String> {
         _ => None,
     };
     for (k, inst) in p.insts.iter().enumerate() {
-        match inst {
-            Inst::Add { plus, .. } => {
-                if let Some(i @ Inst::Add { .. }) = plus.iter().skip(1).find_map(inline) {
-                    return Err(format!("instruction {k} adds the inlined sum {i:?}"));
-                }
-            }
-            _ => {}
+        if let Inst::Add { plus, .. } = inst
+            && let Some(i @ Inst::Add { .. }) = plus.iter().skip(1).find_map(inline)
+        {
+            return Err(format!("instruction {k} adds the inlined sum {i:?}"));
         }
     }
     Ok(())
