@@ -8,3 +8,4 @@ pub mod soft_capture;
 pub mod bian2017;
 mod dual;
 pub mod flexible_two_link;
+mod quadrature;
