@@ -558,23 +558,23 @@ impl<'m> Derivation<'m> {
                 (mat_t_vec(a, &rb, &fnn), mat_t_vec(a, &rb, &tn))
             };
             // Components in the deformed section's frame: turned by the slope θ from the
-            // beam's axis towards its deflection (a rotation about the normal).
-            let (force, torque) = match (load.section, &load.location) {
-                (true, Location::Material { beam, .. }) => {
-                    let bm = &model.beams[*beam];
-                    let (c, s) = (a.cos(load.slope), a.sin(load.slope));
-                    let turn = |a: &mut ExprArena, v: &Vec3| {
-                        let mut out = *v;
-                        let (va, vd) = (v[bm.axis], v[bm.deflection]);
-                        let (ca, sd) = (a.mul(c, va), a.mul(s, vd));
-                        out[bm.axis] = a.sub(ca, sd);
-                        let (sa, cd) = (a.mul(s, va), a.mul(c, vd));
-                        out[bm.deflection] = a.add(sa, cd);
-                        out
-                    };
-                    (turn(a, &force), turn(a, &torque))
+            // beam's axis towards its deflection (a rotation about the normal; for a beam
+            // bending in two planes, then about the second plane's normal).
+            let turns = match load.location {
+                Location::Material { beam, .. } => {
+                    section_turns(a, &model.beams[beam], &load.slope)
                 }
-                _ => (force, torque),
+                Location::Rigid(_) => Vec::new(),
+            };
+            let (force, torque) = if load.section {
+                let mut r = ident(a);
+                for (e, angle) in &turns {
+                    let t = kanegen_frontend::geometry::rotation(a, *e, *angle);
+                    r = mat_mul(a, &r, &t);
+                }
+                (mat_vec(a, &r, &force), mat_vec(a, &r, &torque))
+            } else {
+                (force, torque)
             };
             let pxf = cross(a, &load.at, &force);
             let moment = vec_add(a, &torque, &pxf);
@@ -582,22 +582,29 @@ impl<'m> Derivation<'m> {
             self.wn[fi] = sub(a, &self.wn[fi], &moment);
             // On a beam the point also moves relative to the frame, and the cross-section
             // turns about the beam's normal n = axis × deflection by the slope: the
-            // partial velocities ∂ρ/∂q_k and ∂slope/∂q_k n take the force and the torque.
-            if let Location::Material { beam, .. } = load.location {
-                let bm = &model.beams[beam];
-                let mut normal = [a.zero(); 3];
-                normal[3 - bm.axis - bm.deflection] = if (bm.deflection + 3 - bm.axis) % 3 == 1 {
-                    a.one()
-                } else {
-                    a.int(-1)
-                };
-                let tn = dot(a, &normal, &torque);
+            // partial velocities ∂ρ/∂q_k and the partial angular velocities of the section,
+            // `Σ_p R_1…R_(p−1) e_p ∂θ_p/∂q_k` over its turns, take the force and the torque.
+            if let Location::Material { .. } = load.location {
+                // The turns' axes in the beam's frame, and the torque on each.
+                let mut r = ident(a);
+                let mut on_axes = Vec::new();
+                for (e, angle) in &turns {
+                    let en = e.map(|c| a.float(c));
+                    let axis = mat_vec(a, &r, &en);
+                    on_axes.push((dot(a, &axis, &torque), *angle));
+                    let t = kanegen_frontend::geometry::rotation(a, *e, *angle);
+                    r = mat_mul(a, &r, &t);
+                }
                 for k in 0..self.n_q {
                     let qk = model.coords[k].q;
                     let dr = load.at.map(|e| a.diff(e, qk));
-                    let ds = a.diff(load.slope, qk);
+                    let mut tk = Vec::new();
+                    for &(tn, angle) in &on_axes {
+                        let ds = a.diff(angle, qk);
+                        tk.push(a.mul(ds, tn));
+                    }
+                    let tk = a.add_all(&tk);
                     let fk = dot(a, &dr, &force);
-                    let tk = a.mul(ds, tn);
                     let term = a.add(fk, tk);
                     self.beam_loads[k] = a.add(self.beam_loads[k], term);
                 }
@@ -969,6 +976,26 @@ impl<'m> Derivation<'m> {
         }
         (rotations, angular_velocities)
     }
+}
+
+/// The turns of a beam's cross-section at a material point with slopes `slopes` (one per
+/// plane): for each bending plane, the unit body axis `e` it turns about (`±` the normal
+/// `axis × deflection`) and the angle about `e` (`±` the slope), in the order they apply.
+pub(crate) fn section_turns(
+    a: &mut ExprArena,
+    bm: &kanegen_frontend::model::Beam,
+    slopes: &[Expr; 2],
+) -> Vec<([f64; 3], Expr)> {
+    bm.planes()
+        .into_iter()
+        .zip(slopes)
+        .map(|(defl, &slope)| {
+            let (normal, positive) = bm.normal(defl);
+            let mut e = [0.0; 3];
+            e[normal] = 1.0;
+            (e, if positive { slope } else { a.neg(slope) })
+        })
+        .collect()
 }
 
 /// The partial twist of a frame relative to its parent for one coordinate, in the

@@ -222,6 +222,31 @@ impl Shapes {
         m
     }
 
+    /// The shapes of `self` followed by those of `other` (same normalization): the modes
+    /// of a beam bending in two planes. Polynomials become custom polynomials (the same
+    /// functions) so that each shape keeps its own exponent.
+    pub fn concat(&self, other: &Shapes) -> Shapes {
+        let custom = |s: &Shapes| -> Shapes {
+            if s.family != Family::Polynomial {
+                return s.clone();
+            }
+            let coefficients = (0..s.len())
+                .map(|k| {
+                    let mut c = vec![0.0; k + 3];
+                    c[k + 2] = 1.0;
+                    c
+                })
+                .collect();
+            Shapes::custom(coefficients, s.normalization)
+        };
+        let (a, b) = (custom(self), custom(other));
+        let mut out = a.clone();
+        out.beta.extend(&b.beta);
+        out.scale.extend(&b.scale);
+        out.coefficients.extend(b.coefficients.iter().cloned());
+        out
+    }
+
     /// Sets the scale factors from the normalization.
     fn normalize(&mut self) {
         // `raw` is unscaled: the factors are computed first, then set.

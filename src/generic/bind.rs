@@ -62,6 +62,9 @@ pub struct MountData {
     pub slope: Vec<f64>,
     /// The body axis the cross-section turns about.
     pub normal: usize,
+    /// Whether the frame moves to the point (the first frame of a mount; the second turn
+    /// of a beam bending in two planes only turns).
+    pub translate: bool,
 }
 
 /// How the features of a beam point are laid out and used.
@@ -69,8 +72,8 @@ pub struct MountData {
 pub struct BeamGeom {
     /// Body axis the beam lies along.
     pub axis: usize,
-    /// Body axis it deflects along.
-    pub defl: usize,
+    /// Body axis each mode deflects along.
+    pub mode_axis: Vec<usize>,
     /// Modal coordinates (coordinate indices).
     pub coords: Vec<usize>,
     /// Whether the axial shortening is included (features `B_ij` exist).
@@ -163,14 +166,11 @@ pub struct LoadData {
 pub struct BeamLoad {
     pub geom: BeamGeom,
     pub feat: Vec<f64>,
-    pub slope: Vec<f64>,
-    /// The beam's normal `axis × deflection` in body coordinates.
-    pub normal: V3,
+    /// The turns of the cross-section there, in order: the body axis each is about and
+    /// the slopes `±φ_k'(x)` of the modes that turn it (zero for the other plane's).
+    pub turns: Vec<(usize, Vec<f64>)>,
     /// Whether the components are in the deformed section's frame.
     pub section: bool,
-    /// The beam's axis and deflection axis.
-    pub axis: usize,
-    pub defl: usize,
 }
 
 /// Where a named point is in its body's frame.
@@ -285,18 +285,17 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
     } = beam_elements(model, &mut ev);
     for (fd, f) in frames.iter_mut().zip(&model.frames) {
         if let Some(m) = &f.mount {
-            let (geom, feat, mut slope) = material(model, &geoms, &mut ev, m.beam, m.x);
+            let (geom, feat, slope) = material(model, &geoms, &mut ev, m.beam, m.x);
             let bm = &model.beams[m.beam];
-            if (bm.deflection + 3 - bm.axis) % 3 != 1 {
-                slope.iter_mut().for_each(|s| *s = -*s);
-            }
+            let translate = !f.trans.iter().all(|&e| model.arena.is_zero(e));
             fd.mount = Some(MountData {
                 geom,
                 feat,
-                slope,
+                slope: turn_slopes(bm, &slope, m.normal),
                 normal: m.normal,
+                translate,
             });
-            fd.at_origin = false;
+            fd.at_origin = !translate;
         }
     }
     point_masses(model, &geoms, &mut ev, compress, &mut rigid, &mut elements);
@@ -471,7 +470,7 @@ fn beam_geom(bm: &Beam) -> BeamGeom {
     }
     BeamGeom {
         axis: bm.axis,
-        defl: bm.deflection,
+        mode_axis: bm.mode_axis.clone(),
         coords: bm.coords.clone(),
         fore,
         pair,
@@ -628,21 +627,20 @@ fn state_formulas(
             Location::Rigid(_) => None,
             Location::Material { beam, x } => {
                 let (geom, feat, slope) = material(model, geoms, ev, *beam, *x);
-                let mut normal = V3::ZERO;
                 let bm = &model.beams[*beam];
-                normal[3 - bm.axis - bm.deflection] = if (bm.deflection + 3 - bm.axis) % 3 == 1 {
-                    1.0
-                } else {
-                    -1.0
-                };
+                let turns = bm
+                    .planes()
+                    .into_iter()
+                    .map(|d| {
+                        let (normal, _) = bm.normal(d);
+                        (normal, turn_slopes(bm, &slope, normal))
+                    })
+                    .collect();
                 Some(BeamLoad {
                     geom,
                     feat,
-                    slope,
-                    normal,
+                    turns,
                     section: ld.section,
-                    axis: bm.axis,
-                    defl: bm.deflection,
                 })
             }
         };
@@ -661,6 +659,23 @@ fn state_formulas(
         });
     }
     Ok((formulas, gen_forces, loads))
+}
+
+/// The slopes `±φ_k'(x)` of the modes of `bm` that turn its section about the body axis
+/// `normal` (signed as the turn about `+e_normal`), zero for the other plane's modes.
+fn turn_slopes(bm: &Beam, slope: &[f64], normal: usize) -> Vec<f64> {
+    (0..slope.len())
+        .map(|k| match bm.normal(bm.mode_axis[k]) {
+            (nk, positive) if nk == normal => {
+                if positive {
+                    slope[k]
+                } else {
+                    -slope[k]
+                }
+            }
+            _ => 0.0,
+        })
+        .collect()
 }
 
 /// The material point of beam `beam` at abscissa `x` as the generator writes it: its
@@ -693,7 +708,7 @@ fn material(
         }
         if geom.fore {
             for i in 0..n {
-                for j in i..n {
+                for j in (i..n).filter(|&j| bm.same_plane(i, j)) {
                     feat[geom.pair[i * n + j]] = modes.foreshortening(i, j, 1.0) / l;
                 }
             }
@@ -706,7 +721,7 @@ fn material(
         }
         if geom.fore {
             for i in 0..n {
-                for j in i..n {
+                for j in (i..n).filter(|&j| bm.same_plane(i, j)) {
                     feat[geom.pair[i * n + j]] = modes.foreshortening(i, j, xi) / l;
                 }
             }
@@ -751,6 +766,14 @@ fn beam_points(modes: &Shapes, geom: &BeamGeom, l: f64, m: f64) -> (Vec<f64>, Ve
         row[1] *= l;
         for c in &mut row[2 + n..] {
             *c /= l;
+        }
+        // Modes in different planes do not shorten the beam together.
+        if geom.fore {
+            for i in 0..n {
+                for j in (i..n).filter(|&j| geom.mode_axis[i] != geom.mode_axis[j]) {
+                    row[geom.pair[i * n + j]] = 0.0;
+                }
+            }
         }
     }
     (weights, feats)

@@ -194,8 +194,15 @@ fn mounted_frame(
 ) {
     let pt = &mut w.point;
     pt.gather(&mt.geom, q, qd);
-    let (_, rho, rdd) = pt.beam_point(&mt.geom, &mt.feat);
     let n = mt.geom.n();
+    let (rho, rdd) = if mt.translate {
+        let (_, rho, rdd) = pt.beam_point(&mt.geom, &mt.feat);
+        (rho, rdd)
+    } else {
+        // The second turn of a beam bending in two planes: no motion of the origin.
+        pt.d[..n].fill(V3::ZERO);
+        (V3::ZERO, V3::ZERO)
+    };
     let (mut th, mut thd, mut rd) = (0.0, 0.0, V3::ZERO);
     for k in 0..n {
         th += mt.slope[k] * pt.u[k];
@@ -364,26 +371,31 @@ fn frame_wrenches(data: &Data, w: &mut Work, values: &Values, q: &[f64]) {
         // The material point where it is now; its motion relative to the frame takes the
         // force (∂ρ/∂u_k) and the turning of the cross-section the torque (φ_k' n).
         w.point.gather(&bl.geom, q, q);
-        if bl.section {
-            let theta: f64 = (bl.geom.coords.iter().zip(&bl.slope))
+        // The section's turns at the point (angle, axis in the beam's frame before it).
+        let mut r = M3::IDENTITY;
+        let mut axes = [V3::ZERO; 2];
+        for (p, (normal, slope)) in bl.turns.iter().enumerate() {
+            let theta: f64 = (bl.geom.coords.iter().zip(slope))
                 .map(|(&c, s)| s * q[c])
                 .sum();
-            let (c, s) = (theta.cos(), theta.sin());
-            let turn = |v: V3| {
-                let mut out = v;
-                out[bl.axis] = c * v[bl.axis] - s * v[bl.defl];
-                out[bl.defl] = s * v[bl.axis] + c * v[bl.defl];
-                out
-            };
-            force = turn(force);
-            torque = turn(torque);
+            let mut e = V3::ZERO;
+            e[*normal] = 1.0;
+            axes[p] = r.mul_vec(e);
+            r = r.mul_mat(&M3::rotation(e, Some(*normal), theta));
+        }
+        if bl.section {
+            force = r.mul_vec(force);
+            torque = r.mul_vec(torque);
         }
         let (_, rho, _) = w.point.beam_point(&bl.geom, &bl.feat);
         w.wf[ld.frame] -= force;
         w.wn[ld.frame] -= torque + rho.cross(force);
-        let tn = bl.normal.dot(torque);
         for (k, &c) in bl.geom.coords.iter().enumerate() {
-            w.bias[c] -= w.point.d[k].dot(force) + bl.slope[k] * tn;
+            let mut tk = 0.0;
+            for (p, (_, slope)) in bl.turns.iter().enumerate() {
+                tk += slope[k] * axes[p].dot(torque);
+            }
+            w.bias[c] -= w.point.d[k].dot(force) + tk;
         }
     }
 }
@@ -615,17 +627,13 @@ pub fn beam_point(
     let phi = &feat[2..2 + n];
     let mut rho = V3::ZERO;
     let mut rdd = V3::ZERO;
-    let mut p = 0.0;
-    for k in 0..n {
-        p += phi[k] * u[k];
-    }
     let mut axial = feat[1];
     if g.fore {
         // ρ_a = x − ½ uᵀ B u, ∂ρ_a/∂u_k = −(B u)_k, ρ̈_a = −u̇ᵀ B u̇.
         let (mut quad, mut quad_d) = (0.0, 0.0);
         for k in 0..n {
             let (mut a, mut b) = (0.0, 0.0);
-            for j in 0..n {
+            for j in (0..n).filter(|&j| g.mode_axis[j] == g.mode_axis[k]) {
                 let bkj = feat[g.pair[k * n + j]];
                 a += bkj * u[j];
                 b += bkj * ud[j];
@@ -639,13 +647,13 @@ pub fn beam_point(
         rdd[g.axis] = -quad_d;
     }
     rho[g.axis] = axial;
-    rho[g.defl] = p;
     for k in 0..n {
+        rho[g.mode_axis[k]] += phi[k] * u[k];
         let mut dk = V3::ZERO;
         if g.fore {
             dk[g.axis] = -bu[k];
         }
-        dk[g.defl] = phi[k];
+        dk[g.mode_axis[k]] = phi[k];
         d[k] = dk;
     }
     (feat[0], rho, rdd)

@@ -138,15 +138,21 @@ fn mounted(
         thd += mt.slope[j] * k.ud[j];
         thdd += mt.slope[j] * qdd.map_or(0.0, |v| v[c]);
     }
-    let (_, rho, bias) = beam_point(
-        &mt.geom,
-        &mt.feat,
-        &k.u[..n],
-        &k.ud[..n],
-        &mut k.bu,
-        &mut k.bud,
-        &mut k.d,
-    );
+    let (rho, bias) = if mt.translate {
+        let (_, rho, bias) = beam_point(
+            &mt.geom,
+            &mt.feat,
+            &k.u[..n],
+            &k.ud[..n],
+            &mut k.bu,
+            &mut k.bud,
+            &mut k.d,
+        );
+        (rho, bias)
+    } else {
+        k.d[..n].fill(V3::ZERO);
+        (V3::ZERO, V3::ZERO)
+    };
     let mut e = V3::ZERO;
     e[mt.normal] = 1.0;
     let rel = M3::rotation(e, Some(mt.normal), th);

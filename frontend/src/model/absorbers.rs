@@ -163,8 +163,9 @@ fn slider_direction(
     b: &mut Builder,
     flex: &Flex,
     spec: &AbsorberSpec,
-    slope: Expr,
+    slopes: [Expr; 2],
 ) -> Option<(Vec3, Option<[f64; 3]>)> {
+    let slope = slopes[0];
     let on_beam = flex.beams.iter().position(|bm| bm.body == spec.body);
     let dir_path = format!("{}.direction", spec.path);
     let normal = match &spec.direction {
@@ -182,6 +183,14 @@ fn slider_direction(
         };
         // The local normal of the deformed beam: −sin α along the beam, cos α across.
         let bm = &flex.beams[beam];
+        if bm.second.is_some() {
+            b.err(ModelError::new(
+                "a beam that bends in two planes has no one local normal: give the absorber a `direction` (an axis of the beam's body)",
+                spec.direction.as_ref().map_or(Some(spec.at.span.clone()), |y| Some(y.span.clone())),
+                dir_path,
+            ));
+            return None;
+        }
         let a = &mut b.arena;
         let z = a.zero();
         let mut n = [z; 3];

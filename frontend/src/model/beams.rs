@@ -41,6 +41,9 @@ pub(super) struct BeamSpec {
     pub(super) ei: Expr,
     pub(super) axis: usize,
     pub(super) deflection: usize,
+    pub(super) second: Option<usize>,
+    pub(super) mode_axis: Vec<usize>,
+    pub(super) ei_second: Option<Expr>,
     pub(super) shapes: Shapes,
     pub(super) coords: Vec<Name>,
     pub(super) damping: Vec<Formula>,
@@ -58,22 +61,17 @@ pub(super) fn read_beam(
     let f = b.r.map(y, path, BEAM_FIELDS, &["length", "EI"])?;
     let length = formula(b, &f, "length")
         .and_then(|x| b.positive(&x, &format!("length of beam `{body_name}`")));
-    let ei = formula(b, &f, "EI")
-        .and_then(|x| b.positive(&x, &format!("flexural rigidity of beam `{body_name}`")));
-    let mass = beam_mass(b, &f, y, path, body_name, length);
     let axis = body_axis(b, &f, "axis", 0)?;
-    let deflection = body_axis(b, &f, "deflection", 1)?;
-    if axis == deflection {
-        b.err(ModelError::new(
-            format!("beam `{body_name}` deflects along the axis it lies along"),
-            f.get("deflection").map(|v| v.span.clone()),
-            f.path("deflection"),
-        ));
-        return None;
-    }
-    let n = mode_count(b, &f)?;
+    let planes = deflection_axes(b, &f, axis, body_name)?;
+    let (ei, ei_second) = rigidities(b, &f, planes.len(), body_name);
+    let mass = beam_mass(b, &f, y, path, body_name, length);
+    let counts = mode_counts(b, &f, planes.len())?;
+    let n: usize = counts.iter().sum();
+    let mode_axis: Vec<usize> = (counts.iter().zip(&planes))
+        .flat_map(|(&c, &d)| std::iter::repeat_n(d, c))
+        .collect();
     let normalization = normalization(b, &f)?;
-    let shapes = mode_shapes(b, &f, n, normalization)?;
+    let shapes = mode_shapes(b, &f, &counts, normalization)?;
     let coords = modal_coordinates(b, &f, y, n, body_name)?;
     let damping = modal_damping(b, &f, n)?;
     let foreshortening = foreshortening(b, &f)?;
@@ -83,7 +81,10 @@ pub(super) fn read_beam(
         mass: mass?,
         ei: ei?,
         axis,
-        deflection,
+        deflection: planes[0],
+        second: planes.get(1).copied(),
+        mode_axis,
+        ei_second: ei_second?,
         shapes,
         coords,
         damping,
@@ -142,12 +143,117 @@ fn body_axis(b: &mut Builder, f: &Fields<'_>, key: &str, default: usize) -> Opti
     }
 }
 
-/// `modes`: a whole number from 1 to [`MAX_MODES`], 1 when absent.
-fn mode_count(b: &mut Builder, f: &Fields<'_>) -> Option<usize> {
-    let Some(v) = f.get("modes") else {
-        return Some(1);
+/// `deflection`: one body axis (default `y`), or a list of two for a beam bending in two
+/// planes; none along the beam's axis.
+fn deflection_axes(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    axis: usize,
+    body_name: &str,
+) -> Option<Vec<usize>> {
+    let planes = match f.get("deflection") {
+        None => vec![1],
+        Some(v) => match &v.value {
+            yaml::Value::Seq(items) => {
+                if items.len() != 2 {
+                    b.err(ModelError::new(
+                        format!("`deflection` is one axis, or two for a beam bending in two planes; found {}", items.len()),
+                        Some(v.span.clone()),
+                        f.path("deflection"),
+                    ));
+                    return None;
+                }
+                let mut out = Vec::new();
+                for (i, it) in items.iter().enumerate() {
+                    out.push(b.axis_index(it, &format!("{}[{i}]", f.path("deflection")))?);
+                }
+                if out[0] == out[1] {
+                    b.err(ModelError::new(
+                        format!(
+                            "beam `{body_name}` names the deflection axis `{}` twice",
+                            ["x", "y", "z"][out[0]]
+                        ),
+                        Some(v.span.clone()),
+                        f.path("deflection"),
+                    ));
+                    return None;
+                }
+                out
+            }
+            _ => vec![b.axis_index(v, &f.path("deflection"))?],
+        },
     };
-    let fm = b.r.formula(v, &f.path("modes"))?;
+    if planes.contains(&axis) {
+        b.err(ModelError::new(
+            format!("beam `{body_name}` deflects along the axis it lies along"),
+            f.get("deflection").map(|v| v.span.clone()),
+            f.path("deflection"),
+        ));
+        return None;
+    }
+    Some(planes)
+}
+
+/// `EI`: one flexural rigidity, or (two planes) a list of one per deflection axis; the
+/// second is `None` when one value serves both planes.
+fn rigidities(
+    b: &mut Builder,
+    f: &Fields<'_>,
+    planes: usize,
+    body_name: &str,
+) -> (Option<Expr>, Option<Option<Expr>>) {
+    let what = format!("flexural rigidity of beam `{body_name}`");
+    let Some(v) = f.get("EI") else {
+        return (None, None);
+    };
+    let yaml::Value::Seq(items) = &v.value else {
+        let ei = formula(b, f, "EI").and_then(|x| b.positive(&x, &what));
+        return (ei, Some(None));
+    };
+    if planes != 2 || items.len() != 2 {
+        b.err(ModelError::new(
+            format!("`EI` is one formula, or a list of two for a beam bending in two planes (one per `deflection` axis); this beam has {planes} deflection axis and {} values", items.len()),
+            Some(v.span.clone()),
+            f.path("EI"),
+        ));
+        return (None, None);
+    }
+    let mut out = Vec::new();
+    for (i, it) in items.iter().enumerate() {
+        let p = format!("{}[{i}]", f.path("EI"));
+        out.push(b.r.formula(it, &p).and_then(|x| b.positive(&x, &what)));
+    }
+    (out[0], out[1].map(Some))
+}
+
+/// `modes`: per plane, a whole number from 1 to [`MAX_MODES`] (1 when absent); for a beam
+/// bending in two planes one number for both or a list of two.
+fn mode_counts(b: &mut Builder, f: &Fields<'_>, planes: usize) -> Option<Vec<usize>> {
+    let Some(v) = f.get("modes") else {
+        return Some(vec![1; planes]);
+    };
+    if let yaml::Value::Seq(items) = &v.value {
+        if planes != 2 || items.len() != 2 {
+            b.err(ModelError::new(
+                format!("`modes` is one count, or a list of two for a beam bending in two planes; this beam has {planes} deflection axis and {} counts", items.len()),
+                Some(v.span.clone()),
+                f.path("modes"),
+            ));
+            return None;
+        }
+        let mut out = Vec::new();
+        for (i, it) in items.iter().enumerate() {
+            out.push(mode_count(b, it, &format!("{}[{i}]", f.path("modes")))?);
+        }
+        return Some(out);
+    }
+    let n = mode_count(b, v, &f.path("modes"))?;
+    Some(vec![n; planes])
+}
+
+/// One mode count: a whole number from 1 to [`MAX_MODES`].
+fn mode_count(b: &mut Builder, v: &Yaml, path: &str) -> Option<usize> {
+    let fm = b.r.formula(v, path)?;
     match fm.text.parse::<usize>() {
         Ok(n) if (1..=MAX_MODES).contains(&n) => Some(n),
         _ => {
@@ -176,14 +282,26 @@ const MAX_COEFFICIENTS: usize = 17;
 fn mode_shapes(
     b: &mut Builder,
     f: &Fields<'_>,
-    n: usize,
+    counts: &[usize],
     normalization: Normalization,
 ) -> Option<Shapes> {
+    let n: usize = counts.iter().sum();
+    // One family's shapes for each plane.
+    let per_plane = |make: &dyn Fn(usize) -> Shapes| {
+        let mut s = make(counts[0]);
+        for &c in &counts[1..] {
+            s = s.concat(&make(c));
+        }
+        s
+    };
     let Some(y) = f.get("shapes") else {
-        return Some(Shapes::new(Family::ClampedFree, normalization, n));
+        return Some(per_plane(&|c| {
+            Shapes::new(Family::ClampedFree, normalization, c)
+        }));
     };
     if !matches!(y.value, yaml::Value::Map(_)) {
-        return mode_family(b, f).map(|family| Shapes::new(family, normalization, n));
+        let family = mode_family(b, f)?;
+        return Some(per_plane(&|c| Shapes::new(family, normalization, c)));
     }
     let path = f.path("shapes");
     let m =
@@ -211,7 +329,9 @@ fn mode_shapes(
             );
             return None;
         }
-        return Some(Shapes::clamped_free_with_tip_mass(mu, normalization, n));
+        return Some(per_plane(&|c| {
+            Shapes::clamped_free_with_tip_mass(mu, normalization, c)
+        }));
     }
     let Some(cy) = m.get("coefficients") else {
         b.err(ModelError::new(
@@ -449,8 +569,9 @@ struct Station<'l> {
 }
 
 /// Position (body coordinates) of the material point at abscissa `x0` of beam `bm`, and
-/// the slope `Σ φ_i'(x0) u_i` there; the values of the shapes there are derived
-/// constants named after `label`.
+/// the slopes `Σ φ_i'(x0) u_i` there, one per plane (the second zero for a beam bending
+/// in one plane); the values of the shapes there are derived constants named after
+/// `label`.
 pub(super) fn material_point(
     a: &mut ExprArena,
     constants: &mut Constants,
@@ -458,7 +579,7 @@ pub(super) fn material_point(
     x0: Expr,
     label: &str,
     coords: &[Coord],
-) -> (Vec3, Expr) {
+) -> (Vec3, [Expr; 2]) {
     let n = bm.shapes.len();
     let inv_l = a.pow(bm.length, -1);
     let at = Station {
@@ -470,17 +591,17 @@ pub(super) fn material_point(
     };
     let u: Vec<Expr> = bm.coords.iter().map(|&c| a.sym(coords[c].q)).collect();
     let mut phi = Vec::new();
-    let mut slope_terms = Vec::new();
+    let mut slope_terms = [Vec::new(), Vec::new()];
     for (i, &ui) in u.iter().enumerate() {
         let (v, d) = mode_at(a, constants, bm, &at, i);
         phi.push(v);
-        slope_terms.push(a.mul(d, ui));
+        slope_terms[usize::from(bm.mode_axis[i] != bm.deflection)].push(a.mul(d, ui));
     }
-    let slope = a.add_all(&slope_terms);
+    let slope = [a.add_all(&slope_terms[0]), a.add_all(&slope_terms[1])];
     let mut axial = vec![x0];
     if bm.foreshortening {
         for i in 0..n {
-            for j in i..n {
+            for j in (i..n).filter(|&j| bm.same_plane(i, j)) {
                 let c = foreshortening_at(a, constants, bm, &at, i, j);
                 // −½ Σ_ij B_ij u_i u_j, with the symmetric pair counted twice.
                 let factor = a.float(if i == j { -0.5 } else { -1.0 });
@@ -491,8 +612,13 @@ pub(super) fn material_point(
     let z = a.zero();
     let mut rho = [z; 3];
     rho[bm.axis] = a.add_all(&axial);
-    let transverse: Vec<Expr> = phi.iter().zip(&u).map(|(&p, &ui)| a.mul(p, ui)).collect();
-    rho[bm.deflection] = a.add_all(&transverse);
+    for d in bm.planes() {
+        let transverse: Vec<Expr> = (0..n)
+            .filter(|&i| bm.mode_axis[i] == d)
+            .map(|i| a.mul(phi[i], u[i]))
+            .collect();
+        rho[d] = a.add_all(&transverse);
+    }
     (rho, slope)
 }
 

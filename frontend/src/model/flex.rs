@@ -61,6 +61,9 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
         ei: spec.ei,
         axis: spec.axis,
         deflection: spec.deflection,
+        second: spec.second,
+        mode_axis: spec.mode_axis,
+        ei_second: spec.ei_second.unwrap_or(spec.ei),
         shapes: spec.shapes,
         coords,
         foreshortening: spec.foreshortening,
@@ -102,9 +105,10 @@ fn beam_material_point(
     for i in 0..n {
         let phi = field_symbol(a, fields, beam, FieldAtom::Phi(i));
         let phi = a.sym(phi);
-        transverse.push(a.mul(phi, u[i]));
+        let t = a.mul(phi, u[i]);
+        transverse.push((bm.mode_axis[i], t));
         if bm.foreshortening {
-            for j in i..n {
+            for j in (i..n).filter(|&j| bm.same_plane(i, j)) {
                 let bij = field_symbol(a, fields, beam, FieldAtom::Fore(i, j));
                 let bij = a.sym(bij);
                 let factor = a.float(if i == j { -0.5 } else { -1.0 });
@@ -115,7 +119,13 @@ fn beam_material_point(
     let z = a.zero();
     let mut rho = [z; 3];
     rho[bm.axis] = a.add_all(&axial);
-    rho[bm.deflection] = a.add_all(&transverse);
+    for d in bm.planes() {
+        let terms: Vec<Expr> = (transverse.iter())
+            .filter(|t| t.0 == d)
+            .map(|t| t.1)
+            .collect();
+        rho[d] = a.add_all(&terms);
+    }
     rho
 }
 
@@ -125,9 +135,10 @@ fn modal_stiffness(a: &mut ExprArena, flex: &mut Flex, bm: &Beam) {
     let n = bm.coords.len();
     let shapes = &bm.shapes;
     let l3 = a.pow(bm.length, -3);
-    let ei_l3 = a.mul(bm.ei, l3);
+    let ei_l3 = [a.mul(bm.ei, l3), a.mul(bm.ei_second, l3)];
     for i in 0..n {
-        for j in 0..n {
+        for j in (0..n).filter(|&j| bm.same_plane(i, j)) {
+            let ei_l3 = ei_l3[usize::from(bm.mode_axis[i] != bm.deflection)];
             let kij = shapes.integrate(|t| shapes.shape(i, 2, t) * shapes.shape(j, 2, t));
             let kii = shapes.integrate(|t| shapes.shape(i, 2, t).powi(2));
             if i != j && kij.abs() < 1e-12 * kii {

@@ -174,7 +174,7 @@ fn body_load(
             );
             return None;
         }
-        None => ([zero; 3], zero, Location::Rigid([zero; 3])),
+        None => ([zero; 3], [zero; 2], Location::Rigid([zero; 3])),
     };
     if f.get("force").is_none() && f.get("torque").is_none() {
         b.err(ModelError::new(
@@ -247,7 +247,7 @@ fn point_spring(
         let zero = b.arena.zero();
         let (at, _, loc) = match e.get("at") {
             Some(y) => super::points::location(b, flex, y, &e.path("at"), body, "spring")?,
-            None => ([zero; 3], zero, Location::Rigid([zero; 3])),
+            None => ([zero; 3], [zero; 2], Location::Rigid([zero; 3])),
         };
         ends.push((body, at, loc));
     }

@@ -183,8 +183,9 @@ pub struct Load {
     /// Where it is, as written: a point of a rigid body, or an abscissa of a beam.
     pub location: Location,
     /// On a beam, the rotation of the cross-section there about the beam's normal
-    /// `axis × deflection` (the slope `Σ φ_i'(x) u_i`); zero on a rigid body.
-    pub slope: Expr,
+    /// `axis × deflection` (the slope `Σ φ_i'(x) u_i`), for each bending plane (the second
+    /// zero for a beam bending in one plane); zero on a rigid body.
+    pub slope: [Expr; 2],
     /// Whether the components are in the deformed cross-section's frame (`frame:
     /// section`, beams only): the beam's frame turned by the slope about its normal.
     pub section: bool,
@@ -242,14 +243,43 @@ pub struct Beam {
     pub ei: Expr,
     /// Index (0..3) of the body axis the beam lies along.
     pub axis: usize,
-    /// Index of the body axis it deflects along.
+    /// Index of the body axis it deflects along (the first one, for a beam bending in
+    /// two planes).
     pub deflection: usize,
-    /// The mode shapes.
+    /// The second deflection axis, for a beam bending in two planes.
+    pub second: Option<usize>,
+    /// The deflection axis of each mode: `deflection` for the first plane's modes, then
+    /// `second` for the second plane's.
+    pub mode_axis: Vec<usize>,
+    /// Flexural rigidity for the bending along `second` (`ei` when it is not given).
+    pub ei_second: Expr,
+    /// The mode shapes (the first plane's, then the second's).
     pub shapes: Shapes,
     /// Modal coordinate of each mode (coordinate indices).
     pub coords: Vec<usize>,
     /// Whether the second-order axial shortening is included.
     pub foreshortening: bool,
+}
+
+impl Beam {
+    /// Whether modes `i` and `j` bend in the same plane (only such pairs shorten the beam
+    /// together: `B_ij` is zero across the planes).
+    pub fn same_plane(&self, i: usize, j: usize) -> bool {
+        self.mode_axis[i] == self.mode_axis[j]
+    }
+
+    /// The body axis the cross-section turns about when the beam bends along `defl`, and
+    /// whether that axis is `+axis × defl` (else its opposite).
+    pub fn normal(&self, defl: usize) -> (usize, bool) {
+        (3 - self.axis - defl, (defl + 3 - self.axis) % 3 == 1)
+    }
+
+    /// The deflection axes: one, or two for a beam bending in two planes.
+    pub fn planes(&self) -> Vec<usize> {
+        std::iter::once(self.deflection)
+            .chain(self.second)
+            .collect()
+    }
 }
 
 /// A mass attached to a body's frame whose position in that frame may depend on

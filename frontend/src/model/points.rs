@@ -83,10 +83,11 @@ pub(super) fn location(
     path: &str,
     body: BodyId,
     label: &str,
-) -> Option<(Vec3, Expr, Location)> {
+) -> Option<(Vec3, [Expr; 2], Location)> {
     let Some(beam) = flex.beams.iter().position(|bm| bm.body == body) else {
         let v = b.vec3(y, path, Scope::Params)?;
-        return Some((v, b.arena.zero(), Location::Rigid(v)));
+        let z = b.arena.zero();
+        return Some((v, [z; 2], Location::Rigid(v)));
     };
     if matches!(y.value, yaml::Value::Seq(_)) {
         b.err(

@@ -282,9 +282,12 @@ fn lower_joint(
     let mut undeformed = None;
     if let Some(beam) = flex.beams.iter().position(|bm| bm.body == parent) {
         match mount_frame(b, j, beam, start, joint_index, flex) {
-            Mounting::Follow(frame) => {
-                tree.frames.push(*frame);
-                start = tree.frames.len() - 1;
+            Mounting::Follow(frames) => {
+                for mut frame in frames {
+                    frame.parent = start;
+                    tree.frames.push(frame);
+                    start = tree.frames.len() - 1;
+                }
             }
             Mounting::Undeformed(x) => undeformed = x.map(|x| (flex.beams[beam].axis, x)),
             Mounting::Refused => {}
@@ -324,8 +327,10 @@ fn lower_joint(
 
 /// How a joint on a beam is mounted.
 enum Mounting {
-    /// On the material point: the frame that follows it.
-    Follow(Box<Frame>),
+    /// On the material point: the frames that follow it (the point and the turn of the
+    /// section in the first plane, then the turn in the second plane of a beam bending in
+    /// two).
+    Follow(Vec<Frame>),
     /// On the undeformed beam frame (`follow: false`), at the abscissa if one is given.
     Undeformed(Option<Expr>),
     /// The mounting was refused (reported); the joint goes on as on a rigid body.
@@ -367,39 +372,49 @@ fn mount_frame(
             None => Mounting::Refused,
         };
     }
-    let Some((rho, slope, Location::Material { x, .. })) =
+    let Some((rho, slopes, Location::Material { x, .. })) =
         location(b, flex, y, path, flex.beams[beam].body, &j.name.text)
     else {
         return Mounting::Refused;
     };
     let bm = &flex.beams[beam];
-    // The section turns about the normal n = axis × deflection by the slope; about the
-    // body axis e_k = ±n by ± the slope.
-    let normal = 3 - bm.axis - bm.deflection;
-    let positive = (bm.deflection + 3 - bm.axis) % 3 == 1;
-    let angle = if positive { slope } else { b.arena.neg(slope) };
-    let mut e = [0.0; 3];
-    e[normal] = 1.0;
-    let rot = rotation(&mut b.arena, e, angle);
-    let mut fixed_trans = [b.arena.zero(); 3];
-    fixed_trans[bm.axis] = x;
-    let fixed_rot = ident(&mut b.arena);
-    Mounting::Follow(Box::new(Frame {
-        parent: parent_frame,
-        rot,
-        trans: rho,
-        dof: None,
-        fixed_rot,
-        fixed_trans,
-        body: None,
-        joint: Some(joint),
-        mount: Some(Mount {
-            beam,
-            x,
-            normal,
-            angle,
-        }),
-    }))
+    let mut frames = Vec::new();
+    for (k, defl) in bm.planes().into_iter().enumerate() {
+        // The section turns about the normal n = axis × deflection by the slope; about
+        // the body axis e_k = ±n by ± the slope. The first frame also moves to the point.
+        let (normal, positive) = bm.normal(defl);
+        let angle = if positive {
+            slopes[k]
+        } else {
+            b.arena.neg(slopes[k])
+        };
+        let mut e = [0.0; 3];
+        e[normal] = 1.0;
+        let rot = rotation(&mut b.arena, e, angle);
+        let zero = [b.arena.zero(); 3];
+        let mut fixed_trans = zero;
+        if k == 0 {
+            fixed_trans[bm.axis] = x;
+        }
+        let fixed_rot = ident(&mut b.arena);
+        frames.push(Frame {
+            parent: parent_frame,
+            rot,
+            trans: if k == 0 { rho } else { zero },
+            dof: None,
+            fixed_rot,
+            fixed_trans,
+            body: None,
+            joint: Some(joint),
+            mount: Some(Mount {
+                beam,
+                x,
+                normal,
+                angle,
+            }),
+        });
+    }
+    Mounting::Follow(frames)
 }
 
 /// The coordinate of a motion (`None` for a fixed one) and its amount: the coordinate,
