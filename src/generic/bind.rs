@@ -447,7 +447,8 @@ fn beam_elements(model: &ModelSpec, ev: &mut Evaluator<'_>) -> Beams {
                 feats,
             },
         });
-        beams.stiffness.extend(modal_stiffness(bm, l, ei));
+        let ei2 = ev.eval(bm.ei_second);
+        beams.stiffness.extend(modal_stiffness(bm, l, [ei, ei2]));
         beams.geoms.push(geom);
     }
     beams
@@ -481,13 +482,14 @@ fn beam_geom(bm: &Beam) -> BeamGeom {
 /// `(coordinate i, coordinate j, K_ij)` of a beam of length `l` and stiffness `ei`:
 /// `K_ij = EI/l³ ∫₀¹ Φ_i'' Φ_j'' dξ`, with the generator's rule for dropping
 /// off-diagonal entries that are rounding.
-fn modal_stiffness(bm: &Beam, l: f64, ei: f64) -> Vec<(usize, usize, f64)> {
+fn modal_stiffness(bm: &Beam, l: f64, ei: [f64; 2]) -> Vec<(usize, usize, f64)> {
     let modes = &bm.shapes;
     let n = modes.len();
     let mut out = Vec::new();
     for i in 0..n {
         let kii = modes.integrate(|t| modes.shape(i, 2, t).powi(2));
-        for j in 0..n {
+        let ei = ei[usize::from(bm.mode_axis[i] != bm.deflection)];
+        for j in (0..n).filter(|&j| bm.same_plane(i, j)) {
             let kij = modes.integrate(|t| modes.shape(i, 2, t) * modes.shape(j, 2, t));
             if i != j && kij.abs() < 1e-12 * kii {
                 continue;

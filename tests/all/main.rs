@@ -19,4 +19,5 @@ mod reference;
 mod refusals;
 mod run_errors;
 mod simulate;
+mod spatial_beams;
 mod support;
