@@ -229,6 +229,32 @@ impl<'m> Import<'m> {
         }
     }
 
+    /// An importer of formulas of the parameters and of `vars` only, each model symbol of
+    /// `vars` standing for the symbol paired with it in `formulas` (e.g. a spring law's
+    /// stretch and rate as a coordinate and its rate).
+    pub fn with_vars(
+        model: &'m ModelSpec,
+        values: &'m [f64],
+        vars: &[(Symbol, Symbol)],
+    ) -> Import<'m> {
+        let mut roles = vec![Role::Other; model.arena.n_symbols()];
+        for p in &model.params {
+            roles[p.sym.index()] = Role::Value;
+        }
+        for d in &model.derived {
+            roles[d.sym.index()] = Role::Value;
+        }
+        for &(from, to) in vars {
+            roles[from.index()] = Role::State(to);
+        }
+        Import {
+            model,
+            values,
+            roles,
+            copied: HashMap::new(),
+        }
+    }
+
     /// Copies `e` (an expression of the model's arena) into `formulas`.
     pub fn copy(&mut self, formulas: &mut Formulas, e: Expr) -> Result<Expr, String> {
         if let Some(&c) = self.copied.get(&e) {

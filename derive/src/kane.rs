@@ -791,9 +791,10 @@ impl<'m> Derivation<'m> {
         (pos, vel, r, pd)
     }
 
-    /// Springs between points: the tension `T = k (L − rest) + c L̇` along the unit vector
-    /// `e` from end 1 to end 2 gives `F_r = −T e · (∂v₂/∂q̇_r − ∂v₁/∂q̇_r)`, and the energy
-    /// `½ k (L − rest)²`.
+    /// Springs between points: the tension `T = k (L − rest) + c L̇` (or the spring's own
+    /// law of the stretch and its rate) along the unit vector `e` from end 1 to end 2 gives
+    /// `F_r = −T e · (∂v₂/∂q̇_r − ∂v₁/∂q̇_r)`, and the energy `½ k (L − rest)²` (or the
+    /// law's).
     fn point_springs(&mut self) {
         let model = self.model;
         for s in &model.point_springs {
@@ -808,9 +809,23 @@ impl<'m> Derivation<'m> {
             let e = scale(a, inv, &d);
             let rate = dot(a, &e, &dv);
             let stretch = a.sub(len, s.rest);
-            let ks = a.mul(s.k, stretch);
-            let cr = a.mul(s.c, rate);
-            let tension = a.add(ks, cr);
+            let (tension, energy) = match &s.law {
+                Some(law) => {
+                    let (vs, vr) = model.spring_vars;
+                    let map: rustc_hash::FxHashMap<Symbol, Expr> =
+                        [(vs, stretch), (vr, rate)].into_iter().collect();
+                    let t = a.substitute(law.tension, &map);
+                    let e = law.energy.map(|e| a.substitute(e, &map));
+                    (t, e)
+                }
+                None => {
+                    let ks = a.mul(s.k, stretch);
+                    let cr = a.mul(s.c, rate);
+                    let half = a.float(0.5);
+                    let s2 = a.mul(stretch, stretch);
+                    (a.add(ks, cr), Some(a.mul_all(&[half, s.k, s2])))
+                }
+            };
             for k in 0..self.n_q {
                 let u = model.coords[k].u;
                 let partial = dv.map(|x| a.diff(x, u));
@@ -818,10 +833,7 @@ impl<'m> Derivation<'m> {
                 let fk = a.mul(tension, ep);
                 self.beam_loads[k] = a.sub(self.beam_loads[k], fk);
             }
-            let half = a.float(0.5);
-            let s2 = a.mul(stretch, stretch);
-            let pe = a.mul_all(&[half, s.k, s2]);
-            self.spring_energy.push(pe);
+            self.spring_energy.extend(energy);
         }
     }
 

@@ -223,6 +223,9 @@ pub struct Data {
     pub bodies: Vec<usize>,
     /// Springs between points.
     pub point_springs: Vec<PointSpringData>,
+    /// The laws of springs between points, formulas of `stretch` (the coordinate) and
+    /// `rate` (its rate).
+    pub spring_laws: Formulas,
 }
 
 /// A spring-dashpot between two points, bound.
@@ -233,6 +236,9 @@ pub struct PointSpringData {
     pub k: f64,
     pub c: f64,
     pub rest: f64,
+    /// Its own law: the tension and the energy as formulas of [`Data::spring_laws`]
+    /// (stretch as its coordinate, rate as its rate).
+    pub law: Option<(Expr, Option<Expr>)>,
 }
 
 /// Binds `params` (model order) to `model`.
@@ -317,10 +323,24 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         .iter()
         .map(|pt| point_at(&mut ev, pt.body, &pt.location))
         .collect();
-    let point_springs = model
-        .point_springs
-        .iter()
-        .map(|s| PointSpringData {
+    let mut spring_laws = Formulas::new(&["stretch"], 0, &[]);
+    let vars = [
+        (model.spring_vars.0, spring_laws.coordinate(0)),
+        (model.spring_vars.1, spring_laws.rate(0)),
+    ];
+    let mut import = Import::with_vars(model, &values, &vars);
+    let mut point_springs = Vec::new();
+    for s in &model.point_springs {
+        let law = match &s.law {
+            Some(l) => Some((
+                import.copy(&mut spring_laws, l.tension)?,
+                l.energy
+                    .map(|e| import.copy(&mut spring_laws, e))
+                    .transpose()?,
+            )),
+            None => None,
+        };
+        point_springs.push(PointSpringData {
             ends: [
                 point_at(&mut ev, s.ends[0].0, &s.ends[0].2),
                 point_at(&mut ev, s.ends[1].0, &s.ends[1].2),
@@ -328,8 +348,9 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
             k: ev.eval(s.k),
             c: ev.eval(s.c),
             rest: ev.eval(s.rest),
-        })
-        .collect();
+            law,
+        });
+    }
     let (formulas, gen_forces, loads) = state_formulas(model, &geoms, &values, &mut ev)?;
 
     let mut massive: Vec<bool> = rigid.iter().map(|r| *r != Inertia::ZERO).collect();
@@ -360,6 +381,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         points,
         bodies: model.bodies.iter().skip(1).map(|b| b.frame).collect(),
         point_springs,
+        spring_laws,
     };
     Ok((data, formulas))
 }

@@ -28,6 +28,8 @@ pub struct Kin {
     bu: Vec<f64>,
     bud: Vec<f64>,
     d: Vec<V3>,
+    /// Values of the spring laws.
+    laws: crate::formulas::Values,
 }
 
 impl Kin {
@@ -48,6 +50,7 @@ impl Kin {
             bu: vec![0.0; nm],
             bud: vec![0.0; nm],
             d: vec![V3::ZERO; nm.max(data.max_local)],
+            laws: crate::formulas::Values::new(),
         }
     }
 }
@@ -300,8 +303,8 @@ pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
     }
     if !data.point_springs.is_empty() {
         frames(data, k, q, Some(q), None);
-        for (s, st) in data.point_springs.iter().zip(point_springs(data, k, q, q)) {
-            v += 0.5 * s.k * st.stretch * st.stretch;
+        for st in point_springs(data, k, q, q) {
+            v += st.energy;
         }
     }
     for &(i, j, kij) in &data.stiffness {
@@ -389,8 +392,9 @@ fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3
 }
 
 /// The state of the springs between points (after [`frames`] at `q`, `qd`): for each, its
-/// stretch `L − rest`, its tension `k (L − rest) + c L̇` and, per end, the frame, the
-/// point's position in it and the unit vector from end 1 to end 2 in ground coordinates.
+/// energy and tension (`½ k (L − rest)²` and `k (L − rest) + c L̇`, or its own law's) and,
+/// per end, the frame, the point's position in it and the unit vector from end 1 to end 2
+/// in ground coordinates.
 pub fn point_springs(data: &Data, k: &mut Kin, q: &[f64], qd: &[f64]) -> Vec<SpringState> {
     data.point_springs
         .iter()
@@ -411,9 +415,17 @@ pub fn point_springs(data: &Data, k: &mut Kin, q: &[f64], qd: &[f64]) -> Vec<Spr
             let e = (1.0 / len) * d;
             let rate = e.dot(vel[1] - vel[0]);
             let stretch = len - s.rest;
+            let (tension, energy) = match s.law {
+                Some((t, e)) => {
+                    data.spring_laws
+                        .eval(0.0, &[stretch], &[rate], &[], &[], &mut k.laws);
+                    (k.laws.get(t), e.map_or(0.0, |e| k.laws.get(e)))
+                }
+                None => (s.k * stretch + s.c * rate, 0.5 * s.k * stretch * stretch),
+            };
             SpringState {
-                stretch,
-                tension: s.k * stretch + s.c * rate,
+                energy,
+                tension,
                 rot: [k.rot[s.ends[0].frame], k.rot[s.ends[1].frame]],
                 rho,
                 dir: e,
@@ -424,7 +436,8 @@ pub fn point_springs(data: &Data, k: &mut Kin, q: &[f64], qd: &[f64]) -> Vec<Spr
 
 /// One spring between points at a state ([`point_springs`]).
 pub struct SpringState {
-    pub stretch: f64,
+    /// The potential energy it stores.
+    pub energy: f64,
     pub tension: f64,
     /// Rotation frame → ground of each end's frame.
     pub rot: [M3; 2],

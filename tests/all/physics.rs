@@ -753,6 +753,110 @@ fn springs_between_points() {
     );
 }
 
+/// Springs between points with a law of their own (`tension` of `stretch` and `rate`,
+/// `energy` of `stretch`): on a slider the generalized force is `−T(x − L0, ẋ)` and the
+/// potential energy the law's, through the derivation and the generic solver; on a double
+/// pendulum the two agree at random states; without the rate term the energy (the law's
+/// included) is conserved along a run; the errors are clear.
+#[test]
+fn springs_between_points_with_a_law_of_their_own() {
+    use kanegen::generic::Generic;
+    use kanegen_frontend::symbolic::Evaluator;
+    use kanegen_models::Model as _;
+    let law = "tension: \"k*stretch + k3*stretch^3 + c*rate*abs(rate)\", energy: \"k*stretch^2/2 + k3*stretch^4/4\"";
+    let slider = format!(
+        "parameters: {{k: 30, k3: 500, c: 0.7, L0: 0.4, stretch: 9}}\nbodies:\n  - {{name: cart, mass: 2, inertia: [1, 1, 1]}}\njoints:\n  - {{name: rail, kind: prismatic, parent: ground, child: cart, axis: x, coordinate: x}}\nforces:\n  - {{between: [{{body: ground}}, {{body: cart, at: [0, 0, 0]}}], {law}, rest: L0}}\n"
+    );
+    let g = Generic::load(&slider, "models/slider.yaml").unwrap();
+    let b = g.bind(&g.default_parameters());
+    let mut m = kanegen_frontend::model::load(&slider, "models/slider.yaml").unwrap();
+    let eq = kanegen_derive::kane::derive(&mut m);
+    for (x, xd) in [(1.3, 0.2), (0.5, -1.0), (0.1, 0.3)] {
+        // A parameter named `stretch` is not the spring's stretch in the law.
+        let s = x - 0.4;
+        let want = -(30.0 * s + 500.0 * s * s * s + 0.7 * xd * f64::abs(xd));
+        let want_pe = 15.0 * s * s + 125.0 * s.powi(4);
+        let mut f = [0.0];
+        b.forcing(0.0, &[x], &[xd], &[], &mut f);
+        assert!(
+            (f[0] - want).abs() < 1e-12 * want.abs().max(1.0),
+            "generic {} vs {want}",
+            f[0]
+        );
+        let mut vals = m.default_symbol_values();
+        vals[m.coords[0].q.index()] = x;
+        vals[m.coords[0].u.index()] = xd;
+        let mut ev = Evaluator::new(&m.arena, &vals);
+        let derived = ev.eval(eq.forcing[0]);
+        assert!(
+            (derived - want).abs() < 1e-12 * want.abs().max(1.0),
+            "derived {derived} vs {want}"
+        );
+        let pe = ev.eval(eq.potential_energy);
+        assert!(
+            (pe - want_pe).abs() < 1e-12 * want_pe.max(1.0),
+            "{pe} vs {want_pe}"
+        );
+        assert!((b.potential_energy(&[x]) - pe).abs() < 1e-12 * pe.max(1.0));
+    }
+    // Between the links of a double pendulum, at random states: derivation = generic.
+    let dp = std::fs::read_to_string("models/double_pendulum.yaml").unwrap();
+    let src = dp.replace(
+        "forces:\n",
+        "forces:\n  - {between: [{body: link1, at: [0.5, 0, 0]}, {body: link2, at: [1, 0, 0]}], tension: \"40*stretch + 300*stretch^3 + 0.5*rate\", energy: \"20*stretch^2 + 75*stretch^4\", rest: 0.8}\n",
+    );
+    assert!(src.contains("between"), "the edit must apply");
+    let w = crate::generic::agrees_with_symbolic(&src, 91);
+    println!(
+        "double pendulum with a cubic spring: M {:.1e}, f {:.1e}",
+        w.m, w.f
+    );
+    // Without the rate term the energy stays: a run of the generic solver.
+    let dir = std::env::temp_dir().join(format!("kanegen-plaw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("dp_law.yaml"), src.replace(" + 0.5*rate", "")).unwrap();
+    let sc = "model: dp_law.yaml\ninitial: {q1: 0.3, q2: 0.9, q1_d: 1}\nduration: 3\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
+    let path = dir.join("run.yaml");
+    std::fs::write(&path, sc).unwrap();
+    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
+    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
+    assert!(traj.error.is_none(), "{:?}", traj.error);
+    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    assert!(
+        drift < 1e-8 * e[0].abs().max(1.0),
+        "energy drift {drift:e} of {}",
+        e[0]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    // Errors.
+    let bad = |entry: &str| {
+        let src = slider.replace(&format!("{law}, rest: L0"), entry);
+        kanegen_derive::generate(&src, "models/bad.yaml")
+            .unwrap_err()
+            .to_string()
+    };
+    for (entry, want) in [
+        (
+            "tension: \"k*stretch\", stiffness: k, rest: L0",
+            "`stiffness` and `tension` both give",
+        ),
+        (
+            "stiffness: k, energy: \"k*stretch^2\", rest: L0",
+            "`energy` goes with `tension`",
+        ),
+        (
+            "tension: \"k*stretch\", energy: \"rate^2\", rest: L0",
+            "not of its `rate`",
+        ),
+        ("tension: \"k*stretch + x\", rest: L0", "unknown name `x`"),
+        ("rest: L0", "needs `stiffness`, or a `tension` law"),
+    ] {
+        let e = bad(entry);
+        assert!(e.contains(want), "{entry}: {e}");
+    }
+}
+
 /// Joint axes written as formulas of parameters: the model equals the one with the same
 /// axis written as numbers (mass matrix, forcing, kinetic and potential energy, a point's
 /// position), for revolute and prismatic joints and for an axis pointing down `z`, through

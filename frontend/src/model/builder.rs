@@ -29,6 +29,9 @@ pub(super) enum Scope {
     Params,
     /// Parameters, inputs, time, coordinates and rates (`NAME_d`).
     State,
+    /// Parameters and a spring's `stretch` and `rate` (the law of a spring between
+    /// points).
+    Spring,
 }
 
 pub(super) struct Builder {
@@ -138,6 +141,7 @@ impl Builder {
 
     /// Parses a formula whose names must be in `scope`; reports what is wrong with it.
     pub(super) fn parse(&mut self, f: &Formula, scope: Scope) -> Option<Expr> {
+        let vars = self.spring_vars();
         let params = &self.param_syms;
         let inputs = &self.input_syms;
         let coord_index = &self.coord_index;
@@ -151,6 +155,13 @@ impl Builder {
                     unknown_kind =
                         Some("parameter defaults must be numbers or formulas of numbers");
                     return None;
+                }
+                if scope == Scope::Spring {
+                    match name {
+                        "stretch" => return Some(a.sym(vars.0)),
+                        "rate" => return Some(a.sym(vars.1)),
+                        _ => {}
+                    }
                 }
                 if let Some(&s) = params.get(name) {
                     return Some(a.sym(s));
@@ -233,6 +244,15 @@ impl Builder {
         } else {
             self.err(e);
         }
+    }
+
+    /// The symbols `stretch` and `rate` of spring laws (created on first use).
+    pub(super) fn spring_vars(&mut self) -> (Symbol, Symbol) {
+        (
+            // `#`: no name a formula can write, so no clash with a parameter's.
+            self.arena.symbol("stretch#spring", SymbolKind::Free),
+            self.arena.symbol("rate#spring", SymbolKind::Free),
+        )
     }
 
     /// Parses and checks that the value at default parameters is finite.

@@ -4,7 +4,7 @@
 
 use super::builder::{Builder, Scope};
 use super::flex::Flex;
-use super::{Body, BodyId, Load, Location, PointSpring};
+use super::{Body, BodyId, Load, Location, PointSpring, SpringLaw};
 use crate::diagnostics::{ModelError, list};
 use crate::geometry::Vec3;
 use crate::schema::Fields;
@@ -23,6 +23,8 @@ const FORCE_FIELDS: &[&str] = &[
     "stiffness",
     "damping",
     "rest",
+    "tension",
+    "energy",
 ];
 
 /// The generalized forces `(coordinate, value)` and the loads of a model.
@@ -217,7 +219,7 @@ fn point_spring(
     ] {
         if let Some(y) = f.get(key) {
             b.err(ModelError::new(
-                format!("`{key}` does not belong to a spring between points (`between`, `stiffness`, `damping`, `rest`)"),
+                format!("`{key}` does not belong to a spring between points (`between`, `stiffness`, `damping`, `rest`, `tension`, `energy`)"),
                 Some(y.span.clone()),
                 f.path(key),
             ));
@@ -271,18 +273,68 @@ fn point_spring(
         }
         y
     };
-    let ky = need(b, "stiffness", "");
-    let ry = need(b, "rest", ", its unstretched length");
-    let (ky, ry) = (ky?, ry?);
-    let value = |b: &mut Builder, y: &Yaml, key: &str| -> Option<Expr> {
+    let value = |b: &mut Builder, y: &Yaml, key: &str, scope: Scope| -> Option<Expr> {
         let fm = b.r.formula(y, &f.path(key))?;
-        b.value(&fm, Scope::Params)
+        b.value(&fm, scope)
     };
-    let k = value(b, ky, "stiffness")?;
-    let rest = value(b, ry, "rest")?;
+    // A law of its own (`tension`, with its `energy`), or a linear spring and dashpot.
+    let law = match f.get("tension") {
+        Some(ty) => {
+            for key in ["stiffness", "damping"] {
+                if let Some(y) = f.get(key) {
+                    b.err(ModelError::new(
+                        format!("`{key}` and `tension` both give the spring's force: write the linear terms into `tension`"),
+                        Some(y.span.clone()),
+                        f.path(key),
+                    ));
+                    return None;
+                }
+            }
+            let tension = value(b, ty, "tension", Scope::Spring)?;
+            let energy = match f.get("energy") {
+                Some(ey) => Some(value(b, ey, "energy", Scope::Spring)?),
+                None => None,
+            };
+            let rate = b.spring_vars().1;
+            if let Some(e) = energy
+                && b.arena.depends_on(e, rate)
+            {
+                b.err(ModelError::new(
+                    "a spring's `energy` is a formula of its `stretch` (and parameters), not of its `rate`",
+                    f.get("energy").map(|y| y.span.clone()),
+                    f.path("energy"),
+                ));
+                return None;
+            }
+            Some(SpringLaw { tension, energy })
+        }
+        None => {
+            if let Some(y) = f.get("energy") {
+                b.err(ModelError::new(
+                    "`energy` goes with `tension` (a law of the spring's own); a linear spring's energy is ½ k (L − rest)²",
+                    Some(y.span.clone()),
+                    f.path("energy"),
+                ));
+                return None;
+            }
+            None
+        }
+    };
+    let ky = if law.is_some() {
+        None
+    } else {
+        Some(need(b, "stiffness", ", or a `tension` law")?)
+    };
+    let ry = need(b, "rest", ", its unstretched length")?;
+    let zero = b.arena.zero();
+    let k = match ky {
+        Some(y) => value(b, y, "stiffness", Scope::Params)?,
+        None => zero,
+    };
+    let rest = value(b, ry, "rest", Scope::Params)?;
     let c = match f.get("damping") {
-        Some(y) => value(b, y, "damping")?,
-        None => b.arena.zero(),
+        Some(y) => value(b, y, "damping", Scope::Params)?,
+        None => zero,
     };
     let mut ends = ends.into_iter();
     Some(PointSpring {
@@ -290,6 +342,7 @@ fn point_spring(
         k,
         c,
         rest,
+        law,
     })
 }
 

@@ -212,6 +212,19 @@ pub struct PointSpring {
     pub c: Expr,
     /// Rest length.
     pub rest: Expr,
+    /// A law of its own instead of `k` and `c`.
+    pub law: Option<SpringLaw>,
+}
+
+/// The tension of a spring between points as a formula of its stretch `L − rest` and its
+/// rate `L̇` (the symbols [`ModelSpec::spring_vars`]), and optionally its potential energy
+/// as a formula of the stretch.
+#[derive(Clone, Copy, Debug)]
+pub struct SpringLaw {
+    /// The tension (pulling the ends together when positive).
+    pub tension: Expr,
+    /// The potential energy, if given (else the spring stores none in the energies).
+    pub energy: Option<Expr>,
 }
 
 /// A named point of interest fixed in a body.
@@ -372,6 +385,9 @@ pub struct ModelSpec {
     pub inputs: Vec<(String, Symbol)>,
     /// Time.
     pub time: Symbol,
+    /// The symbols `stretch` and `rate` of the laws of springs between points (free
+    /// symbols: the derivation replaces them by each spring's).
+    pub spring_vars: (Symbol, Symbol),
     /// Bodies; 0 is the ground.
     pub bodies: Vec<Body>,
     /// Elementary frames, parents first; 0 is the ground.
@@ -652,6 +668,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         coords: b.coords.clone(),
         inputs: b.inputs.clone(),
         time,
+        spring_vars: b.spring_vars(),
         bodies,
         frames: tree.frames,
         joints: tree.joints,
