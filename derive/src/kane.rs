@@ -19,7 +19,7 @@ use kanegen_frontend::geometry::{
     Mat3, Vec3, cross, dot, ident, mat_mul, mat_t_vec, mat_vec, scale, sub, sym_mat_vec, vec_add,
 };
 use kanegen_frontend::model::{BodyId, Constants, DofKind, Element, Frame, Location, ModelSpec};
-use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Symbol};
+use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Op, Symbol};
 
 /// The derived equations of one model; every expression lives in the model's arena.
 #[derive(Clone)]
@@ -401,6 +401,7 @@ impl<'m> Derivation<'m> {
         self.joint_mass_matrix(&composite);
         self.element_rows();
         self.point_springs();
+        self.bushings();
         let (forcing, coordinate_forces) = self.forcing();
         let (kinetic_energy, potential_energy) = self.energies();
         let (point_positions, point_velocities, point_accelerations) = self.points();
@@ -834,6 +835,68 @@ impl<'m> Derivation<'m> {
                 self.beam_loads[k] = a.sub(self.beam_loads[k], fk);
             }
             self.spring_energy.extend(energy);
+        }
+    }
+
+    /// Bushings: their deflections `y = (δ, θ)` as functions of `q`, the energy
+    /// `V = ½ Σ k_i y_i²` and the dissipation `½ Σ c_i ẏ_i²`; the generalized forces
+    /// `−∂V/∂q_r − Σ_i c_i ẏ_i ∂y_i/∂q_r` (exactly the gradient of the energy).
+    fn bushings(&mut self) {
+        let model = self.model;
+        for bu in &model.bushings {
+            let a = &mut *self.a;
+            let frames = &model.frames;
+            let (f1, f2) = (
+                model.bodies[bu.ends[0].0].frame,
+                model.bodies[bu.ends[1].0].frame,
+            );
+            let (r1, o1) = self.placements.of(a, frames, f1);
+            let (r2, o2) = self.placements.of(a, frames, f2);
+            let p1 = mat_vec(a, &r1, &bu.ends[0].1);
+            let p1 = vec_add(a, &o1, &p1);
+            let p2 = mat_vec(a, &r2, &bu.ends[1].1);
+            let p2 = vec_add(a, &o2, &p2);
+            let d = sub(a, &p2, &p1);
+            let delta = mat_t_vec(a, &r1, &d);
+            // R = R_1ᵀ R_2 = Rx(α) Ry(β) Rz(γ): α = atan2(−R₂₃, R₃₃),
+            // β = atan2(R₁₃, √(R₂₃² + R₃₃²)), γ = atan2(−R₁₂, R₁₁).
+            let entry = |a: &mut ExprArena, i: usize, j: usize| {
+                let t: Vec<Expr> = (0..3).map(|k| a.mul(r1[k][i], r2[k][j])).collect();
+                a.add_all(&t)
+            };
+            let (r12, r11, r13) = (entry(a, 0, 1), entry(a, 0, 0), entry(a, 0, 2));
+            let (r23, r33) = (entry(a, 1, 2), entry(a, 2, 2));
+            let n23 = a.neg(r23);
+            let alpha = a.op(Op::Atan2, &[n23, r33]);
+            let s2 = a.mul(r23, r23);
+            let s3 = a.mul(r33, r33);
+            let ss = a.add(s2, s3);
+            let cb = a.func(Func::Sqrt, ss);
+            let beta = a.op(Op::Atan2, &[r13, cb]);
+            let n12 = a.neg(r12);
+            let gamma = a.op(Op::Atan2, &[n12, r11]);
+            let y = [delta[0], delta[1], delta[2], alpha, beta, gamma];
+            let rates: Vec<(Symbol, Expr)> = (0..self.n_q)
+                .map(|k| (model.coords[k].q, self.qd[k]))
+                .collect();
+            let half = a.float(0.5);
+            let mut pe = Vec::new();
+            for i in 0..6 {
+                let y2 = a.mul(y[i], y[i]);
+                pe.push(a.mul_all(&[half, bu.k[i], y2]));
+                let yd = a.time_derivative(y[i], &rates);
+                // k_i y_i + c_i ẏ_i, times ∂y_i/∂q_r.
+                let ky = a.mul(bu.k[i], y[i]);
+                let cy = a.mul(bu.c[i], yd);
+                let g = a.add(ky, cy);
+                for r in 0..self.n_q {
+                    let dy = a.diff(y[i], model.coords[r].q);
+                    let t = a.mul(g, dy);
+                    self.beam_loads[r] = a.sub(self.beam_loads[r], t);
+                }
+            }
+            let pe = a.add_all(&pe);
+            self.spring_energy.push(pe);
         }
     }
 

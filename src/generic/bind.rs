@@ -226,6 +226,17 @@ pub struct Data {
     /// The laws of springs between points, formulas of `stretch` (the coordinate) and
     /// `rate` (its rate).
     pub spring_laws: Formulas,
+    /// Bushings.
+    pub bushings: Vec<BushingData>,
+}
+
+/// A bushing, bound: each end's frame and point in it, stiffness and damping of
+/// `(δ, θ)`.
+#[derive(Clone, Debug)]
+pub struct BushingData {
+    pub ends: [(usize, V3); 2],
+    pub k: [f64; 6],
+    pub c: [f64; 6],
 }
 
 /// A spring-dashpot between two points, bound.
@@ -382,6 +393,17 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         bodies: model.bodies.iter().skip(1).map(|b| b.frame).collect(),
         point_springs,
         spring_laws,
+        bushings: model
+            .bushings
+            .iter()
+            .map(|bu| BushingData {
+                ends: bu
+                    .ends
+                    .map(|(body, at)| (model.bodies[body].frame, vec3(&mut ev, &at))),
+                k: bu.k.map(|e| ev.eval(e)),
+                c: bu.c.map(|e| ev.eval(e)),
+            })
+            .collect(),
     };
     Ok((data, formulas))
 }

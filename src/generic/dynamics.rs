@@ -53,6 +53,11 @@ pub struct Work {
 }
 
 impl Work {
+    /// The rotation frame → ground of frame `f` from the absolute kinematics.
+    fn kin_rot(&self, f: usize) -> M3 {
+        self.kin.rotation(f)
+    }
+
     /// Buffers for `data`.
     pub fn new(data: &Data) -> Work {
         let nf = data.frames.len();
@@ -130,6 +135,7 @@ pub fn evaluate(
     }
     frame_wrenches(data, w, values, q);
     spring_wrenches(data, w, q, qd);
+    bushing_wrenches(data, w, q, qd);
     backward_pass(data, w);
     joint_block(data, w, m);
     active_forces(data, &w.bias, values, q, qd, f);
@@ -423,6 +429,41 @@ fn spring_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
                 }
             }
         }
+    }
+}
+
+/// The bushings as loads on their frames: `f = −(K δ + C δ̇)` and the moment
+/// `m = E⁻ᵀ τ`, `τ = −(K θ + C θ̇)` (first frame's axes, from the power `τ · θ̇ = m · ω_rel`),
+/// act on the second frame at its end point and, opposite, on the first frame at the same
+/// point.
+fn bushing_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
+    if data.bushings.is_empty() {
+        return;
+    }
+    super::kinematics::frames(data, &mut w.kin, q, Some(qd), None);
+    for b in &data.bushings {
+        let st = super::kinematics::bushing_state(b, &w.kin, true);
+        let g = |i: usize| -(b.k[i] * st.y[i] + b.c[i] * st.yd[i]);
+        let f = V3([g(0), g(1), g(2)]);
+        let tau = V3([g(3), g(4), g(5)]);
+        // m = E⁻ᵀ τ: solve Eᵀ m = τ.
+        let mut et = st.e;
+        for i in 0..3 {
+            for j in 0..3 {
+                et.0[i][j] = st.e.0[j][i];
+            }
+        }
+        let m = super::kinematics::solve3(&et, tau);
+        // On the second frame (its own axes), at its end point.
+        let ((f1, _), (f2, a2)) = (b.ends[0], b.ends[1]);
+        let r2 = w.kin_rot(f2);
+        let (fw, mw) = (st.rot1.mul_vec(f), st.rot1.mul_vec(m));
+        let (f_b, m_b) = (r2.tr_mul_vec(fw), r2.tr_mul_vec(mw));
+        w.wf[f2] -= f_b;
+        w.wn[f2] -= m_b + a2.cross(f_b);
+        // On the first frame, opposite, at the same point (`st.r` in its axes).
+        w.wf[f1] += f;
+        w.wn[f1] += m + st.r.cross(f);
     }
 }
 

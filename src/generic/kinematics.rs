@@ -33,6 +33,11 @@ pub struct Kin {
 }
 
 impl Kin {
+    /// The rotation frame → ground of frame `f` (after [`frames`]).
+    pub fn rotation(&self, f: usize) -> M3 {
+        self.rot[f]
+    }
+
     /// Buffers for `data`.
     pub fn new(data: &Data) -> Kin {
         let nf = data.frames.len();
@@ -310,6 +315,15 @@ pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
     for &(i, j, kij) in &data.stiffness {
         v += 0.5 * kij * q[i] * q[j];
     }
+    if !data.bushings.is_empty() {
+        frames(data, k, q, None, None);
+        for b in &data.bushings {
+            let st = bushing_state(b, k, false);
+            v += (0..6)
+                .map(|i| 0.5 * b.k[i] * st.y[i] * st.y[i])
+                .sum::<f64>();
+        }
+    }
     let g = data.gravity;
     if g == V3::ZERO {
         return v;
@@ -432,6 +446,77 @@ pub fn point_springs(data: &Data, k: &mut Kin, q: &[f64], qd: &[f64]) -> Vec<Spr
             }
         })
         .collect()
+}
+
+/// The deflection `y = (δ, θ)` of a bushing and its rate (zero without `qd`), after
+/// [`frames`]; and the matrix `E` of `ω_rel = E θ̇` (first frame's axes), the rotation of
+/// the first frame, and the second end's point relative to the first frame's origin.
+pub struct BushingState {
+    pub y: [f64; 6],
+    pub yd: [f64; 6],
+    pub e: M3,
+    pub rot1: M3,
+    pub r: V3,
+}
+
+/// The state of bushing `b` (after [`frames`] at `q`, with `qd` when `rates`).
+pub fn bushing_state(b: &super::bind::BushingData, k: &Kin, rates: bool) -> BushingState {
+    let ((f1, a1), (f2, a2)) = (b.ends[0], b.ends[1]);
+    let (r1, r2) = (k.rot[f1], k.rot[f2]);
+    let p1 = k.origin[f1] + r1.mul_vec(a1);
+    let p2 = k.origin[f2] + r2.mul_vec(a2);
+    let d = p2 - p1;
+    let delta = r1.tr_mul_vec(d);
+    // R = R_1ᵀ R_2 = Rx(α) Ry(β) Rz(γ).
+    let mut rr = [[0.0; 3]; 3];
+    for (i, row) in rr.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = (0..3).map(|m| r1.0[m][i] * r2.0[m][j]).sum();
+        }
+    }
+    let alpha = f64::atan2(-rr[1][2], rr[2][2]);
+    let beta = f64::atan2(rr[0][2], (rr[1][2] * rr[1][2] + rr[2][2] * rr[2][2]).sqrt());
+    let gamma = f64::atan2(-rr[0][1], rr[0][0]);
+    let (sa, ca) = alpha.sin_cos();
+    let (sb, cb) = beta.sin_cos();
+    // Columns e_x, Rx(α) e_y, Rx(α) Ry(β) e_z.
+    let e = M3([[1.0, 0.0, sb], [0.0, ca, -sa * cb], [0.0, sa, ca * cb]]);
+    let mut yd = [0.0; 6];
+    if rates {
+        // δ̇ = R_1ᵀ (v_2 − v_1) − ω_1 × δ (first frame's axes); θ̇ = E⁻¹ R_1ᵀ (ω_2 − ω_1).
+        let v1 = k.vel[f1] + k.omega[f1].cross(r1.mul_vec(a1));
+        let v2 = k.vel[f2] + k.omega[f2].cross(r2.mul_vec(a2));
+        let w1 = r1.tr_mul_vec(k.omega[f1]);
+        let dd = r1.tr_mul_vec(v2 - v1) - w1.cross(delta);
+        let wr = r1.tr_mul_vec(k.omega[f2] - k.omega[f1]);
+        // E⁻¹ w: γ̇ = w_z'/(cβ) ... solved by the 3×3 system.
+        let th = solve3(&e, wr);
+        yd = [dd[0], dd[1], dd[2], th[0], th[1], th[2]];
+    }
+    BushingState {
+        y: [delta[0], delta[1], delta[2], alpha, beta, gamma],
+        yd,
+        e,
+        rot1: r1,
+        r: r1.tr_mul_vec(p2 - k.origin[f1]),
+    }
+}
+
+/// `x` with `m x = b` (Cramer's rule; `m` is well conditioned away from `β = ±π/2`).
+pub fn solve3(m: &M3, b: V3) -> V3 {
+    let a = &m.0;
+    let det = |c0: [f64; 3], c1: [f64; 3], c2: [f64; 3]| {
+        c0[0] * (c1[1] * c2[2] - c1[2] * c2[1]) - c1[0] * (c0[1] * c2[2] - c0[2] * c2[1])
+            + c2[0] * (c0[1] * c1[2] - c0[2] * c1[1])
+    };
+    let col = |j: usize| [a[0][j], a[1][j], a[2][j]];
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let d = det(c0, c1, c2);
+    V3([
+        det(b.0, c1, c2) / d,
+        det(c0, b.0, c2) / d,
+        det(c0, c1, b.0) / d,
+    ])
 }
 
 /// One spring between points at a state ([`point_springs`]).

@@ -857,6 +857,108 @@ fn springs_between_points_with_a_law_of_their_own() {
     }
 }
 
+/// Bushings (six-DOF spring-dampers between two frames): on a slider and on a hinge the
+/// generalized force is `−k x − c ẋ` and `−k_z θ − c_z θ̇` with the energy `½ k x²`; a
+/// free body held to the ground by a bushing, and a double pendulum with one between its
+/// links, agree between the derivation (the gradient of the bushing's energy) and the
+/// generic solver (its wrench on the two frames); undamped, a tumbling body held by a
+/// bushing keeps its energy.
+#[test]
+fn bushings_between_frames() {
+    use kanegen::generic::Generic;
+    use kanegen_models::Model as _;
+    let one = |joint: &str| {
+        format!(
+            "parameters: {{kx: 30, kz: 4, c: 0.7}}\nbodies:\n  - {{name: b, mass: 2, inertia: [1, 1, 1]}}\njoints:\n  - {{name: j, {joint}, parent: ground, child: b, coordinate: q}}\nforces:\n  - {{bushing: [{{body: ground}}, {{body: b}}], stiffness: [kx, 1, 1, 1, 1, kz], damping: [c, 0, 0, 0, 0, 2*c]}}\n"
+        )
+    };
+    for (joint, k, c) in [
+        ("kind: prismatic, axis: x", 30.0, 0.7),
+        ("kind: revolute, axis: z", 4.0, 1.4),
+    ] {
+        let src = one(joint);
+        let g = Generic::load(&src, "models/bushing.yaml").unwrap();
+        let b = g.bind(&g.default_parameters());
+        for (x, xd) in [(0.3, 0.2), (-0.5, 1.0)] {
+            let mut f = [0.0];
+            b.forcing(0.0, &[x], &[xd], &[], &mut f);
+            let want = -k * x - c * xd;
+            assert!((f[0] - want).abs() < 1e-12, "{joint}: {} vs {want}", f[0]);
+            assert!((b.potential_energy(&[x]) - 0.5 * k * x * x).abs() < 1e-12);
+        }
+        crate::generic::agrees_with_symbolic(&src, 93);
+    }
+    // A free body held at an offset point, with gravity, and a bushing between the links
+    // of a double pendulum.
+    let free = "parameters: {k: 50, kr: 8}\ngravity: [0, 0, -9.81]\nbodies:\n  - {name: b, mass: 2, inertia: [0.3, 0.4, 0.5], com: [0.1, 0.05, 0]}\njoints:\n  - {name: j, kind: free, parent: ground, child: b, coordinates: [x, y, z, a, bb, c]}\nforces:\n  - {bushing: [{body: ground, at: [0.2, 0, 0.1]}, {body: b, at: [0.2, 0, 0.1]}], stiffness: [k, 2*k, 3*k, kr, 2*kr, 3*kr], damping: [0.5, 0.4, 0.3, 0.2, 0.1, 0.05]}\n";
+    let w = crate::generic::agrees_with_symbolic(free, 94);
+    println!("free body on a bushing: M {:.1e}, f {:.1e}", w.m, w.f);
+    let dp = std::fs::read_to_string("models/double_pendulum.yaml").unwrap();
+    let src = dp.replace(
+        "forces:\n",
+        "forces:\n  - {bushing: [{body: link1, at: [1, 0, 0]}, {body: link2, at: [0, 0, 0]}], stiffness: [10, 10, 10, 3, 3, 3], damping: [0, 0, 0, 0.1, 0.1, 0.1]}\n",
+    );
+    assert!(src.contains("bushing"), "the edit must apply");
+    crate::generic::agrees_with_symbolic(&src, 95);
+    // Undamped, the energy stays.
+    let dir = std::env::temp_dir().join(format!("kanegen-bushing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("free.yaml"),
+        free.replace(", damping: [0.5, 0.4, 0.3, 0.2, 0.1, 0.05]", ""),
+    )
+    .unwrap();
+    let sc = "model: free.yaml\ninitial: {x: 0.05, a: 0.2, bb: -0.1, c_d: 1.5, y_d: 0.3}\nduration: 2\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
+    let path = dir.join("run.yaml");
+    std::fs::write(&path, sc).unwrap();
+    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
+    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
+    assert!(traj.error.is_none(), "{:?}", traj.error);
+    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    assert!(
+        drift < 1e-8 * e[0].abs().max(1.0),
+        "energy drift {drift:e} of {}",
+        e[0]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    // Errors.
+    let bad = |entry: &str| {
+        let src = one("kind: prismatic, axis: x").replace(
+            "{bushing: [{body: ground}, {body: b}], stiffness: [kx, 1, 1, 1, 1, kz], damping: [c, 0, 0, 0, 0, 2*c]}",
+            entry,
+        );
+        kanegen_derive::generate(&src, "models/bad.yaml")
+            .unwrap_err()
+            .to_string()
+    };
+    for (entry, want) in [
+        (
+            "{bushing: [{body: ground}, {body: b}]}",
+            "a bushing needs `stiffness`",
+        ),
+        (
+            "{bushing: [{body: ground}, {body: b}], stiffness: [1, 2, 3]}",
+            "must have 6 entries",
+        ),
+        (
+            "{bushing: [{body: b}, {body: b}], stiffness: [1, 1, 1, 1, 1, 1]}",
+            "two different bodies",
+        ),
+        (
+            "{bushing: [{body: b}], stiffness: [1, 1, 1, 1, 1, 1]}",
+            "`bushing` names two frames",
+        ),
+        (
+            "{bushing: [{body: ground}, {body: b}], stiffness: [1, 1, 1, 1, 1, 1], rest: 1}",
+            "`rest` does not belong to a bushing",
+        ),
+    ] {
+        let e = bad(entry);
+        assert!(e.contains(want), "{entry}: {e}");
+    }
+}
+
 /// Joint axes written as formulas of parameters: the model equals the one with the same
 /// axis written as numbers (mass matrix, forcing, kinetic and potential energy, a point's
 /// position), for revolute and prismatic joints and for an axis pointing down `z`, through

@@ -4,7 +4,7 @@
 
 use super::builder::{Builder, Scope};
 use super::flex::Flex;
-use super::{Body, BodyId, Load, Location, PointSpring, SpringLaw};
+use super::{Body, BodyId, Bushing, Load, Location, PointSpring, SpringLaw};
 use crate::diagnostics::{ModelError, list};
 use crate::geometry::Vec3;
 use crate::schema::Fields;
@@ -25,6 +25,7 @@ const FORCE_FIELDS: &[&str] = &[
     "rest",
     "tension",
     "energy",
+    "bushing",
 ];
 
 /// The generalized forces `(coordinate, value)` and the loads of a model.
@@ -33,6 +34,7 @@ pub(super) struct Forces {
     pub(super) generalized: Vec<(usize, Expr)>,
     pub(super) loads: Vec<Load>,
     pub(super) point_springs: Vec<PointSpring>,
+    pub(super) bushings: Vec<Bushing>,
 }
 
 /// `forces`: every entry, a generalized force or a load.
@@ -46,7 +48,11 @@ pub(super) fn read_forces(b: &mut Builder, y: &Yaml, bodies: &[Body], flex: &mut
         let Some(f) = b.r.map(item, &path, FORCE_FIELDS, &[]) else {
             continue;
         };
-        if f.get("between").is_some() {
+        if f.get("bushing").is_some() {
+            if let Some(s) = bushing(b, &f, bodies, flex) {
+                forces.bushings.push(s);
+            }
+        } else if f.get("between").is_some() {
             if let Some(s) = point_spring(b, &f, bodies, flex) {
                 forces.point_springs.push(s);
             }
@@ -343,6 +349,109 @@ fn point_spring(
         c,
         rest,
         law,
+    })
+}
+
+/// A bushing: `bushing: [{body, at}, {body, at}]` (rigid bodies or the ground), six
+/// `stiffness` values and optionally six `damping` values.
+fn bushing(b: &mut Builder, f: &Fields<'_>, bodies: &[Body], flex: &Flex) -> Option<Bushing> {
+    for key in [
+        "between",
+        "coordinate",
+        "value",
+        "body",
+        "at",
+        "frame",
+        "force",
+        "torque",
+        "rest",
+        "tension",
+        "energy",
+    ] {
+        if let Some(y) = f.get(key) {
+            b.err(ModelError::new(
+                format!("`{key}` does not belong to a bushing (`bushing`, `stiffness`, `damping`)"),
+                Some(y.span.clone()),
+                f.path(key),
+            ));
+            return None;
+        }
+    }
+    let by = f.get("bushing")?;
+    let path = f.path("bushing");
+    let items = b.r.list(by, &path)?;
+    if items.len() != 2 {
+        b.err(ModelError::new(
+            format!(
+                "`bushing` names two frames, `{{body, at}}` each; found {}",
+                items.len()
+            ),
+            Some(by.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    let mut ends = Vec::with_capacity(2);
+    for (i, item) in items.iter().enumerate() {
+        let p = format!("{path}[{i}]");
+        let e = b.r.map(item, &p, &["body", "at"], &["body"])?;
+        let n = b.r.name(e.get("body")?, &e.path("body"))?;
+        let body = b.body_ref(&n, bodies)?;
+        if flex.beams.iter().any(|bm| bm.body == body) {
+            b.err(
+                ModelError::new(
+                    format!(
+                        "a bushing joins the frames of rigid bodies; `{}` is a beam",
+                        n.text
+                    ),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .help(
+                    "mount a rigid body on the beam (a joint with `at`) and put the bushing on it",
+                ),
+            );
+            return None;
+        }
+        let at = match e.get("at") {
+            Some(y) => b.vec3(y, &e.path("at"), Scope::Params)?,
+            None => [b.arena.zero(); 3],
+        };
+        ends.push((body, at));
+    }
+    if ends[0].0 == ends[1].0 {
+        b.err(ModelError::new(
+            "a bushing joins two different bodies",
+            Some(by.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    let six = |b: &mut Builder, key: &str| -> Option<Option<[Expr; 6]>> {
+        let Some(y) = f.get(key) else {
+            return Some(None);
+        };
+        let fs = b.r.formulas(y, &f.path(key), 6)?;
+        let mut out = [b.arena.zero(); 6];
+        for (k, fm) in fs.iter().enumerate() {
+            out[k] = b.value(fm, Scope::Params)?;
+        }
+        Some(Some(out))
+    };
+    let Some(k) = six(b, "stiffness")? else {
+        b.err(ModelError::new(
+            "a bushing needs `stiffness`: six values, along x, y, z and about x, y, z of the first frame",
+            Some(by.span.clone()),
+            f.path("stiffness"),
+        ));
+        return None;
+    };
+    let c = six(b, "damping")?.unwrap_or([b.arena.zero(); 6]);
+    let mut ends = ends.into_iter();
+    Some(Bushing {
+        ends: [ends.next()?, ends.next()?],
+        k,
+        c,
     })
 }
 

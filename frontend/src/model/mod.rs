@@ -216,6 +216,21 @@ pub struct PointSpring {
     pub law: Option<SpringLaw>,
 }
 
+/// A six-DOF spring-damper between two frames: each end's body frame moved to `at`, the
+/// two coinciding when it is unloaded. Its deflection is the second frame's origin in the
+/// first's axes, `δ = R_1ᵀ (p_2 − p_1)`, and the X-Y-Z (body-fixed) angles `θ` of the
+/// rotation `R_1ᵀ R_2` between them; its energy `½ Σ k_i y_i²` and dissipation
+/// `½ Σ c_i ẏ_i²` over `y = (δ, θ)`.
+#[derive(Clone, Debug)]
+pub struct Bushing {
+    /// The two ends: body and point of its frame.
+    pub ends: [(BodyId, Vec3); 2],
+    /// Stiffness along x, y, z and about x, y, z of the first frame.
+    pub k: [Expr; 6],
+    /// Damping, the same way.
+    pub c: [Expr; 6],
+}
+
 /// The tension of a spring between points as a formula of its stretch `L − rest` and its
 /// rate `L̇` (the symbols [`ModelSpec::spring_vars`]), and optionally its potential energy
 /// as a formula of the stretch.
@@ -404,6 +419,8 @@ pub struct ModelSpec {
     pub loads: Vec<Load>,
     /// Springs and dashpots between points of two bodies.
     pub point_springs: Vec<PointSpring>,
+    /// Bushings between frames.
+    pub bushings: Vec<Bushing>,
     /// Gravitational acceleration in the ground frame.
     pub gravity: Option<Vec3>,
     /// Named points.
@@ -677,6 +694,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         gen_forces: forces.generalized,
         loads: forces.loads,
         point_springs: forces.point_springs,
+        bushings: forces.bushings,
         gravity,
         points,
         beams: flex.beams,
