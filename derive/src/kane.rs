@@ -881,16 +881,16 @@ impl<'m> Derivation<'m> {
                 .collect();
             let half = a.float(0.5);
             let mut pe = Vec::new();
-            for i in 0..6 {
-                let y2 = a.mul(y[i], y[i]);
-                pe.push(a.mul_all(&[half, bu.k[i], y2]));
-                let yd = a.time_derivative(y[i], &rates);
+            for ((&yi, &ki), &ci) in y.iter().zip(&bu.k).zip(&bu.c) {
+                let y2 = a.mul(yi, yi);
+                pe.push(a.mul_all(&[half, ki, y2]));
+                let yd = a.time_derivative(yi, &rates);
                 // k_i y_i + c_i ẏ_i, times ∂y_i/∂q_r.
-                let ky = a.mul(bu.k[i], y[i]);
-                let cy = a.mul(bu.c[i], yd);
+                let ky = a.mul(ki, yi);
+                let cy = a.mul(ci, yd);
                 let g = a.add(ky, cy);
                 for r in 0..self.n_q {
-                    let dy = a.diff(y[i], model.coords[r].q);
+                    let dy = a.diff(yi, model.coords[r].q);
                     let t = a.mul(g, dy);
                     self.beam_loads[r] = a.sub(self.beam_loads[r], t);
                 }
