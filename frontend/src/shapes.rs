@@ -4,8 +4,10 @@
 //!
 //! Families: the clamped-free eigenfunctions of the uniform cantilever
 //! `Φ_k(ξ) = cosh β_k ξ − cos β_k ξ − σ_k (sinh β_k ξ − sin β_k ξ)`,
-//! `σ_k = (cosh β_k + cos β_k)/(sinh β_k + sin β_k)`, `cos β_k cosh β_k = −1`; and the
-//! polynomials `Φ_k(ξ) = ξ^(k+1)`. Each is scaled to unit tip deflection (`Φ_k(1) = 1`,
+//! `σ_k = (cosh β_k + cos β_k)/(sinh β_k + sin β_k)`, `cos β_k cosh β_k = −1` (also with a
+//! tip mass); the elastic eigenfunctions of the pinned-free and free-free beams (five
+//! exponential and trigonometric terms of size 1, [`Shapes::terms`]); the polynomials
+//! `Φ_k(ξ) = ξ^(k+1)` and polynomials of the user's. Each is scaled to unit tip deflection (`Φ_k(1) = 1`,
 //! so the modal coordinate is the tip deflection) or to unit modal mass (`∫Φ_k² dξ = 1`).
 //! The foreshortening functions are `C_ij(ξ) = ∫₀^ξ Φ_i' Φ_j' dξ`, so that
 //! `B_ij(x) = ∫₀^x φ_i' φ_j' dx = C_ij(x/l)/l`.
@@ -30,6 +32,13 @@ pub enum Family {
     Polynomial,
     /// Polynomials `Σ_j c_kj ξ^j` of the user's (`Shapes::coefficients`).
     Custom,
+    /// Eigenfunctions of the uniform pinned-free beam (without the rigid rotation):
+    /// `sin β ξ + (sin β / sinh β) sinh β ξ`, `tan β = tanh β`.
+    PinnedFree,
+    /// Elastic eigenfunctions of the uniform free-free beam (without the two rigid
+    /// modes): `cosh β ξ + cos β ξ − σ (sinh β ξ + sin β ξ)`,
+    /// `σ = (cosh β − cos β)/(sinh β − sin β)`, `cos β cosh β = 1`.
+    FreeFree,
 }
 
 /// How shapes are scaled.
@@ -57,6 +66,10 @@ pub struct Shapes {
     /// The tip mass ratio `μ = m_tip/(ρ l)` the clamped-free eigenfunctions are of (0:
     /// the bare cantilever).
     pub tip_mass_ratio: f64,
+    /// For the pinned-free and free-free families, each shape as
+    /// `A e^(β(ξ−1)) + B e^(−βξ) + C e^(−β(1+ξ)) + D cos βξ + E sin βξ`, coefficients of
+    /// size about 1 (no cancellation).
+    pub terms: Vec<[f64; 5]>,
 }
 
 /// Gauss-Legendre nodes and weights on [0, 1] (Newton on Legendre polynomials).
@@ -126,6 +139,59 @@ fn cantilever_betas(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The first `n` nonzero roots of the pinned-free (`sin β − cos β tanh β = 0`, near
+/// `(4k + 1) π / 4`) or free-free (`cos β − sech β = 0`, near `(2k + 1) π / 2`) frequency
+/// equation, by Newton's method (both forms without overflow).
+fn eigen_betas(family: Family, n: usize) -> Vec<f64> {
+    use std::f64::consts::FRAC_PI_4;
+    (1..=n)
+        .map(|k| {
+            let (mut b, f): (f64, fn(f64) -> (f64, f64)) = match family {
+                Family::PinnedFree => ((4 * k + 1) as f64 * FRAC_PI_4, |b: f64| {
+                    let t = b.tanh();
+                    let sech2 = 1.0 - t * t;
+                    (
+                        b.sin() - b.cos() * t,
+                        b.cos() + b.sin() * t - b.cos() * sech2,
+                    )
+                }),
+                _ => ((4 * k + 2) as f64 * FRAC_PI_4, |b: f64| {
+                    let sech = 1.0 / b.cosh();
+                    (b.cos() - sech, -b.sin() + sech * b.tanh())
+                }),
+            };
+            for _ in 0..100 {
+                let (g, dg) = f(b);
+                let step = g / dg;
+                b -= step;
+                if step.abs() < 1e-15 * b {
+                    break;
+                }
+            }
+            b
+        })
+        .collect()
+}
+
+/// The coefficients [`Shapes::terms`] of the pinned-free or free-free shape of root `b`.
+fn exp_terms(family: Family, b: f64) -> [f64; 5] {
+    let (e1, sb, cb) = ((-b).exp(), b.sin(), b.cos());
+    match family {
+        // sin βξ + (sin β / sinh β) sinh βξ, sinh βξ / sinh β = (e^(β(ξ−1)) − e^(−β(1+ξ))) / (1 − e^(−2β)).
+        Family::PinnedFree => {
+            let a = sb / (1.0 - e1 * e1);
+            [a, 0.0, -a, 0.0, 1.0]
+        }
+        // cosh βξ − σ sinh βξ = r e^(β(ξ−1)) + (1 + σ)/2 e^(−βξ), r = (1 − σ) e^β / 2.
+        _ => {
+            let den = 1.0 - e1 * e1 - 2.0 * e1 * sb;
+            let sigma = (1.0 + e1 * e1 - 2.0 * e1 * cb) / den;
+            let r = (cb - sb - e1) / den;
+            [r, 0.5 * (1.0 + sigma), 0.0, 1.0, -sigma]
+        }
+    }
+}
+
 /// The first `n` roots of `1 + cos β cosh β + μ β (cos β sinh β − sin β cosh β)`, as
 /// `sech β + cos β + μ β (cos β tanh β − sin β)` (the same zeros, no overflow): each found
 /// by a scan for a sign change (steps of 0.01) and bisection to rounding.
@@ -182,7 +248,12 @@ impl Shapes {
             scale: vec![1.0; n],
             coefficients: Vec::new(),
             tip_mass_ratio: 0.0,
+            terms: Vec::new(),
         };
+        if matches!(family, Family::PinnedFree | Family::FreeFree) {
+            m.beta = eigen_betas(family, n);
+            m.terms = m.beta.iter().map(|&b| exp_terms(family, b)).collect();
+        }
         m.normalize();
         m
     }
@@ -200,6 +271,7 @@ impl Shapes {
             scale: vec![1.0; n],
             coefficients: Vec::new(),
             tip_mass_ratio: mu,
+            terms: Vec::new(),
         };
         m.normalize();
         m
@@ -217,6 +289,7 @@ impl Shapes {
             scale: vec![1.0; n],
             coefficients,
             tip_mass_ratio: 0.0,
+            terms: Vec::new(),
         };
         m.normalize();
         m
@@ -243,6 +316,7 @@ impl Shapes {
         let mut out = a.clone();
         out.beta.extend(&b.beta);
         out.scale.extend(&b.scale);
+        out.terms.extend(b.terms.iter().copied());
         out.coefficients.extend(b.coefficients.iter().cloned());
         out
     }
@@ -320,7 +394,32 @@ impl Shapes {
                 c * x.powi(p - d as i32)
             }
             Family::Custom => self.custom_terms(k, d, x).sum(),
+            Family::PinnedFree | Family::FreeFree => self.exp_shape_terms(k, d, x).iter().sum(),
         }
+    }
+
+    /// The five terms of a pinned-free or free-free shape's `d`-th derivative in ξ
+    /// ([`Shapes::terms`]), unscaled.
+    fn exp_shape_terms(&self, k: usize, d: u32, x: f64) -> [f64; 5] {
+        let b = self.beta[k];
+        let [a, bb, c, dc, es] = self.terms[k];
+        let bd = b.powi(d as i32);
+        let alt = if d % 2 == 0 { bd } else { -bd };
+        let (s, co) = (b * x).sin_cos();
+        // cos^(d) and sin^(d) of βξ over β^d.
+        let (cd, sd) = match d % 4 {
+            0 => (co, s),
+            1 => (-s, co),
+            2 => (-co, -s),
+            _ => (s, -co),
+        };
+        [
+            a * (b * (x - 1.0)).exp() * bd,
+            bb * (-b * x).exp() * alt,
+            c * (-b * (1.0 + x)).exp() * alt,
+            dc * cd * bd,
+            es * sd * bd,
+        ]
     }
 
     /// The terms `c_kj (j!/(j−d)!) ξ^(j−d)` of the `d`-th derivative of a custom shape.
@@ -355,6 +454,10 @@ impl Shapes {
             Family::Custom => {
                 (self.scale[k] * self.custom_terms(k, d, x).map(f64::abs).sum::<f64>()).abs()
             }
+            Family::PinnedFree | Family::FreeFree => {
+                let t = self.exp_shape_terms(k, d, x);
+                (self.scale[k] * t.iter().map(|v| v.abs()).sum::<f64>()).abs()
+            }
         }
     }
 
@@ -362,7 +465,9 @@ impl Shapes {
     /// at most [`RADIANS_PER_PANEL`] of their product's oscillation each.
     fn fore_panels(&self, i: usize, j: usize, x: f64) -> usize {
         let rate = match self.family {
-            Family::ClampedFree => self.beta[i] + self.beta[j],
+            Family::ClampedFree | Family::PinnedFree | Family::FreeFree => {
+                self.beta[i] + self.beta[j]
+            }
             Family::Polynomial | Family::Custom => 0.0,
         };
         ((rate * x.abs() / RADIANS_PER_PANEL).ceil() as usize).max(1)
@@ -520,6 +625,44 @@ impl Shapes {
                 let xp = a.pow(xi, p - d as i32);
                 a.mul(c, xp)
             }
+            Family::PinnedFree | Family::FreeFree => {
+                // The terms of [`Shapes::exp_shape_terms`], as expressions.
+                let b = self.beta[k];
+                let [ca, cb, cc, cd, ce] = self.terms[k];
+                let bd = b.powi(d as i32);
+                let alt = if d % 2 == 0 { bd } else { -bd };
+                let bn = a.num(Num::Float(b));
+                let bx = a.mul(bn, xi);
+                let nbx = a.neg(bx);
+                let bm = a.num(Num::Float(-b));
+                let gx = a.add(bx, bm);
+                let grow = a.func(Func::Exp, gx);
+                let dec = a.func(Func::Exp, nbx);
+                let tx = a.sub(bm, bx);
+                let tail = a.func(Func::Exp, tx);
+                let (c, sn) = (a.cos(bx), a.sin(bx));
+                let (nc, ns) = (a.neg(c), a.neg(sn));
+                let (cosd, sind) = match d % 4 {
+                    0 => (c, sn),
+                    1 => (ns, c),
+                    2 => (nc, ns),
+                    _ => (sn, nc),
+                };
+                let mut parts = Vec::new();
+                for (coef, e) in [
+                    (ca * bd, grow),
+                    (cb * alt, dec),
+                    (cc * alt, tail),
+                    (cd * bd, cosd),
+                    (ce * bd, sind),
+                ] {
+                    if coef != 0.0 {
+                        let cn = a.num(Num::Float(coef));
+                        parts.push(a.mul(cn, e));
+                    }
+                }
+                a.add_all(&parts)
+            }
             Family::Custom => {
                 let d = d as usize;
                 let mut terms = Vec::new();
@@ -608,6 +751,79 @@ mod tests {
     /// `Φ(1) = 1`, `∫Φ_k² = 1/4`, `∫Φ_i Φ_j = 0`, `∫Φ_i''Φ_j'' = δ_ij β⁴/4`, the clamped and
     /// free ends' conditions, and the foreshortening integrals against a rule four times
     /// as fine. (`cosh − σ sinh` as written missed these by percents at mode 12.)
+    /// The pinned-free and free-free eigenfunctions, twelve modes each: their roots (the
+    /// tabulated first two), their boundary conditions, orthogonality with each other and
+    /// with the rigid motions the family leaves out (`ξ` for pinned-free, `1` and `ξ` for
+    /// free-free), `∫Φ''² = β⁴ ∫Φ²`, and their expressions equal to their numbers.
+    #[test]
+    fn pinned_free_and_free_free_modes_are_the_eigenfunctions() {
+        for (family, roots) in [
+            (
+                Family::PinnedFree,
+                [3.926_602_312_047_919, 7.068_582_745_628_732],
+            ),
+            (
+                Family::FreeFree,
+                [4.730_040_744_862_704, 7.853_204_624_095_838],
+            ),
+        ] {
+            let m = Shapes::new(family, Normalization::Mass, 12);
+            for (k, r) in roots.iter().enumerate() {
+                assert!(
+                    (m.beta[k] - r).abs() < 1e-12,
+                    "{family:?} β{k} {} vs {r}",
+                    m.beta[k]
+                );
+            }
+            for i in 0..12 {
+                let b = m.beta[i];
+                // Conditions, relative to the size of the derivative (β^d).
+                let at = |d: u32, x: f64| m.shape(i, d, x) / b.powi(d as i32);
+                let zero: &[(u32, f64)] = match family {
+                    Family::PinnedFree => &[(0, 0.0), (2, 0.0), (2, 1.0), (3, 1.0)],
+                    _ => &[(2, 0.0), (3, 0.0), (2, 1.0), (3, 1.0)],
+                };
+                for &(d, x) in zero {
+                    assert!(
+                        at(d, x).abs() < 1e-12,
+                        "{family:?} mode {i}: Φ^({d})({x}) = {:e}",
+                        at(d, x)
+                    );
+                }
+                let rigid = m.integrate(|x| x * m.shape(i, 0, x));
+                assert!(rigid.abs() < 1e-13, "{family:?} mode {i}: ∫ξΦ = {rigid:e}");
+                if family == Family::FreeFree {
+                    let mean = m.integrate(|x| m.shape(i, 0, x));
+                    assert!(mean.abs() < 1e-13, "mode {i}: ∫Φ = {mean:e}");
+                }
+                for j in 0..12 {
+                    let mass = m.integrate(|x| m.shape(i, 0, x) * m.shape(j, 0, x));
+                    let stiff = m.integrate(|x| m.shape(i, 2, x) * m.shape(j, 2, x));
+                    let want_m = if i == j { 1.0 } else { 0.0 };
+                    let scale = (m.beta[i] * m.beta[j]).powi(2);
+                    assert!(
+                        (mass - want_m).abs() < 1e-12,
+                        "{family:?} ∫Φ{i}Φ{j} = {mass:e}"
+                    );
+                    assert!(
+                        (stiff - want_m * b.powi(4)).abs() < 1e-11 * scale,
+                        "{family:?} ∫Φ{i}''Φ{j}'' = {stiff:e}"
+                    );
+                }
+            }
+            let mut a = ExprArena::new();
+            let xi = a.float(0.37);
+            for k in [0, 5, 11] {
+                for d in 0..3 {
+                    let e = m.shape_expr(&mut a, k, d, xi);
+                    let v = a.eval(e, &[]);
+                    let want = m.shape(k, d, 0.37);
+                    assert!((v - want).abs() < 1e-12 * want.abs().max(m.beta[k].powi(d as i32)));
+                }
+            }
+        }
+    }
+
     #[test]
     fn twelve_clamped_free_modes_are_accurate_to_rounding() {
         let m = Shapes::new(Family::ClampedFree, Normalization::Tip, 12);

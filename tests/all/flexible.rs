@@ -668,3 +668,65 @@ fn tip_mass_eigenfunctions_are_the_exact_modes_of_the_cantilever_with_its_tip_ma
         }
     }
 }
+
+/// Pinned-free and free-free eigenfunctions are the exact modes of their beams: a beam on
+/// a frictionless pin (a revolute joint, nothing else) with `pinned_free` shapes, and a
+/// free-floating beam (in-plane translations and rotation free) with `free_free` shapes,
+/// have the exact frequencies `β_k² √(EI/(ρL⁴))` for every mode count (the rigid motions
+/// decouple: the shapes are orthogonal to them), where clamped-free shapes only converge
+/// to them from above.
+#[test]
+fn pinned_free_and_free_free_shapes_give_the_exact_frequencies_of_those_beams() {
+    let (l, rho, ei) = (1.5f64, 0.8, 12.0);
+    let unit = (ei / (rho * l.powi(4))).sqrt();
+    for (joint, shapes, rigid, roots) in [
+        (
+            "{name: pin, kind: revolute, parent: ground, child: beam, axis: z, coordinate: th}",
+            "pinned_free",
+            1,
+            [
+                3.926_602_312_047_919,
+                7.068_582_745_628_732,
+                10.210_176_122_813_03,
+            ],
+        ),
+        (
+            "{name: float, kind: compliant, parent: ground, child: beam, coordinates: {sx: x, sy: y, az: th}}",
+            "free_free",
+            3,
+            [
+                4.730_040_744_862_704,
+                7.853_204_624_095_838,
+                10.995_607_838_001_67,
+            ],
+        ),
+    ] {
+        let with = |shapes: &str, n: usize| {
+            let src = format!(
+                "parameters: {{L: {l}, rho: {rho}, EI: {ei}}}\nbodies:\n  - name: beam\n    beam: {{length: L, mass_per_length: rho, EI: EI, modes: {n}, shapes: {shapes}, foreshortening: false}}\njoints:\n  - {joint}\n"
+            );
+            let w = frequencies(&src);
+            let elastic: Vec<f64> = w.iter().copied().filter(|x| *x > 1e-3).collect();
+            assert_eq!(w.len() - elastic.len(), rigid, "{shapes}: {w:?}");
+            elastic
+        };
+        for n in [1, 3] {
+            let w = with(shapes, n);
+            for (k, wk) in w.iter().enumerate() {
+                let exact = roots[k] * roots[k] * unit;
+                assert!(
+                    ((wk - exact) / exact).abs() < 1e-10,
+                    "{shapes} {n} modes, mode {k}: {wk} vs {exact}"
+                );
+            }
+        }
+        // Clamped-free shapes on the same beam: above, not equal.
+        let w = with("clamped_free", 3);
+        let exact = roots[0] * roots[0] * unit;
+        assert!(
+            w[0] > exact * (1.0 + 1e-6),
+            "{shapes}: clamped-free {} vs {exact}",
+            w[0]
+        );
+    }
+}

@@ -437,8 +437,10 @@ fn mode_family(b: &mut Builder, f: &Fields<'_>) -> Option<Family> {
         None => Some(Family::ClampedFree),
         Some(s) if s.text == "clamped_free" => Some(Family::ClampedFree),
         Some(s) if s.text == "polynomial" => Some(Family::Polynomial),
+        Some(s) if s.text == "pinned_free" => Some(Family::PinnedFree),
+        Some(s) if s.text == "free_free" => Some(Family::FreeFree),
         Some(s) => {
-            b.err(ModelError::new(format!("unknown mode shapes `{}`", s.text), Some(s.span.clone()), s.path.clone()).help("shapes: `clamped_free` (cantilever eigenfunctions), `polynomial` ((x/l)^(k+1)), or `{coefficients: [[0, 0, c2, c3, …], …]}` (polynomials of your own)"));
+            b.err(ModelError::new(format!("unknown mode shapes `{}`", s.text), Some(s.span.clone()), s.path.clone()).help("shapes: `clamped_free` (cantilever eigenfunctions), `pinned_free`, `free_free` (the elastic eigenfunctions of those beams), `polynomial` ((x/l)^(k+1)), `{tip_mass_ratio: μ}`, or `{coefficients: [[0, 0, c2, c3, …], …]}` (polynomials of your own)"));
             None
         }
     }
