@@ -139,6 +139,9 @@ fn cantilever_betas(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// A frequency equation's residual and its derivative at `β`.
+type Residual = fn(f64) -> (f64, f64);
+
 /// The first `n` nonzero roots of the pinned-free (`sin β − cos β tanh β = 0`, near
 /// `(4k + 1) π / 4`) or free-free (`cos β − sech β = 0`, near `(2k + 1) π / 2`) frequency
 /// equation, by Newton's method (both forms without overflow).
@@ -146,7 +149,7 @@ fn eigen_betas(family: Family, n: usize) -> Vec<f64> {
     use std::f64::consts::FRAC_PI_4;
     (1..=n)
         .map(|k| {
-            let (mut b, f): (f64, fn(f64) -> (f64, f64)) = match family {
+            let (mut b, f): (f64, Residual) = match family {
                 Family::PinnedFree => ((4 * k + 1) as f64 * FRAC_PI_4, |b: f64| {
                     let t = b.tanh();
                     let sech2 = 1.0 - t * t;
@@ -404,7 +407,7 @@ impl Shapes {
         let b = self.beta[k];
         let [a, bb, c, dc, es] = self.terms[k];
         let bd = b.powi(d as i32);
-        let alt = if d % 2 == 0 { bd } else { -bd };
+        let alt = if d.is_multiple_of(2) { bd } else { -bd };
         let (s, co) = (b * x).sin_cos();
         // cos^(d) and sin^(d) of βξ over β^d.
         let (cd, sd) = match d % 4 {
@@ -630,7 +633,7 @@ impl Shapes {
                 let b = self.beta[k];
                 let [ca, cb, cc, cd, ce] = self.terms[k];
                 let bd = b.powi(d as i32);
-                let alt = if d % 2 == 0 { bd } else { -bd };
+                let alt = if d.is_multiple_of(2) { bd } else { -bd };
                 let bn = a.num(Num::Float(b));
                 let bx = a.mul(bn, xi);
                 let nbx = a.neg(bx);
