@@ -9,3 +9,4 @@ pub mod bian2017;
 mod dual;
 pub mod flexible_two_link;
 mod quadrature;
+pub mod spatial_beam;
