@@ -235,33 +235,6 @@ fn powers_of_one_base_share_their_squares() {
     assert_eq!(plain.mul - opt.mul, 4, "{plain:?} → {opt:?}");
 }
 
-/// Whether the emitted code of `p` evaluates the way [`Program::eval`] does: an inlined sum
-/// (read once) that is added after the first term prints without parentheses
-/// (`x + a - b`, evaluated as `(x + a) - b`). (An inlined product after the first factor
-/// prints in parentheses, `a * (b * c)`: the body writer sees to that.)
-fn printed_as_evaluated(p: &Program) -> Result<(), String> {
-    use super::{Inst, Operand};
-    let uses = p.uses();
-    let mut output = vec![false; p.insts.len()];
-    for o in &p.outputs {
-        if let Operand::Temp(t) = o {
-            output[*t] = true;
-        }
-    }
-    let inline = |o: &Operand| match o {
-        Operand::Temp(t) if uses[*t] <= 1 && !output[*t] => Some(&p.insts[*t]),
-        _ => None,
-    };
-    for (k, inst) in p.insts.iter().enumerate() {
-        if let Inst::Add { plus, .. } = inst
-            && let Some(i @ Inst::Add { .. }) = plus.iter().skip(1).find_map(inline)
-        {
-            return Err(format!("instruction {k} adds the inlined sum {i:?}"));
-        }
-    }
-    Ok(())
-}
-
 /// The outputs of each emitted function of a model, as `emit::module` forms them (the
 /// derived symbols substituted).
 fn model_outputs(m: &mut ModelSpec) -> Vec<(&'static str, Vec<Expr>)> {
@@ -362,9 +335,6 @@ fn lowered_models_equal_their_expressions() {
             bind.op_count().total() <= plain_bind.op_count().total(),
             "{name}: bind"
         );
-        for p in progs.iter().chain([&bind]) {
-            printed_as_evaluated(p).unwrap_or_else(|e| panic!("{name}: {e}"));
-        }
         for ((g, p), q) in groups.iter().zip(&progs).zip(&plain) {
             let (a, b) = (p.op_count(), q.op_count());
             let no_more = a.add <= b.add && a.mul <= b.mul && a.div <= b.div;

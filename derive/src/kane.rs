@@ -683,6 +683,15 @@ impl<'m> Derivation<'m> {
                     k = fk.parent;
                     for pk in &self.partials[k] {
                         let x = project(a, pk, &n, &fo);
+                        // A coordinate that moves two frames of one chain (the two turns
+                        // of a mount on a beam bending in two planes) has both cross
+                        // terms S_jᵀ I S_k and S_kᵀ I S_j on its diagonal.
+                        let x = if pk.coord == ci {
+                            let two = a.int(2);
+                            a.mul(two, x)
+                        } else {
+                            x
+                        };
                         add_sym(a, mm, pk.coord, ci, x);
                     }
                 }

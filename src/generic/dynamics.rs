@@ -504,11 +504,12 @@ fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
                 let fk = &data.frames[k];
                 (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], fk.at_origin, wn, wf);
                 k = fk.parent;
+                // Both orders of the pair; on the diagonal (a coordinate that moves two
+                // frames of one chain, the two turns of a mount on a beam bending in
+                // two planes) both cross terms.
                 project(&data.frames[k], &w.mount_lin[k], wn, wf, |c, x| {
                     m[c * n + ci] += x;
-                    if c != ci {
-                        m[ci * n + c] += x;
-                    }
+                    m[ci * n + c] += x;
                 });
             }
         };

@@ -204,6 +204,15 @@ fn undamped(model: &dyn Model) -> Vec<f64> {
         "soft_capture_2joint" | "soft_capture_3joint" => &[("c", 0.0)],
         "bian2017" => &[("c", 0.0), ("c11", 0.0)],
         "bian2017_no_absorber" => &[("c11", 0.0)],
+        // Its thruster is a follower load: off.
+        "spatial_beam" => &[
+            ("Fx", 0.0),
+            ("Fy", 0.0),
+            ("Fz", 0.0),
+            ("Tx", 0.0),
+            ("Ty", 0.0),
+            ("Tz", 0.0),
+        ],
         _ => &[],
     };
     params_with(model, set)

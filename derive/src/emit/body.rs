@@ -365,8 +365,11 @@ impl<'p> Body<'p> {
     /// added terms, and a lone `-m0` binds like a product.
     fn sum(&self, plus: &[Operand], minus: &[Operand]) -> (Doc, Prec) {
         let mut parts = Vec::with_capacity(plus.len() + minus.len());
+        // A sum read after the first term is parenthesized: `a + (b + c)` is not
+        // `a + b + c` in floating point.
         for (i, &o) in plus.iter().enumerate() {
-            parts.push((if i > 0 { "+" } else { "" }, self.at_least(o, 1)));
+            let (op, min) = if i > 0 { ("+", 2) } else { ("", 1) };
+            parts.push((op, self.at_least(o, min)));
         }
         for &o in minus {
             parts.push(("-", self.at_least(o, 2)));
@@ -416,6 +419,92 @@ impl<'p> Body<'p> {
             Doc::wrap("-(", out, ")")
         } else {
             out
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Body, Ctx, Names};
+    use crate::cse::{Inst, Operand, Program};
+    use crate::emit::writer::Code;
+
+    /// The text of the last instruction of `prog` (its output).
+    fn printed(prog: &Program) -> String {
+        let names = Names {
+            coords: vec!["q1", "q2", "q3"],
+            params: Vec::new(),
+        };
+        let body = Body::new(prog, Ctx::Eval, &names);
+        let mut code = Code::new();
+        code.expr(0, "", &body.inst(prog.insts.len() - 1).0, "");
+        code.finish()
+    }
+
+    /// A sum or product read once after the first term or factor is written in
+    /// parentheses, so that the emitted code adds and multiplies in the program's order
+    /// (floating point is not associative); as the first one it needs none.
+    #[test]
+    fn an_inlined_sum_or_product_after_the_first_operand_is_parenthesized() {
+        let (q0, q1, q2) = (Operand::Coord(0), Operand::Coord(1), Operand::Coord(2));
+        type Outer = fn(Operand, Operand) -> Inst;
+        let cases: [(Inst, Outer, &str); 4] = [
+            (
+                Inst::Add {
+                    plus: vec![q1, q2],
+                    minus: vec![],
+                },
+                |q0, t| Inst::Add {
+                    plus: vec![q0, t],
+                    minus: vec![],
+                },
+                "q[0] + (q[1] + q[2])",
+            ),
+            (
+                Inst::Add {
+                    plus: vec![q1, q2],
+                    minus: vec![],
+                },
+                |q0, t| Inst::Add {
+                    plus: vec![t, q0],
+                    minus: vec![],
+                },
+                "q[1] + q[2] + q[0]",
+            ),
+            (
+                Inst::Mul {
+                    coeff: 1.0,
+                    num: vec![q1, q2],
+                    den: vec![],
+                },
+                |q0, t| Inst::Mul {
+                    coeff: 1.0,
+                    num: vec![q0, t],
+                    den: vec![],
+                },
+                "q[0] * (q[1] * q[2])",
+            ),
+            (
+                Inst::Mul {
+                    coeff: 1.0,
+                    num: vec![q1, q2],
+                    den: vec![],
+                },
+                |_, t| Inst::Mul {
+                    coeff: 2.0,
+                    num: vec![t],
+                    den: vec![],
+                },
+                "2.0 * (q[1] * q[2])",
+            ),
+        ];
+        for (inner, outer, want) in cases {
+            let mut prog = Program::default();
+            let t = prog.push(inner, None);
+            let out = prog.push(outer(q0, t), None);
+            prog.outputs.push(out);
+            let text = printed(&prog);
+            assert!(text.contains(want), "{text}");
         }
     }
 }

@@ -46,12 +46,11 @@
 //! Coordinates in the model's order (`kanegen derive models/spatial_beam.yaml`):
 //! `q = [a, b, c, ph, u1, u2, u3, u4]`.
 //!
-//! Status (6747b47): the generated code and the generic solver agree with this oracle to
-//! rounding on the forcing, the energies (the generated code's), positions, velocities,
-//! rotations and angular velocities, and on every entry of `M` but the diagonal entries
-//! of the z-plane modes `u3`, `u4`, which lack one of their two head-offset cross terms
-//! (see `KNOWN_FAILURE` in the tests). The two full comparisons fail on that, on
-//! purpose; the `_head_centred` comparisons, where the term vanishes, pass.
+//! This oracle found a solver defect when it was written: a coordinate that moves two
+//! frames of one chain (the two turns of a mount on a beam bending in two planes) got only
+//! one of its two cross terms on the diagonal of `M`. Both solvers now add both; the tests
+//! below compare everything, with and without the head's centre of mass off its frame
+//! origin (the offset is what made the term nonzero).
 
 use super::dual::{Dual, Scalar};
 use super::quadrature::{composite_rule, gauss_legendre};
@@ -1207,21 +1206,8 @@ mod tests {
         assert!(gm.inputs().is_empty());
     }
 
-    /// What the full comparisons report when they fail.
-    const KNOWN_FAILURE: &str = "KNOWN FAILURE (found by this oracle at 6747b47, a solver \
-        bug): for the z-plane modes r = u3, u4, the solver's M_rr holds the cross term \
-        mt (dr_tip/du_r) . (W_r x R_head c) once instead of twice (W_r = phi_r'(L) n_2, \
-        the partial angular velocity of the section's second turn, about n_2 = x × z; \
-        R_head c the head's centre of mass from the tip): u_r moves the first mount frame \
-        (the tip's material point) and turns the second, and the diagonal entry gets the \
-        product of the two partial twists once. Off-diagonal entries, the forcing, the \
-        kinematics and the generated kinetic energy agree with the oracle to rounding; \
-        with cx = cy = cz = 0 everything agrees (the `_head_centred` tests). Check with \
-        `disagreement_is_one_cross_term` (--ignored --nocapture)";
-
-    /// FAILS (a solver bug, not an oracle bug: see [`KNOWN_FAILURE`]): the generated
-    /// model against the oracle, everything, the head's centre of mass off its frame
-    /// origin.
+    /// The generated model against the oracle, everything, the head's centre of mass off
+    /// its frame origin.
     #[test]
     fn generated_code_matches_lagrange_reference() {
         check_names();
@@ -1231,12 +1217,12 @@ mod tests {
         );
         assert!(
             w.all_below(TOL),
-            "worst relative differences: {w:?}; entries of M that differ: {bad:?}\n{KNOWN_FAILURE}"
+            "worst relative differences: {w:?}; entries of M that differ: {bad:?}"
         );
     }
 
-    /// FAILS (a solver bug, not an oracle bug: see [`KNOWN_FAILURE`]): the generic solver
-    /// against the oracle, everything, the head's centre of mass off its frame origin.
+    /// The generic solver against the oracle, everything, the head's centre of mass off its
+    /// frame origin.
     #[test]
     fn generic_solver_matches_lagrange_reference() {
         let (w, bad) = run(Solver::Generic, false, 0x5b08);
@@ -1245,13 +1231,12 @@ mod tests {
         );
         assert!(
             w.all_below(TOL),
-            "worst relative differences: {w:?}; entries of M that differ: {bad:?}\n{KNOWN_FAILURE}"
+            "worst relative differences: {w:?}; entries of M that differ: {bad:?}"
         );
     }
 
     /// The generated model against the oracle with the head's centre of mass at its
-    /// frame origin (`cx = cy = cz = 0`), where the term of [`KNOWN_FAILURE`] vanishes:
-    /// everything else agrees (passes).
+    /// frame origin (`cx = cy = cz = 0`).
     #[test]
     fn generated_code_matches_lagrange_reference_head_centred() {
         check_names();
@@ -1264,7 +1249,7 @@ mod tests {
     }
 
     /// The generic solver against the oracle with the head's centre of mass at its frame
-    /// origin (passes).
+    /// origin.
     #[test]
     fn generic_solver_matches_lagrange_reference_head_centred() {
         let (w, bad) = run(Solver::Generic, true, 0x5b0a);
@@ -1272,72 +1257,6 @@ mod tests {
         assert!(
             w.all_below(TOL) && bad.is_empty(),
             "worst relative differences: {w:?}, {bad:?}"
-        );
-    }
-
-    /// Diagnostic of [`KNOWN_FAILURE`] (prints, asserts nothing; `--ignored`): the
-    /// solvers' `M` minus the oracle's, against the missing cross term
-    /// `-mt (dr_tip/du_r) . (W_r x R_head c)` on the z modes' diagonal and zero elsewhere.
-    #[test]
-    #[ignore = "diagnostic of the known disagreement; prints, asserts nothing"]
-    fn disagreement_is_one_cross_term() {
-        let gm = kanegen_models::find("spatial_beam").unwrap();
-        let spec = kanegen_frontend::model::load(gm.source(), gm.origin()).unwrap();
-        let mut rng = Rng::new(0x5b0b);
-        let (mut explained, mut raw, mut power) = (0.0f64, 0.0f64, 0.0f64);
-        for case in 0..CASES {
-            let p = params_case(&mut rng, case);
-            let md = Model::new(&p);
-            let pv = params_with(gm, &p.named());
-            let b = gm.bind(&pv);
-            let mut g = GenericModel::new(&spec, &pv).unwrap();
-            for _ in 0..STATES {
-                let (q, qd) = state(&mut rng, &p);
-                let m = md.mass_matrix(&q);
-                let scale = m.as_flattened().iter().fold(0.0f64, |a, b| a.max(b.abs()));
-                let (mut e, mut eg, mut fg) =
-                    (vec![0.0; NQ * NQ], vec![0.0; NQ * NQ], vec![0.0; NQ]);
-                b.mass_matrix(&q, &mut e);
-                g.mass_matrix_and_forcing(0.0, &q, &qd, &[], &mut eg, &mut fg);
-                // The cross term of each z mode r.
-                let term: [f64; NQ] = std::array::from_fn(|r| {
-                    if r < UZ {
-                        return 0.0;
-                    }
-                    let f = frames(&md, &seeded(&q, &unit(r)));
-                    let hub = f.hub.map(|row| row.map(|x| x.v));
-                    let t1: f64 = (0..MODES).map(|i| md.tip.dphi[i] * q[UY + i]).sum();
-                    let n2 = mv(&mm(&hub, &rot(EZ, t1)), [0.0, -1.0, 0.0]);
-                    let w = n2.map(|x| x * md.tip.dphi[r - UZ]);
-                    let head = f.head.map(|row| row.map(|x| x.v));
-                    let wxc = cross_f(w, mv(&head, [p.cx, p.cy, p.cz]));
-                    p.mt * dot3(vel(f.head_o), wxc)
-                });
-                // The power balance of the oracle's energies with the solver's q''.
-                let mut a = [0.0; NQ];
-                b.qdd(0.0, &q, &qd, &[], &mut a);
-                let qv = seeded(&q, &qd);
-                let qdv: Vec<D1> = (0..NQ).map(|k| d1(qd[k], a[k])).collect();
-                let (dt, dv) = (kinetic(&md, &qv, &qdv).d, potential(&md, &qv).d);
-                let ql = md.load_forces(&q);
-                let pw: f64 = (0..NQ).map(|k| ql[k] * qd[k]).sum();
-                power = power.max((dt + dv - pw).abs() / (dt.abs() + dv.abs() + pw.abs()));
-                for sol in [&e, &eg] {
-                    for r in 0..NQ {
-                        for c in 0..NQ {
-                            let d = sol[r * NQ + c] - m[r][c];
-                            let predicted = if r == c { -term[r] } else { 0.0 };
-                            raw = raw.max(d.abs() / scale);
-                            explained = explained.max((d - predicted).abs() / scale);
-                        }
-                    }
-                }
-            }
-        }
-        println!(
-            "M(solver) - M(oracle): worst {raw:e} of the largest entry; after removing the \
-             predicted missing term: {explained:e}; power balance dT/dt + dV/dt = P with \
-             the generated q'': worst residual {power:e} of |dT/dt| + |dV/dt| + |P|"
         );
     }
 }
