@@ -397,6 +397,8 @@ impl<'m> Derivation<'m> {
         self.inertia_wrenches();
         self.applied_loads();
         self.element_inertia_forces();
+        // Before the backward pass: it adds the sections' gyroscopic moment to the frames'.
+        self.section_rotations();
         let composite = self.backward_pass();
         self.joint_mass_matrix(&composite);
         self.element_rows();
@@ -445,6 +447,19 @@ impl<'m> Derivation<'m> {
                 i: io,
             };
             self.inertia[body.frame] = self.inertia[body.frame].add(a, &own);
+        }
+        // The rotary inertia of a beam's cross-sections, as far as it turns with the
+        // frame: j l about each plane's normal.
+        for bm in &self.model.beams {
+            let Some(j) = bm.rotary else { continue };
+            let fi = self.model.bodies[bm.body].frame;
+            let mut own = Inertia::zero(a);
+            for (p, d) in bm.planes().into_iter().enumerate() {
+                let (k, _) = bm.normal(d);
+                let jl = a.mul(j[p], bm.length);
+                own.i[k][k] = a.add(own.i[k][k], jl);
+            }
+            self.inertia[fi] = self.inertia[fi].add(a, &own);
         }
     }
 
@@ -748,6 +763,62 @@ impl<'m> Derivation<'m> {
         }
     }
 
+    /// The rotary inertia `j` of beams' cross-sections beyond the frames' (Rayleigh):
+    /// a section at `x` turns relative to the frame by `θ = Σ φ_i'(x) u_i` about its
+    /// plane's normal `n`, so its angular momentum is `j (ω·n + θ̇) n`. Its rate gives the
+    /// mass matrix `j ∫ φ_r' φ_s'` between modes of a plane, the wrench `j (∫ φ_r') n` of a
+    /// unit modal acceleration carried to every joint below, the modes' bias
+    /// `j (∫ φ_r') α·n`, and the frame's gyroscopic moment `j (Σ ∫φ_i' u̇_i) ω × n`.
+    fn section_rotations(&mut self) {
+        let a = &mut *self.a;
+        let model = self.model;
+        let frames = &model.frames;
+        for bm in &model.beams {
+            let Some(j) = bm.rotary else { continue };
+            let fi = model.bodies[bm.body].frame;
+            let (om, al) = (self.kin.omega[fi], self.kin.alpha[fi]);
+            let inv_l = a.pow(bm.length, -1);
+            let n = bm.shapes.len();
+            let plane = |i: usize| usize::from(bm.mode_axis[i] != bm.deflection);
+            let mut gyro = [a.zero(); 3];
+            for r in 0..n {
+                let (cr, jr) = (bm.coords[r], j[plane(r)]);
+                let nv = bm.mode_normal(r).map(|c| a.float(c));
+                // Between the modes of one plane: j ∫ φ_r' φ_s' = j C_rs(1) / l.
+                for s in (r..n).filter(|&s| bm.same_plane(r, s)) {
+                    let c = a.float(bm.shapes.foreshortening(r, s, 1.0));
+                    let x = a.mul_all(&[jr, c, inv_l]);
+                    add_sym(a, &mut self.mass_matrix, cr, bm.coords[s], x);
+                }
+                let ts = a.float(bm.turn_sum(r));
+                let jt = a.mul(jr, ts);
+                let an = dot(a, &al, &nv);
+                let b = a.mul(jt, an);
+                self.bias[cr] = a.add(self.bias[cr], b);
+                let rate = a.mul(jt, self.qd[cr]);
+                let wxn = cross(a, &om, &nv);
+                let g = scale(a, rate, &wxn);
+                gyro = vec_add(a, &gyro, &g);
+                // The unit modal acceleration's moment, carried to every joint below.
+                let mut wn = scale(a, jt, &nv);
+                let mut wf = [a.zero(); 3];
+                let mut f = fi;
+                loop {
+                    for pk in &self.partials[f] {
+                        let x = project(a, pk, &wn, &wf);
+                        add_sym(a, &mut self.mass_matrix, pk.coord, cr, x);
+                    }
+                    if f == 0 || frames[f].parent == 0 {
+                        break;
+                    }
+                    (wn, wf) = wrench_to_parent(a, &frames[f].rot, &frames[f].trans, &wn, &wf);
+                    f = frames[f].parent;
+                }
+            }
+            self.wn[fi] = vec_add(a, &self.wn[fi], &gyro);
+        }
+    }
+
     /// Generalized active forces on coordinates (springs, dashpots, coordinate inputs,
     /// coupling stiffness), less the bias: the forcing vector.
     fn forcing(&mut self) -> (Vec<Expr>, Vec<Expr>) {
@@ -938,6 +1009,28 @@ impl<'m> Derivation<'m> {
                 let pos = vec_add(a, &mo, &rh);
                 let gp = dot(a, &g, &pos);
                 pe_terms.push(a.neg(gp));
+            }
+        }
+        // The sections' turn relative to their frames: ½ j ∫ (ω·n + θ̇)² dx beyond the
+        // frame's rigid part, (ω·n) j Σ ∫φ_r' u̇_r + ½ j Σ ∫φ_r'φ_s' u̇_r u̇_s.
+        for bm in &model.beams {
+            let Some(j) = bm.rotary else { continue };
+            let a = &mut *self.a;
+            let om = self.kin.omega[model.bodies[bm.body].frame];
+            let inv_l = a.pow(bm.length, -1);
+            let n = bm.shapes.len();
+            for r in 0..n {
+                let jr = j[usize::from(bm.mode_axis[r] != bm.deflection)];
+                let nv = bm.mode_normal(r).map(|c| a.float(c));
+                let wn = dot(a, &om, &nv);
+                let ts = a.float(bm.turn_sum(r));
+                ke_extra.push(a.mul_all(&[wn, jr, ts, self.qd[bm.coords[r]]]));
+                for s in (r..n).filter(|&s| bm.same_plane(r, s)) {
+                    let c = bm.shapes.foreshortening(r, s, 1.0) * if s == r { 0.5 } else { 1.0 };
+                    let c = a.float(c);
+                    let (ur, us) = (self.qd[bm.coords[r]], self.qd[bm.coords[s]]);
+                    ke_extra.push(a.mul_all(&[jr, c, inv_l, ur, us]));
+                }
             }
         }
         if let Some(g) = model.gravity {

@@ -228,6 +228,18 @@ pub struct Data {
     pub spring_laws: Formulas,
     /// Bushings.
     pub bushings: Vec<BushingData>,
+    /// The rotary inertia of beams' cross-sections beyond their frames' (see
+    /// `kanegen_derive::kane`'s `section_rotations`).
+    pub sections: Vec<SectionData>,
+}
+
+/// A beam's cross-sections' rotary inertia, bound: per mode its coordinate, `j ∫φ_r' dx`
+/// and its plane's normal; the mass matrix entries `j ∫φ_r'φ_s' dx` between the modes.
+#[derive(Clone, Debug)]
+pub struct SectionData {
+    pub frame: usize,
+    pub modes: Vec<(usize, f64, V3)>,
+    pub mass: Vec<(usize, usize, f64)>,
 }
 
 /// A bushing, bound: each end's frame and point in it, stiffness and damping of
@@ -284,6 +296,39 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         .map(|f| frame_data(&mut ev, f))
         .collect();
     let mut rigid = rigid_inertias(model, &mut ev, frames.len());
+    let mut sections = Vec::new();
+    for bm in &model.beams {
+        let Some(j) = bm.rotary else { continue };
+        let frame = model.bodies[bm.body].frame;
+        let l = ev.eval(bm.length);
+        let jv = j.map(|e| ev.eval(e));
+        let plane = |i: usize| usize::from(bm.mode_axis[i] != bm.deflection);
+        for (p, d) in bm.planes().into_iter().enumerate() {
+            let (k, _) = bm.normal(d);
+            rigid[frame].i.0[k][k] += jv[p] * l;
+        }
+        let n = bm.shapes.len();
+        let mut mass = Vec::new();
+        for r in 0..n {
+            for s in (0..n).filter(|&s| bm.same_plane(r, s)) {
+                let c = bm.shapes.foreshortening(r, s, 1.0);
+                mass.push((bm.coords[r], bm.coords[s], jv[plane(r)] * c / l));
+            }
+        }
+        sections.push(SectionData {
+            frame,
+            modes: (0..n)
+                .map(|r| {
+                    (
+                        bm.coords[r],
+                        jv[plane(r)] * bm.turn_sum(r),
+                        V3(bm.mode_normal(r)),
+                    )
+                })
+                .collect(),
+            mass,
+        });
+    }
     let gravity = model.gravity.map_or(V3::ZERO, |g| vec3(&mut ev, &g));
     let springs = model
         .springs
@@ -393,6 +438,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         bodies: model.bodies.iter().skip(1).map(|b| b.frame).collect(),
         point_springs,
         spring_laws,
+        sections,
         bushings: model
             .bushings
             .iter()

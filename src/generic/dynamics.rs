@@ -133,6 +133,7 @@ pub fn evaluate(
     for el in &data.elements {
         element_terms(data, w, el, q, qd, m);
     }
+    section_terms(data, w, qd, m);
     frame_wrenches(data, w, values, q);
     spring_wrenches(data, w, q, qd);
     bushing_wrenches(data, w, q, qd);
@@ -345,6 +346,38 @@ fn element_couplings(data: &Data, w: &Work, el: &Element, m: &mut [f64]) {
             }
             (cn, cf) = wrench_to_parent(&w.rot[fr], w.trans[fr], frame.at_origin, cn, cf);
             fr = frame.parent;
+        }
+    }
+}
+
+/// The rotary inertia of beams' cross-sections beyond their frames': the modes' mass
+/// matrix entries and bias `j (∫φ_r') α·n`, the frames' gyroscopic moment
+/// `j (Σ ∫φ_r' u̇_r) ω × n`, and the moment `j (∫φ_r') n` of a unit modal acceleration
+/// carried down to every joint below (`kanegen_derive::kane`'s `section_rotations`).
+fn section_terms(data: &Data, w: &mut Work, qd: &[f64], m: &mut [f64]) {
+    let n = data.n_q;
+    for sd in &data.sections {
+        for &(r, s, x) in &sd.mass {
+            m[r * n + s] += x;
+        }
+        let (om, al) = (w.omega[sd.frame], w.alpha[sd.frame]);
+        for &(c, jt, nv) in &sd.modes {
+            w.bias[c] += jt * al.dot(nv);
+            w.wn[sd.frame] += (jt * qd[c]) * om.cross(nv);
+            let (mut cn, mut cf) = (jt * nv, V3::ZERO);
+            let mut fr = sd.frame;
+            loop {
+                let frame = &data.frames[fr];
+                project(frame, &w.mount_lin[fr], cn, cf, |k, x| {
+                    m[k * n + c] += x;
+                    m[c * n + k] += x;
+                });
+                if fr == 0 || frame.parent == 0 {
+                    break;
+                }
+                (cn, cf) = wrench_to_parent(&w.rot[fr], w.trans[fr], frame.at_origin, cn, cf);
+                fr = frame.parent;
+            }
         }
     }
 }

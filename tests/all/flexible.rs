@@ -730,3 +730,118 @@ fn pinned_free_and_free_free_shapes_give_the_exact_frequencies_of_those_beams() 
         );
     }
 }
+
+/// The rotary inertia of the cross-sections (`rotary_inertia: j`, a Rayleigh beam): the
+/// kinetic energy grows by exactly `½ Σ_p ∫ j_p (ω·n_p + θ̇_p(x))² dx` (each plane's
+/// sections turn with the frame and by their slope), computed here by quadrature of the
+/// shapes, through the derivation's energy, its mass matrix and the generic solver's;
+/// the derivation and the generic solver agree on a hub-and-beam model with a mount and
+/// a two-plane beam; undamped, the energy stays; and the sections' inertia lowers the
+/// bending frequencies.
+#[test]
+fn rotary_inertia_of_the_sections_adds_its_kinetic_energy() {
+    use kanegen::generic::GenericModel;
+    use kanegen_frontend::symbolic::Evaluator;
+    let src = |rotary: &str| {
+        format!(
+            "parameters: {{L: 1.2, rho: 0.7, EIy: 30, EIz: 12, j1: 0.004, j2: 0.007}}\nbodies:\n  - {{name: hub, mass: 1, inertia: [0.1, 0.2, 0.3]}}\n  - name: arm\n    beam: {{length: L, mass_per_length: rho, EI: [EIy, EIz], deflection: [y, z], modes: [2, 2]{rotary}}}\n  - {{name: tip, mass: 0.2, inertia: [0.01, 0.02, 0.03]}}\njoints:\n  - {{name: base, kind: gimbal, parent: ground, child: hub, coordinates: [a, b, c]}}\n  - {{name: root, kind: fixed, parent: hub, child: arm, origin: [0.1, 0, 0]}}\n  - {{name: wrist, kind: revolute, parent: arm, child: tip, axis: x, coordinate: ph, at: L}}\n"
+        )
+    };
+    let (with, without) = (src(", rotary_inertia: [j1, j2]"), src(""));
+    let w = crate::generic::agrees_with_symbolic(&with, 97);
+    println!("rotary inertia: M {:.1e}, f {:.1e}", w.m, w.f);
+    let load = |s: &str| kanegen_frontend::model::load(s, "models/rotary.yaml").unwrap();
+    let (mw, mo) = (load(&with), load(&without));
+    let p: Vec<f64> = mw.params.iter().map(|p| p.default).collect();
+    let mut gw = GenericModel::new(&mw, &p).unwrap();
+    let mut go = GenericModel::new(&mo, &p).unwrap();
+    let mut mw_sym = load(&with);
+    let eq = kanegen_derive::kane::derive(&mut mw_sym);
+    let shapes = &mw.beams[0].shapes;
+    let (l, j) = (1.2, [0.004, 0.007]);
+    let mut rng = crate::support::Rng::new(98);
+    for _ in 0..10 {
+        let q = rng.vec(8, -0.6, 0.6);
+        let qd = rng.vec(8, -1.5, 1.5);
+        // ω of the beam's frame in its own axes: the gimbal's, through the hub (the root
+        // is not turned).
+        let mut rb = vec![[[0.0; 3]; 3]; 3];
+        gw.body_rotations(&q, &mut rb);
+        let mut wb = vec![[0.0; 3]; 3];
+        gw.body_angular_velocities(&q, &qd, &mut wb);
+        let r = rb[1];
+        let om: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|k| r[k][i] * wb[1][k]).sum())
+            .collect();
+        // Sections: plane 1 (modes u1 u2, coordinates 4, 5) turn about z, plane 2 (u3 u4,
+        // 6, 7) about −y.
+        let mut extra = 0.0;
+        for (k, &(x, wgt)) in kanegen_frontend::shapes::Shapes::composite_rule()
+            .iter()
+            .enumerate()
+        {
+            let _ = k;
+            let rate = |i: usize| shapes.shape(i, 1, x) / l;
+            let t1 = om[2] + rate(0) * qd[4] + rate(1) * qd[5];
+            let t2 = -om[1] + rate(2) * qd[6] + rate(3) * qd[7];
+            extra += 0.5 * wgt * l * (j[0] * t1 * t1 + j[1] * t2 * t2);
+        }
+        let dt = gw.kinetic_energy(&q, &qd) - go.kinetic_energy(&q, &qd);
+        assert!(
+            (dt - extra).abs() < 1e-12 * extra.abs().max(1e-3),
+            "generic: {dt} vs {extra}"
+        );
+        let mut vals = mw_sym.default_symbol_values();
+        for k in 0..8 {
+            vals[mw_sym.coords[k].q.index()] = q[k];
+            vals[mw_sym.coords[k].u.index()] = qd[k];
+        }
+        let mut ev = Evaluator::new(&mw_sym.arena, &vals);
+        let t_sym = ev.eval(eq.kinetic_energy);
+        let t_m: f64 = (0..8)
+            .map(|a| {
+                (0..8)
+                    .map(|b| qd[a] * ev.eval(eq.mass_matrix[a][b]) * qd[b])
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            * 0.5;
+        let tw = gw.kinetic_energy(&q, &qd);
+        assert!((t_sym - tw).abs() < 1e-12 * tw, "derived T {t_sym} vs {tw}");
+        assert!((t_m - tw).abs() < 1e-12 * tw, "½ q̇ᵀ M q̇ {t_m} vs {tw}");
+    }
+    // Undamped and unloaded, the energy stays (the gyroscopic terms do no work).
+    let dir = std::env::temp_dir().join(format!("kanegen-rotary-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("rotary.yaml"), &with).unwrap();
+    let sc = "model: rotary.yaml\ninitial: {a: 0.2, b: -0.3, c_d: 2, a_d: 1, u1: 0.05, u3: -0.04, ph_d: 3}\nduration: 1\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
+    let path = dir.join("run.yaml");
+    std::fs::write(&path, sc).unwrap();
+    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
+    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
+    assert!(traj.error.is_none(), "{:?}", traj.error);
+    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    assert!(
+        drift < 1e-8 * e[0].abs().max(1.0),
+        "energy drift {drift:e} of {}",
+        e[0]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    // A cantilever's bending frequencies drop with the sections' inertia, the higher
+    // modes more (their slopes are larger).
+    let cantilever = |rotary: &str| {
+        format!(
+            "parameters: {{L: 1.0, rho: 0.4, EI: 8}}\nbodies:\n  - name: beam\n    beam: {{length: L, mass_per_length: rho, EI: EI, modes: 3, foreshortening: false{rotary}}}\njoints:\n  - {{name: clamp, kind: fixed, parent: ground, child: beam}}\n"
+        )
+    };
+    let (w0, w1) = (
+        frequencies(&cantilever("")),
+        frequencies(&cantilever(", rotary_inertia: 0.0004")),
+    );
+    let drop: Vec<f64> = w0.iter().zip(&w1).map(|(a, b)| (a - b) / a).collect();
+    assert!(
+        drop[0] > 0.0 && drop[0] < drop[1] && drop[1] < drop[2],
+        "{drop:?}"
+    );
+}

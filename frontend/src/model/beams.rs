@@ -28,6 +28,7 @@ const BEAM_FIELDS: &[&str] = &[
     "coordinates",
     "damping",
     "foreshortening",
+    "rotary_inertia",
 ];
 
 /// Most modes a beam may have.
@@ -48,6 +49,7 @@ pub(super) struct BeamSpec {
     pub(super) coords: Vec<Name>,
     pub(super) damping: Vec<Formula>,
     pub(super) foreshortening: bool,
+    pub(super) rotary: Option<[Expr; 2]>,
 }
 
 /// The `beam` entry `y` of body `body_name`.
@@ -75,6 +77,7 @@ pub(super) fn read_beam(
     let coords = modal_coordinates(b, &f, y, n, body_name)?;
     let damping = modal_damping(b, &f, n)?;
     let foreshortening = foreshortening(b, &f)?;
+    let rotary = rotary_inertia(b, &f, planes.len())?;
     Some(BeamSpec {
         body,
         length: length?,
@@ -89,7 +92,47 @@ pub(super) fn read_beam(
         coords,
         damping,
         foreshortening,
+        rotary,
     })
+}
+
+/// `rotary_inertia`: the cross-sections' moment of inertia per unit length about their
+/// bending axis (`ρ I`), one value, or (two planes) one per plane; `Some(None)` when
+/// absent.
+fn rotary_inertia(b: &mut Builder, f: &Fields<'_>, planes: usize) -> Option<Option<[Expr; 2]>> {
+    let Some(v) = f.get("rotary_inertia") else {
+        return Some(None);
+    };
+    let path = f.path("rotary_inertia");
+    let fs = match &v.value {
+        yaml::Value::Seq(items) if planes == 2 && items.len() == 2 => b.r.formulas(v, &path, 2)?,
+        yaml::Value::Seq(items) => {
+            b.err(ModelError::new(
+                format!("`rotary_inertia` is one formula, or a list of two for a beam bending in two planes (one per `deflection` axis); this beam has {planes} deflection axis and {} values", items.len()),
+                Some(v.span.clone()),
+                path,
+            ));
+            return None;
+        }
+        _ => vec![b.r.formula(v, &path)?],
+    };
+    let mut out = Vec::new();
+    for fm in &fs {
+        let e = b.value(fm, Scope::Params)?;
+        if b.default_of(e) < 0.0 {
+            b.err(ModelError::new(
+                format!(
+                    "rotary inertia {} is negative at the default parameters",
+                    b.default_of(e)
+                ),
+                Some(fm.span.clone()),
+                fm.path.clone(),
+            ));
+            return None;
+        }
+        out.push(e);
+    }
+    Some(Some([out[0], *out.last()?]))
 }
 
 /// The formula of field `key`, if present.

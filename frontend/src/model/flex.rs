@@ -67,6 +67,7 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
         shapes: spec.shapes,
         coords,
         foreshortening: spec.foreshortening,
+        rotary: spec.rotary,
     };
     flex.beams.push(bm.clone());
     let rho = beam_material_point(&mut b.arena, &mut flex.fields, &bm, beam, &b.coords);

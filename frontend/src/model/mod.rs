@@ -287,6 +287,9 @@ pub struct Beam {
     pub coords: Vec<usize>,
     /// Whether the second-order axial shortening is included.
     pub foreshortening: bool,
+    /// The cross-sections' moment of inertia per unit length about their bending axis,
+    /// per plane (`rotary_inertia`; none by default).
+    pub rotary: Option<[Expr; 2]>,
 }
 
 impl Beam {
@@ -307,6 +310,21 @@ impl Beam {
         std::iter::once(self.deflection)
             .chain(self.second)
             .collect()
+    }
+
+    /// The unit vector `axis × deflection` the cross-section turns about when mode `i`
+    /// bends the beam (in body coordinates).
+    pub fn mode_normal(&self, i: usize) -> [f64; 3] {
+        let (k, positive) = self.normal(self.mode_axis[i]);
+        let mut n = [0.0; 3];
+        n[k] = if positive { 1.0 } else { -1.0 };
+        n
+    }
+
+    /// `∫₀¹ Φ_i' dξ = Φ_i(1) − Φ_i(0)`: the turn of the cross-sections of mode `i`, summed
+    /// along the beam (`∫ φ_i' dx`).
+    pub fn turn_sum(&self, i: usize) -> f64 {
+        self.shapes.shape(i, 0, 1.0) - self.shapes.shape(i, 0, 0.0)
     }
 }
 
