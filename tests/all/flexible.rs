@@ -845,3 +845,71 @@ fn rotary_inertia_of_the_sections_adds_its_kinetic_energy() {
         "{drop:?}"
     );
 }
+
+/// An axial tip load stiffens or softens a beam through its foreshortening: a dead
+/// compressive force `P` on the tip's material point of a cantilever gives the generalized
+/// forces `P Σ_j B_kj(l) u_j`, so the column buckles where `K − P B(l)` turns singular.
+/// With six clamped-free modes the smallest such `P` is Euler's `π² EI / (4 l²)` to 3e-4
+/// (from above, as Ritz must), and the first frequency falls to zero there.
+#[test]
+fn an_axial_tip_load_buckles_the_cantilever_at_eulers_load() {
+    let (l, ei) = (1.3f64, 9.0f64);
+    let src = format!(
+        "parameters: {{L: {l}, EI: {ei}}}\ninputs: [P]\nbodies:\n  - name: beam\n    beam: {{length: L, mass_per_length: 0.6, EI: EI, modes: 6}}\njoints:\n  - {{name: clamp, kind: fixed, parent: ground, child: beam}}\nforces:\n  - {{body: beam, at: L, force: [-P, 0, 0]}}\n"
+    );
+    let spec = kanegen_frontend::model::load(&src, "tests/column.yaml").unwrap();
+    let mut g = kanegen::generic::GenericModel::new(&spec, &[l, ei]).unwrap();
+    let n = g.n_q();
+    let stiffness = |g: &mut kanegen::generic::GenericModel, p: f64| {
+        let h = 1e-6;
+        let zero = vec![0.0; n];
+        DMatrix::from_fn(n, n, |i, j| {
+            let (mut qp, mut qm) = (zero.clone(), zero.clone());
+            qp[j] = h;
+            qm[j] = -h;
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+            g.forcing(0.0, &qp, &zero, &[p], &mut fp);
+            g.forcing(0.0, &qm, &zero, &[p], &mut fm);
+            -(fp[i] - fm[i]) / (2.0 * h)
+        })
+    };
+    let k0 = stiffness(&mut g, 0.0);
+    let b = &k0 - stiffness(&mut g, 1.0);
+    // Smallest P with (K0 − P B) v = 0: the largest eigenvalue 1/P of K0⁻¹ B.
+    let li = k0.clone().cholesky().unwrap().l().try_inverse().unwrap();
+    let s = &li * &b * li.transpose();
+    let s = (&s + s.transpose()) * 0.5;
+    let mu = s
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .copied()
+        .fold(f64::MIN, f64::max);
+    let p_cr = 1.0 / mu;
+    let euler = std::f64::consts::PI.powi(2) * ei / (4.0 * l * l);
+    let err = (p_cr - euler) / euler;
+    // Ritz from above; the vibration modes' zero tip shear converges slowly towards the
+    // buckled shape's (measured: 3.0e-4 with six modes).
+    assert!(
+        err > -1e-12 && err < 5e-4,
+        "P_cr {p_cr} vs Euler {euler} ({err:e})"
+    );
+    // The squared first frequency: at half the load it drops, at the load it is zero.
+    let mut mm = vec![0.0; n * n];
+    g.mass_matrix(&vec![0.0; n], &mut mm);
+    let m = DMatrix::from_row_slice(n, n, &mm);
+    let li = m.cholesky().unwrap().l().try_inverse().unwrap();
+    let mut w = |p: f64| {
+        let k = stiffness(&mut g, p);
+        let s = &li * k * li.transpose();
+        let s = (&s + s.transpose()) * 0.5;
+        s.symmetric_eigen()
+            .eigenvalues
+            .iter()
+            .copied()
+            .fold(f64::MAX, f64::min)
+    };
+    let (w0, w_half, w_cr) = (w(0.0), w(0.5 * p_cr), w(p_cr));
+    assert!(w_half < 0.6 * w0 && w_half > 0.4 * w0, "{w0} {w_half}");
+    assert!(w_cr.abs() < 1e-6 * w0, "{w_cr} of {w0}");
+}
