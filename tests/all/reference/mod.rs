@@ -6,6 +6,7 @@ pub mod double_pendulum;
 pub mod soft_capture;
 
 pub mod bian2017;
+mod cantilever;
 mod dual;
 pub mod flexible_two_link;
 mod quadrature;

@@ -52,6 +52,7 @@
 //! below compare everything, with and without the head's centre of mass off its frame
 //! origin (the offset is what made the term nonzero).
 
+use super::cantilever::{Shape, cantilever_root};
 use super::dual::{Dual, Scalar};
 use super::quadrature::{composite_rule, gauss_legendre};
 use nalgebra::{DMatrix, DVector};
@@ -170,111 +171,6 @@ impl Params {
             ("Tz", self.tz),
             ("g", self.g),
         ]
-    }
-}
-
-// ---------------------------------------------------------------------------
-// Clamped-free mode shapes (copied from `flexible_two_link.rs`)
-// ---------------------------------------------------------------------------
-
-/// The k-th root (k = 1, 2, ...) of `1 + cos b cosh b = 0`: bisection of
-/// `g(b) = cos b + 1/cosh b` (same roots, no overflow) on `[(k-1) pi, k pi]`, where `g`
-/// changes sign once, then two Newton steps.
-fn cantilever_root(k: usize) -> f64 {
-    let g = |b: f64| b.cos() + 1.0 / b.cosh();
-    let dg = |b: f64| -b.sin() - b.sinh() / (b.cosh() * b.cosh());
-    let pi = std::f64::consts::PI;
-    let (mut lo, mut hi) = ((k - 1) as f64 * pi, k as f64 * pi);
-    let glo = g(lo);
-    assert!(
-        glo * g(hi) < 0.0,
-        "no sign change of the frequency equation"
-    );
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if g(mid) * glo > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let mut b = 0.5 * (lo + hi);
-    for _ in 0..2 {
-        b -= g(b) / dg(b);
-    }
-    b
-}
-
-/// One clamped-free shape `phi(x) = c Phi(x/l)`,
-/// `Phi(xi) = cosh z - cos z - sigma (sinh z - sin z)`, `z = b xi`, `c = 1/Phi(1)` (tip
-/// normalization), evaluated as `Phi = a e^(z-b) + h e^(-z) - cos z + sigma sin z` with
-/// `a = (1 - sigma) e^b / 2`, `h = (1 + sigma) / 2` (no large terms cancel).
-#[derive(Clone, Copy, Debug)]
-struct Shape {
-    b: f64,
-    sigma: f64,
-    a: f64,
-    h: f64,
-    c: f64,
-    l: f64,
-}
-
-impl Shape {
-    /// Mode `k` (1-based) of a beam of length `l`.
-    fn new(k: usize, l: f64) -> Shape {
-        let b = cantilever_root(k);
-        let sigma = (b.cosh() + b.cos()) / (b.sinh() + b.sin());
-        let eb = (-b).exp();
-        let a = (b.sin() - b.cos() - eb) / (1.0 - eb * eb + 2.0 * eb * b.sin());
-        let h = 0.5 * (1.0 + sigma);
-        let mut s = Shape {
-            b,
-            sigma,
-            a,
-            h,
-            c: 1.0,
-            l,
-        };
-        s.c = 1.0 / s.raw(1.0)[0];
-        s
-    }
-
-    /// `[Phi, dPhi/dxi, d2Phi/dxi2]` (not normalized), stable form.
-    fn raw(&self, xi: f64) -> [f64; 3] {
-        let z = self.b * xi;
-        let ep = self.a * (z - self.b).exp();
-        let em = self.h * (-z).exp();
-        let (s, c) = z.sin_cos();
-        [
-            ep + em - c + self.sigma * s,
-            self.b * (ep - em + s + self.sigma * c),
-            self.b * self.b * (ep + em + c - self.sigma * s),
-        ]
-    }
-
-    /// `[Phi, dPhi/dxi, d2Phi/dxi2]` (not normalized), direct hyperbolic form.
-    fn raw_direct(&self, xi: f64) -> [f64; 3] {
-        let z = self.b * xi;
-        let (s, c) = z.sin_cos();
-        let (sh, ch) = (z.sinh(), z.cosh());
-        [
-            ch - c - self.sigma * (sh - s),
-            self.b * (sh + s - self.sigma * (ch - c)),
-            self.b * self.b * (ch + c - self.sigma * (sh + s)),
-        ]
-    }
-
-    fn phi(&self, x: f64) -> f64 {
-        self.c * self.raw(x / self.l)[0]
-    }
-    fn dphi(&self, x: f64) -> f64 {
-        self.c * self.raw(x / self.l)[1] / self.l
-    }
-    fn ddphi(&self, x: f64) -> f64 {
-        self.c * self.raw(x / self.l)[2] / (self.l * self.l)
     }
 }
 
