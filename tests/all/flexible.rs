@@ -811,23 +811,13 @@ fn rotary_inertia_of_the_sections_adds_its_kinetic_energy() {
         assert!((t_m - tw).abs() < 1e-12 * tw, "½ q̇ᵀ M q̇ {t_m} vs {tw}");
     }
     // Undamped and unloaded, the energy stays (the gyroscopic terms do no work).
-    let dir = std::env::temp_dir().join(format!("kanegen-rotary-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("rotary.yaml"), &with).unwrap();
-    let sc = "model: rotary.yaml\ninitial: {a: 0.2, b: -0.3, c_d: 2, a_d: 1, u1: 0.05, u3: -0.04, ph_d: 3}\nduration: 1\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
-    let path = dir.join("run.yaml");
-    std::fs::write(&path, sc).unwrap();
-    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
-    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
-    assert!(traj.error.is_none(), "{:?}", traj.error);
-    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-    assert!(
-        drift < 1e-8 * e[0].abs().max(1.0),
-        "energy drift {drift:e} of {}",
-        e[0]
+    let drift = crate::support::energy_drift_of_run(
+        "rotary",
+        &with,
+        "{a: 0.2, b: -0.3, c_d: 2, a_d: 1, u1: 0.05, u3: -0.04, ph_d: 3}",
+        1.0,
     );
-    std::fs::remove_dir_all(&dir).ok();
+    assert!(drift < 1e-8, "energy drift {drift:e}");
     // A cantilever's bending frequencies drop with the sections' inertia, the higher
     // modes more (their slopes are larger).
     let cantilever = |rotary: &str| {

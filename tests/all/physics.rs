@@ -740,26 +740,13 @@ fn springs_between_points() {
         assert!((ev.eval(eq.potential_energy) - b.potential_energy(&q)).abs() < 1e-11);
     }
     // Undamped, the total energy stays: a run of the generic solver.
-    let dir = std::env::temp_dir().join(format!("kanegen-pspring-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("dp_spring.yaml"),
-        src.replace("damping: 0.5", "damping: 0"),
-    )
-    .unwrap();
-    let sc = "model: dp_spring.yaml\ninitial: {q1: 0.3, q2: 0.9, q1_d: 1}\nduration: 3\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
-    let path = dir.join("run.yaml");
-    std::fs::write(&path, sc).unwrap();
-    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
-    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
-    assert!(traj.error.is_none(), "{:?}", traj.error);
-    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-    assert!(
-        drift < 1e-8 * e[0].abs().max(1.0),
-        "energy drift {drift:e} of {}",
-        e[0]
+    let drift = crate::support::energy_drift_of_run(
+        "dp_spring",
+        &src.replace("damping: 0.5", "damping: 0"),
+        "{q1: 0.3, q2: 0.9, q1_d: 1}",
+        3.0,
     );
+    assert!(drift < 1e-8, "energy drift {drift:e}");
 }
 
 /// Springs between points with a law of their own (`tension` of `stretch` and `rate`,
@@ -821,23 +808,13 @@ fn springs_between_points_with_a_law_of_their_own() {
         w.m, w.f
     );
     // Without the rate term the energy stays: a run of the generic solver.
-    let dir = std::env::temp_dir().join(format!("kanegen-plaw-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("dp_law.yaml"), src.replace(" + 0.5*rate", "")).unwrap();
-    let sc = "model: dp_law.yaml\ninitial: {q1: 0.3, q2: 0.9, q1_d: 1}\nduration: 3\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
-    let path = dir.join("run.yaml");
-    std::fs::write(&path, sc).unwrap();
-    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
-    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
-    assert!(traj.error.is_none(), "{:?}", traj.error);
-    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-    assert!(
-        drift < 1e-8 * e[0].abs().max(1.0),
-        "energy drift {drift:e} of {}",
-        e[0]
+    let drift = crate::support::energy_drift_of_run(
+        "dp_law",
+        &src.replace(" + 0.5*rate", ""),
+        "{q1: 0.3, q2: 0.9, q1_d: 1}",
+        3.0,
     );
-    std::fs::remove_dir_all(&dir).ok();
+    assert!(drift < 1e-8, "energy drift {drift:e}");
     // Errors.
     let bad = |entry: &str| {
         let src = slider.replace(&format!("{law}, rest: L0"), entry);
@@ -910,27 +887,13 @@ fn bushings_between_frames() {
     assert!(src.contains("bushing"), "the edit must apply");
     crate::generic::agrees_with_symbolic(&src, 95);
     // Undamped, the energy stays.
-    let dir = std::env::temp_dir().join(format!("kanegen-bushing-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("free.yaml"),
-        free.replace(", damping: [0.5, 0.4, 0.3, 0.2, 0.1, 0.05]", ""),
-    )
-    .unwrap();
-    let sc = "model: free.yaml\ninitial: {x: 0.05, a: 0.2, bb: -0.1, c_d: 1.5, y_d: 0.3}\nduration: 2\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\noutputs: [energy]\n";
-    let path = dir.join("run.yaml");
-    std::fs::write(&path, sc).unwrap();
-    let sc = kanegen::sim::scenario::load(sc, path.to_str().unwrap()).unwrap();
-    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
-    assert!(traj.error.is_none(), "{:?}", traj.error);
-    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
-    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-    assert!(
-        drift < 1e-8 * e[0].abs().max(1.0),
-        "energy drift {drift:e} of {}",
-        e[0]
+    let drift = crate::support::energy_drift_of_run(
+        "free",
+        &free.replace(", damping: [0.5, 0.4, 0.3, 0.2, 0.1, 0.05]", ""),
+        "{x: 0.05, a: 0.2, bb: -0.1, c_d: 1.5, y_d: 0.3}",
+        2.0,
     );
-    std::fs::remove_dir_all(&dir).ok();
+    assert!(drift < 1e-8, "energy drift {drift:e}");
     // Errors.
     let bad = |entry: &str| {
         let src = one("kind: prismatic, axis: x").replace(

@@ -150,3 +150,25 @@ pub fn exact_frequencies(l: f64, rho: f64, ei: f64, mt: f64, beta_max: f64) -> V
     }
     out
 }
+
+/// The largest change of the total energy along a run of the model file text `model`
+/// (written as `NAME.yaml` in a scratch folder, run by the generic solver) from the
+/// initial state `initial` (a scenario's `initial:` mapping) for `duration` seconds at
+/// tight tolerances, relative to the initial energy (at least 1). Panics if the run fails.
+pub fn energy_drift_of_run(name: &str, model: &str, initial: &str, duration: f64) -> f64 {
+    let dir = std::env::temp_dir().join(format!("kanegen-drift-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(format!("{name}.yaml")), model).unwrap();
+    let sc = format!(
+        "model: {name}.yaml\ninitial: {initial}\nduration: {duration}\nintegrator: {{method: dopri5, rtol: 1e-12, atol: 1e-14}}\noutputs: [energy]\n"
+    );
+    let path = dir.join("run.yaml");
+    std::fs::write(&path, &sc).unwrap();
+    let sc = kanegen::sim::scenario::load(&sc, path.to_str().unwrap()).unwrap();
+    let traj = kanegen::sim::run::run(&sc, &mut |_| {});
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(traj.error.is_none(), "{name}: {:?}", traj.error);
+    let e: Vec<f64> = traj.rows.iter().map(|r| r[0]).collect();
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    drift / e[0].abs().max(1.0)
+}

@@ -214,7 +214,9 @@ fn point_spring(
     bodies: &[Body],
     flex: &mut Flex,
 ) -> Option<PointSpring> {
-    for key in [
+    let what =
+        "a spring between points (`between`, `stiffness`, `damping`, `rest`, `tension`, `energy`)";
+    let others = [
         "coordinate",
         "value",
         "body",
@@ -222,30 +224,8 @@ fn point_spring(
         "frame",
         "force",
         "torque",
-    ] {
-        if let Some(y) = f.get(key) {
-            b.err(ModelError::new(
-                format!("`{key}` does not belong to a spring between points (`between`, `stiffness`, `damping`, `rest`, `tension`, `energy`)"),
-                Some(y.span.clone()),
-                f.path(key),
-            ));
-            return None;
-        }
-    }
-    let by = f.get("between")?;
-    let path = f.path("between");
-    let items = b.r.list(by, &path)?;
-    if items.len() != 2 {
-        b.err(ModelError::new(
-            format!(
-                "`between` names two ends, `{{body, at}}` each; found {}",
-                items.len()
-            ),
-            Some(by.span.clone()),
-            path,
-        ));
-        return None;
-    }
+    ];
+    let (by, path, items) = two_ends(b, f, ("between", "ends"), what, &others)?;
     let mut ends = Vec::with_capacity(2);
     for (i, item) in items.iter().enumerate() {
         let p = format!("{path}[{i}]");
@@ -355,7 +335,8 @@ fn point_spring(
 /// A bushing: `bushing: [{body, at}, {body, at}]` (rigid bodies or the ground), six
 /// `stiffness` values and optionally six `damping` values.
 fn bushing(b: &mut Builder, f: &Fields<'_>, bodies: &[Body], flex: &Flex) -> Option<Bushing> {
-    for key in [
+    let what = "a bushing (`bushing`, `stiffness`, `damping`)";
+    let others = [
         "between",
         "coordinate",
         "value",
@@ -367,30 +348,8 @@ fn bushing(b: &mut Builder, f: &Fields<'_>, bodies: &[Body], flex: &Flex) -> Opt
         "rest",
         "tension",
         "energy",
-    ] {
-        if let Some(y) = f.get(key) {
-            b.err(ModelError::new(
-                format!("`{key}` does not belong to a bushing (`bushing`, `stiffness`, `damping`)"),
-                Some(y.span.clone()),
-                f.path(key),
-            ));
-            return None;
-        }
-    }
-    let by = f.get("bushing")?;
-    let path = f.path("bushing");
-    let items = b.r.list(by, &path)?;
-    if items.len() != 2 {
-        b.err(ModelError::new(
-            format!(
-                "`bushing` names two frames, `{{body, at}}` each; found {}",
-                items.len()
-            ),
-            Some(by.span.clone()),
-            path,
-        ));
-        return None;
-    }
+    ];
+    let (by, path, items) = two_ends(b, f, ("bushing", "frames"), what, &others)?;
     let mut ends = Vec::with_capacity(2);
     for (i, item) in items.iter().enumerate() {
         let p = format!("{path}[{i}]");
@@ -453,6 +412,43 @@ fn bushing(b: &mut Builder, f: &Fields<'_>, bodies: &[Body], flex: &Flex) -> Opt
         k,
         c,
     })
+}
+
+/// The list of two ends under `key.0` of a force element (its ends called `key.1`; `what`
+/// names the element in messages), none of the fields `others` present: the list, its
+/// path and its items.
+fn two_ends<'y>(
+    b: &mut Builder,
+    f: &Fields<'y>,
+    (key, ends): (&str, &str),
+    what: &str,
+    others: &[&str],
+) -> Option<(&'y Yaml, String, &'y [Yaml])> {
+    for k in others {
+        if let Some(y) = f.get(k) {
+            b.err(ModelError::new(
+                format!("`{k}` does not belong to {what}"),
+                Some(y.span.clone()),
+                f.path(k),
+            ));
+            return None;
+        }
+    }
+    let by = f.get(key)?;
+    let path = f.path(key);
+    let items = b.r.list(by, &path)?;
+    if items.len() != 2 {
+        b.err(ModelError::new(
+            format!(
+                "`{key}` names two {ends}, `{{body, at}}` each; found {}",
+                items.len()
+            ),
+            Some(by.span.clone()),
+            path,
+        ));
+        return None;
+    }
+    Some((by, path, items))
 }
 
 /// The body a load acts on (`by`), which cannot be the ground.
