@@ -448,15 +448,13 @@ impl<'m> Derivation<'m> {
             };
             self.inertia[body.frame] = self.inertia[body.frame].add(a, &own);
         }
-        // The rotary inertia of a beam's cross-sections, as far as it turns with the
-        // frame: j l about each plane's normal.
+        // The inertia of a beam's cross-sections (rotary, polar), as far as they turn with
+        // the frame: j l about each turning axis.
         for bm in &self.model.beams {
-            let Some(j) = bm.rotary else { continue };
+            let Some(si) = &bm.sections else { continue };
             let fi = self.model.bodies[bm.body].frame;
             let mut own = Inertia::zero(a);
-            for (p, d) in bm.planes().into_iter().enumerate() {
-                let (k, _) = bm.normal(d);
-                let jl = a.mul(j[p], bm.length);
+            for &(k, jl) in &si.rigid {
                 own.i[k][k] = a.add(own.i[k][k], jl);
             }
             self.inertia[fi] = self.inertia[fi].add(a, &own);
@@ -577,8 +575,16 @@ impl<'m> Derivation<'m> {
             // beam's axis towards its deflection (a rotation about the normal; for a beam
             // bending in two planes, then about the second plane's normal).
             let turns = match load.location {
-                Location::Material { beam, .. } => {
-                    section_turns(a, &model.beams[beam], &load.slope)
+                Location::Material { beam, x } => {
+                    let bm = &model.beams[beam];
+                    let mut t = section_turns(a, bm, &load.slope);
+                    if bm.torsion.is_some() {
+                        let q: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+                        let mut e = [0.0; 3];
+                        e[bm.axis] = 1.0;
+                        t.push((e, bm.twist_at(a, x, &q)));
+                    }
+                    t
                 }
                 Location::Rigid(_) => Vec::new(),
             };
@@ -774,28 +780,20 @@ impl<'m> Derivation<'m> {
         let model = self.model;
         let frames = &model.frames;
         for bm in &model.beams {
-            let Some(j) = bm.rotary else { continue };
+            let Some(si) = &bm.sections else { continue };
             let fi = model.bodies[bm.body].frame;
             let (om, al) = (self.kin.omega[fi], self.kin.alpha[fi]);
-            let inv_l = a.pow(bm.length, -1);
-            let n = bm.shapes.len();
-            let plane = |i: usize| usize::from(bm.mode_axis[i] != bm.deflection);
+            for &(r, s, x) in &si.pairs {
+                add_sym(a, &mut self.mass_matrix, r, s, x);
+            }
             let mut gyro = [a.zero(); 3];
-            for r in 0..n {
-                let (cr, jr) = (bm.coords[r], j[plane(r)]);
-                let nv = bm.mode_normal(r).map(|c| a.float(c));
-                // Between the modes of one plane: j ∫ φ_r' φ_s' = j C_rs(1) / l.
-                for s in (r..n).filter(|&s| bm.same_plane(r, s)) {
-                    let c = a.float(bm.shapes.foreshortening(r, s, 1.0));
-                    let x = a.mul_all(&[jr, c, inv_l]);
-                    add_sym(a, &mut self.mass_matrix, cr, bm.coords[s], x);
-                }
-                let ts = a.float(bm.turn_sum(r));
-                let jt = a.mul(jr, ts);
+            for t in &si.turns {
+                let nv = t.axis.map(|c| a.float(c));
+                let jt = a.mul(t.inertia, t.sum);
                 let an = dot(a, &al, &nv);
                 let b = a.mul(jt, an);
-                self.bias[cr] = a.add(self.bias[cr], b);
-                let rate = a.mul(jt, self.qd[cr]);
+                self.bias[t.coord] = a.add(self.bias[t.coord], b);
+                let rate = a.mul(jt, self.qd[t.coord]);
                 let wxn = cross(a, &om, &nv);
                 let g = scale(a, rate, &wxn);
                 gyro = vec_add(a, &gyro, &g);
@@ -806,7 +804,7 @@ impl<'m> Derivation<'m> {
                 loop {
                     for pk in &self.partials[f] {
                         let x = project(a, pk, &wn, &wf);
-                        add_sym(a, &mut self.mass_matrix, pk.coord, cr, x);
+                        add_sym(a, &mut self.mass_matrix, pk.coord, t.coord, x);
                     }
                     if f == 0 || frames[f].parent == 0 {
                         break;
@@ -1012,25 +1010,19 @@ impl<'m> Derivation<'m> {
             }
         }
         // The sections' turn relative to their frames: ½ j ∫ (ω·n + θ̇)² dx beyond the
-        // frame's rigid part, (ω·n) j Σ ∫φ_r' u̇_r + ½ j Σ ∫φ_r'φ_s' u̇_r u̇_s.
+        // frame's rigid part, (ω·n) j Σ ∫turn_r u̇_r + ½ j Σ ∫turn_r turn_s u̇_r u̇_s.
         for bm in &model.beams {
-            let Some(j) = bm.rotary else { continue };
             let a = &mut *self.a;
+            let Some(si) = &bm.sections else { continue };
             let om = self.kin.omega[model.bodies[bm.body].frame];
-            let inv_l = a.pow(bm.length, -1);
-            let n = bm.shapes.len();
-            for r in 0..n {
-                let jr = j[usize::from(bm.mode_axis[r] != bm.deflection)];
-                let nv = bm.mode_normal(r).map(|c| a.float(c));
+            for t in &si.turns {
+                let nv = t.axis.map(|c| a.float(c));
                 let wn = dot(a, &om, &nv);
-                let ts = a.float(bm.turn_sum(r));
-                ke_extra.push(a.mul_all(&[wn, jr, ts, self.qd[bm.coords[r]]]));
-                for s in (r..n).filter(|&s| bm.same_plane(r, s)) {
-                    let c = bm.shapes.foreshortening(r, s, 1.0) * if s == r { 0.5 } else { 1.0 };
-                    let c = a.float(c);
-                    let (ur, us) = (self.qd[bm.coords[r]], self.qd[bm.coords[s]]);
-                    ke_extra.push(a.mul_all(&[jr, c, inv_l, ur, us]));
-                }
+                ke_extra.push(a.mul_all(&[wn, t.inertia, t.sum, self.qd[t.coord]]));
+            }
+            for &(r, s, x) in &si.pairs {
+                let f = a.float(if r == s { 0.5 } else { 1.0 });
+                ke_extra.push(a.mul_all(&[f, x, self.qd[r], self.qd[s]]));
             }
         }
         if let Some(g) = model.gravity {

@@ -167,8 +167,9 @@ pub struct BeamLoad {
     pub geom: BeamGeom,
     pub feat: Vec<f64>,
     /// The turns of the cross-section there, in order: the body axis each is about and
-    /// the slopes `±φ_k'(x)` of the modes that turn it (zero for the other plane's).
-    pub turns: Vec<(usize, Vec<f64>)>,
+    /// `(coordinate, coefficient)` of the modes that turn it (the slopes `±φ_k'(x)` of a
+    /// plane's modes, `χ_k(x)` of the torsion modes).
+    pub turns: Vec<(usize, Vec<(usize, f64)>)>,
     /// Whether the components are in the deformed section's frame.
     pub section: bool,
 }
@@ -298,35 +299,27 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
     let mut rigid = rigid_inertias(model, &mut ev, frames.len());
     let mut sections = Vec::new();
     for bm in &model.beams {
-        let Some(j) = bm.rotary else { continue };
+        let Some(si) = &bm.sections else { continue };
+        let sev = &mut ev;
         let frame = model.bodies[bm.body].frame;
-        let l = ev.eval(bm.length);
-        let jv = j.map(|e| ev.eval(e));
-        let plane = |i: usize| usize::from(bm.mode_axis[i] != bm.deflection);
-        for (p, d) in bm.planes().into_iter().enumerate() {
-            let (k, _) = bm.normal(d);
-            rigid[frame].i.0[k][k] += jv[p] * l;
-        }
-        let n = bm.shapes.len();
-        let mut mass = Vec::new();
-        for r in 0..n {
-            for s in (0..n).filter(|&s| bm.same_plane(r, s)) {
-                let c = bm.shapes.foreshortening(r, s, 1.0);
-                mass.push((bm.coords[r], bm.coords[s], jv[plane(r)] * c / l));
-            }
+        for &(k, jl) in &si.rigid {
+            rigid[frame].i.0[k][k] += sev.eval(jl);
         }
         sections.push(SectionData {
             frame,
-            modes: (0..n)
-                .map(|r| {
-                    (
-                        bm.coords[r],
-                        jv[plane(r)] * bm.turn_sum(r),
-                        V3(bm.mode_normal(r)),
-                    )
+            modes: (si.turns.iter())
+                .map(|t| (t.coord, sev.eval(t.inertia) * sev.eval(t.sum), V3(t.axis)))
+                .collect(),
+            mass: (si.pairs.iter())
+                .flat_map(|&(r, s, x)| {
+                    let v = sev.eval(x);
+                    if r == s {
+                        vec![(r, s, v)]
+                    } else {
+                        vec![(r, s, v), (s, r, v)]
+                    }
                 })
                 .collect(),
-            mass,
         });
     }
     let gravity = model.gravity.map_or(V3::ZERO, |g| vec3(&mut ev, &g));
@@ -347,13 +340,21 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
     } = beam_elements(model, &mut ev);
     for (fd, f) in frames.iter_mut().zip(&model.frames) {
         if let Some(m) = &f.mount {
-            let (geom, feat, slope) = material(model, &geoms, &mut ev, m.beam, m.x);
+            let (mut geom, feat, slope) = material(model, &geoms, &mut ev, m.beam, m.x);
             let bm = &model.beams[m.beam];
             let translate = !f.trans.iter().all(|&e| model.arena.is_zero(e));
+            let slope = if m.normal == bm.axis {
+                // The twist: a frame of the torsion modes only.
+                let t = twist_coefficients(bm, &mut ev, m.x).unwrap_or_default();
+                geom.coords = t.iter().map(|c| c.0).collect();
+                t.iter().map(|c| c.1).collect()
+            } else {
+                turn_slopes(bm, &slope, m.normal)
+            };
             fd.mount = Some(MountData {
                 geom,
                 feat,
-                slope: turn_slopes(bm, &slope, m.normal),
+                slope,
                 normal: m.normal,
                 translate,
             });
@@ -431,7 +432,11 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         max_modes: model
             .beams
             .iter()
-            .map(|b| b.shapes.len())
+            .map(|b| {
+                b.shapes
+                    .len()
+                    .max(b.torsion.as_ref().map_or(0, |t| t.coords.len()))
+            })
             .max()
             .unwrap_or(0),
         points,
@@ -539,6 +544,14 @@ fn beam_elements(model: &ModelSpec, ev: &mut Evaluator<'_>) -> Beams {
         });
         let ei2 = ev.eval(bm.ei_second);
         beams.stiffness.extend(modal_stiffness(bm, l, [ei, ei2]));
+        if let Some(t) = &bm.torsion {
+            // GJ ∫ χ_k'² dx = GJ a_k² / (2 l), the generator's `kt_k`.
+            let gj = ev.eval(t.gj);
+            for (k, &c) in t.coords.iter().enumerate() {
+                let a = kanegen_frontend::model::Torsion::wave(k);
+                beams.stiffness.push((c, c, 0.5 * a * a * gj / l));
+            }
+        }
         beams.geoms.push(geom);
     }
     beams
@@ -720,14 +733,18 @@ fn state_formulas(
             Location::Material { beam, x } => {
                 let (geom, feat, slope) = material(model, geoms, ev, *beam, *x);
                 let bm = &model.beams[*beam];
-                let turns = bm
+                let mut turns: Vec<(usize, Vec<(usize, f64)>)> = bm
                     .planes()
                     .into_iter()
                     .map(|d| {
                         let (normal, _) = bm.normal(d);
-                        (normal, turn_slopes(bm, &slope, normal))
+                        let s = turn_slopes(bm, &slope, normal);
+                        (normal, bm.coords.iter().copied().zip(s).collect())
                     })
                     .collect();
+                if let Some(t) = twist_coefficients(bm, ev, *x) {
+                    turns.push((bm.axis, t));
+                }
                 Some(BeamLoad {
                     geom,
                     feat,
@@ -751,6 +768,17 @@ fn state_formulas(
         });
     }
     Ok((formulas, gen_forces, loads))
+}
+
+/// The torsion modes of `bm` at abscissa `x`: `(coordinate, χ_k(x/l))`, if it twists.
+fn twist_coefficients(bm: &Beam, ev: &mut Evaluator<'_>, x: Expr) -> Option<Vec<(usize, f64)>> {
+    let t = bm.torsion.as_ref()?;
+    let xi = ev.eval(x) / ev.eval(bm.length);
+    Some(
+        (t.coords.iter().enumerate())
+            .map(|(k, &c)| (c, kanegen_frontend::model::Torsion::shape(k, xi)))
+            .collect(),
+    )
 }
 
 /// The slopes `±φ_k'(x)` of the modes of `bm` that turn its section about the body axis

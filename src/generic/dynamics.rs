@@ -77,7 +77,7 @@ impl Work {
             bias: vec![0.0; data.n_q],
             cf: vec![V3::ZERO; nl],
             cn: vec![V3::ZERO; nl],
-            point: PointScratch::new(nl, nm),
+            point: PointScratch::new(nl.max(nm), nm),
             kin: super::kinematics::Kin::new(data),
             mount_lin: (data.frames.iter())
                 .map(|f| vec![V3::ZERO; f.mount.as_ref().map_or(0, |m| m.geom.n())])
@@ -412,11 +412,9 @@ fn frame_wrenches(data: &Data, w: &mut Work, values: &Values, q: &[f64]) {
         w.point.gather(&bl.geom, q, q);
         // The section's turns at the point (angle, axis in the beam's frame before it).
         let mut r = M3::IDENTITY;
-        let mut axes = [V3::ZERO; 2];
-        for (p, (normal, slope)) in bl.turns.iter().enumerate() {
-            let theta: f64 = (bl.geom.coords.iter().zip(slope))
-                .map(|(&c, s)| s * q[c])
-                .sum();
+        let mut axes = [V3::ZERO; 3];
+        for (p, (normal, coefs)) in bl.turns.iter().enumerate() {
+            let theta: f64 = coefs.iter().map(|&(c, s)| s * q[c]).sum();
             let mut e = V3::ZERO;
             e[*normal] = 1.0;
             axes[p] = r.mul_vec(e);
@@ -430,11 +428,13 @@ fn frame_wrenches(data: &Data, w: &mut Work, values: &Values, q: &[f64]) {
         w.wf[ld.frame] -= force;
         w.wn[ld.frame] -= torque + rho.cross(force);
         for (k, &c) in bl.geom.coords.iter().enumerate() {
-            let mut tk = 0.0;
-            for (p, (_, slope)) in bl.turns.iter().enumerate() {
-                tk += slope[k] * axes[p].dot(torque);
+            w.bias[c] -= w.point.d[k].dot(force);
+        }
+        for (p, (_, coefs)) in bl.turns.iter().enumerate() {
+            let tp = axes[p].dot(torque);
+            for &(c, s) in coefs {
+                w.bias[c] -= s * tp;
             }
-            w.bias[c] -= w.point.d[k].dot(force) + tk;
         }
     }
 }

@@ -29,6 +29,7 @@ const BEAM_FIELDS: &[&str] = &[
     "damping",
     "foreshortening",
     "rotary_inertia",
+    "torsion",
 ];
 
 /// Most modes a beam may have.
@@ -50,6 +51,15 @@ pub(super) struct BeamSpec {
     pub(super) damping: Vec<Formula>,
     pub(super) foreshortening: bool,
     pub(super) rotary: Option<[Expr; 2]>,
+    pub(super) torsion: Option<TorsionSpec>,
+}
+
+/// A beam's `torsion` entry as read.
+pub(super) struct TorsionSpec {
+    pub(super) gj: Expr,
+    pub(super) polar: Expr,
+    pub(super) coords: Vec<Name>,
+    pub(super) damping: Vec<Formula>,
 }
 
 /// The `beam` entry `y` of body `body_name`.
@@ -78,6 +88,10 @@ pub(super) fn read_beam(
     let damping = modal_damping(b, &f, n)?;
     let foreshortening = foreshortening(b, &f)?;
     let rotary = rotary_inertia(b, &f, planes.len())?;
+    let torsion = match f.get("torsion") {
+        Some(t) => Some(torsion(b, t, &f.path("torsion"), body_name)?),
+        None => None,
+    };
     Some(BeamSpec {
         body,
         length: length?,
@@ -93,6 +107,62 @@ pub(super) fn read_beam(
         damping,
         foreshortening,
         rotary,
+        torsion,
+    })
+}
+
+/// `torsion: {modes, GJ, polar_inertia, coordinates, damping}`: the beam twists about its
+/// axis by `n` clamped-free torsion modes (default 1; coordinates `tw1`, `tw2`, … when
+/// absent).
+fn torsion(b: &mut Builder, y: &Yaml, path: &str, body_name: &str) -> Option<TorsionSpec> {
+    let f = b.r.map(
+        y,
+        path,
+        &["modes", "GJ", "polar_inertia", "coordinates", "damping"],
+        &["GJ", "polar_inertia"],
+    )?;
+    let gj = formula(b, &f, "GJ")
+        .and_then(|x| b.positive(&x, &format!("torsional rigidity of beam `{body_name}`")));
+    let polar = formula(b, &f, "polar_inertia")
+        .and_then(|x| b.positive(&x, &format!("polar inertia of beam `{body_name}`")));
+    let n = match f.get("modes") {
+        Some(v) => mode_count(b, v, &f.path("modes"))?,
+        None => 1,
+    };
+    let coords = match f.get("coordinates") {
+        None => (1..=n)
+            .map(|k| Name {
+                text: format!("tw{k}"),
+                span: y.span.start..y.span.start + 1,
+                path: f.path("coordinates"),
+            })
+            .collect(),
+        Some(v) => {
+            let items = b.r.list(v, &f.path("coordinates"))?;
+            if items.len() != n {
+                b.err(ModelError::new(
+                    format!(
+                        "the torsion of beam `{body_name}` has {n} modes but {} coordinate names",
+                        items.len()
+                    ),
+                    Some(v.span.clone()),
+                    f.path("coordinates"),
+                ));
+                return None;
+            }
+            let mut out = Vec::new();
+            for (i, it) in items.iter().enumerate() {
+                out.push(b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))?);
+            }
+            out
+        }
+    };
+    let damping = modal_damping(b, &f, n)?;
+    Some(TorsionSpec {
+        gj: gj?,
+        polar: polar?,
+        coords,
+        damping,
     })
 }
 

@@ -31,7 +31,13 @@ pub(super) fn joint_coordinates(b: &mut Builder, joints: &[JointSpec]) -> Vec<Na
 
 /// Appends the modal coordinates of the beams read so far, each claimed.
 pub(super) fn beam_coordinates(b: &mut Builder, coord_names: &mut Vec<Name>) {
-    let names: Vec<Vec<Name>> = b.beam_specs.iter().map(|s| s.coords.clone()).collect();
+    let names: Vec<Vec<Name>> = (b.beam_specs.iter())
+        .map(|s| {
+            let mut v = s.coords.clone();
+            v.extend(s.torsion.iter().flat_map(|t| t.coords.clone()));
+            v
+        })
+        .collect();
     for name in names.iter().flatten() {
         if b.claim(name, "coordinate") {
             coord_names.push(name.clone());

@@ -8,7 +8,7 @@ use super::bodies::MassSpec;
 use super::builder::{Builder, Scope};
 use super::constants::Constants;
 use super::points::location;
-use super::{Absorber, Beam, Body, Coord, Damper, Element, FieldAtom, PointMass, Spring};
+use super::{Absorber, Beam, Body, Coord, Damper, Element, FieldAtom, PointMass, Spring, Torsion};
 use crate::symbolic::{Expr, ExprArena, Num, Symbol};
 
 /// What the flexible parts add to a model.
@@ -52,8 +52,24 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
     else {
         return;
     };
+    let torsion = match &spec.torsion {
+        Some(t) => {
+            let Some(tc) = (t.coords.iter())
+                .map(|n| b.coord_index.get(&n.text).copied())
+                .collect::<Option<Vec<usize>>>()
+            else {
+                return;
+            };
+            Some(Torsion {
+                gj: t.gj,
+                polar: t.polar,
+                coords: tc,
+            })
+        }
+        None => None,
+    };
     let beam = flex.beams.len();
-    let bm = Beam {
+    let mut bm = Beam {
         body: spec.body,
         name: bodies[spec.body].name.clone(),
         length: spec.length,
@@ -68,7 +84,10 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
         coords,
         foreshortening: spec.foreshortening,
         rotary: spec.rotary,
+        torsion,
+        sections: None,
     };
+    bm.sections = bm.section_inertia(&mut b.arena);
     flex.beams.push(bm.clone());
     let rho = beam_material_point(&mut b.arena, &mut flex.fields, &bm, beam, &b.coords);
     flex.elements.push(Element {
@@ -84,6 +103,36 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
                 coord: bm.coords[i],
                 c,
             });
+        }
+    }
+    if let (Some(t), Some(ts)) = (&bm.torsion, &spec.torsion) {
+        // GJ ∫ χ_k'² dx = GJ a_k² / (2 l); the modes are orthogonal.
+        let a = &mut b.arena;
+        let inv_l = a.pow(bm.length, -1);
+        for (k, &c) in t.coords.iter().enumerate() {
+            let w = Torsion::wave(k);
+            let factor = a.float(0.5 * w * w);
+            let def = a.mul_all(&[factor, t.gj, inv_l]);
+            let name = if flex.beams.len() == 1 {
+                format!("kt{}", k + 1)
+            } else {
+                format!("kt{}_{}", k + 1, bm.name)
+            };
+            let meaning = format!(
+                "torsional stiffness GJ ∫χ{0}'χ{0}' dx of beam `{1}`",
+                k + 1,
+                bm.name
+            );
+            let e = flex.derived.intern(a, name, def, meaning);
+            flex.stiffness.push((c, c, e));
+        }
+        for (k, f) in ts.damping.iter().enumerate() {
+            if let Some(c) = b.value(f, Scope::Params) {
+                flex.dampers.push(Damper {
+                    coord: t.coords[k],
+                    c,
+                });
+            }
         }
     }
 }

@@ -290,6 +290,36 @@ pub struct Beam {
     /// The cross-sections' moment of inertia per unit length about their bending axis,
     /// per plane (`rotary_inertia`; none by default).
     pub rotary: Option<[Expr; 2]>,
+    /// Its twist about its axis, if modelled.
+    pub torsion: Option<Torsion>,
+    /// The inertia of its cross-sections as they turn ([`Beam::section_inertia`], formed
+    /// when the model is built).
+    pub sections: Option<SectionInertia>,
+}
+
+/// The twist of a beam about its axis: `γ(x) = Σ_k χ_k(x) w_k` with the clamped-free
+/// torsion modes `χ_k(x) = sin(a_k x / l)`, `a_k = (2k − 1) π / 2` (unit twist at the
+/// tip).
+#[derive(Clone, Debug)]
+pub struct Torsion {
+    /// Torsional rigidity `GJ`.
+    pub gj: Expr,
+    /// The cross-sections' polar moment of inertia per unit length (`ρ J`).
+    pub polar: Expr,
+    /// Modal coordinate of each torsion mode.
+    pub coords: Vec<usize>,
+}
+
+impl Torsion {
+    /// `a_k` of mode `k` (0-based).
+    pub fn wave(k: usize) -> f64 {
+        (2 * k + 1) as f64 * std::f64::consts::FRAC_PI_2
+    }
+
+    /// `χ_k(ξ)`, `ξ = x/l`.
+    pub fn shape(k: usize, xi: f64) -> f64 {
+        (Torsion::wave(k) * xi).sin()
+    }
 }
 
 impl Beam {
@@ -326,6 +356,108 @@ impl Beam {
     pub fn turn_sum(&self, i: usize) -> f64 {
         self.shapes.shape(i, 0, 1.0) - self.shapes.shape(i, 0, 0.0)
     }
+
+    /// The inertia of the cross-sections as they turn relative to the beam's frame (the
+    /// bending slopes with `rotary_inertia`, the twist with `torsion`), if any.
+    pub(crate) fn section_inertia(&self, a: &mut ExprArena) -> Option<SectionInertia> {
+        if self.rotary.is_none() && self.torsion.is_none() {
+            return None;
+        }
+        let mut out = SectionInertia {
+            rigid: Vec::new(),
+            turns: Vec::new(),
+            pairs: Vec::new(),
+        };
+        let inv_l = a.pow(self.length, -1);
+        if let Some(j) = self.rotary {
+            let plane = |i: usize| usize::from(self.mode_axis[i] != self.deflection);
+            for (p, d) in self.planes().into_iter().enumerate() {
+                out.rigid.push((self.normal(d).0, a.mul(j[p], self.length)));
+            }
+            let n = self.shapes.len();
+            for r in 0..n {
+                let sum = a.float(self.turn_sum(r));
+                out.turns.push(SectionTurn {
+                    coord: self.coords[r],
+                    axis: self.mode_normal(r),
+                    inertia: j[plane(r)],
+                    sum,
+                });
+                for s in (r..n).filter(|&s| self.same_plane(r, s)) {
+                    let c = a.float(self.shapes.foreshortening(r, s, 1.0));
+                    let x = a.mul_all(&[j[plane(r)], c, inv_l]);
+                    out.pairs.push((self.coords[r], self.coords[s], x));
+                }
+            }
+        }
+        if let Some(t) = &self.torsion {
+            let mut e = [0.0; 3];
+            e[self.axis] = 1.0;
+            out.rigid.push((self.axis, a.mul(t.polar, self.length)));
+            for (k, &c) in t.coords.iter().enumerate() {
+                // ∫ χ_k dx = l / a_k, ∫ χ_k χ_l dx = l δ_kl / 2.
+                let w = a.float(1.0 / Torsion::wave(k));
+                let sum = a.mul(w, self.length);
+                out.turns.push(SectionTurn {
+                    coord: c,
+                    axis: e,
+                    inertia: t.polar,
+                    sum,
+                });
+                let half = a.float(0.5);
+                out.pairs
+                    .push((c, c, a.mul_all(&[half, t.polar, self.length])));
+            }
+        }
+        Some(out)
+    }
+
+    /// The twist `γ(x0) = Σ_k sin(a_k x0 / l) w_k` at abscissa `x0` (zero without torsion).
+    pub fn twist_at(&self, a: &mut ExprArena, x0: Expr, q: &[Symbol]) -> Expr {
+        let Some(t) = &self.torsion else {
+            return a.zero();
+        };
+        let inv_l = a.pow(self.length, -1);
+        let xi = a.mul(x0, inv_l);
+        let terms: Vec<Expr> = (t.coords.iter().enumerate())
+            .map(|(k, &c)| {
+                let w = a.float(Torsion::wave(k));
+                let arg = a.mul(w, xi);
+                let s = a.sin(arg);
+                let u = a.sym(q[c]);
+                a.mul(s, u)
+            })
+            .collect();
+        a.add_all(&terms)
+    }
+}
+
+/// The inertia of a beam's cross-sections beyond its frame's rigid motion
+/// ([`Beam::section_inertia`]): each section turns relative to the frame by
+/// `Σ_r turn_r(x) q_r` about the axis of its mode, so its angular momentum about that axis
+/// is `j (ω·axis + Σ turn_r q̇_r)`.
+#[derive(Clone, Debug)]
+pub struct SectionInertia {
+    /// `(body axis, j l)`: the sections' inertia as they turn with the frame.
+    pub rigid: Vec<(usize, Expr)>,
+    /// Per mode that turns the sections.
+    pub turns: Vec<SectionTurn>,
+    /// `(coordinate r, coordinate s, j ∫ turn_r turn_s dx)` for `r ≤ s` (modes turning
+    /// the sections about the same axis).
+    pub pairs: Vec<(usize, usize, Expr)>,
+}
+
+/// A mode that turns a beam's cross-sections ([`SectionInertia`]).
+#[derive(Clone, Debug)]
+pub struct SectionTurn {
+    /// Its coordinate.
+    pub coord: usize,
+    /// The unit body axis the sections turn about.
+    pub axis: [f64; 3],
+    /// The sections' inertia per unit length about it.
+    pub inertia: Expr,
+    /// `∫ turn dx` along the beam.
+    pub sum: Expr,
 }
 
 /// A mass attached to a body's frame whose position in that frame may depend on

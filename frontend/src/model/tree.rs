@@ -414,6 +414,32 @@ fn mount_frame(
             }),
         });
     }
+    // Then the twist about the beam's axis.
+    if bm.torsion.is_some() {
+        let q: Vec<_> = b.coords.iter().map(|c| c.q).collect();
+        let angle = bm.twist_at(&mut b.arena, x, &q);
+        let mut e = [0.0; 3];
+        e[bm.axis] = 1.0;
+        let rot = rotation(&mut b.arena, e, angle);
+        let zero = [b.arena.zero(); 3];
+        let fixed_rot = ident(&mut b.arena);
+        frames.push(Frame {
+            parent: parent_frame,
+            rot,
+            trans: zero,
+            dof: None,
+            fixed_rot,
+            fixed_trans: zero,
+            body: None,
+            joint: Some(joint),
+            mount: Some(Mount {
+                beam,
+                x,
+                normal: bm.axis,
+                angle,
+            }),
+        });
+    }
     Mounting::Follow(frames)
 }
 
