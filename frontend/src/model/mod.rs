@@ -292,7 +292,7 @@ pub struct Beam {
     pub rotary: Option<[Expr; 2]>,
     /// Its twist about its axis, if modelled.
     pub torsion: Option<Torsion>,
-    /// The inertia of its cross-sections as they turn ([`Beam::section_inertia`], formed
+    /// The inertia of its cross-sections as they turn (formed
     /// when the model is built).
     pub sections: Option<SectionInertia>,
 }
@@ -433,7 +433,7 @@ impl Beam {
 }
 
 /// The inertia of a beam's cross-sections beyond its frame's rigid motion
-/// ([`Beam::section_inertia`]): each section turns relative to the frame by
+/// (`Beam::sections`): each section turns relative to the frame by
 /// `Σ_r turn_r(x) q_r` about the axis of its mode, so its angular momentum about that axis
 /// is `j (ω·axis + Σ turn_r q̇_r)`.
 #[derive(Clone, Debug)]
