@@ -417,7 +417,10 @@ impl<'a> Lowering<'a> {
             if negative {
                 coeff = -coeff;
             }
-            num.insert(0, o);
+            // After the factors of the state, so that products of the same state factors
+            // with different constants share them (a prefix of the fold: `u_j u̇_i u̇_l`
+            // once for every modal constant it is multiplied by).
+            num.push(o);
         }
         if num.is_empty() && coeff.abs() == 1.0 {
             num.push(Operand::Lit(1.0));

@@ -214,9 +214,10 @@ fn negative_terms_become_subtractions() {
 #[test]
 fn shared_prefixes_of_sums_and_products_are_computed_once() {
     let mut s = Scratch::new();
-    // Products: the factors in the arena's order (creation order), so sin and cos first.
+    // Products: the factors of the state in the arena's order (creation order), so sin
+    // and cos first, and the constant (of the parameters) last.
     let d = s.parse("m*sin(q1)*cos(q2)*u1");
-    let e = s.parse("m*sin(q1)*cos(q2)*u2");
+    let e = s.parse("k*sin(q1)*cos(q2)*u1");
     let a = s.parse("k + u1*q1 + u2*q2 + q1*q2 + F");
     let b = s.parse("k + u1*q1 + u2*q2 + q1*q2 - u1");
     let c = s.parse("k + u1*q1 + u2*q2 + q1*q2");
