@@ -50,7 +50,7 @@ pub struct FrameData {
     /// Whether the origin never moves from the parent's (no offset, no translation).
     pub at_origin: bool,
     /// For a frame that follows a beam's material point: where on the beam.
-    pub mount: Option<MountData>,
+    pub mount: Option<Box<MountData>>,
 }
 
 /// The material point a frame follows: its features and the slopes `φ_k'(x)` (signed
@@ -229,6 +229,8 @@ pub struct Data {
     pub spring_laws: Formulas,
     /// Bushings.
     pub bushings: Vec<BushingData>,
+    /// Whether some frame follows a beam's material point.
+    pub mounted: bool,
     /// The rotary inertia of beams' cross-sections beyond their frames' (see
     /// `kanegen_derive::kane`'s `section_rotations`).
     pub sections: Vec<SectionData>,
@@ -351,13 +353,13 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
             } else {
                 turn_slopes(bm, &slope, m.normal)
             };
-            fd.mount = Some(MountData {
+            fd.mount = Some(Box::new(MountData {
                 geom,
                 feat,
                 slope,
                 normal: m.normal,
                 translate,
-            });
+            }));
             fd.at_origin = !translate;
         }
     }
@@ -444,6 +446,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         point_springs,
         spring_laws,
         sections,
+        mounted: model.frames.iter().any(|f| f.mount.is_some()),
         bushings: model
             .bushings
             .iter()

@@ -191,6 +191,7 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
 /// The forward step of frame `i`, which follows the material point `mt` of a beam: the
 /// point's position `ρ`, velocity and bias acceleration in the parent (the beam's frame)
 /// and the turn of its section, `θ = Σ φ_k' u_k` about `e_normal`.
+#[inline(never)]
 fn mounted_frame(
     w: &mut Work,
     i: usize,
@@ -241,6 +242,12 @@ fn project(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(usize, 
     if let Some(dof) = fr.dof {
         f(dof.coord, dof.axis.dot(if dof.rotation { wn } else { wf }));
     }
+    project_mount(fr, lin, wn, wf, f);
+}
+
+/// The mount part of [`project`].
+#[inline]
+fn project_mount(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(usize, f64)) {
     if let Some(mt) = &fr.mount {
         for (k, &c) in mt.geom.coords.iter().enumerate() {
             f(c, mt.slope[k] * wn[mt.normal] + lin[k].dot(wf));
@@ -354,6 +361,7 @@ fn element_couplings(data: &Data, w: &Work, el: &Element, m: &mut [f64]) {
 /// matrix entries and bias `j (∫φ_r') α·n`, the frames' gyroscopic moment
 /// `j (Σ ∫φ_r' u̇_r) ω × n`, and the moment `j (∫φ_r') n` of a unit modal acceleration
 /// carried down to every joint below (`kanegen_derive::kane`'s `section_rotations`).
+#[inline(never)]
 fn section_terms(data: &Data, w: &mut Work, qd: &[f64], m: &mut [f64]) {
     let n = data.n_q;
     for sd in &data.sections {
@@ -469,6 +477,7 @@ fn spring_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
 /// `m = E⁻ᵀ τ`, `τ = −(K θ + C θ̇)` (first frame's axes, from the power `τ · θ̇ = m · ω_rel`),
 /// act on the second frame at its end point and, opposite, on the first frame at the same
 /// point.
+#[inline(never)]
 fn bushing_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
     if data.bushings.is_empty() {
         return;
@@ -505,8 +514,13 @@ fn bushing_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
 fn backward_pass(data: &Data, w: &mut Work) {
     for i in (1..data.frames.len()).rev() {
         let fr = &data.frames[i];
-        let bias = &mut w.bias;
-        project(fr, &w.mount_lin[i], w.wn[i], w.wf[i], |c, x| bias[c] += x);
+        if let Some(dof) = fr.dof {
+            w.bias[dof.coord] += dof.axis.dot(if dof.rotation { w.wn[i] } else { w.wf[i] });
+        }
+        if fr.mount.is_some() {
+            let bias = &mut w.bias;
+            project_mount(fr, &w.mount_lin[i], w.wn[i], w.wf[i], |c, x| bias[c] += x);
+        }
         let p = fr.parent;
         if p != 0 {
             let (dn, df) = wrench_to_parent(&w.rot[i], w.trans[i], fr.at_origin, w.wn[i], w.wf[i]);
@@ -521,45 +535,93 @@ fn backward_pass(data: &Data, w: &mut Work) {
 /// The joint block of `M`: each joint's unit-motion wrench of its composite inertia,
 /// carried down the tree and projected on every joint below.
 fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
+    if !data.mounted {
+        return rigid_joint_block(data, w, m);
+    }
     let n = data.n_q;
     for i in 1..data.frames.len() {
         let fr = &data.frames[i];
         let ine = &w.inertia[i];
-        // The wrench of the unit twist (ω, v) of the composite: (I ω + h × v, m v + ω × h).
-        let mut column = |ci: usize, ang: V3, lin: V3| {
-            let (mut wn, mut wf) = (
-                ine.i.mul_vec(ang) + ine.h.cross(lin),
-                ine.m * lin + ang.cross(ine.h),
-            );
-            project(fr, &w.mount_lin[i], wn, wf, |c, x| m[c * n + ci] += x);
-            let mut k = i;
-            while data.frames[k].parent != 0 {
-                let fk = &data.frames[k];
-                (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], fk.at_origin, wn, wf);
-                k = fk.parent;
-                // Both orders of the pair; on the diagonal (a coordinate that moves two
-                // frames of one chain, the two turns of a mount on a beam bending in
-                // two planes) both cross terms.
-                project(&data.frames[k], &w.mount_lin[k], wn, wf, |c, x| {
-                    m[c * n + ci] += x;
-                    m[ci * n + c] += x;
-                });
-            }
-        };
         if let Some(dof) = fr.dof {
-            let (ang, lin) = if dof.rotation {
-                (dof.axis, V3::ZERO)
+            let ci = dof.coord;
+            let (wn, wf) = if dof.rotation {
+                (ine.i.mul_vec(dof.axis), dof.axis.cross(ine.h))
             } else {
-                (V3::ZERO, dof.axis)
+                (ine.h.cross(dof.axis), ine.m * dof.axis)
             };
-            column(dof.coord, ang, lin);
+            m[ci * n + ci] += dof.axis.dot(if dof.rotation { wn } else { wf });
+            carry_column(data, w, m, i, ci, wn, wf);
         }
         if let Some(mt) = &fr.mount {
-            for (k, &c) in mt.geom.coords.iter().enumerate() {
+            // The wrench of the unit twist (ω, v) of the composite: (I ω + h × v,
+            // m v + ω × h), projected on the frame's own twists and carried down.
+            for (k, &ci) in mt.geom.coords.iter().enumerate() {
                 let mut ang = V3::ZERO;
                 ang[mt.normal] = mt.slope[k];
-                column(c, ang, w.mount_lin[i][k]);
+                let lin = w.mount_lin[i][k];
+                let wn = ine.i.mul_vec(ang) + ine.h.cross(lin);
+                let wf = ine.m * lin + ang.cross(ine.h);
+                project(fr, &w.mount_lin[i], wn, wf, |c, x| m[c * n + ci] += x);
+                carry_column(data, w, m, i, ci, wn, wf);
             }
+        }
+    }
+}
+
+/// [`joint_block`] of a model without frames mounted on beams: every frame has at most
+/// one DOF and nothing else (kept apart: the general loop is slower for them).
+fn rigid_joint_block(data: &Data, w: &Work, m: &mut [f64]) {
+    let n = data.n_q;
+    for i in 1..data.frames.len() {
+        let Some(dof) = data.frames[i].dof else {
+            continue;
+        };
+        let ci = dof.coord;
+        let ine = &w.inertia[i];
+        let (mut wn, mut wf) = if dof.rotation {
+            (ine.i.mul_vec(dof.axis), dof.axis.cross(ine.h))
+        } else {
+            (ine.h.cross(dof.axis), ine.m * dof.axis)
+        };
+        m[ci * n + ci] += dof.axis.dot(if dof.rotation { wn } else { wf });
+        let mut k = i;
+        while data.frames[k].parent != 0 {
+            (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], data.frames[k].at_origin, wn, wf);
+            k = data.frames[k].parent;
+            if let Some(dk) = data.frames[k].dof {
+                let x = dk.axis.dot(if dk.rotation { wn } else { wf });
+                m[dk.coord * n + ci] += x;
+                if dk.coord != ci {
+                    m[ci * n + dk.coord] += x;
+                }
+            }
+        }
+    }
+}
+
+/// The column `ci` of `M` below frame `i`: the unit-motion wrench `(wn, wf)` at frame `i`
+/// carried down to the ground, projected on every partial twist on the way (both orders
+/// of each pair; on the diagonal, a coordinate that moves two frames of one chain, the
+/// two turns of a mount on a beam bending in two planes, gets both cross terms).
+#[inline(always)]
+fn carry_column(data: &Data, w: &Work, m: &mut [f64], i: usize, ci: usize, mut wn: V3, mut wf: V3) {
+    let n = data.n_q;
+    let mut k = i;
+    while data.frames[k].parent != 0 {
+        let fk = &data.frames[k];
+        (wn, wf) = wrench_to_parent(&w.rot[k], w.trans[k], fk.at_origin, wn, wf);
+        k = fk.parent;
+        let fr = &data.frames[k];
+        if let Some(dk) = fr.dof {
+            let x = dk.axis.dot(if dk.rotation { wn } else { wf });
+            m[dk.coord * n + ci] += x;
+            m[ci * n + dk.coord] += x;
+        }
+        if fr.mount.is_some() {
+            project_mount(fr, &w.mount_lin[k], wn, wf, |c, x| {
+                m[c * n + ci] += x;
+                m[ci * n + c] += x;
+            });
         }
     }
 }
@@ -708,7 +770,8 @@ pub fn beam_point(
         let (mut quad, mut quad_d) = (0.0, 0.0);
         for k in 0..n {
             let (mut a, mut b) = (0.0, 0.0);
-            for j in (0..n).filter(|&j| g.mode_axis[j] == g.mode_axis[k]) {
+            // (Pairs of modes in different planes have the feature 0.)
+            for j in 0..n {
                 let bkj = feat[g.pair[k * n + j]];
                 a += bkj * u[j];
                 b += bkj * ud[j];
