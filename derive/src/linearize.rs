@@ -8,7 +8,7 @@
 
 use crate::kane::Equations;
 use kanegen_frontend::model::{JacobianMethod, ModelSpec};
-use kanegen_frontend::symbolic::Expr;
+use kanegen_frontend::symbolic::{Expr, ExprArena};
 
 /// `K = ∂r/∂q` and `C = ∂r/∂q̇` (each row-major `n_q × n_q`) and `∂f/∂u`.
 #[derive(Clone)]
@@ -21,9 +21,41 @@ pub struct Jacobians {
     pub input: Vec<Expr>,
 }
 
-/// The residual's Jacobians of derived equations (in the model's arena).
+/// With `jacobians: auto`, the largest equations (nodes of the expression graph of `M`
+/// and `f`) whose Jacobians are formed symbolically; bigger ones get central differences
+/// at run time. Every shipped model is far below it (the largest, soft_capture_3joint,
+/// 2,439 nodes; it asks for numerical Jacobians itself); a cantilever of 12 modes has
+/// 25,877 clamped (symbolic: 0.43 s of generation) and 49,054 on a hub, whose symbolic
+/// Jacobians took 0.8 of its 1.2 s of generation (numerical: 0.37 s in all).
+pub const AUTO_SYMBOLIC_MAX: usize = 30_000;
+
+/// The number of distinct nodes the mass matrix and the forcing of `eq` are made of.
+pub fn equations_size(a: &ExprArena, eq: &Equations) -> usize {
+    let mut seen = vec![false; a.len()];
+    let mut stack: Vec<Expr> = eq.mass_matrix.iter().flatten().copied().collect();
+    stack.extend(eq.forcing.iter().copied());
+    let mut count = 0;
+    while let Some(x) = stack.pop() {
+        if std::mem::replace(&mut seen[x.index()], true) {
+            continue;
+        }
+        count += 1;
+        stack.extend_from_slice(a.node(x).children());
+    }
+    count
+}
+
+/// The residual's Jacobians of derived equations (in the model's arena); with
+/// `jacobians: auto`, the model's method is decided here first ([`AUTO_SYMBOLIC_MAX`]).
 pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
     let n = model.n_q();
+    if model.jacobians == JacobianMethod::Auto {
+        model.jacobians = if equations_size(&model.arena, eq) > AUTO_SYMBOLIC_MAX {
+            JacobianMethod::Numerical
+        } else {
+            JacobianMethod::Symbolic
+        };
+    }
     let a = &mut model.arena;
     let acc: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
     let mut stiffness = Vec::with_capacity(n * n);

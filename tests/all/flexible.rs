@@ -903,3 +903,44 @@ fn an_axial_tip_load_buckles_the_cantilever_at_eulers_load() {
     assert!(w_half < 0.6 * w0 && w_half > 0.4 * w0, "{w0} {w_half}");
     assert!(w_cr.abs() < 1e-6 * w0, "{w_cr} of {w0}");
 }
+
+/// `jacobians: auto` (the default) forms the Jacobians symbolically for equations of
+/// ordinary size and by central differences at run time for very big ones: a cantilever
+/// of 12 modes on a hub (49,000 nodes) gets numerical Jacobians, the same clamped
+/// (26,000) and every shipped model symbolic ones, and an explicit `symbolic` is kept.
+#[test]
+fn auto_jacobians_are_numerical_only_for_very_big_equations() {
+    let beam = |joint: &str, extra: &str| {
+        format!(
+            "{extra}parameters: {{L: 1.0, rho: 0.5, EI: 10.0}}\nbodies:\n  - name: beam\n    beam: {{length: L, mass_per_length: rho, EI: EI, modes: 12}}\njoints:\n  - {joint}\n"
+        )
+    };
+    let hub = "{name: hub, kind: revolute, parent: ground, child: beam, axis: z, coordinate: th}";
+    let clamp = "{name: clamp, kind: fixed, parent: ground, child: beam}";
+    let method = |src: &str| {
+        let text = kanegen_derive::generate(src, "models/b12.yaml").unwrap();
+        let line = text
+            .lines()
+            .find(|l| l.contains("pub const LINEARIZATION_METHOD"))
+            .unwrap()
+            .to_owned();
+        line.contains("central differences")
+    };
+    assert!(method(&beam(hub, "")), "a 12-mode beam on a hub: numerical");
+    assert!(!method(&beam(clamp, "")), "clamped: symbolic");
+    assert!(
+        !method(&beam(hub, "jacobians: symbolic\n")),
+        "asked for: symbolic"
+    );
+    for m in kanegen_models::MODELS {
+        if m.source().contains("jacobians:") {
+            continue;
+        }
+        let b = m.bind(&m.default_parameters());
+        assert!(
+            b.linearization_method().contains("symbolic"),
+            "{}",
+            m.name()
+        );
+    }
+}

@@ -604,8 +604,11 @@ pub struct ModelSpec {
 /// `jacobians`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum JacobianMethod {
-    /// Differentiated symbolically at build time, exact (the default).
+    /// Symbolic, unless the equations are so big that their Jacobians would dominate the
+    /// build (the default; the generator decides, see `kanegen_derive::linearize`).
     #[default]
+    Auto,
+    /// Differentiated symbolically at build time, exact.
     Symbolic,
     /// Central differences of the generated equations at run time: a much smaller module
     /// for big models, about 1e-8 relative.
@@ -722,7 +725,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
         .unwrap_or_default();
     let jacobians = top
         .get("jacobians")
-        .map_or(JacobianMethod::Symbolic, |y| read_jacobians(b, y));
+        .map_or(JacobianMethod::Auto, |y| read_jacobians(b, y));
     if let Some(y) = top.get("parameters") {
         params::read_parameters(b, y);
     }
@@ -937,6 +940,7 @@ fn units(
 /// The `jacobians` field: `symbolic` or `numerical`.
 fn read_jacobians(b: &mut Builder, y: &Yaml) -> JacobianMethod {
     match b.r.text(y, "jacobians").as_deref() {
+        Some("auto") => JacobianMethod::Auto,
         Some("symbolic") => JacobianMethod::Symbolic,
         Some("numerical") => JacobianMethod::Numerical,
         Some(other) => {
@@ -946,7 +950,7 @@ fn read_jacobians(b: &mut Builder, y: &Yaml) -> JacobianMethod {
                     Some(y.span.clone()),
                     "jacobians",
                 )
-                .help("`symbolic` (exact, the default) or `numerical` (central differences at run time: a smaller, faster-building module)"),
+                .help("`auto` (the default: symbolic unless the equations are very big), `symbolic` (exact) or `numerical` (central differences at run time: a smaller, faster-building module)"),
             );
             JacobianMethod::Symbolic
         }
