@@ -13,6 +13,14 @@
 //! each frame's own coordinates so that no product of rotation matrices is ever expanded.
 //! Generalized active forces of springs, dashpots and coordinate inputs add directly;
 //! those of body loads enter as external wrenches, i.e. through the same partial twists.
+//!
+//! Beams, point masses and absorbers are elements that move relative to their frames
+//! (their own rows of `M` and bias, and their couplings with the joints below). A frame
+//! that follows a beam's material point (the first frame of a joint mounted on a beam)
+//! moves relative to its parent by the beam's modal coordinates: its partial twists are
+//! `(φ_k' e_normal, Rᵀ ∂ρ/∂u_k)`, coordinate-dependent, and its forward step adds `ρ̇`,
+//! `ρ̈` and the section's turn rate; every pass sees a frame only through its list of
+//! partial twists (`Partial`).
 
 use crate::mass_integrals::MassIntegrals;
 use kanegen_frontend::geometry::{
