@@ -201,7 +201,7 @@ fn two_plane_beam_errors_are_clear() {
     assert!(e.contains("`EI` is one formula, or a list of two"), "{e}");
     let e = err(&(base(", deflection: [y, z]")
         + "absorbers:\n  - {name: tmd, body: arm, at: 0.5, mass: 0.1, coordinate: s, spring: 1}\n"));
-    assert!(e.contains("has no one local normal"), "{e}");
+    assert!(e.contains("bends in two planes or twists"), "{e}");
 }
 
 /// Torsion (`torsion: {modes, GJ, polar_inertia}`): the numeric solver agrees with the

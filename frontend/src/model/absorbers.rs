@@ -183,9 +183,9 @@ fn slider_direction(
         };
         // The local normal of the deformed beam: −sin α along the beam, cos α across.
         let bm = &flex.beams[beam];
-        if bm.second.is_some() {
+        if bm.second.is_some() || bm.torsion.is_some() {
             b.err(ModelError::new(
-                "a beam that bends in two planes has no one local normal: give the absorber a `direction` (an axis of the beam's body)",
+                "the local normal of a beam that bends in two planes or twists is not one direction of its plane: give the absorber a `direction` (an axis of the beam's body)",
                 spec.direction.as_ref().map_or(Some(spec.at.span.clone()), |y| Some(y.span.clone())),
                 dir_path,
             ));
