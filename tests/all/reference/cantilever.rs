@@ -114,3 +114,61 @@ impl Shape {
         self.c * self.raw(x / self.l)[2] / (self.l * self.l)
     }
 }
+
+/// Modes per beam plane in the oracles that use [`Station`].
+pub const MODES: usize = 2;
+
+/// What the kinematics need at one abscissa: `x`, `phi_i(x)`, `phi_i'(x)`, `B_ij(x)` of
+/// the two shapes of a plane.
+#[derive(Clone, Copy, Debug)]
+pub struct Station {
+    pub x: f64,
+    pub phi: [f64; MODES],
+    pub dphi: [f64; MODES],
+    pub b: [[f64; MODES]; MODES],
+}
+
+/// A quadrature node of a beam: its station and its mass element `rho * w`.
+#[derive(Clone, Copy)]
+pub struct Node {
+    pub st: Station,
+    pub dm: f64,
+}
+
+/// The station of `shapes` at `x`, with `B_ij(x)` by `panels_b` panels of the
+/// Gauss-Legendre rule `base` over `[0, x]`.
+pub fn station(shapes: &[Shape; MODES], x: f64, panels_b: usize, base: &[(f64, f64)]) -> Station {
+    let mut b = [[0.0; MODES]; MODES];
+    for &(xi, w) in &super::quadrature::composite_rule(0.0, x, panels_b, base) {
+        let d = [shapes[0].dphi(xi), shapes[1].dphi(xi)];
+        for i in 0..MODES {
+            for j in 0..MODES {
+                b[i][j] += w * d[i] * d[j];
+            }
+        }
+    }
+    Station {
+        x,
+        phi: [shapes[0].phi(x), shapes[1].phi(x)],
+        dphi: [shapes[0].dphi(x), shapes[1].dphi(x)],
+        b,
+    }
+}
+
+/// The nodes of a beam of length `l` and mass per length `rho`: `panels` panels of `base`.
+pub fn nodes(
+    shapes: &[Shape; MODES],
+    l: f64,
+    rho: f64,
+    panels: usize,
+    panels_b: usize,
+    base: &[(f64, f64)],
+) -> Vec<Node> {
+    super::quadrature::composite_rule(0.0, l, panels, base)
+        .iter()
+        .map(|&(x, w)| Node {
+            st: station(shapes, x, panels_b, base),
+            dm: rho * w,
+        })
+        .collect()
+}

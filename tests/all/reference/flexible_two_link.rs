@@ -29,7 +29,7 @@
 //! Coordinates in the model's order (joints first, then the beams' modes):
 //! `q = [th1, th2, u11, u12, u21, u22]`.
 
-use super::cantilever::{Shape, cantilever_root};
+use super::cantilever::{MODES, Node, Shape, Station, cantilever_root, nodes, station};
 use super::dual::{Dual, Scalar};
 use super::quadrature::{composite_rule, gauss_legendre};
 use nalgebra::{DMatrix, DVector};
@@ -37,7 +37,6 @@ use nalgebra::{DMatrix, DVector};
 /// Number of coordinates.
 pub const NQ: usize = 6;
 /// Modes per beam.
-const MODES: usize = 2;
 /// Gauss-Legendre points per panel.
 const GL_POINTS: usize = 20;
 /// Panels over a beam's length for the kinetic energy and the modal stiffness.
@@ -110,22 +109,6 @@ impl Params {
 // Beams
 // ---------------------------------------------------------------------------
 
-/// What the kinematics need at one abscissa: `x`, `phi_i(x)`, `phi_i'(x)`, `B_ij(x)`.
-#[derive(Clone, Copy, Debug)]
-pub struct Station {
-    pub x: f64,
-    pub phi: [f64; MODES],
-    pub dphi: [f64; MODES],
-    pub b: [[f64; MODES]; MODES],
-}
-
-/// A quadrature node of a beam: its station and its mass element `rho * w`.
-#[derive(Clone, Copy)]
-struct Node {
-    st: Station,
-    dm: f64,
-}
-
 /// Everything about one beam that depends on the parameters only.
 pub struct Beam {
     pub shapes: [Shape; MODES],
@@ -142,31 +125,9 @@ impl Beam {
     fn new(l: f64, rho: f64, ei: f64, panels: usize, panels_b: usize) -> Beam {
         let shapes = [Shape::new(1, l), Shape::new(2, l)];
         let base = gauss_legendre(GL_POINTS);
-        let station = |x: f64| {
-            let mut b = [[0.0; MODES]; MODES];
-            for &(xi, w) in &composite_rule(0.0, x, panels_b, &base) {
-                let d = [shapes[0].dphi(xi), shapes[1].dphi(xi)];
-                for i in 0..MODES {
-                    for j in 0..MODES {
-                        b[i][j] += w * d[i] * d[j];
-                    }
-                }
-            }
-            Station {
-                x,
-                phi: [shapes[0].phi(x), shapes[1].phi(x)],
-                dphi: [shapes[0].dphi(x), shapes[1].dphi(x)],
-                b,
-            }
-        };
+        let station = |x: f64| station(&shapes, x, panels_b, &base);
         let rule = composite_rule(0.0, l, panels, &base);
-        let nodes = rule
-            .iter()
-            .map(|&(x, w)| Node {
-                st: station(x),
-                dm: rho * w,
-            })
-            .collect();
+        let nodes = nodes(&shapes, l, rho, panels, panels_b, &base);
         let mut k = [[0.0; MODES]; MODES];
         let mut mass = [[0.0; MODES]; MODES];
         for &(x, w) in &rule {

@@ -52,7 +52,7 @@
 //! below compare everything, with and without the head's centre of mass off its frame
 //! origin (the offset is what made the term nonzero).
 
-use super::cantilever::{Shape, cantilever_root};
+use super::cantilever::{MODES, Node, Shape, Station, cantilever_root, nodes, station};
 use super::dual::{Dual, Scalar};
 use super::quadrature::{composite_rule, gauss_legendre};
 use nalgebra::{DMatrix, DVector};
@@ -60,7 +60,6 @@ use nalgebra::{DMatrix, DVector};
 /// Number of coordinates.
 pub const NQ: usize = 8;
 /// Modes per plane.
-const MODES: usize = 2;
 /// Index of `u1` (first y mode) and `u3` (first z mode) in `q`.
 const UY: usize = 4;
 const UZ: usize = 6;
@@ -178,23 +177,6 @@ impl Params {
 // The beam's constants
 // ---------------------------------------------------------------------------
 
-/// What the kinematics need at one abscissa: `x`, `phi_i(x)`, `phi_i'(x)`, `B_ij(x)` of
-/// the shapes `i, j = 1, 2` of a plane (both planes use the same shapes).
-#[derive(Clone, Copy, Debug)]
-struct Station {
-    x: f64,
-    phi: [f64; MODES],
-    dphi: [f64; MODES],
-    b: [[f64; MODES]; MODES],
-}
-
-/// A quadrature node of the beam: its station and mass element `rho * w`.
-#[derive(Clone, Copy)]
-struct Node {
-    st: Station,
-    dm: f64,
-}
-
 /// The parameter-only precomputation of the model.
 pub struct Model {
     p: Params,
@@ -223,31 +205,9 @@ impl Model {
         let l = p.l;
         let shapes = [Shape::new(1, l), Shape::new(2, l)];
         let base = gauss_legendre(GL_POINTS);
-        let station = |x: f64| {
-            let mut b = [[0.0; MODES]; MODES];
-            for &(xi, w) in &composite_rule(0.0, x, panels_b, &base) {
-                let d = [shapes[0].dphi(xi), shapes[1].dphi(xi)];
-                for i in 0..MODES {
-                    for j in 0..MODES {
-                        b[i][j] += w * d[i] * d[j];
-                    }
-                }
-            }
-            Station {
-                x,
-                phi: [shapes[0].phi(x), shapes[1].phi(x)],
-                dphi: [shapes[0].dphi(x), shapes[1].dphi(x)],
-                b,
-            }
-        };
+        let station = |x: f64| station(&shapes, x, panels_b, &base);
         let rule = composite_rule(0.0, l, panels, &base);
-        let nodes = rule
-            .iter()
-            .map(|&(x, w)| Node {
-                st: station(x),
-                dm: p.rho * w,
-            })
-            .collect();
+        let nodes = nodes(&shapes, l, p.rho, panels, panels_b, &base);
         let mut kk = [[0.0; MODES]; MODES];
         let mut modal_mass = [[0.0; MODES]; MODES];
         for &(x, w) in &rule {
