@@ -84,7 +84,7 @@ pub(super) fn read_beam(
         .collect();
     let normalization = normalization(b, &f)?;
     let shapes = mode_shapes(b, &f, &counts, normalization)?;
-    let coords = modal_coordinates(b, &f, y, n, body_name)?;
+    let coords = modal_coordinates(b, &f, y, n, ("u", &format!("beam `{body_name}`")))?;
     let damping = modal_damping(b, &f, n)?;
     let foreshortening = foreshortening(b, &f)?;
     let rotary = rotary_inertia(b, &f, planes.len())?;
@@ -129,34 +129,8 @@ fn torsion(b: &mut Builder, y: &Yaml, path: &str, body_name: &str) -> Option<Tor
         Some(v) => mode_count(b, v, &f.path("modes"))?,
         None => 1,
     };
-    let coords = match f.get("coordinates") {
-        None => (1..=n)
-            .map(|k| Name {
-                text: format!("tw{k}"),
-                span: y.span.start..y.span.start + 1,
-                path: f.path("coordinates"),
-            })
-            .collect(),
-        Some(v) => {
-            let items = b.r.list(v, &f.path("coordinates"))?;
-            if items.len() != n {
-                b.err(ModelError::new(
-                    format!(
-                        "the torsion of beam `{body_name}` has {n} modes but {} coordinate names",
-                        items.len()
-                    ),
-                    Some(v.span.clone()),
-                    f.path("coordinates"),
-                ));
-                return None;
-            }
-            let mut out = Vec::new();
-            for (i, it) in items.iter().enumerate() {
-                out.push(b.r.name(it, &format!("{}[{i}]", f.path("coordinates")))?);
-            }
-            out
-        }
-    };
+    let what = format!("the torsion of beam `{body_name}`");
+    let coords = modal_coordinates(b, &f, y, n, ("tw", &what))?;
     let damping = modal_damping(b, &f, n)?;
     Some(TorsionSpec {
         gj: gj?,
@@ -582,19 +556,20 @@ fn normalization(b: &mut Builder, f: &Fields<'_>) -> Option<Normalization> {
     }
 }
 
-/// `coordinates`: one name per mode, `u1`, `u2`… when absent.
+/// `coordinates`: one name per mode, `PREFIX1`, `PREFIX2`… when absent (`u` for the
+/// bending modes, `tw` for the torsion modes; `what` names them in messages).
 fn modal_coordinates(
     b: &mut Builder,
     f: &Fields<'_>,
     y: &Yaml,
     n: usize,
-    body_name: &str,
+    (prefix, what): (&str, &str),
 ) -> Option<Vec<Name>> {
     let Some(v) = f.get("coordinates") else {
         return Some(
             (1..=n)
                 .map(|k| Name {
-                    text: format!("u{k}"),
+                    text: format!("{prefix}{k}"),
                     span: y.span.start..y.span.start + 1,
                     path: f.path("coordinates"),
                 })
@@ -604,10 +579,7 @@ fn modal_coordinates(
     let items = b.r.list(v, &f.path("coordinates"))?;
     if items.len() != n {
         b.err(ModelError::new(
-            format!(
-                "beam `{body_name}` has {n} modes but {} coordinate names",
-                items.len()
-            ),
+            format!("{what} has {n} modes but {} coordinate names", items.len()),
             Some(v.span.clone()),
             f.path("coordinates"),
         ));
