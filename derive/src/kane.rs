@@ -755,8 +755,7 @@ impl<'m> Derivation<'m> {
                     let v = self.integ.integrate(a, el, e);
                     mm[k][kl] = a.add(mm[k][kl], v);
                 }
-                let e = dot(a, &em.d[j], &ab);
-                let v = self.integ.integrate(a, el, e);
+                let v = self.integ.integrate_dot(a, el, &em.d[j], &ab);
                 self.bias[k] = a.add(self.bias[k], v);
                 let mut fo = self.integ.integrate3(a, el, &em.d[j]);
                 let rxd = cross(a, &el.rho, &em.d[j]);

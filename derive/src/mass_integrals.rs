@@ -33,6 +33,14 @@ type NodeTable = Rc<(Vec<f64>, Vec<f64>)>;
 /// The values and sizes of every pair's `C_ij` at the composite rule's nodes.
 type ForeTables = Rc<(Vec<Vec<f64>>, Vec<Vec<f64>>)>;
 
+/// The fewest modes of a beam whose sums `∫ p · q dm` are grouped by the shared factor
+/// ([`MassIntegrals::integrate_dot`]). Grouped, terms that cancel in the expansion stay as
+/// their two halves, which costs a few operations and the readability of small models'
+/// printed equations (System A's `f3`); with many modes the sharing wins by far (a
+/// 12-mode cantilever's `dynamics`: 35,880 operations expanded, 24,648 grouped; 3 modes,
+/// spinup_beam: 632 and 592).
+pub const GROUPED_FROM_MODES: usize = 4;
+
 /// Integrates expressions over elements, caching expansions and modal constants.
 pub struct MassIntegrals {
     beams: Vec<Beam>,
@@ -49,6 +57,8 @@ pub struct MassIntegrals {
     fore_tables: FxHashMap<usize, ForeTables>,
     /// The model's registry of derived constants, which the modal constants join.
     registry: Constants,
+    /// [`MassIntegrals::weighted`]'s sums, by expression and monomial.
+    weighted: FxHashMap<(Expr, Mono), Expr>,
 }
 
 impl MassIntegrals {
@@ -69,6 +79,7 @@ impl MassIntegrals {
             node_values: FxHashMap::default(),
             fore_tables: FxHashMap::default(),
             registry: constants,
+            weighted: FxHashMap::default(),
         }
     }
 
@@ -89,6 +100,64 @@ impl MassIntegrals {
             out.push(a.mul(*coeff, k));
         }
         a.add_all(&out)
+    }
+
+    /// `∫ p · q dm`; for a beam of [`GROUPED_FROM_MODES`] modes or more grouped for sharing: `Σ_c Σ_a p_ca w_ca` with
+    /// `w_ca = Σ_b (∫ F_a F_b dm) q_cb` over the field monomials `F` of the components'
+    /// expansions. The same modal constants as [`MassIntegrals::integrate`] of the dot
+    /// product, summed in another order; `w` is formed once per component of `q` and
+    /// monomial of `p`, so many `p` against one `q` (the modes' partial velocities against
+    /// the bias acceleration) share it.
+    pub fn integrate_dot(
+        &mut self,
+        a: &mut ExprArena,
+        el: &Element,
+        p: &[Expr; 3],
+        q: &[Expr; 3],
+    ) -> Expr {
+        let grouped = el
+            .beam
+            .filter(|&b| self.beams[b].shapes.len() >= GROUPED_FROM_MODES);
+        let Some(beam) = grouped else {
+            let d = kanegen_frontend::geometry::dot(a, p, q);
+            return self.integrate(a, el, d);
+        };
+        let mut out = Vec::new();
+        for c in 0..3 {
+            if a.is_zero(p[c]) || a.is_zero(q[c]) {
+                continue;
+            }
+            let pe = self.expand(a, p[c]);
+            for (mp, cp) in pe.iter() {
+                let w = self.weighted(a, beam, q[c], mp);
+                out.push(a.mul(*cp, w));
+            }
+        }
+        a.add_all(&out)
+    }
+
+    /// `Σ_b (∫ F_mp F_b dm) q_b` over the expansion `Σ_b q_b F_b` of `q` (cached).
+    fn weighted(&mut self, a: &mut ExprArena, beam: usize, q: Expr, mp: &Mono) -> Expr {
+        if let Some(&w) = self.weighted.get(&(q, mp.clone())) {
+            return w;
+        }
+        let qe = self.expand(a, q);
+        let mut terms = Vec::with_capacity(qe.len());
+        for (mq, cq) in qe.iter() {
+            let mut m = mp.clone();
+            for &(f, pw) in mq {
+                match m.iter_mut().find(|(g, _)| *g == f) {
+                    Some(slot) => slot.1 += pw,
+                    None => m.push((f, pw)),
+                }
+            }
+            m.sort();
+            let k = self.constant(a, beam, &m);
+            terms.push(a.mul(*cq, k));
+        }
+        let w = a.add_all(&terms);
+        self.weighted.insert((q, mp.clone()), w);
+        w
     }
 
     /// `∫ v dm` for each component.
