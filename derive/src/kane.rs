@@ -579,20 +579,19 @@ impl<'m> Derivation<'m> {
                 let tn = mat_vec(a, &rl, &load.torque);
                 (mat_t_vec(a, &rb, &fnn), mat_t_vec(a, &rb, &tn))
             };
-            // Components in the deformed section's frame: turned by the slope θ from the
-            // beam's axis towards its deflection (a rotation about the normal; for a beam
-            // bending in two planes, then about the second plane's normal).
-            let turns = match load.location {
+            // Components in the deformed section's frame: turned as the section turns
+            // (`Beam::section_turns`: by each plane's slope about its normal, then the twist).
+            let turns: Vec<([f64; 3], Expr)> = match load.location {
                 Location::Material { beam, x } => {
-                    let bm = &model.beams[beam];
-                    let mut t = section_turns(a, bm, &load.slope);
-                    if bm.torsion.is_some() {
-                        let q: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
-                        let mut e = [0.0; 3];
-                        e[bm.axis] = 1.0;
-                        t.push((e, bm.twist_at(a, x, &q)));
-                    }
-                    t
+                    let q: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
+                    let turns = model.beams[beam].section_turns(a, &load.slope, x, &q);
+                    (turns.into_iter())
+                        .map(|(k, angle)| {
+                            let mut e = [0.0; 3];
+                            e[k] = 1.0;
+                            (e, angle)
+                        })
+                        .collect()
                 }
                 Location::Rigid(_) => Vec::new(),
             };
@@ -1152,26 +1151,6 @@ impl<'m> Derivation<'m> {
         }
         (rotations, angular_velocities)
     }
-}
-
-/// The turns of a beam's cross-section at a material point with slopes `slopes` (one per
-/// plane): for each bending plane, the unit body axis `e` it turns about (`±` the normal
-/// `axis × deflection`) and the angle about `e` (`±` the slope), in the order they apply.
-pub(crate) fn section_turns(
-    a: &mut ExprArena,
-    bm: &kanegen_frontend::model::Beam,
-    slopes: &[Expr; 2],
-) -> Vec<([f64; 3], Expr)> {
-    bm.planes()
-        .into_iter()
-        .zip(slopes)
-        .map(|(defl, &slope)| {
-            let (normal, positive) = bm.normal(defl);
-            let mut e = [0.0; 3];
-            e[normal] = 1.0;
-            (e, if positive { slope } else { a.neg(slope) })
-        })
-        .collect()
 }
 
 /// The partial twist of a frame relative to its parent for one coordinate, in the

@@ -53,11 +53,6 @@ pub struct Work {
 }
 
 impl Work {
-    /// The rotation frame → ground of frame `f` from the absolute kinematics.
-    fn kin_rot(&self, f: usize) -> M3 {
-        self.kin.rotation(f)
-    }
-
     /// Buffers for `data`.
     pub fn new(data: &Data) -> Work {
         let nf = data.frames.len();
@@ -135,8 +130,12 @@ pub fn evaluate(
     }
     section_terms(data, w, qd, m);
     frame_wrenches(data, w, values, q);
-    spring_wrenches(data, w, q, qd);
-    bushing_wrenches(data, w, q, qd);
+    // The elements between bodies need the absolute kinematics: formed once for both.
+    if !(data.point_springs.is_empty() && data.bushings.is_empty()) {
+        super::kinematics::frames(data, &mut w.kin, q, Some(qd), None);
+        spring_wrenches(data, w, q, qd);
+        bushing_wrenches(data, w);
+    }
     backward_pass(data, w);
     joint_block(data, w, m);
     active_forces(data, &w.bias, values, q, qd, f);
@@ -449,12 +448,8 @@ fn frame_wrenches(data: &Data, w: &mut Work, values: &Values, q: &[f64]) {
 
 /// The springs between points as loads on their ends' frames: the tension pulls end 1
 /// towards end 2 and end 2 towards end 1; an end on a beam also takes its share through the
-/// deflection's partial velocities.
+/// deflection's partial velocities (after the absolute kinematics at `q`, `qd`).
 fn spring_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
-    if data.point_springs.is_empty() {
-        return;
-    }
-    super::kinematics::frames(data, &mut w.kin, q, Some(qd), None);
     let states = super::kinematics::point_springs(data, &mut w.kin, q, qd);
     for (s, st) in data.point_springs.iter().zip(states) {
         for (e, end) in s.ends.iter().enumerate() {
@@ -476,13 +471,9 @@ fn spring_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
 /// The bushings as loads on their frames: `f = −(K δ + C δ̇)` and the moment
 /// `m = E⁻ᵀ τ`, `τ = −(K θ + C θ̇)` (first frame's axes, from the power `τ · θ̇ = m · ω_rel`),
 /// act on the second frame at its end point and, opposite, on the first frame at the same
-/// point.
+/// point (after the absolute kinematics at `q`, `qd`).
 #[inline(never)]
-fn bushing_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
-    if data.bushings.is_empty() {
-        return;
-    }
-    super::kinematics::frames(data, &mut w.kin, q, Some(qd), None);
+fn bushing_wrenches(data: &Data, w: &mut Work) {
     for b in &data.bushings {
         let st = super::kinematics::bushing_state(b, &w.kin, true);
         let g = |i: usize| -(b.k[i] * st.y[i] + b.c[i] * st.yd[i]);
@@ -498,7 +489,7 @@ fn bushing_wrenches(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
         let m = super::kinematics::solve3(&et, tau);
         // On the second frame (its own axes), at its end point.
         let ((f1, _), (f2, a2)) = (b.ends[0], b.ends[1]);
-        let r2 = w.kin_rot(f2);
+        let r2 = w.kin.rotation(f2);
         let (fw, mw) = (st.rot1.mul_vec(f), st.rot1.mul_vec(m));
         let (f_b, m_b) = (r2.tr_mul_vec(fw), r2.tr_mul_vec(mw));
         w.wf[f2] -= f_b;

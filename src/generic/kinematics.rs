@@ -299,36 +299,34 @@ pub fn body_angular_velocities(data: &Data, k: &Kin, out: &mut [[f64; 3]]) {
     }
 }
 
-/// Potential energy at `q`: springs, modal stiffness, and gravity on the rigid masses and
-/// on every element at its current position (calls [`frames`] when there is gravity).
+/// Potential energy at `q`: springs, modal stiffness, springs between points, bushings,
+/// and gravity on the rigid masses and on every element at its current position (calls
+/// [`frames`] once when one of the last three needs it).
 pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
     let mut v = 0.0;
     for &(c, stiffness, rest) in &data.springs {
         v += 0.5 * stiffness * (q[c] - rest).powi(2);
     }
-    if !data.point_springs.is_empty() {
+    let g = data.gravity;
+    if !(data.point_springs.is_empty() && data.bushings.is_empty() && g == V3::ZERO) {
+        // The rates are not read: the energies are of the positions only.
         frames(data, k, q, Some(q), None);
-        for st in point_springs(data, k, q, q) {
-            v += st.energy;
-        }
+    }
+    for st in point_springs(data, k, q, q) {
+        v += st.energy;
     }
     for &(i, j, kij) in &data.stiffness {
         v += 0.5 * kij * q[i] * q[j];
     }
-    if !data.bushings.is_empty() {
-        frames(data, k, q, None, None);
-        for b in &data.bushings {
-            let st = bushing_state(b, k, false);
-            v += (0..6)
-                .map(|i| 0.5 * b.k[i] * st.y[i] * st.y[i])
-                .sum::<f64>();
-        }
+    for b in &data.bushings {
+        let st = bushing_state(b, k, false);
+        v += (0..6)
+            .map(|i| 0.5 * b.k[i] * st.y[i] * st.y[i])
+            .sum::<f64>();
     }
-    let g = data.gravity;
     if g == V3::ZERO {
         return v;
     }
-    frames(data, k, q, None, None);
     // −g · Σ (m o + R h) over the frames, with the elements' mass and first moment.
     let mut mass = vec![0.0; data.frames.len()];
     let mut moment = vec![V3::ZERO; data.frames.len()];
@@ -502,21 +500,13 @@ pub fn bushing_state(b: &super::bind::BushingData, k: &Kin, rates: bool) -> Bush
     }
 }
 
-/// `x` with `m x = b` (Cramer's rule; `m` is well conditioned away from `β = ±π/2`).
+/// `x` with `m x = b` (`m` is well conditioned away from `β = ±π/2`; NaN where singular).
 pub fn solve3(m: &M3, b: V3) -> V3 {
-    let a = &m.0;
-    let det = |c0: [f64; 3], c1: [f64; 3], c2: [f64; 3]| {
-        c0[0] * (c1[1] * c2[2] - c1[2] * c2[1]) - c1[0] * (c0[1] * c2[2] - c0[2] * c2[1])
-            + c2[0] * (c0[1] * c1[2] - c0[2] * c1[1])
-    };
-    let col = |j: usize| [a[0][j], a[1][j], a[2][j]];
-    let (c0, c1, c2) = (col(0), col(1), col(2));
-    let d = det(c0, c1, c2);
-    V3([
-        det(b.0, c1, c2) / d,
-        det(c0, b.0, c2) / d,
-        det(c0, c1, b.0) / d,
-    ])
+    let a = nalgebra::Matrix3::from_fn(|i, j| m.0[i][j]);
+    match a.lu().solve(&nalgebra::Vector3::from(b.0)) {
+        Some(x) => V3([x[0], x[1], x[2]]),
+        None => V3([f64::NAN; 3]),
+    }
 }
 
 /// One spring between points at a state ([`point_springs`]).

@@ -412,6 +412,31 @@ impl Beam {
         Some(out)
     }
 
+    /// The turns of the cross-section at abscissa `x0` with slopes `slopes` (one per plane,
+    /// [`Beam::planes`]), in the order they apply: for each bending plane the body axis
+    /// `±(axis × deflection)` it turns about and the angle about that axis (`±` the slope,
+    /// so that the axis turns towards the deflection), then with torsion the twist about
+    /// the beam's axis. Mounts on the beam and section loads turn by them; `q` are the
+    /// coordinates' symbols.
+    pub fn section_turns(
+        &self,
+        a: &mut ExprArena,
+        slopes: &[Expr; 2],
+        x0: Expr,
+        q: &[Symbol],
+    ) -> Vec<(usize, Expr)> {
+        let mut turns: Vec<(usize, Expr)> = (self.planes().into_iter().zip(slopes))
+            .map(|(d, &slope)| {
+                let (k, positive) = self.normal(d);
+                (k, if positive { slope } else { a.neg(slope) })
+            })
+            .collect();
+        if self.torsion.is_some() {
+            turns.push((self.axis, self.twist_at(a, x0, q)));
+        }
+        turns
+    }
+
     /// The twist `γ(x0) = Σ_k sin(a_k x0 / l) w_k` at abscissa `x0` (zero without torsion).
     pub fn twist_at(&self, a: &mut ExprArena, x0: Expr, q: &[Symbol]) -> Expr {
         let Some(t) = &self.torsion else {

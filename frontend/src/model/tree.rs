@@ -378,16 +378,11 @@ fn mount_frame(
         return Mounting::Refused;
     };
     let bm = &flex.beams[beam];
+    let q: Vec<_> = b.coords.iter().map(|c| c.q).collect();
+    let turns = bm.section_turns(&mut b.arena, &slopes, x, &q);
     let mut frames = Vec::new();
-    for (k, defl) in bm.planes().into_iter().enumerate() {
-        // The section turns about the normal n = axis × deflection by the slope; about
-        // the body axis e_k = ±n by ± the slope. The first frame also moves to the point.
-        let (normal, positive) = bm.normal(defl);
-        let angle = if positive {
-            slopes[k]
-        } else {
-            b.arena.neg(slopes[k])
-        };
+    // One frame per turn of the section; the first also moves to the material point.
+    for (k, (normal, angle)) in turns.into_iter().enumerate() {
         let mut e = [0.0; 3];
         e[normal] = 1.0;
         let rot = rotation(&mut b.arena, e, angle);
@@ -410,32 +405,6 @@ fn mount_frame(
                 beam,
                 x,
                 normal,
-                angle,
-            }),
-        });
-    }
-    // Then the twist about the beam's axis.
-    if bm.torsion.is_some() {
-        let q: Vec<_> = b.coords.iter().map(|c| c.q).collect();
-        let angle = bm.twist_at(&mut b.arena, x, &q);
-        let mut e = [0.0; 3];
-        e[bm.axis] = 1.0;
-        let rot = rotation(&mut b.arena, e, angle);
-        let zero = [b.arena.zero(); 3];
-        let fixed_rot = ident(&mut b.arena);
-        frames.push(Frame {
-            parent: parent_frame,
-            rot,
-            trans: zero,
-            dof: None,
-            fixed_rot,
-            fixed_trans: zero,
-            body: None,
-            joint: Some(joint),
-            mount: Some(Mount {
-                beam,
-                x,
-                normal: bm.axis,
                 angle,
             }),
         });
