@@ -155,6 +155,8 @@ impl Formulas {
 
     /// Evaluates every formula at `(t, q, q̇, u, p)` into `out`. Panics on slices of the
     /// wrong lengths.
+    /// `qd` may be shorter than `q` (a model with fewer speeds than coordinates): the rates
+    /// beyond it are zero (no formula holds them).
     pub fn eval(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], p: &[f64], out: &mut Values) {
         if self.arena.is_empty() {
             return;
@@ -162,7 +164,7 @@ impl Formulas {
         let l = &self.symbols;
         let n = l.n_q();
         assert!(
-            q.len() == n && qd.len() == n && u.len() == l.n_inputs && p.len() == l.params.len(),
+            q.len() == n && qd.len() <= n && u.len() == l.n_inputs && p.len() == l.params.len(),
             "formulas of {n} coordinates, {} inputs and {} parameters evaluated at {}, {}, {} and {} values",
             l.n_inputs,
             l.params.len(),
@@ -175,6 +177,7 @@ impl Formulas {
         out.state.push(t);
         out.state.extend_from_slice(q);
         out.state.extend_from_slice(qd);
+        out.state.resize(1 + 2 * n, 0.0);
         out.state.extend_from_slice(u);
         out.state.extend_from_slice(p);
         self.arena.eval_nodes(&out.state, &mut out.nodes);
@@ -216,7 +219,10 @@ impl<'m> Import<'m> {
         roles[model.time.index()] = Role::State(formulas.time());
         for (i, c) in model.coords.iter().enumerate() {
             roles[c.q.index()] = Role::State(formulas.coordinate(i));
-            roles[c.u.index()] = Role::State(formulas.rate(i));
+        }
+        // Speed `k` stands where coordinate `k`'s rate does (the front end aligns them).
+        for (k, s) in model.speeds.iter().enumerate() {
+            roles[s.u.index()] = Role::State(formulas.rate(k));
         }
         for (i, (_, s)) in model.inputs.iter().enumerate() {
             roles[s.index()] = Role::State(formulas.input(i));

@@ -32,7 +32,9 @@ use kanegen_frontend::symbolic::{Expr, ExprArena, Func, Op, Symbol};
 /// The derived equations of one model; every expression lives in the model's arena.
 #[derive(Clone)]
 pub struct Equations {
-    /// `M(q)`, symmetric, `n_q × n_q`: the coefficients `w_ij` of `q̈_j` in equation `i`.
+    /// The kinematic equations `q̇ = N(q) u`, length `n_q` (the speed itself for a rate).
+    pub kinematics: Vec<Expr>,
+    /// `M(q)`, symmetric, `n_u × n_u`: the coefficients `w_ij` of `u̇_j` in equation `i`.
     pub mass_matrix: Vec<Vec<Expr>>,
     /// `f(q, q̇, t, inputs)`, length `n_q`: generalized active forces minus the
     /// velocity-product part of the generalized inertia forces.
@@ -159,15 +161,15 @@ struct Kinematics {
 fn forward(
     frames: &[Frame],
     a: &mut ExprArena,
-    (syms, qd): (&[(Symbol, Symbol)], &[Expr]),
+    state: &State,
     qdd: Option<&[Expr]>,
     gravity: Option<Vec3>,
 ) -> Kinematics {
-    // q → q̇ (and q̇ → q̈ for true accelerations), for the frames that follow beams.
-    let first: Vec<(Symbol, Expr)> = syms.iter().zip(qd).map(|(s, &e)| (s.0, e)).collect();
+    // q → q̇ (and u → u̇ for true accelerations), for the frames that follow beams.
+    let (first, qd) = (&state.first, &state.qd);
     let mut rates = first.clone();
     if let Some(qdd) = qdd {
-        rates.extend(syms.iter().zip(qdd).map(|(s, &x)| (s.1, x)));
+        rates.extend(state.speeds.iter().zip(qdd).map(|(&s, &x)| (s, x)));
     }
     let nf = frames.len();
     let z = a.zero();
@@ -195,7 +197,7 @@ fn forward(
         if let Some(m) = &f.mount {
             // The material point moves in the beam's frame (ρ̇, ρ̈), and the section turns
             // about e_normal at the rate of the slope.
-            let rd = d.map(|e| a.time_derivative(e, &first));
+            let rd = d.map(|e| a.time_derivative(e, first));
             let rdd = rd.map(|e| a.time_derivative(e, &rates));
             vt = vec_add(a, &vt, &rd);
             let two = a.int(2);
@@ -205,7 +207,7 @@ fn forward(
             at = vec_add(a, &at, &rdd);
             let z = a.zero();
             let mut rate = [z; 3];
-            rate[m.normal] = a.time_derivative(m.angle, &first);
+            rate[m.normal] = a.time_derivative(m.angle, first);
             let wxr = cross(a, &w, &rate);
             al = vec_add(a, &al, &wxr);
             if qdd.is_some() {
@@ -215,10 +217,21 @@ fn forward(
             }
             w = vec_add(a, &w, &rate);
         }
+        if let Some(sp) = &f.spin {
+            // The relative angular velocity (u_a, u_b, u_c) in the frame's coordinates.
+            let rate = sp.speeds.map(|k| qd[k]);
+            let wxr = cross(a, &w, &rate);
+            al = vec_add(a, &al, &wxr);
+            if let Some(v) = qdd {
+                let x = sp.speeds.map(|k| v[k]);
+                al = vec_add(a, &al, &x);
+            }
+            w = vec_add(a, &w, &rate);
+        }
         if let Some(dof) = &f.dof {
             let axis = dof.axis.map(|c| a.float(c));
-            let rate = scale(a, qd[dof.coord], &axis);
-            let accel = qdd.map(|v| scale(a, v[dof.coord], &axis));
+            let rate = scale(a, qd[dof.speed], &axis);
+            let accel = qdd.map(|v| scale(a, v[dof.speed], &axis));
             match dof.kind {
                 DofKind::Rotation => {
                     let wxr = cross(a, &w, &rate);
@@ -253,6 +266,27 @@ fn forward(
     }
 }
 
+/// The state symbols as the passes use them: each coordinate's rate from the kinematic
+/// equations (`q_k → q̇_k(q, u)`, for time derivatives), the speeds' symbols and the
+/// speeds as expressions.
+struct State {
+    first: Vec<(Symbol, Expr)>,
+    speeds: Vec<Symbol>,
+    qd: Vec<Expr>,
+}
+
+impl State {
+    fn new(model: &ModelSpec, a: &mut ExprArena) -> State {
+        State {
+            first: (model.coords.iter().zip(&model.kinematics))
+                .map(|(c, &k)| (c.q, k))
+                .collect(),
+            speeds: model.speeds.iter().map(|s| s.u).collect(),
+            qd: model.speeds.iter().map(|s| a.sym(s.u)).collect(),
+        }
+    }
+}
+
 /// Derives Kane's equations of a model. The model is changed in two ways only: its arena
 /// interns the new expressions, and the modal constants that the mass integrals create
 /// join its registry of derived constants.
@@ -272,8 +306,8 @@ struct ElementMotion<'m> {
     el: &'m Element,
     /// The frame it moves in.
     frame: usize,
-    /// The coordinates its position `ρ` depends on.
-    local: Vec<usize>,
+    /// The speeds (rates) of the coordinates its position `ρ` depends on.
+    speeds: Vec<usize>,
     /// `∂ρ/∂q_k` for each of `local`.
     d: Vec<Vec3>,
     /// `ρ̇`, the relative velocity.
@@ -334,9 +368,12 @@ struct Derivation<'m> {
     model: &'m ModelSpec,
     a: &'m mut ExprArena,
     n_q: usize,
-    /// Coordinates `q`, rates `q̇`, as expressions.
+    n_u: usize,
+    /// Coordinates `q`, speeds `u`, as expressions.
     q: Vec<Expr>,
     qd: Vec<Expr>,
+    /// The coordinates' rates and the speeds' symbols.
+    state: State,
     /// Forward kinematics at `q̈ = 0` (gravity as an upward acceleration of the ground).
     kin: Kinematics,
     /// The partial twists of each frame relative to its parent.
@@ -361,18 +398,17 @@ struct Derivation<'m> {
 
 impl<'m> Derivation<'m> {
     fn new(model: &'m ModelSpec, a: &'m mut ExprArena, constants: Constants) -> Self {
-        let n_q = model.n_q();
+        let (n_q, n_u) = (model.n_q(), model.n_u());
         let nf = model.frames.len();
         let z = a.zero();
-        let qd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.u)).collect();
+        let state = State::new(model, a);
+        let qd = state.qd.clone();
         let q: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.q)).collect();
-        let coord_syms: Vec<Symbol> = model.coords.iter().map(|c| c.q).collect();
-        let pairs: Vec<(Symbol, Symbol)> = model.coords.iter().map(|c| (c.q, c.u)).collect();
-        let kin = forward(&model.frames, a, (&pairs, &qd), None, model.gravity);
+        let kin = forward(&model.frames, a, &state, None, model.gravity);
         let partials = model
             .frames
             .iter()
-            .map(|f| frame_partials(a, f, &coord_syms))
+            .map(|f| frame_partials(a, f, model))
             .collect();
         let inertia = (0..nf).map(|_| Inertia::zero(a)).collect();
         let integ = MassIntegrals::new(&model.beams, &model.fields, constants);
@@ -381,8 +417,10 @@ impl<'m> Derivation<'m> {
             model,
             a,
             n_q,
+            n_u,
             q,
             qd,
+            state,
             kin,
             partials,
             inertia,
@@ -391,10 +429,10 @@ impl<'m> Derivation<'m> {
             placements,
             wn: vec![[z; 3]; nf],
             wf: vec![[z; 3]; nf],
-            bias: vec![z; n_q],
-            beam_loads: vec![z; n_q],
+            bias: vec![z; n_u],
+            beam_loads: vec![z; n_u],
             spring_energy: Vec::new(),
-            mass_matrix: vec![vec![z; n_q]; n_q],
+            mass_matrix: vec![vec![z; n_u]; n_u],
         }
     }
 
@@ -417,6 +455,7 @@ impl<'m> Derivation<'m> {
         let (point_positions, point_velocities, point_accelerations) = self.points();
         let (body_rotations, body_angular_velocities) = self.body_orientations();
         let eq = Equations {
+            kinematics: self.model.kinematics.clone(),
             mass_matrix: self.mass_matrix,
             forcing,
             coordinate_forces,
@@ -487,15 +526,16 @@ impl<'m> Derivation<'m> {
                 .iter()
                 .map(|&k| rho.map(|e| a.diff(e, coord_syms[k])))
                 .collect();
+            let speeds: Vec<usize> = local.iter().map(|&k| model.speed_of(k)).collect();
             let mut w = [a.zero(); 3];
-            for (j, &k) in local.iter().enumerate() {
+            for (j, &k) in speeds.iter().enumerate() {
                 let t = scale(a, self.qd[k], &d[j]);
                 w = vec_add(a, &w, &t);
             }
             let mut rvv = [a.zero(); 3];
-            for &k in &local {
+            for (&k, &s) in local.iter().zip(&speeds) {
                 let dw = w.map(|e| a.diff(e, coord_syms[k]));
-                let t = scale(a, self.qd[k], &dw);
+                let t = scale(a, self.qd[s], &dw);
                 rvv = vec_add(a, &rvv, &t);
             }
             let own = self.element_inertia(el);
@@ -504,7 +544,7 @@ impl<'m> Derivation<'m> {
             self.elems.push(ElementMotion {
                 el,
                 frame,
-                local,
+                speeds,
                 d,
                 w,
                 rvv,
@@ -624,7 +664,8 @@ impl<'m> Derivation<'m> {
                     let t = kanegen_frontend::geometry::rotation(a, *e, *angle);
                     r = mat_mul(a, &r, &t);
                 }
-                for k in 0..self.n_q {
+                for (k, c) in model.coords.iter().enumerate() {
+                    let Some(sk) = c.speed else { continue };
                     let qk = model.coords[k].q;
                     let dr = load.at.map(|e| a.diff(e, qk));
                     let mut tk = Vec::new();
@@ -635,7 +676,7 @@ impl<'m> Derivation<'m> {
                     let tk = a.add_all(&tk);
                     let fk = dot(a, &dr, &force);
                     let term = a.add(fk, tk);
-                    self.beam_loads[k] = a.add(self.beam_loads[k], term);
+                    self.beam_loads[sk] = a.add(self.beam_loads[sk], term);
                 }
             }
         }
@@ -748,8 +789,8 @@ impl<'m> Derivation<'m> {
             ab = vec_add(a, &ab, &wwxr);
             ab = vec_add(a, &ab, &cor);
             ab = vec_add(a, &ab, &em.rvv);
-            for (j, &k) in em.local.iter().enumerate() {
-                for (l, &kl) in em.local.iter().enumerate() {
+            for (j, &k) in em.speeds.iter().enumerate() {
+                for (l, &kl) in em.speeds.iter().enumerate() {
                     let e = dot(a, &em.d[j], &em.d[l]);
                     let v = self.integ.integrate(a, el, e);
                     mm[k][kl] = a.add(mm[k][kl], v);
@@ -790,6 +831,7 @@ impl<'m> Derivation<'m> {
             let fi = model.bodies[bm.body].frame;
             let (om, al) = (self.kin.omega[fi], self.kin.alpha[fi]);
             for &(r, s, x) in &si.pairs {
+                let (r, s) = (model.speed_of(r), model.speed_of(s));
                 add_sym(a, &mut self.mass_matrix, r, s, x);
             }
             let mut gyro = [a.zero(); 3];
@@ -798,8 +840,9 @@ impl<'m> Derivation<'m> {
                 let jt = a.mul(t.inertia, t.sum);
                 let an = dot(a, &al, &nv);
                 let b = a.mul(jt, an);
-                self.bias[t.coord] = a.add(self.bias[t.coord], b);
-                let rate = a.mul(jt, self.qd[t.coord]);
+                let ts = model.speed_of(t.coord);
+                self.bias[ts] = a.add(self.bias[ts], b);
+                let rate = a.mul(jt, self.qd[ts]);
                 let wxn = cross(a, &om, &nv);
                 let g = scale(a, rate, &wxn);
                 gyro = vec_add(a, &gyro, &g);
@@ -810,7 +853,7 @@ impl<'m> Derivation<'m> {
                 loop {
                     for pk in &self.partials[f] {
                         let x = project(a, pk, &wn, &wf);
-                        add_sym(a, &mut self.mass_matrix, pk.coord, t.coord, x);
+                        add_sym(a, &mut self.mass_matrix, pk.coord, ts, x);
                     }
                     if f == 0 || frames[f].parent == 0 {
                         break;
@@ -829,24 +872,26 @@ impl<'m> Derivation<'m> {
         let a = &mut *self.a;
         let model = self.model;
         let (q, qd) = (&self.q, &self.qd);
-        let mut active = vec![a.zero(); self.n_q];
+        let mut active = vec![a.zero(); self.n_u];
         for s in &model.springs {
             let dq = a.sub(q[s.coord], s.rest);
             let f = a.mul(s.k, dq);
-            active[s.coord] = a.sub(active[s.coord], f);
+            let r = model.speed_of(s.coord);
+            active[r] = a.sub(active[r], f);
         }
         for d in &model.dampers {
-            let f = a.mul(d.c, qd[d.coord]);
-            active[d.coord] = a.sub(active[d.coord], f);
+            let f = a.mul(d.c, qd[d.speed]);
+            active[d.speed] = a.sub(active[d.speed], f);
         }
         for &(c, e) in &model.gen_forces {
             active[c] = a.add(active[c], e);
         }
         for &(i, j, k) in &model.stiffness {
             let f = a.mul(k, q[j]);
-            active[i] = a.sub(active[i], f);
+            let r = model.speed_of(i);
+            active[r] = a.sub(active[r], f);
         }
-        let forcing = (0..self.n_q)
+        let forcing = (0..self.n_u)
             .map(|r| {
                 let f = a.sub(active[r], self.bias[r]);
                 a.add(f, self.beam_loads[r])
@@ -865,10 +910,7 @@ impl<'m> Derivation<'m> {
         let (r, o) = self.placements.of(a, &model.frames, fi);
         let rp = mat_vec(a, &r, at);
         let pos = vec_add(a, &o, &rp);
-        let rates: Vec<(Symbol, Expr)> = (0..self.n_q)
-            .map(|k| (model.coords[k].q, self.qd[k]))
-            .collect();
-        let pd = at.map(|e| a.time_derivative(e, &rates));
+        let pd = at.map(|e| a.time_derivative(e, &self.state.first));
         let wxp = cross(a, &self.kin.omega[fi], at);
         let vb = vec_add(a, &self.kin.vel[fi], &wxp);
         let vb = vec_add(a, &vb, &pd);
@@ -911,8 +953,8 @@ impl<'m> Derivation<'m> {
                     (a.add(ks, cr), Some(a.mul_all(&[half, s.k, s2])))
                 }
             };
-            for k in 0..self.n_q {
-                let u = model.coords[k].u;
+            for k in 0..self.n_u {
+                let u = model.speeds[k].u;
                 let partial = dv.map(|x| a.diff(x, u));
                 let ep = dot(a, &e, &partial);
                 let fk = a.mul(tension, ep);
@@ -960,21 +1002,23 @@ impl<'m> Derivation<'m> {
             let n12 = a.neg(r12);
             let gamma = a.op(Op::Atan2, &[n12, r11]);
             let y = [delta[0], delta[1], delta[2], alpha, beta, gamma];
-            let rates: Vec<(Symbol, Expr)> = (0..self.n_q)
-                .map(|k| (model.coords[k].q, self.qd[k]))
-                .collect();
+            let rates = &self.state.first;
             let half = a.float(0.5);
             let mut pe = Vec::new();
             for ((&yi, &ki), &ci) in y.iter().zip(&bu.k).zip(&bu.c) {
                 let y2 = a.mul(yi, yi);
                 pe.push(a.mul_all(&[half, ki, y2]));
-                let yd = a.time_derivative(yi, &rates);
+                let yd = a.time_derivative(yi, rates);
                 // k_i y_i + c_i ẏ_i, times ∂y_i/∂q_r.
                 let ky = a.mul(ki, yi);
                 let cy = a.mul(ci, yd);
                 let g = a.add(ky, cy);
-                for r in 0..self.n_q {
-                    let dy = a.diff(yi, model.coords[r].q);
+                for r in 0..self.n_u {
+                    // ∂ẏ/∂u_r: ∂y/∂q_c for the rate of q_c.
+                    let dy = match model.speeds[r].coord {
+                        Some(c) => a.diff(yi, model.coords[c].q),
+                        None => a.diff(yd, model.speeds[r].u),
+                    };
                     let t = a.mul(g, dy);
                     self.beam_loads[r] = a.sub(self.beam_loads[r], t);
                 }
@@ -1024,11 +1068,13 @@ impl<'m> Derivation<'m> {
             for t in &si.turns {
                 let nv = t.axis.map(|c| a.float(c));
                 let wn = dot(a, &om, &nv);
-                ke_extra.push(a.mul_all(&[wn, t.inertia, t.sum, self.qd[t.coord]]));
+                let rate = self.qd[model.speed_of(t.coord)];
+                ke_extra.push(a.mul_all(&[wn, t.inertia, t.sum, rate]));
             }
             for &(r, s, x) in &si.pairs {
                 let f = a.float(if r == s { 0.5 } else { 1.0 });
-                ke_extra.push(a.mul_all(&[f, x, self.qd[r], self.qd[s]]));
+                let (ur, us) = (self.qd[model.speed_of(r)], self.qd[model.speed_of(s)]);
+                ke_extra.push(a.mul_all(&[f, x, ur, us]));
             }
         }
         if let Some(g) = model.gravity {
@@ -1098,15 +1144,8 @@ impl<'m> Derivation<'m> {
             None
         } else {
             let a = &mut *self.a;
-            let qdd: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
-            let pairs: Vec<(Symbol, Symbol)> = model.coords.iter().map(|c| (c.q, c.u)).collect();
-            Some(forward(
-                &model.frames,
-                a,
-                (&pairs, &self.qd),
-                Some(&qdd),
-                None,
-            ))
+            let qdd: Vec<Expr> = model.speeds.iter().map(|s| a.sym(s.a)).collect();
+            Some(forward(&model.frames, a, &self.state, Some(&qdd), None))
         };
         for pt in &model.points {
             // A point on a beam moves in its frame: ṗ and p̈ from the coordinates it
@@ -1117,10 +1156,8 @@ impl<'m> Derivation<'m> {
             let a = &mut *self.a;
             let fi = model.bodies[pt.body].frame;
             if let Some(k) = &full {
-                let mut acc_rates: Vec<(Symbol, Expr)> = (0..self.n_q)
-                    .map(|k| (model.coords[k].q, self.qd[k]))
-                    .collect();
-                acc_rates.extend(model.coords.iter().map(|c| (c.u, a.sym(c.a))));
+                let mut acc_rates = self.state.first.clone();
+                acc_rates.extend(model.speeds.iter().map(|s| (s.u, a.sym(s.a))));
                 let pdd = pd.map(|e| a.time_derivative(e, &acc_rates));
                 let axp = cross(a, &k.alpha[fi], &pt.at);
                 let wxp = cross(a, &k.omega[fi], &pt.at);
@@ -1153,11 +1190,11 @@ impl<'m> Derivation<'m> {
     }
 }
 
-/// The partial twist of a frame relative to its parent for one coordinate, in the
-/// frame's coordinates: angular velocity `ang` and velocity `lin` of its origin per unit
-/// rate.
+/// The partial twist of a frame relative to its parent for one speed, in the frame's
+/// coordinates: angular velocity `ang` and velocity `lin` of its origin per unit speed.
 #[derive(Clone, Copy)]
 struct Partial {
+    /// The speed's index.
     coord: usize,
     ang: Vec3,
     lin: Vec3,
@@ -1166,9 +1203,20 @@ struct Partial {
 /// The partial twists of frame `f`: its DOF's axis (angular for a rotation, linear for a
 /// translation), or for a frame that follows a beam's material point one per modal
 /// coordinate, `(e_normal ∂θ/∂u_k, Rᵀ ∂ρ/∂u_k)`.
-fn frame_partials(a: &mut ExprArena, f: &Frame, q: &[Symbol]) -> Vec<Partial> {
+fn frame_partials(a: &mut ExprArena, f: &Frame, model: &ModelSpec) -> Vec<Partial> {
     let z = a.zero();
     let mut out = Vec::new();
+    if let Some(sp) = &f.spin {
+        for (k, &coord) in sp.speeds.iter().enumerate() {
+            let mut ang = [z; 3];
+            ang[k] = a.one();
+            out.push(Partial {
+                coord,
+                ang,
+                lin: [z; 3],
+            });
+        }
+    }
     if let Some(dof) = &f.dof {
         let axis = dof.axis.map(|c| a.float(c));
         let (ang, lin) = match dof.kind {
@@ -1176,7 +1224,7 @@ fn frame_partials(a: &mut ExprArena, f: &Frame, q: &[Symbol]) -> Vec<Partial> {
             DofKind::Translation => ([z; 3], axis),
         };
         out.push(Partial {
-            coord: dof.coord,
+            coord: dof.speed,
             ang,
             lin,
         });
@@ -1184,10 +1232,11 @@ fn frame_partials(a: &mut ExprArena, f: &Frame, q: &[Symbol]) -> Vec<Partial> {
     if let Some(m) = &f.mount {
         let mut free: Vec<Symbol> = f.trans.iter().flat_map(|&e| a.free_symbols(e)).collect();
         free.extend(a.free_symbols(m.angle));
-        for (coord, &qk) in q.iter().enumerate() {
-            if !free.contains(&qk) {
+        for c in &model.coords {
+            let qk = c.q;
+            let Some(coord) = c.speed.filter(|_| free.contains(&qk)) else {
                 continue;
-            }
+            };
             let mut ang = [z; 3];
             ang[m.normal] = a.diff(m.angle, qk);
             let dr = f.trans.map(|e| a.diff(e, qk));

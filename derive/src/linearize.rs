@@ -10,12 +10,13 @@ use crate::kane::Equations;
 use kanegen_frontend::model::{JacobianMethod, ModelSpec};
 use kanegen_frontend::symbolic::{Expr, ExprArena};
 
-/// `K = ∂r/∂q` and `C = ∂r/∂q̇` (each row-major `n_q × n_q`) and `∂f/∂u`.
+/// `K = ∂r/∂q` (row-major `n_u × n_q`), `C = ∂r/∂u` (`n_u × n_u`; `u` the speeds, the
+/// rates `q̇` unless the model chooses others) and `∂f/∂inputs`.
 #[derive(Clone)]
 pub struct Jacobians {
     /// `∂r_i/∂q_k` at `[i * n_q + k]`.
     pub stiffness: Vec<Expr>,
-    /// `∂r_i/∂q̇_k` at `[i * n_q + k]`.
+    /// `∂r_i/∂u_k` at `[i * n_u + k]`.
     pub damping: Vec<Expr>,
     /// `∂f_i/∂u_k` (how the inputs enter `M q̈ = f`) at `[i * n_inputs + k]`.
     pub input: Vec<Expr>,
@@ -48,7 +49,7 @@ pub fn equations_size(a: &ExprArena, eq: &Equations) -> usize {
 /// The residual's Jacobians of derived equations (in the model's arena); with
 /// `jacobians: auto`, the model's method is decided here first ([`AUTO_SYMBOLIC_MAX`]).
 pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
-    let n = model.n_q();
+    let n = model.n_u();
     if model.jacobians == JacobianMethod::Auto {
         model.jacobians = if equations_size(&model.arena, eq) > AUTO_SYMBOLIC_MAX {
             JacobianMethod::Numerical
@@ -57,7 +58,7 @@ pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
         };
     }
     let a = &mut model.arena;
-    let acc: Vec<Expr> = model.coords.iter().map(|c| a.sym(c.a)).collect();
+    let acc: Vec<Expr> = model.speeds.iter().map(|s| a.sym(s.a)).collect();
     let mut stiffness = Vec::with_capacity(n * n);
     let mut damping = Vec::with_capacity(n * n);
     // A model that asks for numerical Jacobians gets them from its equations at run
@@ -73,7 +74,7 @@ pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
             stiffness.push(a.diff(r, c.q));
         }
         for k in 0..n {
-            let d = a.diff(eq.forcing[i], model.coords[k].u);
+            let d = a.diff(eq.forcing[i], model.speeds[k].u);
             damping.push(a.neg(d));
         }
     }

@@ -8,10 +8,10 @@ pub fn fixed<const N: usize>(v: &[f64]) -> &[f64; N] {
     }
 }
 
-/// Copies a matrix into a row-major slice.
-pub fn matrix_out<const N: usize>(m: &[[f64; N]; N], out: &mut [f64]) {
-    assert_eq!(out.len(), N * N, "matrix output needs {} values", N * N);
+/// Copies an `R × C` matrix into a row-major slice.
+pub fn matrix_out<const R: usize, const C: usize>(m: &[[f64; C]; R], out: &mut [f64]) {
+    assert_eq!(out.len(), R * C, "matrix output needs {} values", R * C);
     for (i, row) in m.iter().enumerate() {
-        out[i * N..(i + 1) * N].copy_from_slice(row);
+        out[i * C..(i + 1) * C].copy_from_slice(row);
     }
 }

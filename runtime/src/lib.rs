@@ -29,6 +29,12 @@ pub trait Model: Sync + Send {
     fn source(&self) -> &str;
     /// Coordinate names, in model order.
     fn coordinates(&self) -> &[&str];
+    /// Generalized speed names, in model order: the `qd` of every evaluation. A speed
+    /// that is a coordinate's rate is named as its coordinate; by default every speed is
+    /// (then `qd` is `q̇`).
+    fn speeds(&self) -> &[&str] {
+        self.coordinates()
+    }
     /// Parameter names.
     fn parameters(&self) -> &[&str];
     /// Default parameter values, in [`Model::parameters`] order.
@@ -76,6 +82,9 @@ impl<M: Model + ?Sized> Model for &'static M {
     fn coordinates(&self) -> &[&str] {
         (**self).coordinates()
     }
+    fn speeds(&self) -> &[&str] {
+        (**self).speeds()
+    }
     fn parameters(&self) -> &[&str] {
         (**self).parameters()
     }
@@ -106,11 +115,15 @@ impl<M: Model + ?Sized> Model for &'static M {
 }
 
 /// A model with bound parameters. Slices must have the model's sizes (`n_q`
-/// coordinates, its inputs, points); a wrong length panics.
+/// coordinates `q`, `n_u` speeds `qd` and their rates `qdd`, its inputs `u`, points); a
+/// wrong length panics. `qd` are the model's generalized speeds ([`Model::speeds`]): the
+/// coordinate rates `q̇` unless the model chooses others (body angular velocities,
+/// quaternions), and then [`BoundModel::kinematics`] gives `q̇`; the mass matrix, the
+/// forcing and `qdd` are those of `M(q) u̇ = f(q, u, t)`.
 pub trait BoundModel: Send + Sync {
     /// The model.
     fn model(&self) -> &dyn Model;
-    /// Mass matrix, row-major, `n_q × n_q`.
+    /// Mass matrix, row-major, `n_u × n_u`.
     fn mass_matrix(&self, q: &[f64], out: &mut [f64]);
     /// Mass matrix (row-major) and forcing together, sharing their common terms.
     fn dynamics(
@@ -124,7 +137,7 @@ pub trait BoundModel: Send + Sync {
     );
     /// Forcing vector.
     fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
-    /// Coordinate accelerations.
+    /// The speeds' rates (the coordinate accelerations when the speeds are the rates).
     fn qdd(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
     /// Kinetic energy.
     fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64;
@@ -140,11 +153,12 @@ pub trait BoundModel: Send + Sync {
     fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]);
     /// Accelerations of the named points in the ground frame, given `q̈`.
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]);
-    /// Input matrix `∂f/∂u` (row-major `n_q × n_inputs`): how the inputs enter `M q̈ = f`.
+    /// Input matrix `∂f/∂u` (row-major `n_u × n_inputs`): how the inputs enter `M q̈ = f`.
     fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
     /// Jacobians of the residual `r = M(q) q̈ − f(q, q̇, t, u)` at a state and accelerations:
-    /// `K = ∂r/∂q` and `C = ∂r/∂q̇`, row-major `n_q × n_q` each. Small motions about the
-    /// state obey `M δq̈ + C δq̇ + K δq = 0`.
+    /// `K = ∂r/∂q` (row-major `n_u × n_q`) and `C = ∂r/∂q̇` (`n_u × n_u`, with respect to
+    /// the speeds). Small motions about the state obey `M δq̈ + C δq̇ + K δq = 0` when the
+    /// speeds are the rates.
     #[allow(
         clippy::too_many_arguments,
         reason = "the state, its accelerations and two outputs"
@@ -161,8 +175,19 @@ pub trait BoundModel: Send + Sync {
     );
     /// The generalized force of the force elements written on each coordinate (its
     /// springs, dampers, modal stiffness and `forces` entries), without the loads on
-    /// bodies, gravity and the inertia terms; length `n_q`.
+    /// bodies, gravity and the inertia terms; length `n_u` (one per speed).
     fn coordinate_forces(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]);
+    /// The kinematic equations `q̇ = N(q) qd`: each coordinate's rate (length `n_q`) from
+    /// the speeds. The default, for a model whose speeds are its rates, copies `qd`.
+    fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let _ = q;
+        out.copy_from_slice(qd);
+    }
+    /// Brings the coordinates back to their constraints after an integration step: each
+    /// unit quaternion to unit length. The default does nothing.
+    fn normalize(&self, q: &mut [f64]) {
+        let _ = q;
+    }
     /// How [`BoundModel::linearization`] forms the Jacobians (for reports).
     fn linearization_method(&self) -> &str {
         "generated (symbolic Jacobians)"

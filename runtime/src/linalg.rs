@@ -54,27 +54,33 @@ pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
 /// the step `1e-6 max(|x|, 1)` in each coordinate and rate (truncation and rounding then
 /// err by about 1e-8 relative for smooth equations): what the generated `linearization`
 /// of a model with `jacobians: numerical` computes from its `dynamics`.
-pub fn central_jacobians<const N: usize>(
-    q: &[f64; N],
-    qd: &[f64; N],
-    mut residual: impl FnMut(&[f64; N], &[f64; N]) -> [f64; N],
-) -> ([[f64; N]; N], [[f64; N]; N]) {
-    let mut k = [[0.0; N]; N];
-    let mut c = [[0.0; N]; N];
-    for col in 0..N {
-        for (rates, out) in [(false, &mut k), (true, &mut c)] {
-            let base = if rates { qd[col] } else { q[col] };
-            let h = 1e-6 * base.abs().max(1.0);
-            let (mut qp, mut qdp) = (*q, *qd);
-            let x = if rates { &mut qdp } else { &mut qp };
-            x[col] = base + h;
-            let rp = residual(&qp, &qdp);
-            let x = if rates { &mut qdp } else { &mut qp };
-            x[col] = base - h;
-            let rm = residual(&qp, &qdp);
-            for row in 0..N {
-                out[row][col] = (rp[row] - rm[row]) / (2.0 * h);
-            }
+pub fn central_jacobians<const NQ: usize, const NU: usize>(
+    q: &[f64; NQ],
+    qd: &[f64; NU],
+    mut residual: impl FnMut(&[f64; NQ], &[f64; NU]) -> [f64; NU],
+) -> ([[f64; NQ]; NU], [[f64; NU]; NU]) {
+    let mut k = [[0.0; NQ]; NU];
+    let mut c = [[0.0; NU]; NU];
+    for col in 0..NQ {
+        let h = 1e-6 * q[col].abs().max(1.0);
+        let mut qp = *q;
+        qp[col] = q[col] + h;
+        let rp = residual(&qp, qd);
+        qp[col] = q[col] - h;
+        let rm = residual(&qp, qd);
+        for row in 0..NU {
+            k[row][col] = (rp[row] - rm[row]) / (2.0 * h);
+        }
+    }
+    for col in 0..NU {
+        let h = 1e-6 * qd[col].abs().max(1.0);
+        let mut qdp = *qd;
+        qdp[col] = qd[col] + h;
+        let rp = residual(q, &qdp);
+        qdp[col] = qd[col] - h;
+        let rm = residual(q, &qdp);
+        for row in 0..NU {
+            c[row][col] = (rp[row] - rm[row]) / (2.0 * h);
         }
     }
     (k, c)

@@ -51,6 +51,55 @@ pub struct FrameData {
     pub at_origin: bool,
     /// For a frame that follows a beam's material point: where on the beam.
     pub mount: Option<Box<MountData>>,
+    /// For a rotation with body speeds: its speeds, coordinates, and whether they are a
+    /// quaternion.
+    pub spin: Option<SpinData>,
+}
+
+/// A rotation with body angular velocities as speeds.
+#[derive(Clone, Copy, Debug)]
+pub struct SpinData {
+    pub speeds: [usize; 3],
+    /// Three angles (the fourth unused) or the quaternion `(e0, e1, e2, e3)`.
+    pub coords: [usize; 4],
+    pub quaternion: bool,
+}
+
+impl SpinData {
+    /// The rotation of the frame relative to its parent (after its fixed rotation) at `q`.
+    pub fn rotation(&self, q: &[f64]) -> M3 {
+        let c = self.coords;
+        if self.quaternion {
+            let (e0, e1, e2, e3) = (q[c[0]], q[c[1]], q[c[2]], q[c[3]]);
+            M3([
+                [
+                    1.0 - 2.0 * (e2 * e2 + e3 * e3),
+                    2.0 * (e1 * e2 - e0 * e3),
+                    2.0 * (e1 * e3 + e0 * e2),
+                ],
+                [
+                    2.0 * (e1 * e2 + e0 * e3),
+                    1.0 - 2.0 * (e1 * e1 + e3 * e3),
+                    2.0 * (e2 * e3 - e0 * e1),
+                ],
+                [
+                    2.0 * (e1 * e3 - e0 * e2),
+                    2.0 * (e2 * e3 + e0 * e1),
+                    1.0 - 2.0 * (e1 * e1 + e2 * e2),
+                ],
+            ])
+        } else {
+            let rx = M3::rotation(V3([1.0, 0.0, 0.0]), Some(0), q[c[0]]);
+            let ry = M3::rotation(V3([0.0, 1.0, 0.0]), Some(1), q[c[1]]);
+            let rz = M3::rotation(V3([0.0, 0.0, 1.0]), Some(2), q[c[2]]);
+            rx.mul_mat(&ry).mul_mat(&rz)
+        }
+    }
+
+    /// The relative angular velocity `(u_a, u_b, u_c)` in the frame.
+    pub fn rate(&self, qd: &[f64]) -> V3 {
+        V3(self.speeds.map(|k| qd[k]))
+    }
 }
 
 /// The material point a frame follows: its features and the slopes `φ_k'(x)` (signed
@@ -193,7 +242,16 @@ pub struct PointData {
 
 /// Everything an evaluation reads.
 pub struct Data {
+    /// The number of speeds (the size of `M`, `f` and `qd`).
     pub n_q: usize,
+    /// The number of coordinates (the size of `q`: the speeds' coordinates first, the
+    /// quaternions' scalar parts after them).
+    pub n_coords: usize,
+    /// The kinematic equations, when the speeds are not all rates: formulas of the state
+    /// (`q̇_k` for each coordinate).
+    pub kinematics: Option<Vec<Expr>>,
+    /// The coordinates of each unit quaternion.
+    pub quaternions: Vec<[usize; 4]>,
     pub n_inputs: usize,
     pub frames: Vec<FrameData>,
     /// Rigid inertia of each frame (bodies and point masses fixed in them).
@@ -333,7 +391,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
     let dampers = model
         .dampers
         .iter()
-        .map(|d| (d.coord, ev.eval(d.c)))
+        .map(|d| (d.speed, ev.eval(d.c)))
         .collect();
     let Beams {
         geoms,
@@ -410,14 +468,26 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
             law,
         });
     }
-    let (formulas, gen_forces, loads) = state_formulas(model, &geoms, &values, &mut ev)?;
+    let (mut formulas, gen_forces, loads) = state_formulas(model, &geoms, &values, &mut ev)?;
+    let kinematics = if model.rates_only() {
+        None
+    } else {
+        let mut import = Import::new(model, &values, &formulas);
+        let k: Result<Vec<Expr>, String> = (model.kinematics.iter())
+            .map(|&e| import.copy(&mut formulas, e))
+            .collect();
+        Some(k?)
+    };
 
     let mut massive: Vec<bool> = rigid.iter().map(|r| *r != Inertia::ZERO).collect();
     for el in &elements {
         massive[el.frame] = true;
     }
     let data = Data {
-        n_q: model.n_q(),
+        n_q: model.n_u(),
+        n_coords: model.n_q(),
+        kinematics,
+        quaternions: model.quaternions.clone(),
         n_inputs: model.inputs.len(),
         frames,
         rigid,
@@ -446,7 +516,10 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         point_springs,
         spring_laws,
         sections,
-        mounted: model.frames.iter().any(|f| f.mount.is_some()),
+        mounted: model
+            .frames
+            .iter()
+            .any(|f| f.mount.is_some() || f.spin.is_some()),
         bushings: model
             .bushings
             .iter()
@@ -495,6 +568,11 @@ fn frame_data(ev: &mut Evaluator<'_>, f: &Frame) -> FrameData {
         },
         at_origin: fixed_trans == V3::ZERO && !translates,
         mount: None,
+        spin: f.spin.as_ref().map(|s| SpinData {
+            speeds: s.speeds,
+            coords: std::array::from_fn(|k| s.coords.get(k).copied().unwrap_or(s.coords[0])),
+            quaternion: s.quaternion,
+        }),
     }
 }
 

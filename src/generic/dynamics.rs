@@ -166,6 +166,11 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
         };
         let mut om = rot.tr_mul_vec(wp);
         let mut al = rot.tr_mul_vec(ap);
+        if let Some(sp) = &fr.spin {
+            let rate = sp.rate(qd);
+            al += om.cross(rate);
+            om += rate;
+        }
         if let Some(dof) = fr.dof {
             let rate = qd[dof.coord] * dof.axis;
             if dof.rotation {
@@ -238,6 +243,11 @@ fn mounted_frame(
 /// DOF's axis, or for a frame that follows a beam `(φ_k' e_normal, Rᵀ ∂ρ/∂u_k)`.
 #[inline]
 fn project(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(usize, f64)) {
+    if let Some(sp) = &fr.spin {
+        for k in 0..3 {
+            f(sp.speeds[k], wn[k]);
+        }
+    }
     if let Some(dof) = fr.dof {
         f(dof.coord, dof.axis.dot(if dof.rotation { wn } else { wf }));
     }
@@ -257,6 +267,15 @@ fn project_mount(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(u
 /// The rotation of a frame relative to its parent and the offset of its origin, at `q`.
 #[inline]
 fn joint_transform(fr: &FrameData, q: &[f64]) -> (Rot, V3) {
+    if let Some(sp) = &fr.spin {
+        let r = sp.rotation(q);
+        let r = if fr.fixed_rot_identity {
+            r
+        } else {
+            fr.fixed_rot.mul_mat(&r)
+        };
+        return (Rot::General(r), fr.fixed_trans);
+    }
     match fr.dof {
         Some(dof) if dof.rotation => {
             let r = match (fr.fixed_rot_identity, dof.unit) {
@@ -508,6 +527,11 @@ fn backward_pass(data: &Data, w: &mut Work) {
         if let Some(dof) = fr.dof {
             w.bias[dof.coord] += dof.axis.dot(if dof.rotation { w.wn[i] } else { w.wf[i] });
         }
+        if let Some(sp) = &fr.spin {
+            for k in 0..3 {
+                w.bias[sp.speeds[k]] += w.wn[i][k];
+            }
+        }
         if fr.mount.is_some() {
             let bias = &mut w.bias;
             project_mount(fr, &w.mount_lin[i], w.wn[i], w.wf[i], |c, x| bias[c] += x);
@@ -533,6 +557,20 @@ fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
     for i in 1..data.frames.len() {
         let fr = &data.frames[i];
         let ine = &w.inertia[i];
+        if let Some(sp) = &fr.spin {
+            // The unit twist e_k of the composite: (I e_k, e_k × h).
+            for k in 0..3 {
+                let mut e = V3::ZERO;
+                e[k] = 1.0;
+                let ci = sp.speeds[k];
+                let wn = ine.i.mul_vec(e);
+                let wf = e.cross(ine.h);
+                for l in 0..3 {
+                    m[sp.speeds[l] * n + ci] += wn[l];
+                }
+                carry_column(data, w, m, i, ci, wn, wf);
+            }
+        }
         if let Some(dof) = fr.dof {
             let ci = dof.coord;
             let (wn, wf) = if dof.rotation {
@@ -607,6 +645,12 @@ fn carry_column(data: &Data, w: &Work, m: &mut [f64], i: usize, ci: usize, mut w
             let x = dk.axis.dot(if dk.rotation { wn } else { wf });
             m[dk.coord * n + ci] += x;
             m[ci * n + dk.coord] += x;
+        }
+        if let Some(sp) = &fr.spin {
+            for l in 0..3 {
+                m[sp.speeds[l] * n + ci] += wn[l];
+                m[ci * n + sp.speeds[l]] += wn[l];
+            }
         }
         if fr.mount.is_some() {
             project_mount(fr, &w.mount_lin[k], wn, wf, |c, x| {

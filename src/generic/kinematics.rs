@@ -70,6 +70,15 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
             continue;
         }
         let (rel, d) = match fr.dof {
+            _ if fr.spin.is_some() => {
+                let r = fr.spin.as_ref().map_or(M3::IDENTITY, |s| s.rotation(q));
+                let rel = if fr.fixed_rot_identity {
+                    r
+                } else {
+                    fr.fixed_rot.mul_mat(&r)
+                };
+                (rel, fr.fixed_trans)
+            }
             Some(dof) if dof.rotation => {
                 let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
                 let rel = if fr.fixed_rot_identity {
@@ -108,12 +117,21 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
                 v += qd[dof.coord] * e;
             }
         }
+        // A rotation with body speeds: its relative angular velocity, in ground axes.
+        let spin = fr.spin.as_ref().map(|s| ri.mul_vec(s.rate(qd)));
+        if let Some(x) = spin {
+            w += x;
+        }
         k.omega[i] = w;
         k.vel[i] = v;
         let Some(qdd) = qdd else { continue };
         let ap = k.alpha[p];
         let mut al = ap;
         let mut ac = k.acc[p] + ap.cross(r) + wp.cross(wp.cross(r));
+        if let (Some(sp), Some(x)) = (&fr.spin, spin) {
+            let acc = ri.mul_vec(V3(sp.speeds.map(|k| qdd[k])));
+            al += acc + wp.cross(x);
+        }
         if let Some((dof, e)) = joint {
             let rate = qd[dof.coord] * e;
             if dof.rotation {

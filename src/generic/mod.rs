@@ -167,7 +167,7 @@ impl GenericModel {
     /// Mass matrix `M(q)` (row-major, `n_q × n_q`). Panics on wrong lengths.
     pub fn mass_matrix(&mut self, q: &[f64], out: &mut [f64]) {
         let n = self.data.n_q;
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         assert_eq!(
             out.len(),
             n * n,
@@ -252,7 +252,7 @@ impl GenericModel {
     /// mass moves with `q` only).
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> f64 {
         let n = self.data.n_q;
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_len(qd, "rates");
         dynamics::evaluate(
             &self.data,
@@ -276,13 +276,13 @@ impl GenericModel {
 
     /// Potential energy: springs, modal stiffness and gravity.
     pub fn potential_energy(&mut self, q: &[f64]) -> f64 {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         kinematics::potential_energy(&self.data, &mut self.kin, q)
     }
 
     /// Positions of the named points in ground coordinates.
     pub fn point_positions(&mut self, q: &[f64], out: &mut [[f64; 3]]) {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_out(out.len(), self.n_points(), "point");
         kinematics::frames(&self.data, &mut self.kin, q, None, None);
         kinematics::point_positions(&self.data, &mut self.kin, q, out);
@@ -290,7 +290,7 @@ impl GenericModel {
 
     /// Velocities of the named points in the ground frame.
     pub fn point_velocities(&mut self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_len(qd, "rates");
         self.check_out(out.len(), self.n_points(), "point");
         kinematics::frames(&self.data, &mut self.kin, q, Some(qd), None);
@@ -305,7 +305,7 @@ impl GenericModel {
         qdd: &[f64],
         out: &mut [[f64; 3]],
     ) {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_len(qd, "rates");
         self.check_len(qdd, "accelerations");
         self.check_out(out.len(), self.n_points(), "point");
@@ -315,7 +315,7 @@ impl GenericModel {
 
     /// Rotation matrices `R_N←body` of the bodies (ground excluded).
     pub fn body_rotations(&mut self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_out(out.len(), self.n_bodies(), "body");
         kinematics::frames(&self.data, &mut self.kin, q, None, None);
         kinematics::body_rotations(&self.data, &self.kin, out);
@@ -323,7 +323,7 @@ impl GenericModel {
 
     /// Angular velocities of the bodies (ground excluded) in the ground frame.
     pub fn body_angular_velocities(&mut self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
-        self.check_len(q, "coordinates");
+        self.check_coords(q);
         self.check_len(qd, "rates");
         self.check_out(out.len(), self.n_bodies(), "body");
         kinematics::frames(&self.data, &mut self.kin, q, Some(qd), None);
@@ -377,12 +377,13 @@ impl GenericModel {
         k_out: &mut [f64],
         c_out: &mut [f64],
     ) {
-        let n = self.data.n_q;
+        let (n, nq) = (self.data.n_q, self.data.n_coords);
         self.check(q, qd, u);
         self.check_len(qdd, "accelerations");
         assert!(
-            k_out.len() == n * n && c_out.len() == n * n,
-            "Jacobian outputs need {} values each",
+            k_out.len() == n * nq && c_out.len() == n * n,
+            "Jacobian outputs need {} and {} values",
+            n * nq,
             n * n
         );
         let mut m = vec![0.0; n * n];
@@ -394,8 +395,8 @@ impl GenericModel {
             }
         };
         let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        for (which, out) in [(0, &mut *k_out), (1, &mut *c_out)] {
-            for col in 0..n {
+        for (which, out, cols) in [(0, &mut *k_out, nq), (1, &mut *c_out, n)] {
+            for col in 0..cols {
                 let base = if which == 0 { q[col] } else { qd[col] };
                 let h = 1e-6 * base.abs().max(1.0);
                 let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
@@ -406,10 +407,45 @@ impl GenericModel {
                 x[col] = base - h;
                 residual(self, &qp, &qdp, &mut rm);
                 for row in 0..n {
-                    out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
+                    out[row * cols + col] = (rp[row] - rm[row]) / (2.0 * h);
                 }
             }
         }
+    }
+
+    /// The kinematic equations `q̇ = N(q) qd`: each coordinate's rate from the speeds
+    /// (a copy of `qd` when the speeds are the rates).
+    pub fn kinematics(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.check_coords(q);
+        self.check_len(qd, "speeds");
+        self.check_out(out.len(), self.data.n_coords, "rate");
+        match &self.data.kinematics {
+            None => out.copy_from_slice(qd),
+            Some(k) => {
+                self.formulas
+                    .eval(0.0, q, qd, &self.zero_u, &[], &mut self.values);
+                for (o, &e) in out.iter_mut().zip(k) {
+                    *o = self.values.get(e);
+                }
+            }
+        }
+    }
+
+    /// Scales each unit quaternion in `q` back to unit length.
+    pub fn normalize(&self, q: &mut [f64]) {
+        for e in &self.data.quaternions {
+            let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
+            if n > 0.0 {
+                for &i in e {
+                    q[i] /= n;
+                }
+            }
+        }
+    }
+
+    fn check_coords(&self, q: &[f64]) {
+        let n = self.data.n_coords;
+        assert_eq!(q.len(), n, "expected {n} coordinates, got {}", q.len());
     }
 
     fn check_len(&self, v: &[f64], what: &str) {
@@ -426,8 +462,8 @@ impl GenericModel {
 
     fn check(&self, q: &[f64], qd: &[f64], u: &[f64]) {
         let n = self.data.n_q;
-        assert_eq!(q.len(), n, "expected {n} coordinates, got {}", q.len());
-        assert_eq!(qd.len(), n, "expected {n} rates, got {}", qd.len());
+        self.check_coords(q);
+        assert_eq!(qd.len(), n, "expected {n} speeds, got {}", qd.len());
         assert_eq!(
             u.len(),
             self.data.n_inputs,

@@ -27,6 +27,7 @@ struct Inner {
     origin: String,
     defaults: Vec<f64>,
     coordinates: Vec<&'static str>,
+    speeds: Vec<&'static str>,
     parameters: Vec<&'static str>,
     inputs: Vec<&'static str>,
     points: Vec<&'static str>,
@@ -76,6 +77,7 @@ impl Generic {
         let names = |v: &mut dyn Iterator<Item = &str>| v.map(intern).collect::<Vec<_>>();
         Ok(Generic(Arc::new(Inner {
             coordinates: names(&mut model.coords.iter().map(|c| c.name.as_str())),
+            speeds: names(&mut model.speeds.iter().map(|s| s.name.as_str())),
             parameters: names(&mut model.params.iter().map(|p| p.name.as_str())),
             inputs: names(&mut model.inputs.iter().map(|i| i.0.as_str())),
             points: names(&mut model.points.iter().map(|p| p.name.as_str())),
@@ -124,6 +126,9 @@ impl Model for Generic {
     }
     fn coordinates(&self) -> &[&str] {
         &self.0.coordinates
+    }
+    fn speeds(&self) -> &[&str] {
+        &self.0.speeds
     }
     fn parameters(&self) -> &[&str] {
         &self.0.parameters
@@ -235,6 +240,12 @@ impl BoundModel for GenericBound {
         c_out: &mut [f64],
     ) {
         self.lock().linearization(t, q, qd, qdd, u, k_out, c_out);
+    }
+    fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.lock().kinematics(q, qd, out);
+    }
+    fn normalize(&self, q: &mut [f64]) {
+        self.lock().normalize(q);
     }
     fn linearization_method(&self) -> &str {
         "numerical (central differences of the generic solver)"

@@ -37,6 +37,8 @@ pub enum Function {
     InputMatrix,
     /// `coordinate_forces(b, t, q, qd, u)`.
     CoordinateForces,
+    /// `kinematics(b, q, qd)`: the coordinates' rates from the speeds.
+    Kinematics,
 }
 
 /// An argument of an evaluation function (after `b: &Bound`).
@@ -46,9 +48,9 @@ pub enum Arg {
     T,
     /// Coordinates `q`.
     Q,
-    /// Rates `qd`.
+    /// Speeds `qd` (the coordinate rates unless the model chooses others).
     Qd,
-    /// Accelerations `qdd`.
+    /// The speeds' rates `qdd`.
     Qdd,
     /// Inputs `u`.
     U,
@@ -71,7 +73,8 @@ impl Arg {
         match self {
             Arg::T => "f64",
             Arg::U => "&[f64; NI]",
-            Arg::Q | Arg::Qd | Arg::Qdd => "&[f64; NQ]",
+            Arg::Q => "&[f64; NQ]",
+            Arg::Qd | Arg::Qdd => "&[f64; NU]",
         }
     }
 }
@@ -81,6 +84,8 @@ impl Arg {
 pub enum Dim {
     /// `NQ`, coordinates.
     Nq,
+    /// `NU`, speeds.
+    Nu,
     /// `NI`, inputs.
     Ni,
     /// `NPOINTS`, named points.
@@ -96,6 +101,7 @@ impl Dim {
     pub fn name(self) -> &'static str {
         match self {
             Dim::Nq => "NQ",
+            Dim::Nu => "NU",
             Dim::Ni => "NI",
             Dim::Npoints => "NPOINTS",
             Dim::Nbodies => "NBODIES",
@@ -109,6 +115,8 @@ impl Dim {
 pub struct Sizes {
     /// Coordinates.
     pub nq: usize,
+    /// Speeds.
+    pub nu: usize,
     /// Inputs.
     pub ni: usize,
     /// Named points.
@@ -122,6 +130,7 @@ impl Sizes {
     pub fn of(&self, d: Dim) -> usize {
         match d {
             Dim::Nq => self.nq,
+            Dim::Nu => self.nu,
             Dim::Ni => self.ni,
             Dim::Npoints => self.npoints,
             Dim::Nbodies => self.nbodies,
@@ -133,11 +142,11 @@ impl Sizes {
 /// A returned value: an `f64` (no dimensions) or nested arrays, outermost first.
 pub type Shape = &'static [Dim];
 
-use Dim::{Nbodies, Ni, Npoints, Nq, Three};
+use Dim::{Nbodies, Ni, Npoints, Nq, Nu, Three};
 
 impl Function {
     /// Every function, in emission order (the order of `kanegen derive --stats`).
-    pub const ALL: [Function; 13] = [
+    pub const ALL: [Function; 14] = [
         Function::MassMatrix,
         Function::Forcing,
         Function::Dynamics,
@@ -151,6 +160,7 @@ impl Function {
         Function::Linearization,
         Function::InputMatrix,
         Function::CoordinateForces,
+        Function::Kinematics,
     ];
 
     /// The function's name in the emitted module and in [`super::Stats`].
@@ -169,6 +179,7 @@ impl Function {
             Function::Linearization => "linearization",
             Function::InputMatrix => "input_matrix",
             Function::CoordinateForces => "coordinate_forces",
+            Function::Kinematics => "kinematics",
         }
     }
 
@@ -186,7 +197,8 @@ impl Function {
             | Function::CoordinateForces => &[T, Q, Qd, U],
             Function::KineticEnergy
             | Function::PointVelocities
-            | Function::BodyAngularVelocities => &[Q, Qd],
+            | Function::BodyAngularVelocities
+            | Function::Kinematics => &[Q, Qd],
             Function::PointAccelerations => &[Q, Qd, Qdd],
             Function::Linearization => &[T, Q, Qd, Qdd, U],
         }
@@ -196,26 +208,28 @@ impl Function {
     /// them in order, row by row.
     pub fn returns(self) -> &'static [Shape] {
         match self {
-            Function::MassMatrix => &[&[Nq, Nq]],
-            Function::Forcing | Function::CoordinateForces => &[&[Nq]],
-            Function::Dynamics => &[&[Nq, Nq], &[Nq]],
+            Function::MassMatrix => &[&[Nu, Nu]],
+            Function::Forcing | Function::CoordinateForces => &[&[Nu]],
+            Function::Dynamics => &[&[Nu, Nu], &[Nu]],
+            Function::Kinematics => &[&[Nq]],
             Function::KineticEnergy | Function::PotentialEnergy => &[&[]],
             Function::PointPositions | Function::PointVelocities | Function::PointAccelerations => {
                 &[&[Npoints, Three]]
             }
             Function::BodyRotations => &[&[Nbodies, Three, Three]],
             Function::BodyAngularVelocities => &[&[Nbodies, Three]],
-            Function::Linearization => &[&[Nq, Nq], &[Nq, Nq]],
-            Function::InputMatrix => &[&[Nq, Ni]],
+            Function::Linearization => &[&[Nu, Nq], &[Nu, Nu]],
+            Function::InputMatrix => &[&[Nu, Ni]],
         }
     }
 
-    /// The doc comment (one line; `n_q` coordinates).
-    pub fn doc(self, n_q: usize) -> String {
+    /// The doc comment (one line; `n_u` speeds).
+    pub fn doc(self, n_u: usize) -> String {
         match self {
             Function::MassMatrix => format!(
-                "Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_q} × {n_q}."
+                "Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_u} × {n_u} (`q̇`, `q̈` stand for the speeds and their rates)."
             ),
+            Function::Kinematics => "Kinematic equations `q̇ = N(q) qd`: the rate of each coordinate from the speeds `qd` (the speed itself for a coordinate whose rate is a speed).".into(),
             Function::Forcing => "Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.".into(),
             Function::Dynamics => "Mass matrix and forcing together, sharing their common terms.".into(),
             Function::KineticEnergy => "Kinetic energy.".into(),
@@ -226,7 +240,7 @@ impl Function {
             Function::BodyRotations => "Rotation `R_N←body` of each body of [`BODIES`] (maps body components to ground components).".into(),
             Function::BodyAngularVelocities => "Angular velocity of each body of [`BODIES`] in the ground frame, ground coordinates.".into(),
             Function::Linearization => "Jacobians `(K, C)` of the residual `r = M(q) q̈ − f(q, q̇, t, u)`: `K = ∂r/∂q` (with the `∂M/∂q · q̈` part) and `C = ∂r/∂q̇`, at the given state and accelerations; small motions obey `M δq̈ + C δq̇ + K δq = 0`.".into(),
-            Function::InputMatrix => "Input matrix `∂f/∂u` of `M(q) q̈ = f(q, q̇, t, u)`: how each input enters each equation, `NQ × NI`.".into(),
+            Function::InputMatrix => "Input matrix `∂f/∂u` of `M(q) q̈ = f(q, q̇, t, u)`: how each input enters each equation, `NU × NI`.".into(),
             Function::CoordinateForces => "The generalized force of the force elements on each coordinate (its springs, dashpots, modal stiffness and `forces` entries: what acts in the joint), without the loads on bodies, gravity and the inertia terms.".into(),
         }
     }
@@ -243,6 +257,9 @@ impl Function {
             }
             Function::CoordinateForces => {
                 Some("a model's coordinate forces need not depend on every argument")
+            }
+            Function::Kinematics => {
+                Some("a model's kinematic equations need not depend on every argument")
             }
             _ => None,
         }
@@ -273,6 +290,7 @@ impl Function {
             Function::Linearization => [jac.stiffness.clone(), jac.damping.clone()].concat(),
             Function::InputMatrix => jac.input.clone(),
             Function::CoordinateForces => eq.coordinate_forces.clone(),
+            Function::Kinematics => eq.kinematics.clone(),
         }
     }
 
@@ -363,7 +381,7 @@ pub fn write_function(
     let mut body = Body::new(prog, Ctx::Eval, names);
     let mut stmts = Code::new();
     body.write_statements(Some(f), code, &mut stmts, INDENT);
-    code.doc(0, &f.doc(sizes.nq));
+    code.doc(0, &f.doc(sizes.nu));
     if let Some(reason) = f.allow_unused() {
         code.line(
             0,

@@ -27,6 +27,9 @@ impl ::kanegen_runtime::Model for ModelImpl {
     fn coordinates(&self) -> &'static [&'static str] {
         &COORDINATES
     }
+    fn speeds(&self) -> &'static [&'static str] {
+        &SPEEDS
+    }
     fn parameters(&self) -> &'static [&'static str] {
         &PARAMETERS
     }
@@ -154,7 +157,7 @@ impl BoundModel for Bound {
             ::kanegen_runtime::dynamic::fixed(qd),
             ::kanegen_runtime::dynamic::fixed(u),
         );
-        assert_eq!(out.len(), NQ * NI, "input matrix output needs {} values", NQ * NI);
+        assert_eq!(out.len(), NU * NI, "input matrix output needs {} values", NU * NI);
         for (i, row) in m.iter().enumerate() {
             out[i * NI..(i + 1) * NI].copy_from_slice(row);
         }
@@ -167,6 +170,18 @@ impl BoundModel for Bound {
             ::kanegen_runtime::dynamic::fixed(qdd),
         );
         out.copy_from_slice(&a);
+    }
+    fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&kinematics(
+            self,
+            ::kanegen_runtime::dynamic::fixed(q),
+            ::kanegen_runtime::dynamic::fixed(qd),
+        ));
+    }
+    fn normalize(&self, q: &mut [f64]) {
+        let mut v = *::kanegen_runtime::dynamic::fixed::<NQ>(q);
+        normalize(&mut v);
+        q.copy_from_slice(&v);
     }
     fn linearization_method(&self) -> &str {
         LINEARIZATION_METHOD

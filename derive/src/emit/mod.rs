@@ -60,6 +60,7 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
     };
     let sizes = Sizes {
         nq: model.n_q(),
+        nu: model.n_u(),
         ni: model.inputs.len(),
         npoints: model.points.len(),
         nbodies: model.bodies.len().saturating_sub(1),
@@ -80,7 +81,7 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
         code.blank();
     }
     let zero: Vec<bool> = mass.iter().map(|&e| model.arena.is_zero(e)).collect();
-    solve::write_solve(&mut code, sizes.nq, &zero);
+    solve::write_solve(&mut code, sizes.nu, &zero);
     code.blank();
     code.block(0, QDD);
     code.blank();
@@ -110,13 +111,13 @@ pub fn linearization(
     b: &Bound,
     t: f64,
     q: &[f64; NQ],
-    qd: &[f64; NQ],
-    qdd: &[f64; NQ],
+    qd: &[f64; NU],
+    qdd: &[f64; NU],
     u: &[f64; NI],
-) -> ([[f64; NQ]; NQ], [[f64; NQ]; NQ]) {
+) -> ([[f64; NQ]; NU], [[f64; NU]; NU]) {
     ::kanegen_runtime::linalg::central_jacobians(q, qd, |q, qd| {
         let (m, f) = dynamics(b, t, q, qd, u);
-        core::array::from_fn(|i| (0..NQ).map(|j| m[i][j] * qdd[j]).sum::<f64>() - f[i])
+        core::array::from_fn(|i| (0..NU).map(|j| m[i][j] * qdd[j]).sum::<f64>() - f[i])
     })
 }"#;
 
@@ -139,7 +140,9 @@ fn write_consts(code: &mut Code, constants: &[(&str, &str, &str, Doc)]) {
 fn write_constants(code: &mut Code, model: &ModelSpec, n_const: usize) {
     let text = |s: &str| Doc::Text(str_lit(s));
     let size = |n: usize| Doc::Text(n.to_string());
-    let nq_doc = "Number of generalized coordinates (and speeds, the coordinate rates).";
+    let nq_doc = "Number of generalized coordinates.";
+    let nu_doc =
+        "Number of generalized speeds (the coordinates' rates unless the model chooses others).";
     let description = model.description.trim();
     write_consts(
         code,
@@ -158,6 +161,7 @@ fn write_constants(code: &mut Code, model: &ModelSpec, n_const: usize) {
                 text(description),
             ),
             (nq_doc, "NQ", "usize", size(model.n_q())),
+            (nu_doc, "NU", "usize", size(model.n_u())),
             (
                 "Number of parameters.",
                 "NP",
@@ -192,6 +196,13 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
         .map(|b| b.name.as_str())
         .collect();
     let coords = strings(model.coords.iter().map(|c| c.name.as_str()));
+    let speeds = strings(model.speeds.iter().map(|s| s.name.as_str()));
+    let quats = Doc::array(
+        (model.quaternions.iter())
+            .map(|q| Doc::array(q.iter().map(|i| Doc::Text(i.to_string())).collect()))
+            .collect(),
+    );
+    let n_quats = model.quaternions.len();
     let params = strings(model.params.iter().map(|p| p.name.as_str()));
     let inputs = strings(model.inputs.iter().map(|i| i.0.as_str()));
     let points = strings(model.points.iter().map(|p| p.name.as_str()));
@@ -205,6 +216,18 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
                 "COORDINATES",
                 "[&str; NQ]",
                 coords,
+            ),
+            (
+                "Speed names, in model order (a coordinate's rate is named as its coordinate).",
+                "SPEEDS",
+                "[&str; NU]",
+                speeds,
+            ),
+            (
+                "The coordinates of each unit quaternion (`e0` first), kept normalized by [`normalize`].",
+                "QUATERNIONS",
+                &format!("[[usize; 4]; {n_quats}]"),
+                quats,
             ),
             (
                 "Parameter names, in the order of [`Params::to_array`].",
@@ -352,12 +375,24 @@ fn write_bound(code: &mut Code, bind: &Program, names: &Names<'_>) {
     code.blank();
 }
 
-/// `qdd`: `dynamics`, then `solve`.
+/// `qdd`: `dynamics`, then `solve`; `normalize`.
 const QDD: &str = "\
-/// Coordinate accelerations `q̈` from `M q̈ = f` (square-root-free Cholesky, LDLᵀ); NaN where `M` is not positive definite.
-pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NQ], u: &[f64; NI]) -> [f64; NQ] {
+/// The speeds' rates (the coordinate accelerations `q̈` when the speeds are the rates) from `M q̈ = f` (square-root-free Cholesky, LDLᵀ); NaN where `M` is not positive definite.
+pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NU], u: &[f64; NI]) -> [f64; NU] {
     let (m, f) = dynamics(b, t, q, qd, u);
     solve(&m, &f)
+}
+
+/// Scales each unit quaternion of [`QUATERNIONS`] in `q` back to unit length.
+pub fn normalize(q: &mut [f64; NQ]) {
+    for e in QUATERNIONS {
+        let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
+        if n > 0.0 {
+            for i in e {
+                q[i] /= n;
+            }
+        }
+    }
 }
 ";
 
@@ -388,6 +423,7 @@ fn with_derived_substituted(
         vs.iter().map(|v| sub3(v, sub)).collect()
     };
     let eq = Equations {
+        kinematics: eq.kinematics.iter().map(|&e| sub(e)).collect(),
         mass_matrix: eq
             .mass_matrix
             .iter()

@@ -14,7 +14,7 @@ const UNROLLED_SOLVE_MAX: usize = 16;
 const DOC: &str = "`M x = f` for the symmetric positive definite mass matrix, by `M = L D Lᵀ` (one division per column, no square roots); NaN if `M` is not positive definite.";
 
 /// The signature of `solve`.
-const SIGNATURE: &str = "pub fn solve(m: &[[f64; NQ]; NQ], f: &[f64; NQ]) -> [f64; NQ] {";
+const SIGNATURE: &str = "pub fn solve(m: &[[f64; NU]; NU], f: &[f64; NU]) -> [f64; NU] {";
 
 /// Writes `solve`: the arithmetic of `linalg::solve_spd` in the same order (the same
 /// results to the bit), written out for `n` coordinates with the structural zeros of the
@@ -64,7 +64,7 @@ fn write_factorization(code: &mut Code, n: usize, zero: &[bool]) -> Vec<Vec<bool
             INDENT,
             &format!("if !(d_{j} > 0.0 && d_{j}.is_finite()) {{"),
         );
-        code.line(2 * INDENT, "return [f64::NAN; NQ];");
+        code.line(2 * INDENT, "return [f64::NAN; NU];");
         code.line(INDENT, "}");
         code.line(INDENT, &format!("let inv_{j} = 1.0 / d_{j};"));
         for i in j + 1..n {

@@ -152,7 +152,10 @@ pub(super) fn add_absorber(b: &mut Builder, flex: &mut Flex, spec: AbsorberSpec)
     if let Some(f) = &spec.damper
         && let Some(c) = b.value(f, Scope::Params)
     {
-        flex.dampers.push(Damper { coord: ci, c });
+        flex.dampers.push(Damper {
+            speed: b.coords[ci].speed.unwrap_or(0),
+            c,
+        });
     }
 }
 

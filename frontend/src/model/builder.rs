@@ -6,7 +6,7 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use super::beams::BeamSpec;
 use super::bodies::MassSpec;
-use super::{Body, BodyId, Coord, Param};
+use super::{Body, BodyId, Coord, Param, Speed, Spin};
 use crate::diagnostics::{MAX_SHOWN, ModelError, Span, closest, list};
 use crate::geometry::{Mat3, Vec3};
 use crate::schema::{Formula, Name, Reader};
@@ -45,6 +45,12 @@ pub(super) struct Builder {
     /// The symbol of each input by name, kept with `inputs`.
     pub(super) input_syms: FxHashMap<String, Symbol>,
     pub(super) coords: Vec<Coord>,
+    pub(super) speeds: Vec<Speed>,
+    /// The kinematic equations, one per coordinate.
+    pub(super) kinematics: Vec<Expr>,
+    pub(super) quaternions: Vec<[usize; 4]>,
+    /// The rotation with body speeds of each joint that has one, by joint name.
+    pub(super) spins: Vec<(String, Spin)>,
     /// The index in `coords` of each coordinate by name.
     pub(super) coord_index: FxHashMap<String, usize>,
     pub(super) locked: FxHashMap<String, Expr>,
@@ -69,6 +75,10 @@ impl Builder {
             inputs: Vec::new(),
             input_syms: FxHashMap::default(),
             coords: Vec::new(),
+            speeds: Vec::new(),
+            kinematics: Vec::new(),
+            quaternions: Vec::new(),
+            spins: Vec::new(),
             coord_index: FxHashMap::default(),
             locked: FxHashMap::default(),
             defaults: Vec::new(),
@@ -146,6 +156,7 @@ impl Builder {
         let inputs = &self.input_syms;
         let coord_index = &self.coord_index;
         let coords = |name: &str| coord_index.get(name).map(|&i| &self.coords[i]);
+        let speeds = &self.speeds;
         let locked = &self.locked;
         let mut unknown_kind = None;
         let result = self
@@ -183,7 +194,16 @@ impl Builder {
                     if let Some(base) = name.strip_suffix("_d")
                         && let Some(c) = coords(base)
                     {
+                        if c.speed.is_none() {
+                            unknown_kind = Some(
+                                "the rate of a coordinate of a rotation with body speeds is not a state variable: use its speeds",
+                            );
+                            return None;
+                        }
                         return Some(a.sym(c.u));
+                    }
+                    if let Some(sp) = speeds.iter().find(|s| s.coord.is_none() && s.name == name) {
+                        return Some(a.sym(sp.u));
                     }
                 } else if inputs.contains_key(name) || coords(name).is_some() || name == "t" {
                     unknown_kind = Some("only parameters may appear here");

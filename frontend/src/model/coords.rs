@@ -2,11 +2,11 @@
 //! compliant joint's in the order written), the beams' modes and the absorbers, ordered by
 //! `coordinates` when given, and created as symbols `q`, `q'`, `q''`.
 
-use super::Coord;
 use super::joints::JointSpec;
+use super::{Coord, Speed, Spin};
 use crate::diagnostics::{ModelError, list};
 use crate::schema::Name;
-use crate::symbolic::{Symbol, SymbolKind};
+use crate::symbolic::{Expr, ExprArena, Func, Symbol, SymbolKind};
 use crate::yaml::Yaml;
 
 use super::builder::Builder;
@@ -22,6 +22,24 @@ pub(super) fn joint_coordinates(b: &mut Builder, joints: &[JointSpec]) -> Vec<Na
         }
         for name in names {
             if !b.locked.contains_key(&name.text) && b.claim(name, "coordinate") {
+                coord_names.push(name.clone());
+            }
+        }
+        for name in j.spin.iter().flat_map(|s| &s.coords) {
+            if b.locked.contains_key(&name.text) {
+                b.err(
+                    ModelError::new(
+                        format!(
+                            "coordinate `{}` of a rotation with body speeds cannot be locked",
+                            name.text
+                        ),
+                        Some(name.span.clone()),
+                        name.path.clone(),
+                    )
+                    .label("locked")
+                    .help("lock the rotation with Euler-angle rates as speeds (the default), or make the joint `fixed`"),
+                );
+            } else if b.claim(name, "coordinate") {
                 coord_names.push(name.clone());
             }
         }
@@ -126,9 +144,17 @@ pub(super) fn order_coordinates(b: &mut Builder, y: &Yaml, coord_names: Vec<Name
     }
 }
 
-/// Creates the coordinates' symbols (every `q`, then every `q'`, then every `q''`) and
-/// time; the defaults then cover every symbol. Returns the time symbol.
-pub(super) fn create_state_symbols(b: &mut Builder, coord_names: &[Name]) -> Symbol {
+/// Creates the coordinates' and speeds' symbols (every `q`, then every speed, then every
+/// speed's rate) and time; the defaults then cover every symbol. Each coordinate's rate
+/// is a speed, except for the rotations of joints with body speeds (`spins`): their three
+/// speeds stand where their first coordinate is. Makes the kinematic equations
+/// `q̇ = N(q) u` and returns the time symbol.
+pub(super) fn create_state_symbols(
+    b: &mut Builder,
+    coord_names: &[Name],
+    joints: &[JointSpec],
+) -> Symbol {
+    let coord_names = &spin_order(coord_names, joints);
     for (i, n) in coord_names.iter().enumerate() {
         let q = b.arena.symbol(&n.text, SymbolKind::Coord(i));
         b.coords.push(Coord {
@@ -136,22 +162,211 @@ pub(super) fn create_state_symbols(b: &mut Builder, coord_names: &[Name]) -> Sym
             q,
             u: q,
             a: q,
+            speed: None,
         });
         b.coord_index.insert(n.text.clone(), i);
     }
-    for i in 0..b.coords.len() {
-        let u = b
-            .arena
-            .symbol(&format!("{}'", b.coords[i].name), SymbolKind::Speed(i));
-        b.coords[i].u = u;
+    // The speeds in coordinate order; `(joint, speed names)` of each spin.
+    let spin_of = |name: &str| {
+        joints.iter().find_map(|j| {
+            let s = j.spin.as_ref()?;
+            s.coords.iter().any(|c| c.text == name).then_some((j, s))
+        })
+    };
+    let mut spins: Vec<(String, Spin)> = Vec::new();
+    for (i, n) in coord_names.iter().enumerate() {
+        match spin_of(&n.text) {
+            None => {
+                b.coords[i].speed = Some(b.speeds.len());
+                b.speeds.push(Speed {
+                    name: n.text.clone(),
+                    u: b.coords[i].q,
+                    a: b.coords[i].q,
+                    coord: Some(i),
+                });
+            }
+            Some((j, s)) if !spins.iter().any(|(name, _)| *name == j.name.text) => {
+                let first = b.speeds.len();
+                for sn in &s.speeds {
+                    if b.claim(sn, "speed") {
+                        b.speeds.push(Speed {
+                            name: sn.text.clone(),
+                            u: b.coords[i].q,
+                            a: b.coords[i].q,
+                            coord: None,
+                        });
+                    }
+                }
+                if b.speeds.len() != first + 3 {
+                    b.speeds.truncate(first);
+                    continue;
+                }
+                let coords = (s.coords.iter())
+                    .filter_map(|c| coord_names.iter().position(|o| o.text == c.text))
+                    .collect();
+                let spin = Spin {
+                    speeds: [first, first + 1, first + 2],
+                    coords,
+                    quaternion: s.quaternion,
+                };
+                spins.push((j.name.text.clone(), spin));
+            }
+            Some(_) => {}
+        }
     }
-    for i in 0..b.coords.len() {
-        let name = format!("{}''", b.coords[i].name);
-        b.coords[i].a = b.arena.symbol(&name, SymbolKind::Accel(i));
+    for k in 0..b.speeds.len() {
+        let name = match b.speeds[k].coord {
+            Some(_) => format!("{}'", b.speeds[k].name),
+            None => b.speeds[k].name.clone(),
+        };
+        let u = b.arena.symbol(&name, SymbolKind::Speed(k));
+        b.speeds[k].u = u;
+        if let Some(c) = b.speeds[k].coord {
+            b.coords[c].u = u;
+        }
+    }
+    for k in 0..b.speeds.len() {
+        let name = match b.speeds[k].coord {
+            Some(_) => format!("{}''", b.speeds[k].name),
+            None => format!("{}'", b.speeds[k].name),
+        };
+        let a = b.arena.symbol(&name, SymbolKind::Accel(k));
+        b.speeds[k].a = a;
+        if let Some(c) = b.speeds[k].coord {
+            b.coords[c].a = a;
+        }
     }
     let time = b.arena.symbol("t", SymbolKind::Time);
+    // Placeholders for the rates of the spins' coordinates (no equation holds them).
+    for i in 0..b.coords.len() {
+        if b.coords[i].speed.is_none() {
+            let name = b.coords[i].name.clone();
+            b.coords[i].u = b.arena.symbol(&format!("{name}'"), SymbolKind::Free);
+            b.coords[i].a = b.arena.symbol(&format!("{name}''"), SymbolKind::Free);
+        }
+    }
+    b.spins = spins;
     b.defaults.resize(b.arena.n_symbols(), 0.0);
     time
+}
+
+/// The kinematic equations `q̇ = N(q) u` (made once the model is read, so that the
+/// nodes they create come after the model's own).
+pub(super) fn kinematic_equations(b: &mut Builder) {
+    b.kinematics = (0..b.coords.len())
+        .map(|i| match b.coords[i].speed {
+            Some(k) => b.arena.sym(b.speeds[k].u),
+            None => b.arena.zero(),
+        })
+        .collect();
+    let spins = std::mem::take(&mut b.spins);
+    for (_, spin) in &spins {
+        let q: Vec<Expr> = spin
+            .coords
+            .iter()
+            .map(|&c| b.arena.sym(b.coords[c].q))
+            .collect();
+        let w: Vec<Expr> = (spin.speeds.iter())
+            .map(|&k| b.arena.sym(b.speeds[k].u))
+            .collect();
+        let rates = rotation_rates(&mut b.arena, &q, &w, spin.quaternion);
+        for (&c, r) in spin.coords.iter().zip(rates) {
+            b.kinematics[c] = r;
+        }
+        if spin.quaternion && spin.coords.len() == 4 {
+            b.quaternions.push([
+                spin.coords[0],
+                spin.coords[1],
+                spin.coords[2],
+                spin.coords[3],
+            ]);
+        }
+    }
+    b.spins = spins;
+}
+
+/// The coordinates in the order of the model: as found or listed, except that the
+/// coordinates of a rotation with body speeds stand together where its first one is, and
+/// each quaternion's scalar part `e0` comes after all other coordinates. Coordinate `i`
+/// and speed `i` then belong together for every `i` below the number of speeds.
+fn spin_order(coord_names: &[Name], joints: &[JointSpec]) -> Vec<Name> {
+    let mut names: Vec<Name> = Vec::new();
+    let mut tail = Vec::new();
+    let mut placed: Vec<&str> = Vec::new();
+    for n in coord_names {
+        let spin = joints.iter().find_map(|j| {
+            let s = j.spin.as_ref()?;
+            s.coords.iter().any(|c| c.text == n.text).then_some((j, s))
+        });
+        let Some((j, s)) = spin else {
+            names.push(n.clone());
+            continue;
+        };
+        if placed.contains(&j.name.text.as_str()) {
+            continue;
+        }
+        placed.push(&j.name.text);
+        for (k, c) in s.coords.iter().enumerate() {
+            let Some(c) = coord_names.iter().find(|o| o.text == c.text) else {
+                continue;
+            };
+            if s.quaternion && k == 0 {
+                tail.push(c.clone());
+            } else {
+                names.push(c.clone());
+            }
+        }
+    }
+    names.extend(tail);
+    names
+}
+
+/// The rates of a rotation's coordinates `q` given its body angular velocity `w`: for
+/// X-Y-Z angles `(a, b, c)` (`R = Rx(a) Ry(b) Rz(c)`),
+/// `ȧ = (w₁ cos c − w₂ sin c) / cos b`, `ḃ = w₁ sin c + w₂ cos c`, `ċ = w₃ − ȧ sin b`;
+/// for a unit quaternion `e = (e0, e1, e2, e3)`, `ė = ½ e ⊗ (0, w)`.
+pub(crate) fn rotation_rates(
+    a: &mut ExprArena,
+    q: &[Expr],
+    w: &[Expr],
+    quaternion: bool,
+) -> Vec<Expr> {
+    let half = a.float(0.5);
+    if quaternion {
+        let (e0, e1, e2, e3) = (q[0], q[1], q[2], q[3]);
+        let (w1, w2, w3) = (w[0], w[1], w[2]);
+        let comb = |a: &mut ExprArena, terms: &[(f64, Expr, Expr)]| {
+            let t: Vec<Expr> = terms
+                .iter()
+                .map(|&(s, x, y)| {
+                    let p = a.mul(x, y);
+                    if s < 0.0 { a.neg(p) } else { p }
+                })
+                .collect();
+            let sum = a.add_all(&t);
+            a.mul(half, sum)
+        };
+        return vec![
+            comb(a, &[(-1.0, e1, w1), (-1.0, e2, w2), (-1.0, e3, w3)]),
+            comb(a, &[(1.0, e0, w1), (1.0, e2, w3), (-1.0, e3, w2)]),
+            comb(a, &[(1.0, e0, w2), (1.0, e3, w1), (-1.0, e1, w3)]),
+            comb(a, &[(1.0, e0, w3), (1.0, e1, w2), (-1.0, e2, w1)]),
+        ];
+    }
+    let (b, c) = (q[1], q[2]);
+    let (sb, cb) = (a.func(Func::Sin, b), a.func(Func::Cos, b));
+    let (sc, cc) = (a.func(Func::Sin, c), a.func(Func::Cos, c));
+    let w1c = a.mul(w[0], cc);
+    let w2s = a.mul(w[1], sc);
+    let num = a.sub(w1c, w2s);
+    let inv = a.pow(cb, -1);
+    let ad = a.mul(num, inv);
+    let w1s = a.mul(w[0], sc);
+    let w2c = a.mul(w[1], cc);
+    let bd = a.add(w1s, w2c);
+    let ads = a.mul(ad, sb);
+    let cd = a.sub(w[2], ads);
+    vec![ad, bd, cd]
 }
 
 #[cfg(test)]

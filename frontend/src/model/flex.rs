@@ -100,7 +100,7 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
     for (i, f) in spec.damping.iter().enumerate() {
         if let Some(c) = b.value(f, Scope::Params) {
             flex.dampers.push(Damper {
-                coord: bm.coords[i],
+                speed: b.coords[bm.coords[i]].speed.unwrap_or(0),
                 c,
             });
         }
@@ -129,7 +129,7 @@ fn add_beam(b: &mut Builder, flex: &mut Flex, bodies: &[Body], spec: BeamSpec) {
         for (k, f) in ts.damping.iter().enumerate() {
             if let Some(c) = b.value(f, Scope::Params) {
                 flex.dampers.push(Damper {
-                    coord: t.coords[k],
+                    speed: b.coords[t.coords[k]].speed.unwrap_or(0),
                     c,
                 });
             }

@@ -79,7 +79,27 @@ fn generalized_force(b: &mut Builder, f: &Fields<'_>, item: &Yaml) -> Option<(us
         }
     }
     let n = b.r.name(f.get("coordinate")?, &f.path("coordinate"))?;
-    let Some(&ci) = b.coord_index.get(&n.text) else {
+    let speed = b
+        .speeds
+        .iter()
+        .position(|s| s.coord.is_none() && s.name == n.text);
+    let ci = b.coord_index.get(&n.text).copied();
+    let Some(speed) = speed.or_else(|| ci.and_then(|c| b.coords[c].speed)) else {
+        if ci.is_some() {
+            b.err(
+                ModelError::new(
+                    format!(
+                        "coordinate `{}` belongs to a rotation with body speeds: its rate is not a speed",
+                        n.text
+                    ),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                )
+                .label("no equation of its own")
+                .help("name one of the joint's speeds, or apply a `torque` to the body"),
+            );
+            return None;
+        }
         if b.locked.contains_key(&n.text) {
             b.locked_here(
                 &n,
@@ -109,7 +129,7 @@ fn generalized_force(b: &mut Builder, f: &Fields<'_>, item: &Yaml) -> Option<(us
     };
     let fv = b.r.formula(vy, &f.path("value"))?;
     let e = b.value(&fv, Scope::State)?;
-    Some((ci, e))
+    Some((speed, e))
 }
 
 /// A load on a body: `force` and/or `torque` at `at` (default the frame origin), with

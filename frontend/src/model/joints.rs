@@ -29,6 +29,8 @@ const JOINT_FIELDS: &[&str] = &[
     "spring",
     "damper",
     "rest",
+    "speeds",
+    "parametrization",
 ];
 /// The fields of every kind of joint.
 const COMMON_FIELDS: &[&str] = &[
@@ -103,9 +105,14 @@ impl JointKind {
             JointKind::Revolute | JointKind::Prismatic => {
                 &["axis", "coordinate", "spring", "damper", "rest"]
             }
-            JointKind::Gimbal | JointKind::Free | JointKind::Compliant => {
-                &["coordinates", "spring", "damper"]
-            }
+            JointKind::Gimbal | JointKind::Free => &[
+                "coordinates",
+                "spring",
+                "damper",
+                "speeds",
+                "parametrization",
+            ],
+            JointKind::Compliant => &["coordinates", "spring", "damper"],
             JointKind::Custom => &["motions"],
             JointKind::Fixed => &[],
         }
@@ -154,6 +161,21 @@ pub(super) struct JointSpec {
     pub(super) coord_order: Option<Vec<String>>,
     /// Where on a beam parent it is mounted, as written.
     pub(super) mount: MountSpec,
+    /// The rotation of a gimbal or free joint when it has speeds of its own (after the
+    /// translations of `motions`).
+    pub(super) spin: Option<SpinSpec>,
+}
+
+/// The rotation of a gimbal or free joint with body angular velocities as its speeds:
+/// three X-Y-Z angles or a unit quaternion as coordinates.
+pub(super) struct SpinSpec {
+    /// The rotation's coordinates (3 angles or 4 quaternion components, `e0` first).
+    pub(super) coords: Vec<Name>,
+    /// The names of the three speeds (angular velocity along the child's x, y, z).
+    pub(super) speeds: Vec<Name>,
+    pub(super) quaternion: bool,
+    /// The rotational damper, `-c u` on each speed.
+    pub(super) damper: Option<Formula>,
 }
 
 /// `at` and `follow` of a joint (they apply to a joint whose parent is a beam).
@@ -219,7 +241,8 @@ fn read_joint(b: &mut Builder, item: &Yaml, path: &str) -> Option<JointSpec> {
     let kind = joint_kind(b, &kind)?;
     check_kind_fields(b, &f, kind);
     let mut motions = placement(b, &f);
-    let entry = JointEntry {
+    let mut entry = JointEntry {
+        spin: None,
         f: &f,
         item,
         name: &name,
@@ -228,6 +251,7 @@ fn read_joint(b: &mut Builder, item: &Yaml, path: &str) -> Option<JointSpec> {
     };
     let (dofs, coord_order) = entry.motions(b)?;
     motions.extend(dofs);
+    let spin = entry.spin.take();
     let mount = MountSpec {
         at: f.get("at").map(|y| (y.clone(), f.path("at"))),
         follow: follow(b, &f)?,
@@ -240,6 +264,7 @@ fn read_joint(b: &mut Builder, item: &Yaml, path: &str) -> Option<JointSpec> {
         motions,
         coord_order,
         mount,
+        spin,
     })
 }
 
@@ -373,12 +398,19 @@ struct JointEntry<'f, 'y> {
     kind: JointKind,
     /// `rest`, read for every kind (only the single-DOF kinds use it).
     rest: Option<Formula>,
+    /// The rotation with speeds of its own, once read.
+    spin: Option<SpinSpec>,
 }
 
 impl JointEntry<'_, '_> {
     /// The motions of the joint's kind, and the order of its coordinates when it is not
     /// the motion order.
-    fn motions(&self, b: &mut Builder) -> Option<(Vec<MotionSpec>, Option<Vec<String>>)> {
+    fn motions(&mut self, b: &mut Builder) -> Option<(Vec<MotionSpec>, Option<Vec<String>>)> {
+        if matches!(self.kind, JointKind::Gimbal | JointKind::Free)
+            && let Some(spin) = self.rotation_kind(b)?
+        {
+            return self.spin_motions(b, spin);
+        }
         let motions = match self.kind {
             JointKind::Revolute => {
                 vec![self.single(b, DofKind::Rotation, Some([0.0, 0.0, 1.0]))?]
@@ -400,14 +432,139 @@ impl JointEntry<'_, '_> {
             JointKind::Fixed => Vec::new(),
             JointKind::Custom => self.custom(b)?,
         };
-        self.refuse_unused_springs(b, &motions);
+        self.refuse_unused_springs(b, &motions, false);
+        Some((motions, None))
+    }
+
+    /// How a gimbal or free joint's rotation is described: `None` for the default (X-Y-Z
+    /// angles, their rates as speeds), else `Some(quaternion)` for body angular
+    /// velocities as speeds, of X-Y-Z angles or of a unit quaternion.
+    fn rotation_kind(&self, b: &mut Builder) -> Option<Option<bool>> {
+        let f = self.f;
+        let quaternion = match f.get("parametrization") {
+            None => false,
+            Some(y) => match b.r.text(y, &f.path("parametrization"))?.as_str() {
+                "euler" => false,
+                "quaternion" => true,
+                t => {
+                    b.err(
+                        ModelError::new(
+                            format!("`parametrization` is `euler` or `quaternion`, found `{t}`"),
+                            Some(y.span.clone()),
+                            f.path("parametrization"),
+                        )
+                        .label("unknown parametrization"),
+                    );
+                    return None;
+                }
+            },
+        };
+        let body = match f.get("speeds") {
+            None => quaternion,
+            Some(y) => match &y.value {
+                yaml::Value::Seq(_) => true,
+                _ => match b.r.text(y, &f.path("speeds"))?.as_str() {
+                    "body" => true,
+                    "rates" if quaternion => {
+                        b.err(
+                            ModelError::new(
+                                "a quaternion's speeds are the body angular velocities, not its rates",
+                                Some(y.span.clone()),
+                                f.path("speeds"),
+                            )
+                            .label("four rates for three degrees of freedom")
+                            .help("leave `speeds` out, or write `speeds: body`"),
+                        );
+                        return None;
+                    }
+                    "rates" => false,
+                    t => {
+                        b.err(
+                            ModelError::new(
+                                format!(
+                                    "`speeds` is `rates`, `body` or a list of three names, found `{t}`"
+                                ),
+                                Some(y.span.clone()),
+                                f.path("speeds"),
+                            )
+                            .label("unknown speeds"),
+                        );
+                        return None;
+                    }
+                },
+            },
+        };
+        Some(body.then_some(quaternion))
+    }
+
+    /// The motions of a gimbal or free joint whose rotation has body angular velocities
+    /// as speeds: the translations of a free joint as usual, the rotation kept apart in
+    /// `self.spin`.
+    fn spin_motions(
+        &mut self,
+        b: &mut Builder,
+        quaternion: bool,
+    ) -> Option<(Vec<MotionSpec>, Option<Vec<String>>)> {
+        let f = self.f;
+        let n_rot = if quaternion { 4 } else { 3 };
+        let n_lin = if self.kind == JointKind::Free { 3 } else { 0 };
+        let mut names = self.names_list(b, n_lin + n_rot)?;
+        let rot_names = names.split_off(n_lin);
+        let motions: Vec<MotionSpec> = (names.into_iter().enumerate())
+            .map(|(i, n)| self.dof(b, DofKind::Translation, i, n))
+            .collect();
+        if let Some(spring) = self.spring_of(b, "spring", DofKind::Rotation) {
+            b.err(
+                ModelError::new(
+                    format!(
+                        "joint `{}`: a spring on a rotation with body angular velocities as speeds is not supported",
+                        self.name.text
+                    ),
+                    Some(spring.span.clone()),
+                    spring.path.clone(),
+                )
+                .label("no spring law for this rotation")
+                .help("use a `bushing` between the two bodies (see `forces`), or Euler-angle rates as speeds"),
+            );
+        }
+        let speeds = match f.get("speeds") {
+            Some(y) if matches!(y.value, yaml::Value::Seq(_)) => {
+                let items = b.r.list(y, &f.path("speeds"))?;
+                if items.len() != 3 {
+                    b.err(ModelError::new(
+                        format!("a rotation has 3 speeds, found {}", items.len()),
+                        Some(y.span.clone()),
+                        f.path("speeds"),
+                    ));
+                    return None;
+                }
+                (items.iter().enumerate())
+                    .map(|(i, it)| b.r.name(it, &format!("{}[{i}]", f.path("speeds"))))
+                    .collect::<Option<Vec<Name>>>()?
+            }
+            y => ["wx", "wy", "wz"]
+                .iter()
+                .map(|c| Name {
+                    text: format!("{}_{c}", self.name.text),
+                    span: y.map_or(self.name.span.clone(), |y| y.span.clone()),
+                    path: f.path("speeds"),
+                })
+                .collect(),
+        };
+        self.spin = Some(SpinSpec {
+            coords: rot_names,
+            speeds,
+            quaternion,
+            damper: self.spring_of(b, "damper", DofKind::Rotation),
+        });
+        self.refuse_unused_springs(b, &motions, true);
         Some((motions, None))
     }
 
     /// A `spring` or `damper` entry `rotation` or `translation` that no coordinate of the
     /// joint takes (a `rotation` spring on a prismatic joint) is an error: it would be
     /// dropped without a word.
-    fn refuse_unused_springs(&self, b: &mut Builder, motions: &[MotionSpec]) {
+    fn refuse_unused_springs(&self, b: &mut Builder, motions: &[MotionSpec], spin: bool) {
         for key in ["spring", "damper"] {
             let Some(y) = self.f.get(key) else { continue };
             let yaml::Value::Map(entries) = &y.value else {
@@ -422,9 +579,10 @@ impl JointEntry<'_, '_> {
                     "translation" => DofKind::Translation,
                     _ => continue,
                 };
-                let taken = motions
-                    .iter()
-                    .any(|m| m.kind == kind && matches!(m.amount, Amount::Coord { .. }));
+                let taken = (spin && kind == DofKind::Rotation)
+                    || motions
+                        .iter()
+                        .any(|m| m.kind == kind && matches!(m.amount, Amount::Coord { .. }));
                 if !taken {
                     let what = if kind == DofKind::Rotation {
                         "rotational"

@@ -48,7 +48,11 @@ pub struct Param {
     pub sym: Symbol,
 }
 
-/// A generalized coordinate `q_i` with its rate `q̇_i` (the generalized speed `u_i`).
+/// A generalized coordinate `q_i`. When its rate `q̇_i` is a generalized speed (the
+/// default), `u` and `a` are that speed's symbols and `speed` its index; a coordinate of
+/// a joint with speeds of its own (body angular velocities, a quaternion) has no speed
+/// of its own: its rate comes from the kinematic equations ([`ModelSpec::kinematics`]),
+/// and `u`, `a` are placeholder symbols no equation contains.
 #[derive(Clone, Debug)]
 pub struct Coord {
     /// Name.
@@ -59,6 +63,36 @@ pub struct Coord {
     pub u: Symbol,
     /// Symbol of its acceleration `q̈_i`.
     pub a: Symbol,
+    /// The index of the speed that is this coordinate's rate, if one is.
+    pub speed: Option<usize>,
+}
+
+/// A generalized speed `u_r`: the rate of a coordinate, or a component of a joint's
+/// relative angular velocity in its child frame.
+#[derive(Clone, Debug)]
+pub struct Speed {
+    /// Name (a rate is named as its coordinate).
+    pub name: String,
+    /// Symbol of the speed.
+    pub u: Symbol,
+    /// Symbol of its rate `u̇_r`.
+    pub a: Symbol,
+    /// The coordinate it is the rate of, if it is one.
+    pub coord: Option<usize>,
+}
+
+/// How a frame turns relative to its parent when a joint's rotation has speeds of its
+/// own: `rot = fixed_rot · R(q)` with `R` of three body-fixed X-Y-Z angles or of a unit
+/// quaternion `(e0, e1, e2, e3)`, and the relative angular velocity `(u_a, u_b, u_c)` in
+/// the frame's own coordinates.
+#[derive(Clone, Debug)]
+pub struct Spin {
+    /// The indices of the three speeds (angular velocity along x, y, z of the frame).
+    pub speeds: [usize; 3],
+    /// The coordinates of the rotation: three angles, or the quaternion's four.
+    pub coords: Vec<usize>,
+    /// Whether the coordinates are a unit quaternion.
+    pub quaternion: bool,
 }
 
 /// A rigid body: mass, centre of mass and central inertia in its own frame.
@@ -90,6 +124,8 @@ pub enum DofKind {
 pub struct Dof {
     /// Coordinate index.
     pub coord: usize,
+    /// The index of its speed (the coordinate's rate).
+    pub speed: usize,
     /// Rotation or translation.
     pub kind: DofKind,
     /// Unit axis (constant).
@@ -122,6 +158,9 @@ pub struct Frame {
     /// (then `trans` is that point's position `ρ(x, u)` and `rot` the turn of its
     /// cross-section, both functions of the beam's modal coordinates).
     pub mount: Option<Mount>,
+    /// A rotation with speeds of its own (body angular velocities), for the rotation of
+    /// a gimbal or free joint with `speeds: body` or a quaternion.
+    pub spin: Option<Spin>,
 }
 
 /// How the first frame of a joint on a beam follows the beam's material point at `x`:
@@ -166,8 +205,8 @@ pub struct Spring {
 /// A linear dashpot on a coordinate: generalized force `-c q̇`.
 #[derive(Clone, Debug)]
 pub struct Damper {
-    /// Coordinate index.
-    pub coord: usize,
+    /// Speed index (generalized force `-c u`).
+    pub speed: usize,
     /// Coefficient.
     pub c: Expr,
 }
@@ -571,6 +610,14 @@ pub struct ModelSpec {
     pub params: Vec<Param>,
     /// Generalized coordinates, in model order.
     pub coords: Vec<Coord>,
+    /// Generalized speeds, in model order (each joint's where its first coordinate is).
+    pub speeds: Vec<Speed>,
+    /// The kinematic equations `q̇ = N(q) u`: each coordinate's rate as an expression of
+    /// the coordinates and speeds (the speed itself for a rate).
+    pub kinematics: Vec<Expr>,
+    /// The coordinates of each unit quaternion (`e0` first), which the simulator keeps
+    /// normalized.
+    pub quaternions: Vec<[usize; 4]>,
     /// Inputs, in file order, with their symbols.
     pub inputs: Vec<(String, Symbol)>,
     /// Time.
@@ -588,7 +635,7 @@ pub struct ModelSpec {
     pub springs: Vec<Spring>,
     /// Dampers.
     pub dampers: Vec<Damper>,
-    /// Generalized forces on coordinates (inputs and formulas).
+    /// Generalized forces on speeds (inputs and formulas): `(speed index, value)`.
     pub gen_forces: Vec<(usize, Expr)>,
     /// Forces and torques on bodies.
     pub loads: Vec<Load>,
@@ -644,6 +691,30 @@ impl ModelSpec {
     /// Number of coordinates.
     pub fn n_q(&self) -> usize {
         self.coords.len()
+    }
+
+    /// Number of generalized speeds.
+    pub fn n_u(&self) -> usize {
+        self.speeds.len()
+    }
+
+    /// Whether every speed is a coordinate's rate, in coordinate order (`q̇ = u`).
+    pub fn rates_only(&self) -> bool {
+        self.speeds.len() == self.coords.len()
+            && self
+                .speeds
+                .iter()
+                .enumerate()
+                .all(|(i, s)| s.coord == Some(i))
+    }
+
+    /// The speed index of coordinate `c`'s rate. Panics for a coordinate whose rate is
+    /// not a speed; the front end allows coordinate forces, springs and elements only
+    /// on rates.
+    pub fn speed_of(&self, c: usize) -> usize {
+        self.coords[c]
+            .speed
+            .expect("a coordinate whose rate is a speed")
     }
 
     /// Default values of every symbol (parameters at defaults, the rest zero), indexed by symbol.
@@ -776,7 +847,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
     if let Some(y) = top.get("coordinates") {
         coord_names = coords::order_coordinates(b, y, coord_names);
     }
-    let time = coords::create_state_symbols(b, &coord_names);
+    let time = coords::create_state_symbols(b, &coord_names, &joints.specs);
 
     let mut flex = flex::build_flex(b, &bodies.list, absorbers);
     let tree = tree::build_tree(b, &top, &joints, &mut bodies, &mut flex);
@@ -854,6 +925,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
     } = parts;
     tree.springs.append(&mut flex.springs);
     tree.dampers.append(&mut flex.dampers);
+    coords::kinematic_equations(b);
     ModelSpec {
         name,
         origin: origin.to_owned(),
@@ -861,6 +933,9 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         arena: std::mem::take(&mut b.arena),
         params: b.params.clone(),
         coords: b.coords.clone(),
+        speeds: b.speeds.clone(),
+        kinematics: b.kinematics.clone(),
+        quaternions: b.quaternions.clone(),
         inputs: b.inputs.clone(),
         time,
         spring_vars: b.spring_vars(),

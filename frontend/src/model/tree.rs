@@ -9,13 +9,15 @@ use super::builder::{Builder, Scope};
 use super::flex::Flex;
 use super::joints::{Amount, JointSpec, Joints, MotionSpec};
 use super::points::{abscissa, location};
-use super::{Body, BodyId, Damper, Dof, DofKind, Frame, FrameId, Joint, Location, Mount, Spring};
+use super::{
+    Body, BodyId, Damper, Dof, DofKind, Frame, FrameId, Joint, Location, Mount, Spin, Spring,
+};
 use crate::diagnostics::{ModelError, closest, list};
 use crate::geometry::{
     Mat3, Vec3, ident, is_identity, mat_mul, mat_vec, rotation, scale_axis, vec_add,
 };
 use crate::schema::{Fields, Name};
-use crate::symbolic::Expr;
+use crate::symbolic::{Expr, ExprArena};
 
 /// What the joints add to a model.
 pub(super) struct Tree {
@@ -87,6 +89,7 @@ fn ground_frame(b: &mut Builder) -> Frame {
         body: Some(0),
         joint: None,
         mount: None,
+        spin: None,
     }
 }
 
@@ -320,6 +323,19 @@ fn lower_joint(
             chain.rotate_by(b, &rt);
         }
     }
+    if let Some(spec) = &j.spin
+        && let Some((_, spin)) = b.spins.iter().find(|(n, _)| *n == j.name.text)
+    {
+        let spin = spin.clone();
+        if let Some(f) = &spec.damper
+            && let Some(c) = b.value(f, Scope::Params)
+        {
+            for &speed in &spin.speeds {
+                tree.dampers.push(Damper { speed, c });
+            }
+        }
+        chain.spin(b, &mut tree.frames, spin);
+    }
     let frame = chain.finish(&mut tree.frames, start);
     tree.frames[frame].body = Some(child);
     bodies[child].frame = frame;
@@ -407,6 +423,7 @@ fn mount_frame(
                 normal,
                 angle,
             }),
+            spin: None,
         });
     }
     Mounting::Follow(frames)
@@ -441,13 +458,54 @@ fn motion_amount(
                 if let Some(f) = damper
                     && let Some(c) = b.value(f, Scope::Params)
                 {
-                    tree.dampers.push(Damper { coord: ci, c });
+                    tree.dampers.push(Damper {
+                        speed: b.coords[ci].speed.unwrap_or(0),
+                        c,
+                    });
                 }
                 Some((Some(ci), b.arena.sym(b.coords[ci].q)))
             }
             None => b.locked.get(&name.text).map(|&e| (None, e)),
         },
     }
+}
+
+/// The rotation (child to parent) of the unit quaternion `(e0, e1, e2, e3)`:
+/// `1 − 2(e2² + e3²)`, `2(e1 e2 − e0 e3)`, … (exact for a unit quaternion, which the
+/// simulator keeps).
+pub(crate) fn quaternion_rotation(a: &mut ExprArena, e: &[Expr]) -> Mat3 {
+    let two = a.int(2);
+    let one = a.one();
+    let sq: Vec<Expr> = e.iter().map(|&x| a.pow(x, 2)).collect();
+    let pr = |a: &mut ExprArena, i: usize, j: usize| a.mul(e[i], e[j]);
+    let diag = |a: &mut ExprArena, i: usize, j: usize| {
+        let s = a.add(sq[i], sq[j]);
+        let t = a.mul(two, s);
+        a.sub(one, t)
+    };
+    let off = |a: &mut ExprArena, (i, j): (usize, usize), (k, l): (usize, usize), plus: bool| {
+        let x = pr(a, i, j);
+        let y = pr(a, k, l);
+        let s = if plus { a.add(x, y) } else { a.sub(x, y) };
+        a.mul(two, s)
+    };
+    [
+        [
+            diag(a, 2, 3),
+            off(a, (1, 2), (0, 3), false),
+            off(a, (1, 3), (0, 2), true),
+        ],
+        [
+            off(a, (1, 2), (0, 3), true),
+            diag(a, 1, 3),
+            off(a, (2, 3), (0, 1), false),
+        ],
+        [
+            off(a, (1, 3), (0, 2), false),
+            off(a, (2, 3), (0, 1), true),
+            diag(a, 1, 2),
+        ],
+    ]
 }
 
 /// The transpose of a rotation: its inverse.
@@ -534,6 +592,7 @@ impl Chain {
             trans,
             dof: Some(Dof {
                 coord: ci,
+                speed: b.coords[ci].speed.unwrap_or(0),
                 kind: DofKind::Translation,
                 axis,
             }),
@@ -542,6 +601,7 @@ impl Chain {
             body: None,
             joint: Some(self.joint),
             mount: None,
+            spin: None,
         };
         self.push(b, frames, frame);
         self.rot = ident(&mut b.arena);
@@ -565,6 +625,7 @@ impl Chain {
             trans: self.trans,
             dof: Some(Dof {
                 coord: ci,
+                speed: b.coords[ci].speed.unwrap_or(0),
                 kind: DofKind::Rotation,
                 axis,
             }),
@@ -573,6 +634,40 @@ impl Chain {
             body: None,
             joint: Some(self.joint),
             mount: None,
+            spin: None,
+        };
+        self.push(b, frames, frame);
+        self.rot = ident(&mut b.arena);
+        self.pending = false;
+    }
+
+    /// A rotation with body angular velocities as speeds, after the pending rotation:
+    /// `R = Rx(a) Ry(b) Rz(c)` of three angles, or the rotation of a unit quaternion
+    /// (`e0` its scalar part).
+    fn spin(&mut self, b: &mut Builder, frames: &mut Vec<Frame>, spin: Spin) {
+        let a = &mut b.arena;
+        let q: Vec<Expr> = spin.coords.iter().map(|&c| a.sym(b.coords[c].q)).collect();
+        let r = if spin.quaternion {
+            quaternion_rotation(a, &q)
+        } else {
+            let rx = rotation(a, [1.0, 0.0, 0.0], q[0]);
+            let ry = rotation(a, [0.0, 1.0, 0.0], q[1]);
+            let rz = rotation(a, [0.0, 0.0, 1.0], q[2]);
+            let rxy = mat_mul(a, &rx, &ry);
+            mat_mul(a, &rxy, &rz)
+        };
+        let rot = mat_mul(a, &self.rot, &r);
+        let frame = Frame {
+            parent: self.current,
+            rot,
+            trans: self.trans,
+            dof: None,
+            fixed_rot: self.rot,
+            fixed_trans: self.trans,
+            body: None,
+            joint: Some(self.joint),
+            mount: None,
+            spin: Some(spin),
         };
         self.push(b, frames, frame);
         self.rot = ident(&mut b.arena);
@@ -591,6 +686,7 @@ impl Chain {
             body: None,
             joint: Some(self.joint),
             mount: None,
+            spin: None,
         }
     }
 
