@@ -13,7 +13,7 @@ const SINGULAR: f64 = 1e-12;
 /// Checks `M` (row-major `n × n`) and `f` of `model` at `q`: `Ok` when both are finite
 /// and `M` is positive definite, else the cause as a message.
 pub fn check_dynamics(model: &dyn Model, q: &[f64], m: &[f64], f: &[f64]) -> Result<(), String> {
-    let all: Vec<usize> = (0..model.coordinates().len()).collect();
+    let all: Vec<usize> = (0..model.speeds().len()).collect();
     check_free(model, q, m, f, &all)
 }
 
@@ -26,7 +26,7 @@ pub fn check_free(
     f: &[f64],
     free: &[usize],
 ) -> Result<(), String> {
-    let all = model.coordinates();
+    let all = model.speeds();
     let coords: Vec<&str> = free.iter().map(|&i| all[i]).collect();
     let nq = all.len();
     let n = free.len();

@@ -31,9 +31,8 @@ pub struct EvalRequest {
 type Point = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn point_of(req: &EvalRequest, m: &dyn Model) -> Result<Point, String> {
-    let n = m.coordinates().len();
-    let q = vector_or_zeros(&req.q, n, "--q", m.coordinates())?;
-    let qd = vector_or_zeros(&req.qd, n, "--qd", m.coordinates())?;
+    let q = vector_or_zeros(&req.q, m.coordinates().len(), "--q", m.coordinates())?;
+    let qd = vector_or_zeros(&req.qd, m.speeds().len(), "--qd", m.speeds())?;
     let known = |names: &[&str]| {
         if names.is_empty() {
             "(none)".to_owned()
@@ -72,7 +71,7 @@ fn point_of(req: &EvalRequest, m: &dyn Model) -> Result<Point, String> {
     check_finite(&[
         ("--t", &["t"], &[req.t]),
         ("--q", m.coordinates(), &q),
-        ("--qd", m.coordinates(), &qd),
+        ("--qd", m.speeds(), &qd),
         ("--set", m.parameters(), &params),
         ("--input", m.inputs(), &u),
     ])?;
@@ -99,7 +98,7 @@ pub(crate) fn check_finite(groups: &[(&str, &[&str], &[f64])]) -> Result<(), Str
 /// user.
 pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     let model = resolve_model(&req.model, req.solver)?;
-    let (q, qd, params, u) = point_of(req, model.as_ref())?;
+    let (mut q, qd, params, u) = point_of(req, model.as_ref())?;
     crate::source::check_parameters(
         model.source(),
         model.origin(),
@@ -107,9 +106,11 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
         &model.default_parameters(),
         &params,
     )?;
-    let n = q.len();
+    let n = qd.len();
     let (mut m, mut f, mut a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
     let bound = model.bind(&params);
+    // Unit quaternions are scaled to unit length (a zero one is the identity).
+    bound.normalize(&mut q);
     bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
     crate::diagnose::check_dynamics(model.as_ref(), &q, &m, &f)?;
     bound.qdd(req.t, &q, &qd, &u, &mut a);
@@ -117,19 +118,29 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
         return Err(format!(
             "the accelerations are not finite at this state (`{}`: {}), though the mass \
              matrix and forcing are: they overflow",
-            model.coordinates()[i],
+            model.speeds()[i],
             a[i]
         ));
     }
     let rows: Vec<Vec<f64>> = m.chunks(n.max(1)).map(<[f64]>::to_vec).collect();
-    Ok(json!({
+    let mut out = json!({
         "model": model.name(),
         "solver": model.solver(),
         "coordinates": model.coordinates(),
         "mass_matrix": rows,
         "forcing": f,
         "qdd": a,
-    }))
+    });
+    // A model whose speeds are not its coordinates' rates: the speeds, the coordinates
+    // used (normalized) and their rates from the kinematic equations.
+    if model.speeds() != model.coordinates() {
+        let mut qdot = vec![0.0; q.len()];
+        bound.kinematics(&q, &qd, &mut qdot);
+        out["speeds"] = json!(model.speeds());
+        out["q"] = json!(q);
+        out["qdot"] = json!(qdot);
+    }
+    Ok(out)
 }
 
 /// An error when a name is given twice (the later value would silently win).

@@ -184,7 +184,8 @@ pub trait BoundModel: Send + Sync {
         out.copy_from_slice(qd);
     }
     /// Brings the coordinates back to their constraints after an integration step: each
-    /// unit quaternion to unit length. The default does nothing.
+    /// unit quaternion to unit length (a zero one, as all-zero coordinates give, to the
+    /// identity). The default does nothing.
     fn normalize(&self, q: &mut [f64]) {
         let _ = q;
     }

@@ -431,7 +431,8 @@ impl GenericModel {
         }
     }
 
-    /// Scales each unit quaternion in `q` back to unit length.
+    /// Scales each unit quaternion in `q` back to unit length (a zero one becomes the
+    /// identity, `e0 = 1`).
     pub fn normalize(&self, q: &mut [f64]) {
         for e in &self.data.quaternions {
             let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
@@ -439,6 +440,8 @@ impl GenericModel {
                 for &i in e {
                     q[i] /= n;
                 }
+            } else {
+                q[e[0]] = 1.0;
             }
         }
     }

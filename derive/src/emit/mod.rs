@@ -383,7 +383,7 @@ pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NU], u: &[f64; NI]) -> [
     solve(&m, &f)
 }
 
-/// Scales each unit quaternion of [`QUATERNIONS`] in `q` back to unit length.
+/// Scales each unit quaternion of [`QUATERNIONS`] in `q` back to unit length (a zero one becomes the identity, `e0 = 1`).
 pub fn normalize(q: &mut [f64; NQ]) {
     for e in QUATERNIONS {
         let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
@@ -391,6 +391,8 @@ pub fn normalize(q: &mut [f64; NQ]) {
             for i in e {
                 q[i] /= n;
             }
+        } else {
+            q[e[0]] = 1.0;
         }
     }
 }
