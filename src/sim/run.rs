@@ -78,8 +78,19 @@ fn solve_in_place(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
 struct System<'s> {
     sc: &'s Scenario,
     model: Box<dyn BoundModel>,
+    /// The free speeds (and their coordinates: coordinate `i` and speed `i` belong
+    /// together below the number of speeds).
     free: Vec<usize>,
+    /// The number of speeds.
     n: usize,
+    /// The coordinates beyond the speeds' (the quaternions' scalar parts): the state is
+    /// `[q_free, q_extra, u_free]`.
+    extra: Vec<usize>,
+    /// Whether the speeds are the coordinates' rates (else `q̇` comes from the kinematic
+    /// equations).
+    rates: bool,
+    /// The coordinates' rates, when the speeds are not.
+    qdot: Vec<f64>,
     m: Vec<f64>,
     f: Vec<f64>,
     q: Vec<f64>,
@@ -155,11 +166,17 @@ impl System<'_> {
     /// driven coordinates, and the inputs. The first thing found not finite (a driven
     /// coordinate, the state, an input), if any.
     fn state(&mut self, t: f64, y: &[f64]) -> Option<Cause> {
-        let nf = self.free.len();
+        let (nf, nx) = (self.free.len(), self.extra.len());
         for (k, &i) in self.free.iter().enumerate() {
             self.q[i] = y[k];
-            self.qd[i] = y[nf + k];
+            self.qd[i] = y[nf + nx + k];
         }
+        for (k, &i) in self.extra.iter().enumerate() {
+            self.q[i] = y[nf + k];
+        }
+        // The equations see unit quaternions (the integrated ones drift by the
+        // integrator's error only: their rates are tangent to the unit sphere).
+        self.model.normalize(&mut self.q);
         // Driven coordinates are functions of t only; inputs may use the whole state, so
         // evaluate once for the driven values, then once more on the completed state.
         let (formulas, p) = (&self.sc.formulas, &self.p);
@@ -246,12 +263,24 @@ impl System<'_> {
     /// The free state's derivative at `(t, y)`; NaN where something is not finite, whose
     /// first cause is noted (see [`Cause`]).
     fn eval(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let nf = self.free.len();
+        let (nf, nx) = (self.free.len(), self.extra.len());
         let cause = self.state(t, y);
         let cause = cause.or(self.accelerations(t));
+        if self.rates {
+            for (k, &i) in self.free.iter().enumerate() {
+                dy[k] = self.qd[i];
+            }
+        } else {
+            self.model.kinematics(&self.q, &self.qd, &mut self.qdot);
+            for (k, &i) in self.free.iter().enumerate() {
+                dy[k] = self.qdot[i];
+            }
+            for (k, &i) in self.extra.iter().enumerate() {
+                dy[nf + k] = self.qdot[i];
+            }
+        }
         for (k, &i) in self.free.iter().enumerate() {
-            dy[k] = self.qd[i];
-            dy[nf + k] = self.qdd[i];
+            dy[nf + nx + k] = self.qdd[i];
         }
         if let Some(c) = cause {
             dy.iter_mut().for_each(|x| *x = f64::NAN);
@@ -459,8 +488,9 @@ impl System<'_> {
         if !solve_in_place(&mut red, &mut jump, nf) {
             return Err(Cause::Singular);
         }
+        let nx = self.extra.len();
         for a in 0..nf {
-            y[nf + a] += jump[a];
+            y[nf + nx + a] += jump[a];
         }
         Ok(())
     }
@@ -484,20 +514,21 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
         return traj;
     }
     let mut sys = System::new(sc);
-    let nf = sys.free.len();
-    let mut y: Vec<f64> = sys
-        .free
-        .iter()
-        .map(|&i| sc.q0[i])
+    let mut q0 = sc.q0.clone();
+    sys.model.normalize(&mut q0);
+    let mut y: Vec<f64> = (sys.free.iter())
+        .map(|&i| q0[i])
+        .chain(sys.extra.iter().map(|&i| q0[i]))
         .chain(sys.free.iter().map(|&i| sc.qd0[i]))
         .collect();
+    let ny = y.len();
     let mut sampler = Sampler {
         step: sc.output_step,
         last: (sc.duration / sc.output_step + 1e-9).floor() as usize,
         next: 0,
         pending: Vec::new(),
-        buf: vec![0.0; 2 * nf],
-        dy: vec![0.0; 2 * nf],
+        buf: vec![0.0; ny],
+        dy: vec![0.0; ny],
         row: Vec::new(),
     };
     let mut h0 = 0.0;
@@ -548,7 +579,8 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
 impl<'s> System<'s> {
     /// The free coordinates' equations of `sc`, at its initial state.
     fn new(sc: &'s Scenario) -> System<'s> {
-        let n = sc.model.coordinates().len();
+        let n = sc.model.speeds().len();
+        let nq = sc.model.coordinates().len();
         System {
             sc,
             model: sc.model.bind(&sc.params),
@@ -556,6 +588,9 @@ impl<'s> System<'s> {
                 .filter(|i| !sc.driven.iter().any(|d| d.coord == *i))
                 .collect(),
             n,
+            extra: (n..nq).collect(),
+            rates: sc.model.speeds() == sc.model.coordinates(),
+            qdot: vec![0.0; nq],
             m: vec![0.0; n * n],
             f: vec![0.0; n],
             q: sc.q0.clone(),

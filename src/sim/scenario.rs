@@ -710,13 +710,22 @@ struct Given {
 fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Given>) {
     let m = cx.model.clone();
     let n = m.coordinates().len();
-    let (mut q0, mut qd0) = (vec![0.0; n], vec![0.0; n]);
+    let (mut q0, mut qd0) = (vec![0.0; n], vec![0.0; m.speeds().len()]);
     let mut given = Vec::new();
     if let Some(y) = top.get("initial")
         && let Some(entries) = cx.r.map_any(y, "initial")
     {
         for (k, key, v) in entries {
             let path = format!("initial.{k}");
+            // A speed of its own (a body angular velocity), by name.
+            if let Some(s) = (m.speeds().iter())
+                .position(|s| *s == k && !m.coordinates().contains(s))
+            {
+                if let Some(x) = cx.number(&v, &path) {
+                    qd0[s] = x;
+                }
+                continue;
+            }
             let (name, rate) = match k.strip_suffix("_d") {
                 Some(base) if m.coordinates().contains(&base) => (base.to_owned(), true),
                 _ => (k.clone(), false),
@@ -724,7 +733,19 @@ fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Give
             if let Some(i) = cx.coord(&name, &key, &path)
                 && let Some(x) = cx.number(&v, &path)
             {
-                if rate {
+                if rate && (i >= qd0.len() || m.speeds()[i] != m.coordinates()[i]) {
+                    cx.r.error(
+                        ModelError::new(
+                            format!(
+                                "the rate of `{name}` is not a speed of model `{}`: give its joint's speeds",
+                                m.name()
+                            ),
+                            Some(key.span.clone()),
+                            path.clone(),
+                        )
+                        .help(format!("speeds: {}", list(m.speeds()))),
+                    );
+                } else if rate {
                     qd0[i] = x
                 } else {
                     q0[i] = x
@@ -1871,6 +1892,18 @@ fn parse_output(
     let m = cx.model.clone();
     if let Some(i) = m.coordinates().iter().position(|c| *c == name) {
         return Some(Output::Coord(i));
+    }
+    // A speed of its own (a body angular velocity) by name, its rate with `_d`.
+    let speed = |n: &str| {
+        (m.speeds().iter()).position(|s| *s == n && !m.coordinates().contains(s))
+    };
+    if let Some(k) = speed(name) {
+        return Some(Output::Rate(k));
+    }
+    if let Some(base) = name.strip_suffix("_d")
+        && let Some(k) = speed(base)
+    {
+        return Some(Output::Acceleration(k));
     }
     if let Some(base) = name.strip_suffix("_dd")
         && let Some(i) = m.coordinates().iter().position(|c| *c == base)

@@ -1,0 +1,19 @@
+description: >
+  System B six-dimensional collision, damping 1# (c = 1.0), with the quaternion base of soft_capture_2joint_quat.
+model: soft_capture_2joint_quat
+parameters:
+  c: 1.0
+events:
+  - {at: 0, duration: 0.01, load: {Fx: 50, Fy: 50, Fz: 50, Mx: 50, My: 50, Mz: 50}}
+duration: 60
+output_step: 0.01
+integrator: {method: rk4, step: 0.01}
+outputs: [x0, y0, z0, e0, e1, e2, e3, ax1, ay1, az1, sz1, ax2, ay2, az2, sz2, x0_d, y0_d, z0_d, wx0, wy0, wz0, base.wx, base.wy, base.wz, energy]
+summary:
+  - {name: x0_d_steady, output: x0_d, steady: 0.001, from: 0.01}
+  - {name: y0_d_steady, output: y0_d, steady: 0.001, from: 0.01}
+  - {name: z0_d_steady, output: z0_d, steady: 0.001, from: 0.01}
+  - {name: base_wx_steady, output: base.wx, steady: 0.001, from: 0.01}
+  - {name: base_wy_steady, output: base.wy, steady: 0.001, from: 0.01}
+  - {name: base_wz_steady, output: base.wz, steady: 0.001, from: 0.01}
+plot: [x0_d, y0_d, z0_d, base.wx, base.wy, base.wz]
