@@ -26,9 +26,20 @@ pub struct Line {
 
 /// The labelled coefficients of a model's equations, each in its most readable form.
 pub fn coefficient_lines(model: &mut ModelSpec, eq: &Equations) -> Vec<Line> {
-    let n = model.n_q();
+    let n = model.n_u();
     let a = &mut model.arena;
     let mut lines = Vec::new();
+    // The kinematic equations of the coordinates whose rates are not speeds.
+    for (c, &k) in model.coords.iter().zip(&eq.kinematics) {
+        if c.speed.is_none() {
+            let (expr, expanded) = readable(a, k);
+            lines.push(Line {
+                label: format!("{}'", c.name),
+                expr,
+                expanded,
+            });
+        }
+    }
     for i in 0..n {
         for j in i..n {
             let (expr, expanded) = readable(a, eq.mass_matrix[i][j]);
@@ -172,12 +183,26 @@ fn header(model: &ModelSpec) -> String {
     let or_none = |v: String| if v.is_empty() { "(none)".into() } else { v };
     let _ = writeln!(out, "parameters: {}", or_none(params.join(", ")));
     let _ = writeln!(out, "inputs: {}", or_none(inputs.join(", ")));
+    if !model.rates_only() {
+        let speeds: Vec<&str> = model.speeds.iter().map(|s| s.name.as_str()).collect();
+        let _ = writeln!(
+            out,
+            "speeds: {} (a coordinate's rate is named as it, written q'; the others' rates written u')",
+            speeds.join(", ")
+        );
+    }
     let _ = writeln!(out);
     let _ = writeln!(
         out,
         "equations: sum_j w_ij * qj'' = f_i (i, j = 1..{}; w_ij = w_ji)",
-        model.n_q()
+        model.n_u()
     );
+    if !model.rates_only() {
+        let _ = writeln!(
+            out,
+            "  in the speeds: qj'' is the rate of speed j; the coordinates of rotations with body speeds follow the kinematic equations q' = ... below"
+        );
+    }
     out
 }
 

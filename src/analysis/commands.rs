@@ -150,6 +150,7 @@ pub fn modes_command(
     json: bool,
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
+    crate::analysis::linear::refuse_body_speeds(model.as_ref())?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
     let sys = model.bind(&params);
     let (locked, auto) = locks(sys.as_ref(), &at, explicit)?;
@@ -446,6 +447,7 @@ pub fn tune_command(
     json: bool,
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
+    crate::analysis::linear::refuse_body_speeds(model.as_ref())?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
     let param = position(model.parameters(), &args.param, "parameter", model.name())?;
     let goal = match (&args.ratio, args.frequency) {

@@ -55,6 +55,7 @@ type Full = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// `M`, `K`, `C` (full, row-major) and the accelerations with the locked coordinates held.
 fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Full, String> {
+    refuse_body_speeds(sys.model())?;
     let n = sys.model().coordinates().len();
     let mut m = vec![0.0; n * n];
     let mut f = vec![0.0; n];
@@ -82,9 +83,25 @@ fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Ful
     Ok((m, k, c, qdd))
 }
 
+/// The linear analysis works in the coordinates and their rates: a model whose speeds
+/// are not its rates (body angular velocities, quaternions) is refused with the reason.
+pub fn refuse_body_speeds(m: &dyn kanegen_models::Model) -> Result<(), String> {
+    if m.speeds() == m.coordinates() {
+        return Ok(());
+    }
+    Err(format!(
+        "model `{}` has speeds that are not its coordinates' rates ({}): the linear analysis \
+         (modes, tune, linearize) is not available for it yet; use the model with Euler-angle \
+         rates as speeds",
+        m.name(),
+        m.speeds().join(", ")
+    ))
+}
+
 /// The coordinates with no stiffness: zero row and column of `K` at the state, all
 /// coordinates free.
 pub fn without_stiffness(sys: &dyn BoundModel, at: &OperatingPoint) -> Result<Vec<usize>, String> {
+    refuse_body_speeds(sys.model())?;
     let n = sys.model().coordinates().len();
     let all: Vec<usize> = (0..n).collect();
     let (_, k, _, _) = full(sys, at, &all)?;

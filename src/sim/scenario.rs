@@ -718,8 +718,8 @@ fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Give
         for (k, key, v) in entries {
             let path = format!("initial.{k}");
             // A speed of its own (a body angular velocity), by name.
-            if let Some(s) = (m.speeds().iter())
-                .position(|s| *s == k && !m.coordinates().contains(s))
+            if let Some(s) =
+                (m.speeds().iter()).position(|s| *s == k && !m.coordinates().contains(s))
             {
                 if let Some(x) = cx.number(&v, &path) {
                     qd0[s] = x;
@@ -1894,9 +1894,7 @@ fn parse_output(
         return Some(Output::Coord(i));
     }
     // A speed of its own (a body angular velocity) by name, its rate with `_d`.
-    let speed = |n: &str| {
-        (m.speeds().iter()).position(|s| *s == n && !m.coordinates().contains(s))
-    };
+    let speed = |n: &str| (m.speeds().iter()).position(|s| *s == n && !m.coordinates().contains(s));
     if let Some(k) = speed(name) {
         return Some(Output::Rate(k));
     }

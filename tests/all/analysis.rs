@@ -22,6 +22,10 @@ fn scratch(name: &str) -> std::path::PathBuf {
 fn emitted_jacobians_match_finite_differences_of_the_dynamics() {
     let mut rng = Rng::new(0x0011_ea12);
     for model in kanegen_models::MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let n = model.coordinates().len();
         let ni = model.inputs().len();
         let b = model.bind(&model.default_parameters());

@@ -34,7 +34,12 @@ fn small_coordinates(model: &ModelSpec) -> Vec<bool> {
 /// A random state: `q` in [-1, 1] ([-0.05, 0.05] for small coordinates), `q̇` in [-1, 1],
 /// inputs in [-5, 5], time in [0, 10].
 #[allow(clippy::type_complexity, reason = "a test helper's tuple of the state")]
-fn random_state(rng: &mut Rng, small: &[bool], n_in: usize) -> (f64, Vec<f64>, Vec<f64>, Vec<f64>) {
+fn random_state(
+    rng: &mut Rng,
+    small: &[bool],
+    n_u: usize,
+    n_in: usize,
+) -> (f64, Vec<f64>, Vec<f64>, Vec<f64>) {
     let q = small
         .iter()
         .map(|&s| {
@@ -45,7 +50,7 @@ fn random_state(rng: &mut Rng, small: &[bool], n_in: usize) -> (f64, Vec<f64>, V
             }
         })
         .collect();
-    let qd = rng.vec(small.len(), -1.0, 1.0);
+    let qd = rng.vec(n_u, -1.0, 1.0);
     let u = rng.vec(n_in, -5.0, 5.0);
     (rng.uniform(0.0, 10.0), q, qd, u)
 }
@@ -79,7 +84,7 @@ fn generic_agrees_with_generated_code_for_every_built_in_model() {
         assert_eq!(names, gm.parameters(), "{}: parameter order", gm.name());
         let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
         assert_eq!(coords, gm.coordinates(), "{}: coordinate order", gm.name());
-        let n = model.n_q();
+        let n = model.n_u();
         let small = small_coordinates(&model);
         let defaults = gm.default_parameters();
         let mut rng = Rng::new(0x6e6e_7269_6300 + k as u64);
@@ -89,8 +94,9 @@ fn generic_agrees_with_generated_code_for_every_built_in_model() {
         let (mut a1, mut a2) = (vec![0.0; n], vec![0.0; n]);
         for case in 0..CASES {
             let params = random_params(&mut rng, &defaults);
-            let (t, q, qd, u) = random_state(&mut rng, &small, gm.inputs().len());
+            let (t, mut q, qd, u) = random_state(&mut rng, &small, n, gm.inputs().len());
             let generated = gm.bind(&params);
+            generated.normalize(&mut q);
             generated.dynamics(t, &q, &qd, &u, &mut m1, &mut f1);
             generated.qdd(t, &q, &qd, &u, &mut a1);
             let mut generic = GenericModel::new(&model, &params).unwrap();
@@ -122,12 +128,12 @@ fn generic_beam_feature_points_equal_the_quadrature_points() {
         if model.beams.is_empty() {
             continue;
         }
-        let n = model.n_q();
+        let n = model.n_u();
         let small = small_coordinates(&model);
         let mut rng = Rng::new(7);
         for _ in 0..20 {
             let params = random_params(&mut rng, &gm.default_parameters());
-            let (t, q, qd, u) = random_state(&mut rng, &small, gm.inputs().len());
+            let (t, q, qd, u) = random_state(&mut rng, &small, n, gm.inputs().len());
             let mut fast = GenericModel::new(&model, &params).unwrap();
             let mut full = GenericModel::with_options(
                 &model,
@@ -325,14 +331,14 @@ impl Symbolic {
 pub fn agrees_with_symbolic(src: &str, seed: u64) -> Worst {
     let sym = Symbolic::new(src);
     let model = kanegen_frontend::model::load(src, "tests/generic.yaml").unwrap();
-    let n = model.n_q();
+    let n = model.n_u();
     let small = small_coordinates(&model);
     let defaults: Vec<f64> = model.params.iter().map(|p| p.default).collect();
     let mut rng = Rng::new(seed);
     let mut worst = Worst::default();
     for case in 0..100 {
         let params = random_params(&mut rng, &defaults);
-        let (t, q, qd, u) = random_state(&mut rng, &small, model.inputs.len());
+        let (t, q, qd, u) = random_state(&mut rng, &small, n, model.inputs.len());
         let (m1, f1) = sym.eval(&params, t, &q, &qd, &u);
         let mut g = GenericModel::new(&model, &params).unwrap();
         let (mut m2, mut f2) = (vec![0.0; n * n], vec![0.0; n]);
@@ -494,12 +500,12 @@ fn generic_eval_of_a_yaml_file_matches_the_closed_form() {
 fn generic_eval_serves_built_in_models_like_the_generated_solver() {
     use kanegen::eval::{EvalRequest, Solver, evaluate};
     for gm in MODELS {
-        let n = gm.coordinates().len();
+        let (n, nu) = (gm.coordinates().len(), gm.speeds().len());
         let req = EvalRequest {
             model: gm.name().into(),
             t: 0.3,
             q: (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect(),
-            qd: (0..n).map(|i| 0.02 * (i as f64 - 1.0)).collect(),
+            qd: (0..nu).map(|i| 0.02 * (i as f64 - 1.0)).collect(),
             solver: Some(Solver::Generic),
             ..Default::default()
         };
@@ -542,8 +548,10 @@ fn generic_bound_model_agrees_with_the_generated_one_for_every_built_in_model() 
         assert_eq!(g.bodies(), gm.bodies(), "{name}");
         assert_eq!((g.solver(), gm.solver()), ("generic", "generated"));
         let small = small_coordinates(g.model());
-        let (n, ni, np, nb) = (
+        assert_eq!(g.speeds(), gm.speeds(), "{name}");
+        let (nq, n, ni, np, nb) = (
             g.coordinates().len(),
+            g.speeds().len(),
             g.inputs().len(),
             g.points().len(),
             g.bodies().len(),
@@ -552,9 +560,11 @@ fn generic_bound_model_agrees_with_the_generated_one_for_every_built_in_model() 
         let (mut worst, mut worst_fd) = (0.0f64, 0.0f64);
         for case in 0..10 {
             let params = random_params(&mut rng, &gm.default_parameters());
-            let (t, q, qd, u) = random_state(&mut rng, &small, ni);
+            let (t, mut q, qd, u) = random_state(&mut rng, &small, n, ni);
             let qdd = rng.vec(n, -1.0, 1.0);
             let (a, b) = (gm.bind(&params), g.bind(&params));
+            // Unit quaternions: the kinetic energy is ½ uᵀ M u only for a true rotation.
+            a.normalize(&mut q);
             assert_eq!(b.model().name(), name);
             assert_eq!(b.model().solver(), "generic");
             assert!(b.linearization_method().starts_with("numerical"));
@@ -630,7 +640,11 @@ fn generic_bound_model_agrees_with_the_generated_one_for_every_built_in_model() 
             b.input_matrix(t, &q, &qd, &u, &mut b1);
             a.input_matrix(t, &q, &qd, &u, &mut b2);
             close("input matrix", &b1, &b2, 1e-6, &mut worst_fd);
-            let ((mut k1, mut k2), (mut c1, mut c2)) = (pair(n * n), pair(n * n));
+            let (mut v1, mut v2) = pair(nq);
+            b.kinematics(&q, &qd, &mut v1);
+            a.kinematics(&q, &qd, &mut v2);
+            close("kinematics", &v1, &v2, 1e-9, &mut worst);
+            let ((mut k1, mut k2), (mut c1, mut c2)) = (pair(n * nq), pair(n * n));
             b.linearization(t, &q, &qd, &qdd, &u, &mut k1, &mut c1);
             a.linearization(t, &q, &qd, &qdd, &u, &mut k2, &mut c2);
             close("stiffness K", &k1, &k2, 1e-6, &mut worst_fd);

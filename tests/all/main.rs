@@ -20,4 +20,5 @@ mod refusals;
 mod run_errors;
 mod simulate;
 mod spatial_beams;
+mod speeds;
 mod support;

@@ -164,6 +164,10 @@ fn soft_capture_3joint_matches_lagrange_reference() {
 fn mass_matrix_symmetric_positive_definite_at_random_states() {
     let mut rng = Rng::new(4);
     for model in MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let b = model.bind(&model.default_parameters());
         let n = model.coordinates().len();
         for _ in 0..200 {
@@ -222,6 +226,10 @@ fn undamped(model: &dyn Model) -> Vec<f64> {
 fn energy_constant_along_undamped_unloaded_trajectories() {
     let mut rng = Rng::new(5);
     for model in MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let b = model.bind(&undamped(*model));
         let n = model.coordinates().len();
         let ni = model.inputs().len();
@@ -415,6 +423,10 @@ fn soft_capture_momentum_changes_by_the_impulse_of_a_short_load() {
 fn emitted_code_equals_the_derivation() {
     let mut rng = Rng::new(8);
     for model in MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let mut m = kanegen_frontend::model::load(model.source(), model.origin()).unwrap();
         let eq = kanegen_derive::kane::derive(&mut m);
         let n = m.n_q();
@@ -456,6 +468,10 @@ fn emitted_code_equals_the_derivation() {
 fn point_accelerations_are_derivatives_of_point_velocities() {
     let mut rng = Rng::new(9);
     for model in MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let b = model.bind(&model.default_parameters());
         let n = model.coordinates().len();
         let np = model.points().len();
@@ -496,6 +512,10 @@ fn point_accelerations_are_derivatives_of_point_velocities() {
 fn point_velocities_are_derivatives_of_point_positions() {
     let mut rng = Rng::new(10);
     for model in MODELS {
+        // Speeds that are not the rates (a quaternion base): tests/all/speeds.rs.
+        if model.speeds() != model.coordinates() {
+            continue;
+        }
         let b = model.bind(&model.default_parameters());
         let n = model.coordinates().len();
         let np = model.points().len();
