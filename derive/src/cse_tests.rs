@@ -345,7 +345,7 @@ fn lowered_models_equal_their_expressions() {
                 g.0
             );
         }
-        let n = m.n_q();
+        let (n, nu) = (m.n_q(), m.n_u());
         for _ in 0..3 {
             let params: Vec<f64> = m
                 .params
@@ -353,8 +353,8 @@ fn lowered_models_equal_their_expressions() {
                 .map(|p| p.default * rng.uniform(0.9, 1.1))
                 .collect();
             let q: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let qd: Vec<f64> = (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let qdd: Vec<f64> = (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect();
             let u: Vec<f64> = (0..m.inputs.len())
                 .map(|_| rng.uniform(-5.0, 5.0))
                 .collect();
@@ -365,8 +365,10 @@ fn lowered_models_equal_their_expressions() {
             }
             for (i, c) in m.coords.iter().enumerate() {
                 symbols[c.q.index()] = q[i];
-                symbols[c.u.index()] = qd[i];
-                symbols[c.a.index()] = qdd[i];
+            }
+            for (k, s) in m.speeds.iter().enumerate() {
+                symbols[s.u.index()] = qd[k];
+                symbols[s.a.index()] = qdd[k];
             }
             for (k, (_, s)) in m.inputs.iter().enumerate() {
                 symbols[s.index()] = u[k];
@@ -430,7 +432,7 @@ fn passes_keep_every_value_to_the_bit() {
         };
         let (pb, pp) = lower(&mut m, true);
         let (ob, op) = lower(&mut m, false);
-        let n = m.n_q();
+        let (n, nu) = (m.n_q(), m.n_u());
         for _ in 0..3 {
             let params: Vec<f64> = m
                 .params
@@ -438,8 +440,8 @@ fn passes_keep_every_value_to_the_bit() {
                 .map(|p| p.default * rng.uniform(0.9, 1.1))
                 .collect();
             let q: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            let qdd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let qd: Vec<f64> = (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let qdd: Vec<f64> = (0..nu).map(|_| rng.uniform(-1.0, 1.0)).collect();
             let u: Vec<f64> = (0..m.inputs.len())
                 .map(|_| rng.uniform(-5.0, 5.0))
                 .collect();
