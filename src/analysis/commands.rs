@@ -72,7 +72,8 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
         given.push(name);
     }
     once_each(given.iter().map(String::as_str), "--input")?;
-    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    let speeds = m.speeds();
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; speeds.len()]);
     let mut at_names: Vec<String> = Vec::new();
     for item in s.at.iter().flat_map(|a| a.split(',')) {
         if item.trim().is_empty() {
@@ -85,21 +86,34 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
             ));
         }
         at_names.push(name.clone());
+        // A body speed by its name; a rate (NAME_d) only where it is a speed.
+        let body_speed = speeds
+            .iter()
+            .position(|s| *s == name && !coords.contains(s));
+        let rate = name
+            .strip_suffix("_d")
+            .and_then(|b| speeds.iter().position(|s| *s == b && coords.contains(s)));
         if let Some(i) = coords.iter().position(|c| *c == name) {
             q[i] = v;
-        } else if let Some(i) = name
-            .strip_suffix("_d")
-            .and_then(|b| coords.iter().position(|c| *c == b))
-        {
+        } else if let Some(i) = rate.or(body_speed) {
             qd[i] = v;
         } else {
             return Err(format!(
-                "--at: `{name}` is neither a coordinate of model `{model}` nor the rate of one (NAME_d); coordinates: {}",
-                coords.join(", ")
+                "--at: `{name}` is neither a coordinate of model `{model}` nor a speed (the rate NAME_d of a coordinate, or a body speed); coordinates: {}; speeds: {}",
+                coords.join(", "),
+                speeds.join(", ")
             ));
         }
     }
-    let rates: Vec<String> = coords.iter().map(|c| format!("{c}_d")).collect();
+    let rates: Vec<String> = (speeds.iter())
+        .map(|s| {
+            if coords.contains(s) {
+                format!("{s}_d")
+            } else {
+                (*s).to_owned()
+            }
+        })
+        .collect();
     let rates: Vec<&str> = rates.iter().map(String::as_str).collect();
     check_finite(&[
         ("--t", &["t"], &[s.t]),
@@ -112,11 +126,15 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
         Some("none") | Some("") => Some(Vec::new()),
         Some(list) => Some(
             list.split(',')
-                .map(|c| position(coords, c.trim(), "coordinate", model))
+                .map(|c| position(speeds, c.trim(), "speed", model))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| format!("--lock: {e}"))?,
         ),
     };
+    // Unit quaternions (a zero one, as the default state gives, is the identity).
+    if m.speeds() != m.coordinates() {
+        m.bind(&params).normalize(&mut q);
+    }
     Ok((params, OperatingPoint { t: s.t, q, qd, u }, locked))
 }
 
@@ -150,12 +168,11 @@ pub fn modes_command(
     json: bool,
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
-    crate::analysis::linear::refuse_body_speeds(model.as_ref())?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
     let sys = model.bind(&params);
     let (locked, auto) = locks(sys.as_ref(), &at, explicit)?;
-    if locked.len() == model.coordinates().len() {
-        let names = names_of(model.coordinates(), &locked);
+    if locked.len() == model.speeds().len() {
+        let names = names_of(model.speeds(), &locked);
         return Err(if auto {
             format!(
                 "no coordinate of model `{}` has stiffness at this state (its K is zero: {names} \
@@ -225,13 +242,13 @@ fn clean(x: f64, digits: i32) -> f64 {
 impl ModesReport<'_> {
     /// Names of the free coordinates.
     fn free(&self) -> Vec<&str> {
-        let coords = self.model.coordinates();
+        let coords = self.model.speeds();
         self.lin.free.iter().map(|&i| coords[i]).collect()
     }
 
     /// The whole report as JSON.
     fn json(&self) -> serde_json::Value {
-        let (lin, modes, coords) = (&self.lin, &self.modes, self.model.coordinates());
+        let (lin, modes, coords) = (&self.lin, &self.modes, self.model.speeds());
         let undamped: Vec<_> = modes
             .undamped
             .iter()
@@ -268,7 +285,7 @@ impl ModesReport<'_> {
 
     /// The state, the free and locked coordinates, the Jacobians' method and the notes.
     fn header(&self) -> String {
-        let (at, lin, coords) = (&self.at, &self.lin, self.model.coordinates());
+        let (at, lin, coords) = (&self.at, &self.lin, self.model.speeds());
         let mut out = format!(
             "modes of {} ({} solver) about ",
             self.model.name(),
@@ -447,7 +464,6 @@ pub fn tune_command(
     json: bool,
 ) -> Result<String, String> {
     let model = resolve_model(model, setup.solver)?;
-    crate::analysis::linear::refuse_body_speeds(model.as_ref())?;
     let (params, at, explicit) = resolve_setup(model.as_ref(), setup)?;
     let param = position(model.parameters(), &args.param, "parameter", model.name())?;
     let goal = match (&args.ratio, args.frequency) {
@@ -539,7 +555,7 @@ struct TuneReport<'a> {
 impl TuneReport<'_> {
     /// Names of the free coordinates.
     fn free(&self) -> Vec<&str> {
-        let coords = self.model.coordinates();
+        let coords = self.model.speeds();
         (0..coords.len())
             .filter(|i| !self.locked.contains(i))
             .map(|i| coords[i])
@@ -548,7 +564,7 @@ impl TuneReport<'_> {
 
     /// The report as JSON.
     fn json(&self) -> serde_json::Value {
-        let (tuned, coords) = (&self.tuned, self.model.coordinates());
+        let (tuned, coords) = (&self.tuned, self.model.speeds());
         let w = &tuned.frequencies;
         let mut doc = json!({
             "model": self.model.name(), "solver": self.model.solver(), "parameter": self.args.param,
@@ -619,7 +635,7 @@ impl TuneReport<'_> {
         out += &format!(
             "  free: {}; locked: {}{}\n",
             self.free().join(", "),
-            names_of(self.model.coordinates(), &self.locked),
+            names_of(self.model.speeds(), &self.locked),
             if self.auto && !self.locked.is_empty() {
                 " (no stiffness)"
             } else {

@@ -55,8 +55,7 @@ type Full = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// `M`, `K`, `C` (full, row-major) and the accelerations with the locked coordinates held.
 fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Full, String> {
-    refuse_body_speeds(sys.model())?;
-    let n = sys.model().coordinates().len();
+    let (nq, n) = (sys.model().coordinates().len(), sys.model().speeds().len());
     let mut m = vec![0.0; n * n];
     let mut f = vec![0.0; n];
     sys.dynamics(at.t, &at.q, &at.qd, &at.u, &mut m, &mut f);
@@ -74,35 +73,66 @@ fn full(sys: &dyn BoundModel, at: &OperatingPoint, free: &[usize]) -> Result<Ful
             qdd[c] = a[i];
         }
     }
-    let mut k = vec![0.0; n * n];
+    let mut k = vec![0.0; n * nq];
     let mut c = vec![0.0; n * n];
     sys.linearization(at.t, &at.q, &at.qd, &qdd, &at.u, &mut k, &mut c);
+    let k = if sys.model().speeds() == sys.model().coordinates() {
+        k
+    } else {
+        tangent_stiffness(sys, at, &k)?
+    };
     if m.iter().chain(&k).chain(&c).any(|x| !x.is_finite()) {
         return Err("the equations are not finite at this state".into());
     }
     Ok((m, k, c, qdd))
 }
 
-/// The linear analysis works in the coordinates and their rates: a model whose speeds
-/// are not its rates (body angular velocities, quaternions) is refused with the reason.
-pub fn refuse_body_speeds(m: &dyn kanegen_models::Model) -> Result<(), String> {
-    if m.speeds() == m.coordinates() {
-        return Ok(());
+/// For a model whose speeds are not all rates (body angular velocities, quaternions):
+/// the stiffness with respect to the perturbations `δθ` along the speeds, `δq = N(q) δθ`
+/// (the kinematic equations' matrix: for a quaternion the three directions tangent to
+/// the unit sphere), `K_θ = K N`. Then `δθ̇ = δu` holds when the body speeds are zero at
+/// the state, and the linearized system is `M δθ̈ + C δθ̇ + K_θ δθ = 0` in the speeds; at
+/// a state with body speeds that are not zero it would need the rate of `N`, and is
+/// refused.
+fn tangent_stiffness(
+    sys: &dyn BoundModel,
+    at: &OperatingPoint,
+    k: &[f64],
+) -> Result<Vec<f64>, String> {
+    let m = sys.model();
+    let (nq, n) = (m.coordinates().len(), m.speeds().len());
+    for (i, s) in m.speeds().iter().enumerate() {
+        if !m.coordinates().contains(s) && at.qd[i] != 0.0 {
+            return Err(format!(
+                "the linearization of model `{}` about a state whose body speed `{s}` is not \
+                 zero (it is {}) is not supported: linearize at rest in the body speeds",
+                m.name(),
+                at.qd[i]
+            ));
+        }
     }
-    Err(format!(
-        "model `{}` has speeds that are not its coordinates' rates ({}): the linear analysis \
-         (modes, tune, linearize) is not available for it yet; use the model with Euler-angle \
-         rates as speeds",
-        m.name(),
-        m.speeds().join(", ")
-    ))
+    let mut t = vec![0.0; nq * n];
+    let (mut e, mut col) = (vec![0.0; n], vec![0.0; nq]);
+    for j in 0..n {
+        e.fill(0.0);
+        e[j] = 1.0;
+        sys.kinematics(&at.q, &e, &mut col);
+        for r in 0..nq {
+            t[r * n + j] = col[r];
+        }
+    }
+    Ok((0..n * n)
+        .map(|x| {
+            let (i, j) = (x / n, x % n);
+            (0..nq).map(|r| k[i * nq + r] * t[r * n + j]).sum()
+        })
+        .collect())
 }
 
 /// The coordinates with no stiffness: zero row and column of `K` at the state, all
 /// coordinates free.
 pub fn without_stiffness(sys: &dyn BoundModel, at: &OperatingPoint) -> Result<Vec<usize>, String> {
-    refuse_body_speeds(sys.model())?;
-    let n = sys.model().coordinates().len();
+    let n = sys.model().speeds().len();
     let all: Vec<usize> = (0..n).collect();
     let (_, k, _, _) = full(sys, at, &all)?;
     let scale = k.iter().fold(0.0f64, |s, x| s.max(x.abs()));
@@ -118,7 +148,7 @@ pub fn linearize(
     at: &OperatingPoint,
     locked: &[usize],
 ) -> Result<Linearized, String> {
-    let n = sys.model().coordinates().len();
+    let n = sys.model().speeds().len();
     let free: Vec<usize> = (0..n).filter(|i| !locked.contains(i)).collect();
     let (m, k, c, qdd) = full(sys, at, &free)?;
     let nf = free.len();

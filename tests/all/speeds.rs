@@ -243,3 +243,76 @@ fn the_collision_study_with_the_quaternion_base_matches_the_euler_angles() {
         assert!((norm - 1.0).abs() < 1e-12);
     }
 }
+
+/// `modes` linearizes a model with body speeds in the speeds (`δq = N(q) δθ`): about the
+/// same equilibrium at a general orientation, the quaternion base's frequencies and
+/// eigenvalues are the Euler-angle base's; at a state with a body speed it refuses.
+#[test]
+fn modes_of_the_quaternion_base_are_those_of_the_euler_angles() {
+    use kanegen::analysis::commands::{Setup, modes_command};
+    let (a, b, c) = (0.7, -0.9, 1.3);
+    let e = quaternion(a, b, c);
+    let modes = |model: &str, at: String| {
+        let setup = Setup {
+            at: vec![at],
+            lock: Some("none".into()),
+            ..Setup::default()
+        };
+        let out = modes_command(model, &setup, false, true).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let pick = |key: &str, field: &str| -> Vec<f64> {
+            let mut x: Vec<f64> = (v[key].as_array().unwrap().iter())
+                .map(|m| m[field].as_f64().unwrap())
+                .collect();
+            x.sort_by(f64::total_cmp);
+            x
+        };
+        (pick("undamped", "omega_squared"), pick("damped", "omega_n"))
+    };
+    let euler = modes("soft_capture_2joint", format!("a0={a},b0={b},c0={c}"));
+    let quat = modes(
+        "soft_capture_2joint_quat",
+        format!("e0={},e1={},e2={},e3={}", e[0], e[1], e[2], e[3]),
+    );
+    for (x, y) in euler
+        .0
+        .iter()
+        .zip(&quat.0)
+        .chain(euler.1.iter().zip(&quat.1))
+    {
+        assert!(
+            (x - y).abs() < 1e-11 * (1.0 + x.abs()),
+            "{euler:?}\n{quat:?}"
+        );
+    }
+    assert_eq!(euler.0.len(), 14);
+    let setup = Setup {
+        at: vec!["wx0=0.1".into()],
+        ..Setup::default()
+    };
+    let err = modes_command("soft_capture_2joint_quat", &setup, false, true).unwrap_err();
+    assert!(err.contains("body speed `wx0` is not zero"), "{err}");
+}
+
+/// Without damping or loads the quaternion base conserves the energy (dopri5 at tight
+/// tolerances) while it tumbles through orientations where the Euler angles lock.
+#[test]
+fn an_undamped_tumbling_quaternion_base_conserves_its_energy() {
+    let src = "model: soft_capture_2joint_quat\nparameters: {c: 0}\n\
+               initial: {wx0: 0.6, wy0: -0.4, wz0: 0.9, ax1: 0.2, sz2: 0.05, e0: 0.8, e2: 0.6}\n\
+               duration: 20\noutput_step: 0.05\n\
+               integrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\n\
+               outputs: [e0, e1, e2, e3, energy]\n";
+    let sc = scenario::load(src, "scenarios/tumble.yaml").unwrap();
+    let t = run::run(&sc, &mut |_| {});
+    assert!(t.error.is_none(), "{:?}", t.error);
+    let e0 = t.rows[0][4];
+    let drift = t.rows.iter().map(|r| (r[4] - e0).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-9 * e0, "energy {e0} drifts by {drift:e}");
+    // It passes through the Euler angles' gimbal lock: |R₁₃| = |sin b| reaches 1.
+    let sin_b = |r: &[f64]| 2.0 * (r[1] * r[3] + r[0] * r[2]);
+    let most = t.rows.iter().map(|r| sin_b(r).abs()).fold(0.0, f64::max);
+    assert!(most > 0.99, "{most}");
+    let norm = |r: &[f64]| r[..4].iter().map(|x| x * x).sum::<f64>();
+    assert!(t.rows.iter().all(|r| (norm(r) - 1.0).abs() < 1e-12));
+}
