@@ -167,6 +167,10 @@ pub struct Lowering<'a> {
     const_ids: FxHashMap<Expr, (usize, bool)>,
     /// Whether parameter-only parts are hoisted (false while lowering the bind step itself).
     hoist: bool,
+    /// The slot of each speed (and its rate) in the emitted `qd` (`qdd`): a constrained
+    /// model's dependent speeds have none (they are replaced before lowering); `None`
+    /// when every speed has its own index.
+    pub speed_slots: Option<Vec<usize>>,
     /// Whether the rewrites and passes run (off: the plain lowering, for comparisons).
     optimize: bool,
     /// Whether `sin² + cos² = 1` is applied ([`crate::rewrite::pythagoras`]; on by
@@ -189,6 +193,7 @@ impl<'a> Lowering<'a> {
             consts: Vec::new(),
             const_ids: FxHashMap::default(),
             hoist: true,
+            speed_slots: None,
             optimize: true,
             squares: true,
             reassociate: false,
@@ -204,6 +209,11 @@ impl<'a> Lowering<'a> {
             optimize: false,
             ..Lowering::new(arena)
         }
+    }
+
+    /// The emitted index of speed `i`.
+    fn slot(&self, i: usize) -> usize {
+        self.speed_slots.as_ref().map_or(i, |s| s[i])
     }
 
     /// The arena.
@@ -306,8 +316,8 @@ impl<'a> Lowering<'a> {
             Node::Sym(s) => match self.arena.symbol_kind(s) {
                 SymbolKind::Param(i) => Operand::Param(i),
                 SymbolKind::Coord(i) => Operand::Coord(i),
-                SymbolKind::Speed(i) => Operand::Speed(i),
-                SymbolKind::Accel(i) => Operand::Accel(i),
+                SymbolKind::Speed(i) => Operand::Speed(self.slot(i)),
+                SymbolKind::Accel(i) => Operand::Accel(self.slot(i)),
                 SymbolKind::Input(i) => Operand::Input(i),
                 SymbolKind::Time | SymbolKind::Free => Operand::Time,
                 SymbolKind::Derived(_) | SymbolKind::Field(_) => {

@@ -57,6 +57,12 @@ pub struct Equations {
     pub body_rotations: Vec<[Vec3; 3]>,
     /// Angular velocity of each body but the ground in `N`, `N` coordinates.
     pub body_angular_velocities: Vec<Vec3>,
+    /// The dependent speeds of a constrained model (in constraint order), of the
+    /// coordinates, the independent speeds and time; empty without constraints.
+    pub dependent_speeds: Vec<Expr>,
+    /// The constraint forces `λ` (the multipliers of `Bᵀ λ` in `M u̇ = f + Bᵀ λ`), of the
+    /// state and the independent speeds' rates; empty without constraints.
+    pub constraint_forces: Vec<Expr>,
 }
 
 /// Spatial inertia about a frame origin, in that frame's coordinates: mass, first moment
@@ -297,6 +303,9 @@ pub fn derive(model: &mut ModelSpec) -> Equations {
     let (eq, constants) = Derivation::new(model, &mut arena, constants).run();
     model.arena = arena;
     model.derived = constants;
+    let (mut eq, dep) = crate::constraints::reduce(model, eq);
+    eq.dependent_speeds = dep.speeds;
+    eq.constraint_forces = dep.forces;
     eq
 }
 
@@ -466,6 +475,8 @@ impl<'m> Derivation<'m> {
             point_accelerations,
             body_rotations,
             body_angular_velocities,
+            dependent_speeds: Vec::new(),
+            constraint_forces: Vec::new(),
         };
         (eq, self.integ.into_constants())
     }

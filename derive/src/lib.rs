@@ -1,6 +1,7 @@
 //! kanegen-derive: from a model YAML to Kane's equations and emitted Rust.
 #![warn(missing_docs)]
 
+pub mod constraints;
 pub mod cse;
 pub mod emit;
 pub mod kane;

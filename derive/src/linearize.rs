@@ -49,7 +49,9 @@ pub fn equations_size(a: &ExprArena, eq: &Equations) -> usize {
 /// The residual's Jacobians of derived equations (in the model's arena); with
 /// `jacobians: auto`, the model's method is decided here first ([`AUTO_SYMBOLIC_MAX`]).
 pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
-    let n = model.n_u();
+    // The independent speeds (all of them without constraints).
+    let ind = model.independent();
+    let n = ind.len();
     if model.jacobians == JacobianMethod::Auto {
         model.jacobians = if equations_size(&model.arena, eq) > AUTO_SYMBOLIC_MAX {
             JacobianMethod::Numerical
@@ -58,7 +60,7 @@ pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
         };
     }
     let a = &mut model.arena;
-    let acc: Vec<Expr> = model.speeds.iter().map(|s| a.sym(s.a)).collect();
+    let acc: Vec<Expr> = ind.iter().map(|&k| a.sym(model.speeds[k].a)).collect();
     let mut stiffness = Vec::with_capacity(n * n);
     let mut damping = Vec::with_capacity(n * n);
     // A model that asks for numerical Jacobians gets them from its equations at run
@@ -74,7 +76,7 @@ pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
             stiffness.push(a.diff(r, c.q));
         }
         for k in 0..n {
-            let d = a.diff(eq.forcing[i], model.speeds[k].u);
+            let d = a.diff(eq.forcing[i], model.speeds[ind[k]].u);
             damping.push(a.neg(d));
         }
     }

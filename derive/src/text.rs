@@ -26,7 +26,7 @@ pub struct Line {
 
 /// The labelled coefficients of a model's equations, each in its most readable form.
 pub fn coefficient_lines(model: &mut ModelSpec, eq: &Equations) -> Vec<Line> {
-    let n = model.n_u();
+    let n = eq.mass_matrix.len();
     let a = &mut model.arena;
     let mut lines = Vec::new();
     // The kinematic equations of the coordinates whose rates are not speeds.
@@ -39,6 +39,19 @@ pub fn coefficient_lines(model: &mut ModelSpec, eq: &Equations) -> Vec<Line> {
                 expanded,
             });
         }
+    }
+    // The dependent speeds of the nonholonomic constraints.
+    for (c, &e) in model.constraints.iter().zip(&eq.dependent_speeds) {
+        let s = &model.speeds[c.dependent];
+        let (expr, expanded) = readable(a, e);
+        lines.push(Line {
+            label: match s.coord {
+                Some(_) => format!("{}'", s.name),
+                None => s.name.clone(),
+            },
+            expr,
+            expanded,
+        });
     }
     for i in 0..n {
         for j in i..n {
@@ -183,8 +196,10 @@ fn header(model: &ModelSpec) -> String {
     let or_none = |v: String| if v.is_empty() { "(none)".into() } else { v };
     let _ = writeln!(out, "parameters: {}", or_none(params.join(", ")));
     let _ = writeln!(out, "inputs: {}", or_none(inputs.join(", ")));
-    if !model.rates_only() {
-        let speeds: Vec<&str> = model.speeds.iter().map(|s| s.name.as_str()).collect();
+    if !model.rates_only() || !model.constraints.is_empty() {
+        let speeds: Vec<&str> = (model.independent().into_iter())
+            .map(|k| model.speeds[k].name.as_str())
+            .collect();
         let _ = writeln!(
             out,
             "speeds: {} (a coordinate's rate is named as it, written q'; the others' rates written u')",
@@ -195,8 +210,18 @@ fn header(model: &ModelSpec) -> String {
     let _ = writeln!(
         out,
         "equations: sum_j w_ij * qj'' = f_i (i, j = 1..{}; w_ij = w_ji)",
-        model.n_u()
+        model.independent().len()
     );
+    if !model.constraints.is_empty() {
+        let dep: Vec<&str> = (model.constraints.iter())
+            .map(|c| model.speeds[c.dependent].name.as_str())
+            .collect();
+        let _ = writeln!(
+            out,
+            "  in the independent speeds: the constraints make {} dependent (given below)",
+            dep.join(", ")
+        );
+    }
     if !model.rates_only() {
         let _ = writeln!(
             out,

@@ -35,6 +35,11 @@ pub trait Model: Sync + Send {
     fn speeds(&self) -> &[&str] {
         self.coordinates()
     }
+    /// The speeds that nonholonomic constraints make dependent (not part of `qd`; see
+    /// [`BoundModel::dependent_speeds`]); none by default.
+    fn dependent_speeds(&self) -> &[&str] {
+        &[]
+    }
     /// Parameter names.
     fn parameters(&self) -> &[&str];
     /// Default parameter values, in [`Model::parameters`] order.
@@ -84,6 +89,9 @@ impl<M: Model + ?Sized> Model for &'static M {
     }
     fn speeds(&self) -> &[&str] {
         (**self).speeds()
+    }
+    fn dependent_speeds(&self) -> &[&str] {
+        (**self).dependent_speeds()
     }
     fn parameters(&self) -> &[&str] {
         (**self).parameters()
@@ -182,6 +190,28 @@ pub trait BoundModel: Send + Sync {
     fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         let _ = q;
         out.copy_from_slice(qd);
+    }
+    /// The dependent speeds of the nonholonomic constraints ([`Model::dependent_speeds`])
+    /// at a state. The default (no constraints) writes nothing.
+    fn dependent_speeds(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let _ = (t, q, qd, out);
+    }
+    /// The constraint forces `λ` of the nonholonomic constraints (`M u̇ = f + Bᵀ λ` in
+    /// all speeds), given the independent speeds' rates `qdd`. The default writes nothing.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state, its accelerations and the output"
+    )]
+    fn constraint_forces(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+    ) {
+        let _ = (t, q, qd, qdd, u, out);
     }
     /// Brings the coordinates back to their constraints after an integration step: each
     /// unit quaternion to unit length (a zero one, as all-zero coordinates give, to the

@@ -126,7 +126,14 @@ fn resolve_setup(m: &dyn Model, s: &Setup) -> Result<Resolved, String> {
         Some("none") | Some("") => Some(Vec::new()),
         Some(list) => Some(
             list.split(',')
-                .map(|c| position(speeds, c.trim(), "speed", model))
+                .map(|c| {
+                    let what = if speeds == coords {
+                        "coordinate"
+                    } else {
+                        "speed"
+                    };
+                    position(speeds, c.trim(), what, model)
+                })
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| format!("--lock: {e}"))?,
         ),

@@ -56,6 +56,15 @@ pub struct FrameData {
     pub spin: Option<SpinData>,
 }
 
+/// A nonholonomic constraint `B u + b = 0`, bound.
+#[derive(Clone, Debug)]
+pub struct ConstraintData {
+    pub row: Vec<Expr>,
+    pub rhs: Expr,
+    pub rate: Expr,
+    pub dependent: usize,
+}
+
 /// A rotation with body angular velocities as speeds.
 #[derive(Clone, Copy, Debug)]
 pub struct SpinData {
@@ -252,6 +261,9 @@ pub struct Data {
     pub kinematics: Option<Vec<Expr>>,
     /// The coordinates of each unit quaternion.
     pub quaternions: Vec<[usize; 4]>,
+    /// The nonholonomic constraints, as formulas of the state: each row `B` (one per
+    /// speed), `b`, the rate `Ḃ u + ḃ`, and the dependent speed.
+    pub constraints: Vec<ConstraintData>,
     pub n_inputs: usize,
     pub frames: Vec<FrameData>,
     /// Rigid inertia of each frame (bodies and point masses fixed in them).
@@ -469,6 +481,24 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         });
     }
     let (mut formulas, gen_forces, loads) = state_formulas(model, &geoms, &values, &mut ev)?;
+    let constraints = {
+        let mut import = Import::new(model, &values, &formulas);
+        let mut out = Vec::new();
+        for c in &model.constraints {
+            let row: Result<Vec<Expr>, String> = c
+                .row
+                .iter()
+                .map(|&e| import.copy(&mut formulas, e))
+                .collect();
+            out.push(ConstraintData {
+                row: row?,
+                rhs: import.copy(&mut formulas, c.rhs)?,
+                rate: import.copy(&mut formulas, c.rate)?,
+                dependent: c.dependent,
+            });
+        }
+        out
+    };
     let kinematics = if model.rates_only() {
         None
     } else {
@@ -487,6 +517,7 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
         n_q: model.n_u(),
         n_coords: model.n_q(),
         kinematics,
+        constraints,
         quaternions: model.quaternions.clone(),
         n_inputs: model.inputs.len(),
         frames,

@@ -35,6 +35,7 @@ mod bind;
 mod dynamics;
 mod kinematics;
 mod ldl;
+mod reduce;
 mod runtime;
 pub mod spatial;
 
@@ -429,6 +430,28 @@ impl GenericModel {
                 }
             }
         }
+    }
+
+    /// The nonholonomic constraints at a state (all speeds `qd`): for each, its row `B`
+    /// (one entry per speed), `b` and the rate `Ḃ u + ḃ`, and its dependent speed.
+    pub fn constraint_terms(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Vec<(Vec<f64>, f64, f64, usize)> {
+        if self.data.constraints.is_empty() {
+            return Vec::new();
+        }
+        self.formulas
+            .eval(t, q, qd, &self.zero_u, &[], &mut self.values);
+        let v = &self.values;
+        (self.data.constraints.iter())
+            .map(|c| {
+                let row = c.row.iter().map(|&e| v.get(e)).collect();
+                (row, v.get(c.rhs), v.get(c.rate), c.dependent)
+            })
+            .collect()
     }
 
     /// Scales each unit quaternion in `q` back to unit length (a zero one becomes the

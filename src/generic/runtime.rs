@@ -16,6 +16,7 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 use kanegen_models::{BoundModel, Model};
 
 use super::GenericModel;
+use super::reduce::{self, Expanded};
 
 /// The solver's name, as [`Model::solver`] reports it.
 pub const SOLVER: &str = "generic";
@@ -27,7 +28,9 @@ struct Inner {
     origin: String,
     defaults: Vec<f64>,
     coordinates: Vec<&'static str>,
+    /// The independent speeds (all of them without constraints).
     speeds: Vec<&'static str>,
+    dependent: Vec<&'static str>,
     parameters: Vec<&'static str>,
     inputs: Vec<&'static str>,
     points: Vec<&'static str>,
@@ -77,7 +80,12 @@ impl Generic {
         let names = |v: &mut dyn Iterator<Item = &str>| v.map(intern).collect::<Vec<_>>();
         Ok(Generic(Arc::new(Inner {
             coordinates: names(&mut model.coords.iter().map(|c| c.name.as_str())),
-            speeds: names(&mut model.speeds.iter().map(|s| s.name.as_str())),
+            speeds: names(
+                &mut (model.independent().into_iter()).map(|k| model.speeds[k].name.as_str()),
+            ),
+            dependent: names(
+                &mut (model.constraints.iter()).map(|c| model.speeds[c.dependent].name.as_str()),
+            ),
             parameters: names(&mut model.params.iter().map(|p| p.name.as_str())),
             inputs: names(&mut model.inputs.iter().map(|i| i.0.as_str())),
             points: names(&mut model.points.iter().map(|p| p.name.as_str())),
@@ -130,6 +138,9 @@ impl Model for Generic {
     fn speeds(&self) -> &[&str] {
         &self.0.speeds
     }
+    fn dependent_speeds(&self) -> &[&str] {
+        &self.0.dependent
+    }
     fn parameters(&self) -> &[&str] {
         &self.0.parameters
     }
@@ -175,6 +186,88 @@ impl GenericBound {
         // A panic (a wrong slice length) leaves the buffers usable.
         self.state.lock().unwrap_or_else(PoisonError::into_inner)
     }
+
+    /// Whether the model has nonholonomic constraints (then every evaluation eliminates
+    /// the dependent speeds, [`super::reduce`]).
+    fn constrained(&self) -> bool {
+        !self.model.0.dependent.is_empty()
+    }
+
+    /// The constraints solved at the state (all speeds, `C`, `a_D`).
+    fn expand(&self, g: &mut GenericModel, t: f64, q: &[f64], qd: &[f64]) -> Expanded {
+        assert_eq!(
+            qd.len(),
+            self.model.0.speeds.len(),
+            "expected {} speeds, got {}",
+            self.model.0.speeds.len(),
+            qd.len()
+        );
+        reduce::expand(g, t, q, qd)
+    }
+
+    /// Central differences of the reduced residual `M̃ u̇_I − f̃` (as
+    /// [`GenericModel::linearization`] does for the full one).
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the state, its accelerations and two outputs"
+    )]
+    fn reduced_linearization(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        k_out: &mut [f64],
+        c_out: &mut [f64],
+    ) {
+        let (nq, n) = (q.len(), qd.len());
+        let residual = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+            let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+            self.reduced(t, q, qd, u, &mut m, &mut f);
+            (0..n)
+                .map(|i| (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i])
+                .collect()
+        };
+        for col in 0..nq {
+            let h = 1e-6 * q[col].abs().max(1.0);
+            let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+            qp[col] += h;
+            qm[col] -= h;
+            let (rp, rm) = (residual(&qp, qd), residual(&qm, qd));
+            for row in 0..n {
+                k_out[row * nq + col] = (rp[row] - rm[row]) / (2.0 * h);
+            }
+        }
+        for col in 0..n {
+            let h = 1e-6 * qd[col].abs().max(1.0);
+            let (mut vp, mut vm) = (qd.to_vec(), qd.to_vec());
+            vp[col] += h;
+            vm[col] -= h;
+            let (rp, rm) = (residual(q, &vp), residual(q, &vm));
+            for row in 0..n {
+                c_out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
+            }
+        }
+    }
+
+    /// The reduced mass matrix and forcing.
+    fn reduced(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+        m_out: &mut [f64],
+        f_out: &mut [f64],
+    ) {
+        let mut g = self.lock();
+        let e = self.expand(&mut g, t, q, qd);
+        let n = e.full.len();
+        let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+        g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
+        e.reduce(&m, &f, m_out, f_out);
+    }
 }
 
 impl BoundModel for GenericBound {
@@ -182,6 +275,12 @@ impl BoundModel for GenericBound {
         &self.model
     }
     fn mass_matrix(&self, q: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let ni = self.model.0.speeds.len();
+            let mut f = vec![0.0; ni];
+            let zero_u = vec![0.0; self.model.0.inputs.len()];
+            return self.reduced(0.0, q, &vec![0.0; ni], &zero_u, out, &mut f);
+        }
         self.lock().mass_matrix(q, out);
     }
     fn dynamics(
@@ -193,19 +292,48 @@ impl BoundModel for GenericBound {
         m_out: &mut [f64],
         f_out: &mut [f64],
     ) {
+        if self.constrained() {
+            return self.reduced(t, q, qd, u, m_out, f_out);
+        }
         self.lock()
             .mass_matrix_and_forcing(t, q, qd, u, m_out, f_out);
     }
     fn forcing(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let ni = qd.len();
+            let mut m = vec![0.0; ni * ni];
+            return self.reduced(t, q, qd, u, &mut m, out);
+        }
         self.lock().forcing(t, q, qd, u, out);
     }
     fn coordinate_forces(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, t, q, qd);
+            let mut full = vec![0.0; e.full.len()];
+            g.coordinate_forces(t, q, &e.full, u, &mut full);
+            out.copy_from_slice(&e.project(&full));
+            return;
+        }
         self.lock().coordinate_forces(t, q, qd, u, out);
     }
     fn qdd(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let ni = qd.len();
+            let (mut m, mut f) = (vec![0.0; ni * ni], vec![0.0; ni]);
+            self.reduced(t, q, qd, u, &mut m, &mut f);
+            let mut ldl = super::ldl::Ldl::new(ni);
+            ldl.solve(&m, &f, out);
+            return;
+        }
         self.lock().qdd(t, q, qd, u, out);
     }
     fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, 0.0, q, qd);
+            return g.kinetic_energy(q, &e.full);
+        }
         self.lock().kinetic_energy(q, qd)
     }
     fn potential_energy(&self, q: &[f64]) -> f64 {
@@ -215,18 +343,48 @@ impl BoundModel for GenericBound {
         self.lock().point_positions(q, out);
     }
     fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, 0.0, q, qd);
+            return g.point_velocities(q, &e.full, out);
+        }
         self.lock().point_velocities(q, qd, out);
     }
     fn body_angular_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, 0.0, q, qd);
+            return g.body_angular_velocities(q, &e.full, out);
+        }
         self.lock().body_angular_velocities(q, qd, out);
     }
     fn body_rotations(&self, q: &[f64], out: &mut [[[f64; 3]; 3]]) {
         self.lock().body_rotations(q, out);
     }
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, 0.0, q, qd);
+            let acc = e.full_rates(qdd);
+            return g.point_accelerations(q, &e.full, &acc, out);
+        }
         self.lock().point_accelerations(q, qd, qdd, out);
     }
     fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, t, q, qd);
+            let (n, ni) = (e.full.len(), u.len());
+            let mut full = vec![0.0; n * ni];
+            g.input_matrix(t, q, &e.full, u, &mut full);
+            for k in 0..ni {
+                let col: Vec<f64> = (0..n).map(|r| full[r * ni + k]).collect();
+                for (i, x) in e.project(&col).into_iter().enumerate() {
+                    out[i * ni + k] = x;
+                }
+            }
+            return;
+        }
         self.lock().input_matrix(t, q, qd, u, out);
     }
     fn linearization(
@@ -239,10 +397,53 @@ impl BoundModel for GenericBound {
         k_out: &mut [f64],
         c_out: &mut [f64],
     ) {
+        if self.constrained() {
+            return self.reduced_linearization(t, q, qd, qdd, u, k_out, c_out);
+        }
         self.lock().linearization(t, q, qd, qdd, u, k_out, c_out);
     }
     fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, 0.0, q, qd);
+            return g.kinematics(q, &e.full, out);
+        }
         self.lock().kinematics(q, qd, out);
+    }
+    fn dependent_speeds(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        if self.constrained() {
+            let mut g = self.lock();
+            let e = self.expand(&mut g, t, q, qd);
+            for (o, &k) in out.iter_mut().zip(&e.dep) {
+                *o = e.full[k];
+            }
+        }
+    }
+    fn constraint_forces(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+    ) {
+        if !self.constrained() {
+            return;
+        }
+        let mut g = self.lock();
+        let e = self.expand(&mut g, t, q, qd);
+        let n = e.full.len();
+        let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+        g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
+        let acc = e.full_rates(qdd);
+        // λ = B_D⁻ᵀ (M u̇ − f)_D.
+        let r: Vec<f64> = (e.dep.iter())
+            .map(|&k| (0..n).map(|l| m[k * n + l] * acc[l]).sum::<f64>() - f[k])
+            .collect();
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (0..r.len()).map(|j| e.binv[(j, i)] * r[j]).sum();
+        }
     }
     fn normalize(&self, q: &mut [f64]) {
         self.lock().normalize(q);

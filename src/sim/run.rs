@@ -423,6 +423,11 @@ impl System<'_> {
             out.push(match *o {
                 Output::Coord(i) => self.q[i],
                 Output::Rate(i) => self.qd[i],
+                Output::Dependent(j) => {
+                    let mut d = vec![0.0; self.sc.model.dependent_speeds().len()];
+                    self.model.dependent_speeds(t, &self.q, &self.qd, &mut d);
+                    d[j]
+                }
                 Output::Position(p, a) => pos[p][a],
                 Output::Velocity(p, a) => vel[p][a],
                 Output::AngularVelocity(b, a) => omega[b][a],

@@ -60,8 +60,10 @@ pub enum Event {
 pub enum Output {
     /// A coordinate.
     Coord(usize),
-    /// A coordinate rate.
+    /// A speed (a coordinate rate, or a body speed), by speed index.
     Rate(usize),
+    /// A dependent speed of a nonholonomic constraint, by constraint index.
+    Dependent(usize),
     /// A component of a named point's position (point, axis).
     Position(usize, usize),
     /// A component of a named point's velocity.
@@ -733,7 +735,8 @@ fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Give
             if let Some(i) = cx.coord(&name, &key, &path)
                 && let Some(x) = cx.number(&v, &path)
             {
-                if rate && (i >= qd0.len() || m.speeds()[i] != m.coordinates()[i]) {
+                let speed = m.speeds().iter().position(|s| *s == name);
+                if rate && speed.is_none() {
                     cx.r.error(
                         ModelError::new(
                             format!(
@@ -745,8 +748,8 @@ fn read_initial(cx: &mut Ctx, top: &Fields<'_>) -> (Vec<f64>, Vec<f64>, Vec<Give
                         )
                         .help(format!("speeds: {}", list(m.speeds()))),
                     );
-                } else if rate {
-                    qd0[i] = x
+                } else if let (true, Some(k)) = (rate, speed) {
+                    qd0[k] = x
                 } else {
                     q0[i] = x
                 }
@@ -1861,6 +1864,7 @@ fn output_units(
         .map(|(name, o)| match *o {
             Output::Coord(i) => of(&coord, i),
             Output::Rate(i) => per(of(&coord, i), "/s"),
+            Output::Dependent(_) => String::new(),
             Output::Acceleration(i) => per(of(&coord, i), "/s²"),
             Output::Position(..) => "m".into(),
             Output::Velocity(..) => "m/s".into(),
@@ -1903,15 +1907,26 @@ fn parse_output(
     {
         return Some(Output::Acceleration(k));
     }
+    // A rate by its speed (a constrained model's independent speeds are not its first
+    // coordinates' rates), or a dependent speed.
+    let rate_of = |base: &str| {
+        m.coordinates()
+            .contains(&base)
+            .then(|| m.speeds().iter().position(|s| *s == base))
+            .flatten()
+    };
     if let Some(base) = name.strip_suffix("_dd")
-        && let Some(i) = m.coordinates().iter().position(|c| *c == base)
+        && let Some(i) = rate_of(base)
     {
         return Some(Output::Acceleration(i));
     }
-    if let Some(base) = name.strip_suffix("_d")
-        && let Some(i) = m.coordinates().iter().position(|c| *c == base)
-    {
-        return Some(Output::Rate(i));
+    if let Some(base) = name.strip_suffix("_d") {
+        if let Some(i) = rate_of(base) {
+            return Some(Output::Rate(i));
+        }
+        if let Some(j) = m.dependent_speeds().iter().position(|s| *s == base) {
+            return Some(Output::Dependent(j));
+        }
     }
     if let Some(i) = m.inputs().iter().position(|u| *u == name) {
         return Some(Output::Input(i));

@@ -80,6 +80,11 @@ impl Worst {
 fn generic_agrees_with_generated_code_for_every_built_in_model() {
     for (k, gm) in MODELS.iter().enumerate() {
         let model = kanegen_frontend::model::load(gm.source(), gm.origin()).unwrap();
+        // `GenericModel` serves the equations of all speeds: a constrained model's reduced
+        // ones are compared through the runtime traits (the test below).
+        if !model.constraints.is_empty() {
+            continue;
+        }
         let names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, gm.parameters(), "{}: parameter order", gm.name());
         let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();

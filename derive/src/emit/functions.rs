@@ -39,6 +39,10 @@ pub enum Function {
     CoordinateForces,
     /// `kinematics(b, q, qd)`: the coordinates' rates from the speeds.
     Kinematics,
+    /// `dependent_speeds(b, t, q, qd)`: the speeds the constraints eliminate.
+    DependentSpeeds,
+    /// `constraint_forces(b, t, q, qd, qdd, u)`: the constraints' multipliers.
+    ConstraintForces,
 }
 
 /// An argument of an evaluation function (after `b: &Bound`).
@@ -86,6 +90,8 @@ pub enum Dim {
     Nq,
     /// `NU`, speeds.
     Nu,
+    /// `ND`, dependent speeds.
+    Nd,
     /// `NI`, inputs.
     Ni,
     /// `NPOINTS`, named points.
@@ -102,6 +108,7 @@ impl Dim {
         match self {
             Dim::Nq => "NQ",
             Dim::Nu => "NU",
+            Dim::Nd => "ND",
             Dim::Ni => "NI",
             Dim::Npoints => "NPOINTS",
             Dim::Nbodies => "NBODIES",
@@ -117,6 +124,8 @@ pub struct Sizes {
     pub nq: usize,
     /// Speeds.
     pub nu: usize,
+    /// Dependent speeds.
+    pub nd: usize,
     /// Inputs.
     pub ni: usize,
     /// Named points.
@@ -131,6 +140,7 @@ impl Sizes {
         match d {
             Dim::Nq => self.nq,
             Dim::Nu => self.nu,
+            Dim::Nd => self.nd,
             Dim::Ni => self.ni,
             Dim::Npoints => self.npoints,
             Dim::Nbodies => self.nbodies,
@@ -142,11 +152,11 @@ impl Sizes {
 /// A returned value: an `f64` (no dimensions) or nested arrays, outermost first.
 pub type Shape = &'static [Dim];
 
-use Dim::{Nbodies, Ni, Npoints, Nq, Nu, Three};
+use Dim::{Nbodies, Nd, Ni, Npoints, Nq, Nu, Three};
 
 impl Function {
     /// Every function, in emission order (the order of `kanegen derive --stats`).
-    pub const ALL: [Function; 14] = [
+    pub const ALL: [Function; 16] = [
         Function::MassMatrix,
         Function::Forcing,
         Function::Dynamics,
@@ -161,6 +171,8 @@ impl Function {
         Function::InputMatrix,
         Function::CoordinateForces,
         Function::Kinematics,
+        Function::DependentSpeeds,
+        Function::ConstraintForces,
     ];
 
     /// The function's name in the emitted module and in [`super::Stats`].
@@ -180,6 +192,8 @@ impl Function {
             Function::InputMatrix => "input_matrix",
             Function::CoordinateForces => "coordinate_forces",
             Function::Kinematics => "kinematics",
+            Function::DependentSpeeds => "dependent_speeds",
+            Function::ConstraintForces => "constraint_forces",
         }
     }
 
@@ -200,7 +214,8 @@ impl Function {
             | Function::BodyAngularVelocities
             | Function::Kinematics => &[Q, Qd],
             Function::PointAccelerations => &[Q, Qd, Qdd],
-            Function::Linearization => &[T, Q, Qd, Qdd, U],
+            Function::Linearization | Function::ConstraintForces => &[T, Q, Qd, Qdd, U],
+            Function::DependentSpeeds => &[T, Q, Qd],
         }
     }
 
@@ -212,6 +227,7 @@ impl Function {
             Function::Forcing | Function::CoordinateForces => &[&[Nu]],
             Function::Dynamics => &[&[Nu, Nu], &[Nu]],
             Function::Kinematics => &[&[Nq]],
+            Function::DependentSpeeds | Function::ConstraintForces => &[&[Nd]],
             Function::KineticEnergy | Function::PotentialEnergy => &[&[]],
             Function::PointPositions | Function::PointVelocities | Function::PointAccelerations => {
                 &[&[Npoints, Three]]
@@ -230,6 +246,8 @@ impl Function {
                 "Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_u} × {n_u} (`q̇`, `q̈` stand for the speeds and their rates)."
             ),
             Function::Kinematics => "Kinematic equations `q̇ = N(q) qd`: the rate of each coordinate from the speeds `qd` (the speed itself for a coordinate whose rate is a speed).".into(),
+            Function::DependentSpeeds => "The dependent speeds ([`DEPENDENT_SPEEDS`]) of the nonholonomic constraints at the state.".into(),
+            Function::ConstraintForces => "The constraint forces `λ` of the nonholonomic constraints (the multipliers of `Bᵀ λ` in the equations of all speeds, `M u̇ = f + Bᵀ λ`), given the independent speeds' rates `qdd`.".into(),
             Function::Forcing => "Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.".into(),
             Function::Dynamics => "Mass matrix and forcing together, sharing their common terms.".into(),
             Function::KineticEnergy => "Kinetic energy.".into(),
@@ -261,6 +279,9 @@ impl Function {
             Function::Kinematics => {
                 Some("a model's kinematic equations need not depend on every argument")
             }
+            Function::DependentSpeeds | Function::ConstraintForces => {
+                Some("a model's constraints need not depend on every argument")
+            }
             _ => None,
         }
     }
@@ -291,6 +312,8 @@ impl Function {
             Function::InputMatrix => jac.input.clone(),
             Function::CoordinateForces => eq.coordinate_forces.clone(),
             Function::Kinematics => eq.kinematics.clone(),
+            Function::DependentSpeeds => eq.dependent_speeds.clone(),
+            Function::ConstraintForces => eq.constraint_forces.clone(),
         }
     }
 

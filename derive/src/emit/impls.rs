@@ -30,6 +30,9 @@ impl ::kanegen_runtime::Model for ModelImpl {
     fn speeds(&self) -> &'static [&'static str] {
         &SPEEDS
     }
+    fn dependent_speeds(&self) -> &'static [&'static str] {
+        &DEPENDENT_SPEEDS
+    }
     fn parameters(&self) -> &'static [&'static str] {
         &PARAMETERS
     }
@@ -176,6 +179,24 @@ impl BoundModel for Bound {
             self,
             ::kanegen_runtime::dynamic::fixed(q),
             ::kanegen_runtime::dynamic::fixed(qd),
+        ));
+    }
+    fn dependent_speeds(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&dependent_speeds(
+            self,
+            t,
+            ::kanegen_runtime::dynamic::fixed(q),
+            ::kanegen_runtime::dynamic::fixed(qd),
+        ));
+    }
+    fn constraint_forces(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], u: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&constraint_forces(
+            self,
+            t,
+            ::kanegen_runtime::dynamic::fixed(q),
+            ::kanegen_runtime::dynamic::fixed(qd),
+            ::kanegen_runtime::dynamic::fixed(qdd),
+            ::kanegen_runtime::dynamic::fixed(u),
         ));
     }
     fn normalize(&self, q: &mut [f64]) {

@@ -38,7 +38,16 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
     let (eq, jac) = with_derived_substituted(model, eq, jac);
     let mass: Vec<Expr> = Function::MassMatrix.outputs(&eq, &jac);
     let (progs, bind, n_const) = {
+        let ind = model.independent();
+        let slots = (ind.len() != model.speeds.len()).then(|| {
+            let mut s = vec![usize::MAX; model.speeds.len()];
+            for (j, &k) in ind.iter().enumerate() {
+                s[k] = j;
+            }
+            s
+        });
         let mut low = Lowering::new(&mut model.arena);
+        low.speed_slots = slots;
         // Numerical Jacobians are written as text (central differences of `dynamics`).
         let numerical = model.jacobians == JacobianMethod::Numerical;
         let progs: Vec<(Function, Program)> = Function::ALL
@@ -60,7 +69,8 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
     };
     let sizes = Sizes {
         nq: model.n_q(),
-        nu: model.n_u(),
+        nu: model.independent().len(),
+        nd: model.constraints.len(),
         ni: model.inputs.len(),
         npoints: model.points.len(),
         nbodies: model.bodies.len().saturating_sub(1),
@@ -161,7 +171,13 @@ fn write_constants(code: &mut Code, model: &ModelSpec, n_const: usize) {
                 text(description),
             ),
             (nq_doc, "NQ", "usize", size(model.n_q())),
-            (nu_doc, "NU", "usize", size(model.n_u())),
+            (nu_doc, "NU", "usize", size(model.independent().len())),
+            (
+                "Number of dependent speeds (one per nonholonomic constraint).",
+                "ND",
+                "usize",
+                size(model.constraints.len()),
+            ),
             (
                 "Number of parameters.",
                 "NP",
@@ -196,7 +212,9 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
         .map(|b| b.name.as_str())
         .collect();
     let coords = strings(model.coords.iter().map(|c| c.name.as_str()));
-    let speeds = strings(model.speeds.iter().map(|s| s.name.as_str()));
+    let speeds = strings((model.independent().into_iter()).map(|k| model.speeds[k].name.as_str()));
+    let dependent =
+        strings((model.constraints.iter()).map(|c| model.speeds[c.dependent].name.as_str()));
     let quats = Doc::array(
         (model.quaternions.iter())
             .map(|q| Doc::array(q.iter().map(|i| Doc::Text(i.to_string())).collect()))
@@ -218,10 +236,16 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
                 coords,
             ),
             (
-                "Speed names, in model order (a coordinate's rate is named as its coordinate).",
+                "Speed names, in model order (a coordinate's rate is named as its coordinate); the independent ones of a constrained model.",
                 "SPEEDS",
                 "[&str; NU]",
                 speeds,
+            ),
+            (
+                "The dependent speeds of the nonholonomic constraints, in the order of [`dependent_speeds`].",
+                "DEPENDENT_SPEEDS",
+                "[&str; ND]",
+                dependent,
             ),
             (
                 "The coordinates of each unit quaternion (`e0` first), kept normalized by [`normalize`].",
@@ -450,6 +474,8 @@ fn with_derived_substituted(
             })
             .collect(),
         body_angular_velocities: vecs(&eq.body_angular_velocities, &mut sub),
+        dependent_speeds: eq.dependent_speeds.iter().map(|&e| sub(e)).collect(),
+        constraint_forces: eq.constraint_forces.iter().map(|&e| sub(e)).collect(),
     };
     (eq, jac)
 }

@@ -14,6 +14,7 @@ mod beams;
 mod bodies;
 mod builder;
 mod constants;
+mod constraints;
 mod coords;
 mod flex;
 mod forces;
@@ -178,6 +179,23 @@ pub struct Mount {
     /// The angle of the turn about `e_normal`: `± Σ φ_i'(x) u_i`, signed so that the
     /// beam's axis turns towards its deflection.
     pub angle: Expr,
+}
+
+/// A nonholonomic constraint `Σ_j row_j u_j + rhs = 0` (coefficients and `rhs` of the
+/// coordinates, parameters and time) and the speed it makes dependent.
+#[derive(Clone, Debug)]
+pub struct Constraint {
+    /// Name (as written, or `constraint N`).
+    pub name: String,
+    /// `B_j`, one per speed.
+    pub row: Vec<Expr>,
+    /// `b`.
+    pub rhs: Expr,
+    /// The speed it eliminates.
+    pub dependent: usize,
+    /// The constraint's rate at fixed speeds, `Σ_j Ḃ_j u_j + ḃ` (with `q̇` from the
+    /// kinematic equations): the acceleration-level constraint is `Σ_j B_j u̇_j + rate = 0`.
+    pub rate: Expr,
 }
 
 /// A joint between two bodies.
@@ -618,6 +636,8 @@ pub struct ModelSpec {
     /// The coordinates of each unit quaternion (`e0` first), which the simulator keeps
     /// normalized.
     pub quaternions: Vec<[usize; 4]>,
+    /// Nonholonomic constraints (each makes one speed dependent).
+    pub constraints: Vec<Constraint>,
     /// Inputs, in file order, with their symbols.
     pub inputs: Vec<(String, Symbol)>,
     /// Time.
@@ -698,6 +718,13 @@ impl ModelSpec {
         self.speeds.len()
     }
 
+    /// The independent speeds (those no constraint makes dependent), in model order.
+    pub fn independent(&self) -> Vec<usize> {
+        (0..self.speeds.len())
+            .filter(|&k| !self.constraints.iter().any(|c| c.dependent == k))
+            .collect()
+    }
+
     /// Whether every speed is a coordinate's rate, in coordinate order (`q̇ = u`).
     pub fn rates_only(&self) -> bool {
         self.speeds.len() == self.coords.len()
@@ -758,6 +785,7 @@ const TOP_FIELDS: &[&str] = &[
     "absorbers",
     "jacobians",
     "units",
+    "constraints",
 ];
 
 /// Reads and validates a model file. `origin` names the file in messages.
@@ -862,6 +890,10 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
         Some(y) => points::read_points(b, y, &bodies.list, &mut flex),
         None => Vec::new(),
     };
+    let constraints = match top.get("constraints") {
+        Some(y) => constraints::read_constraints(b, y),
+        None => Vec::new(),
+    };
     if b.coords.is_empty() && b.r.errors.is_empty() {
         b.err(ModelError::new(
             "the model has no degrees of freedom: every joint is fixed or locked",
@@ -888,6 +920,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
         forces,
         points,
         flex,
+        constraints,
     };
     Some(assemble(b, stem(origin), origin, parts))
 }
@@ -905,6 +938,7 @@ struct Parts {
     forces: forces::Forces,
     points: Vec<Point>,
     flex: flex::Flex,
+    constraints: Vec<Constraint>,
 }
 
 /// The model of the passes' parts: the joint springs and dampers come before the
@@ -922,10 +956,15 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         forces,
         points,
         mut flex,
+        constraints,
     } = parts;
     tree.springs.append(&mut flex.springs);
     tree.dampers.append(&mut flex.dampers);
     coords::kinematic_equations(b);
+    let mut constraints = constraints;
+    for c in &mut constraints {
+        c.rate = constraints::rate(b, c, time);
+    }
     ModelSpec {
         name,
         origin: origin.to_owned(),
@@ -936,6 +975,7 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         speeds: b.speeds.clone(),
         kinematics: b.kinematics.clone(),
         quaternions: b.quaternions.clone(),
+        constraints,
         inputs: b.inputs.clone(),
         time,
         spring_vars: b.spring_vars(),
