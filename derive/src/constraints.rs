@@ -166,14 +166,20 @@ pub fn reduce(model: &mut ModelSpec, eq: Equations) -> (Equations, Dependent) {
                 .collect()
         })
         .collect();
-    let mut mass = vec![vec![a.zero(); ni]; ni];
-    for i in 0..ni {
-        for j in i..ni {
-            let col: Vec<Expr> = (0..n).map(|k| mc[k][j]).collect();
-            mass[i][j] = ct(a, &col, i);
-            mass[j][i] = mass[i][j];
-        }
-    }
+    // The upper triangle, column by column, mirrored.
+    let cols: Vec<Vec<Expr>> = (0..ni)
+        .map(|j| (0..n).map(|k| mc[k][j]).collect())
+        .collect();
+    let upper: Vec<Vec<Expr>> = (0..ni)
+        .map(|j| (0..=j).map(|i| ct(a, &cols[j], i)).collect())
+        .collect();
+    let mass: Vec<Vec<Expr>> = (0..ni)
+        .map(|i| {
+            (0..ni)
+                .map(|j| if i <= j { upper[j][i] } else { upper[i][j] })
+                .collect()
+        })
+        .collect();
     // f − M_{·D} a_D, substituted.
     let fb: Vec<Expr> = (0..n)
         .map(|k| {

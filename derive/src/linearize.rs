@@ -75,8 +75,8 @@ pub fn jacobians(model: &mut ModelSpec, eq: &Equations) -> Jacobians {
         for c in &model.coords {
             stiffness.push(a.diff(r, c.q));
         }
-        for k in 0..n {
-            let d = a.diff(eq.forcing[i], model.speeds[ind[k]].u);
+        for &k in &ind {
+            let d = a.diff(eq.forcing[i], model.speeds[k].u);
             damping.push(a.neg(d));
         }
     }
