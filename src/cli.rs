@@ -78,6 +78,7 @@ impl Cli {
                 model: string(m, "model"),
                 format: one(m, "format"),
                 stats: m.get_flag("stats"),
+                partials: m.get_flag("partials"),
                 small: optional(m, "small"),
                 order: one(m, "order"),
                 json: m.get_flag("json"),
@@ -291,6 +292,10 @@ fn derive_command() -> clap::Command {
             flag(
                 "stats",
                 "Print the operation counts of each emitted function instead",
+            ),
+            flag(
+                "partials",
+                "Print the tables of partial angular velocities and partial velocities of every body and named point instead",
             ),
             option(
                 "small",
@@ -632,6 +637,7 @@ enum Command {
         model: String,
         format: Format,
         stats: bool,
+        partials: bool,
         small: Option<String>,
         order: u32,
         json: bool,
@@ -799,6 +805,7 @@ fn dispatch_report(command: Command) -> Result<String, String> {
             model,
             format,
             stats,
+            partials,
             small,
             order,
             json,
@@ -807,7 +814,10 @@ fn dispatch_report(command: Command) -> Result<String, String> {
                 Format::Text => kanegen_derive::text::Format::Text,
                 Format::Latex => kanegen_derive::text::Format::Latex,
             };
-            if stats {
+            if partials {
+                partials_conflict(stats, small.as_deref(), order)
+                    .map_or_else(|| derive_partials(&model, format, json), Err)
+            } else if stats {
                 derive_stats(&model, json)
             } else {
                 derive_equations(&model, format, small.as_deref(), order, json)
@@ -939,6 +949,68 @@ fn derive_stats(model: &str, json: bool) -> Result<String, String> {
         );
     }
     Ok(out)
+}
+
+/// Why `derive --partials` does not combine with the other options given, if it does not.
+fn partials_conflict(stats: bool, small: Option<&str>, order: u32) -> Option<String> {
+    let with = if stats {
+        "--stats"
+    } else if small.is_some() {
+        "--small"
+    } else if order != 1 {
+        "--order"
+    } else {
+        return None;
+    };
+    Some(format!(
+        "--partials prints the tables of partial velocities of the exact kinematics; it does not combine with {with}"
+    ))
+}
+
+/// `derive --partials`: the partial angular velocities and partial velocities of every
+/// body and named point of `model`, as text, LaTeX or JSON.
+fn derive_partials(
+    model: &str,
+    format: kanegen_derive::text::Format,
+    json: bool,
+) -> Result<String, String> {
+    use kanegen_derive::partials;
+    if json && matches!(format, kanegen_derive::text::Format::Latex) {
+        return Err(
+            "--json prints the partial velocities as text; it does not combine with --format latex"
+                .into(),
+        );
+    }
+    let source = resolve(model)?;
+    let (mut m, eq) = kanegen_derive::derive_checked(source.text(), source.origin())
+        .map_err(|e| e.to_string())?;
+    let p = partials::partials(&mut m, &eq);
+    if !json {
+        return Ok(partials::tables(&mut m, &p, format));
+    }
+    let a = &mut m.arena;
+    let mut bodies = serde_json::Map::new();
+    for b in &p.bodies {
+        let angular = partials::strings(a, &b.angular);
+        let velocity = partials::strings(a, &b.velocity);
+        bodies.insert(
+            b.name.clone(),
+            json!({ "angular": angular, "velocity": velocity }),
+        );
+    }
+    let mut points = serde_json::Map::new();
+    for pt in &p.points {
+        let velocity = partials::strings(a, &pt.velocity);
+        points.insert(
+            pt.name.clone(),
+            json!({ "body": pt.body, "velocity": velocity }),
+        );
+    }
+    let doc = json!({ "model": m.name, "speeds": p.speeds, "bodies": bodies, "points": points });
+    Ok(format!(
+        "{doc}
+"
+    ))
 }
 
 /// The highest truncation order `derive --order` accepts.

@@ -79,4 +79,5 @@ fn overflow(yaml: &str, origin: &str) -> ModelErrors {
 }
 
 pub mod mass_integrals;
+pub mod partials;
 pub mod text;

@@ -74,7 +74,9 @@ pub fn coefficient_lines(model: &mut ModelSpec, eq: &Equations) -> Vec<Line> {
     lines
 }
 
-fn readable(a: &mut ExprArena, e: Expr) -> (Expr, bool) {
+/// An expression in its most readable form: expanded (and trig-reduced) when that stays
+/// within [`EXPAND_LIMIT`] terms, else as it is; and whether it was expanded.
+pub(crate) fn readable(a: &mut ExprArena, e: Expr) -> (Expr, bool) {
     match a.expand(e, EXPAND_LIMIT) {
         Some(p) => (a.from_poly(&p), true),
         None => (e, false),
@@ -176,26 +178,7 @@ pub fn equations(model: &mut ModelSpec, eq: &Equations, format: Format) -> Strin
 /// The lines naming the model, its coordinates, parameters and inputs, and the form of
 /// the equations.
 fn header(model: &ModelSpec) -> String {
-    let mut out = String::new();
-    let _ = writeln!(out, "model {} ({})", model.name, model.origin);
-    if !model.description.trim().is_empty() {
-        let _ = writeln!(out, "  {}", model.description.trim());
-    }
-    let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
-    let _ = writeln!(
-        out,
-        "coordinates: {} (rates written q', accelerations q'')",
-        coords.join(", ")
-    );
-    let params: Vec<String> = model
-        .params
-        .iter()
-        .map(|p| format!("{} = {}", p.name, p.default))
-        .collect();
-    let inputs: Vec<&str> = model.inputs.iter().map(|i| i.0.as_str()).collect();
-    let or_none = |v: String| if v.is_empty() { "(none)".into() } else { v };
-    let _ = writeln!(out, "parameters: {}", or_none(params.join(", ")));
-    let _ = writeln!(out, "inputs: {}", or_none(inputs.join(", ")));
+    let mut out = model_lines(model);
     if !model.rates_only() || !model.constraints.is_empty() {
         let speeds: Vec<&str> = (model.independent().into_iter())
             .map(|k| model.speeds[k].name.as_str())
@@ -231,10 +214,36 @@ fn header(model: &ModelSpec) -> String {
     out
 }
 
+/// The lines naming the model (with its description), its coordinates, parameters and
+/// inputs.
+pub(crate) fn model_lines(model: &ModelSpec) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "model {} ({})", model.name, model.origin);
+    if !model.description.trim().is_empty() {
+        let _ = writeln!(out, "  {}", model.description.trim());
+    }
+    let coords: Vec<&str> = model.coords.iter().map(|c| c.name.as_str()).collect();
+    let _ = writeln!(
+        out,
+        "coordinates: {} (rates written q', accelerations q'')",
+        coords.join(", ")
+    );
+    let params: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!("{} = {}", p.name, p.default))
+        .collect();
+    let inputs: Vec<&str> = model.inputs.iter().map(|i| i.0.as_str()).collect();
+    let or_none = |v: String| if v.is_empty() { "(none)".into() } else { v };
+    let _ = writeln!(out, "parameters: {}", or_none(params.join(", ")));
+    let _ = writeln!(out, "inputs: {}", or_none(inputs.join(", ")));
+    out
+}
+
 /// The constants bound with the parameters (modal integrals, mode shapes at positions)
 /// that the expressions use: definition when short, meaning, value at the defaults (the
 /// name and definition in LaTeX with [`Format::Latex`]).
-fn constants_section(model: &ModelSpec, exprs: &[Expr], format: Format) -> String {
+pub(crate) fn constants_section(model: &ModelSpec, exprs: &[Expr], format: Format) -> String {
     let a = &model.arena;
     let mut used: Vec<kanegen_frontend::symbolic::Symbol> =
         exprs.iter().flat_map(|&e| a.free_symbols(e)).collect();
@@ -275,7 +284,7 @@ fn constants_section(model: &ModelSpec, exprs: &[Expr], format: Format) -> Strin
 }
 
 /// Names of the shared temporaries: `x1, x2, …` (`x_{1}` in LaTeX).
-fn temporary_names(temps: &[Expr], format: Format) -> FxHashMap<Expr, String> {
+pub(crate) fn temporary_names(temps: &[Expr], format: Format) -> FxHashMap<Expr, String> {
     temps
         .iter()
         .enumerate()
@@ -291,7 +300,12 @@ fn temporary_names(temps: &[Expr], format: Format) -> FxHashMap<Expr, String> {
 }
 
 /// An expression in a format, with the named temporaries written by their names.
-fn render_with(a: &ExprArena, e: Expr, names: &FxHashMap<Expr, String>, format: Format) -> String {
+pub(crate) fn render_with(
+    a: &ExprArena,
+    e: Expr,
+    names: &FxHashMap<Expr, String>,
+    format: Format,
+) -> String {
     if format == Format::Latex {
         latex_with(a, e, names)
     } else {
@@ -533,7 +547,7 @@ const GREEK: &[&str] = &[
 ];
 
 /// A word in upright type, with the characters LaTeX reserves escaped.
-fn mathrm(word: &str) -> String {
+pub(crate) fn mathrm(word: &str) -> String {
     let mut out = String::new();
     for c in word.chars() {
         match c {
@@ -557,7 +571,7 @@ fn mathrm(word: &str) -> String {
 /// suffix (`B2[arm]` → `B_{2}[\mathrm{arm}]`), a modal integral (`I(x*B1^2)` →
 /// `I\left(x\,B_{1}^{2}\right)`) and a value at a position (`phi1'(r)` → `\phi_{1}'(r)`,
 /// `B1(l2)` → `B_{1}(l_{2})`).
-fn latex_name(name: &str) -> String {
+pub(crate) fn latex_name(name: &str) -> String {
     // Rates and accelerations of coordinates: the accent goes on the letter, the index
     // stays a subscript (`q1'` → `\dot{q}_{1}`).
     let accent = |base: &str, cmd: &str| {

@@ -12,6 +12,7 @@ mod fuzz;
 mod generic;
 mod limits;
 mod mounts;
+mod partials;
 mod physics;
 mod piecewise;
 mod properties;
