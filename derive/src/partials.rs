@@ -63,13 +63,26 @@ pub struct Partials {
 /// centre and of every named point of a derived model. The model's arena interns the new
 /// expressions.
 pub fn partials(model: &mut ModelSpec, eq: &Equations) -> Partials {
-    let speeds: Vec<Symbol> = model.speeds.iter().map(|s| s.u).collect();
+    // The independent speeds: a constrained model's partials are those of its reduced
+    // equations (the dependent speeds replaced).
+    let speeds: Vec<Symbol> = (model.independent().into_iter())
+        .map(|k| model.speeds[k].u)
+        .collect();
     let names = speeds
         .iter()
         .map(|&s| model.arena.symbol_name(s).to_owned())
         .collect();
-    let centres = mass_centre_velocities(model);
+    let mut centres = mass_centre_velocities(model);
+    let dependent: rustc_hash::FxHashMap<Symbol, Expr> = (model.constraints.iter())
+        .zip(&eq.dependent_speeds)
+        .map(|(c, &e)| (model.speeds[c.dependent].u, e))
+        .collect();
     let a = &mut model.arena;
+    if !dependent.is_empty() {
+        for v in &mut centres {
+            *v = v.map(|e| a.substitute(e, &dependent));
+        }
+    }
     let mut bodies = Vec::new();
     for (k, body) in model.bodies.iter().enumerate().skip(1) {
         let omega = eq.body_angular_velocities.get(k - 1);

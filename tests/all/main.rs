@@ -3,6 +3,7 @@
 mod analysis;
 mod cli;
 mod codegen;
+mod constraints;
 mod corpus;
 mod csv_files;
 mod deps;

@@ -29,8 +29,9 @@ fn values(m: &ModelSpec, params: &[(&str, f64)], q: &[f64], u: &[f64]) -> Vec<f6
     for (c, &x) in m.coords.iter().zip(q) {
         v[c.q.index()] = x;
     }
-    for (s, &x) in m.speeds.iter().zip(u) {
-        v[s.u.index()] = x;
+    // The independent speeds (a constrained model's equations hold no other).
+    for (k, &x) in m.independent().into_iter().zip(u) {
+        v[m.speeds[k].u.index()] = x;
     }
     v
 }
@@ -131,7 +132,7 @@ fn random_state(rng: &mut Rng, m: &ModelSpec) -> (Vec<f64>, Vec<f64>) {
             q[k] /= norm;
         }
     }
-    (q, rng.vec(m.n_u(), -2.0, 2.0))
+    (q, rng.vec(m.independent().len(), -2.0, 2.0))
 }
 
 /// For every shipped model at random states, `Σ_r v_r u_r` is the velocity: each named

@@ -1,0 +1,148 @@
+//! Nonholonomic constraints: the rolling disk of `models/rolling_disk.yaml` against its
+//! closed forms (the reduced mass matrix of a thin disk, the rolling constraints, the
+//! energy, the upright stability threshold ω² = g / (3 r)), and bad constraints.
+
+use crate::support::Rng;
+use kanegen::sim::{run, scenario};
+use kanegen_models::{Model, rolling_disk as disk};
+
+/// The reduced mass matrix in (ψ', θ', φ') of a thin uniform disk rolling on a plane,
+/// by hand: the disk turns about its contact point, which the constraints hold at rest;
+/// `I_axle = m r²/2`, `I_diam = m r²/4`, and the mass centre at `r` from the contact.
+#[test]
+fn the_rolling_disk_has_the_mass_matrix_of_a_disk_turning_about_its_contact() {
+    let m = &disk::MODEL;
+    let b = m.bind(&m.default_parameters());
+    let (mass, r) = (1.0, 0.3);
+    let mut rng = Rng::new(5);
+    for _ in 0..20 {
+        let q = rng.vec(5, -1.5, 1.5);
+        let mut w = vec![0.0; 9];
+        b.mass_matrix(&q, &mut w);
+        let (s, c) = q[3].sin_cos();
+        let mr2 = mass * r * r;
+        // About the vertical: I_diam cos²θ + I_axle sin²θ + m r² sin²θ.
+        let want = [
+            [mr2 * (c * c / 4.0 + 1.5 * s * s), 0.0, 1.5 * mr2 * s],
+            [0.0, 1.25 * mr2, 0.0],
+            [1.5 * mr2 * s, 0.0, 1.5 * mr2],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((w[i * 3 + j] - want[i][j]).abs() < 1e-15, "{i}{j}: {w:?}");
+            }
+        }
+    }
+}
+
+/// The dependent speeds are the rolling constraints' `x' = r cos ψ φ'`, `y' = r sin ψ φ'`,
+/// the kinematic equations carry them, and the constraint forces of a disk at rest
+/// upright are zero horizontally.
+#[test]
+fn the_dependent_speeds_are_the_rolling_constraints() {
+    let m = &disk::MODEL;
+    assert_eq!(m.speeds(), ["psi", "theta", "phi"]);
+    assert_eq!(m.dependent_speeds(), ["x", "y"]);
+    let b = m.bind(&m.default_parameters());
+    let q = [0.3, -0.2, 0.7, 0.25, 1.1];
+    let qd = [0.4, -0.6, 5.0];
+    let mut d = [0.0; 2];
+    b.dependent_speeds(0.0, &q, &qd, &mut d);
+    let r = 0.3;
+    assert!((d[0] - r * q[2].cos() * qd[2]).abs() < 1e-15);
+    assert!((d[1] - r * q[2].sin() * qd[2]).abs() < 1e-15);
+    let mut qdot = [0.0; 5];
+    b.kinematics(&q, &qd, &mut qdot);
+    assert_eq!(&qdot[..2], &d[..]);
+    assert_eq!(&qdot[2..], &qd[..]);
+    let mut lambda = [1.0; 2];
+    let rest = [0.0; 5];
+    b.constraint_forces(0.0, &rest, &[0.0; 3], &[0.0; 3], &[], &mut lambda);
+    assert!(lambda.iter().all(|x| x.abs() < 1e-15), "{lambda:?}");
+}
+
+/// Rolling is workless: the energy of a disk rolling and turning is constant to 1e-9, its
+/// contact point stays on the ground's path `x' = r cos ψ φ'`, and the mass centre's
+/// height is `r cos θ`.
+#[test]
+fn a_rolling_disk_conserves_its_energy() {
+    let src = "model: rolling_disk\ninitial: {theta: 0.2, phi_d: 8, psi_d: 0.5}\n\
+               duration: 10\noutput_step: 0.01\n\
+               integrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\n\
+               outputs: [theta, phi_d, x_d, psi, energy, center.z]\n";
+    let sc = scenario::load(src, "scenarios/disk.yaml").unwrap();
+    let t = run::run(&sc, &mut |_| {});
+    assert!(t.error.is_none(), "{:?}", t.error);
+    let e0 = t.rows[0][4];
+    let drift = t.rows.iter().map(|r| (r[4] - e0).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-9 * e0, "energy {e0} drifts by {drift:e}");
+    for row in &t.rows {
+        let (theta, phid, xd, psi, z) = (row[0], row[1], row[2], row[3], row[5]);
+        assert!((xd - 0.3 * psi.cos() * phid).abs() < 1e-12);
+        assert!((z - 0.3 * theta.cos()).abs() < 1e-12);
+    }
+}
+
+/// Upright rolling at spin rate ω is stable when ω² > g / (3 r) (the classical result for
+/// a thin uniform disk); below it the lean grows at `λ² = (4/5)(g/r − 3 ω²)`, which at
+/// ω = 0 is the disk falling over about its contact point.
+#[test]
+fn upright_rolling_is_stable_above_the_classical_speed() {
+    use kanegen::analysis::commands::{Setup, modes_command};
+    let (g, r): (f64, f64) = (9.81, 0.3);
+    let critical = (g / (3.0 * r)).sqrt();
+    let largest_re = |w: f64| {
+        let setup = Setup {
+            at: vec![format!("phi_d={w}")],
+            lock: Some("none".into()),
+            ..Setup::default()
+        };
+        let out = modes_command("rolling_disk", &setup, false, true).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (v["damped"].as_array().unwrap().iter())
+            .map(|e| e["re"].as_f64().unwrap())
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    for w in [0.0, 0.5 * critical, 0.99 * critical] {
+        let want = (0.8 * (g / r - 3.0 * w * w)).sqrt();
+        let got = largest_re(w);
+        assert!((got - want).abs() < 1e-6 * want, "ω {w}: {got} vs {want}");
+    }
+    for w in [1.01 * critical, 2.0 * critical] {
+        assert!(largest_re(w).abs() < 1e-6, "ω {w} should be stable");
+    }
+}
+
+/// A constraint that is not linear in the speeds, one without its dependent speed, an
+/// unknown speed and a speed made dependent twice are refused, each named.
+#[test]
+fn bad_constraints_are_refused() {
+    let base = std::fs::read_to_string(format!(
+        "{}/models/rolling_disk.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let head = &base[..base.find("constraints:").unwrap()];
+    let tail = &base[base.find("points:").unwrap()..];
+    let with = |c: &str| format!("{head}constraints:\n{c}{tail}");
+    let err = |c: &str| match kanegen_frontend::model::load(&with(c), "models/bad.yaml") {
+        Ok(_) => panic!("accepted: {c}"),
+        Err(e) => e.to_string(),
+    };
+    let e = err("  - {equation: \"x_d^2 - phi_d\", dependent: x}\n");
+    assert!(e.contains("is not linear in the speeds"), "{e}");
+    let e = err("  - {equation: \"y_d - phi_d\", dependent: x}\n");
+    assert!(
+        e.contains("does not contain its dependent speed `x`"),
+        "{e}"
+    );
+    let e = err("  - {equation: \"x_d - phi_d\", dependent: z}\n");
+    assert!(e.contains("`z` is not a speed of the model"), "{e}");
+    let e = err(
+        "  - {equation: \"x_d - phi_d\", dependent: x}\n  - {equation: \"x_d - y_d\", dependent: x}\n",
+    );
+    assert!(
+        e.contains("is the dependent speed of two constraints"),
+        "{e}"
+    );
+}
