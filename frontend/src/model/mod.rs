@@ -890,9 +890,9 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
         Some(y) => points::read_points(b, y, &bodies.list, &mut flex),
         None => Vec::new(),
     };
-    let constraints = match top.get("constraints") {
-        Some(y) => constraints::read_constraints(b, y),
-        None => Vec::new(),
+    let (constraints, rolling) = match top.get("constraints") {
+        Some(y) => constraints::read_constraints(b, y, &bodies.list),
+        None => (Vec::new(), Vec::new()),
     };
     if b.coords.is_empty() && b.r.errors.is_empty() {
         b.err(ModelError::new(
@@ -921,6 +921,7 @@ fn build(b: &mut Builder, root: &Yaml, origin: &str) -> Option<ModelSpec> {
         points,
         flex,
         constraints,
+        rolling,
     };
     Some(assemble(b, stem(origin), origin, parts))
 }
@@ -939,6 +940,7 @@ struct Parts {
     points: Vec<Point>,
     flex: flex::Flex,
     constraints: Vec<Constraint>,
+    rolling: Vec<constraints::Rolling>,
 }
 
 /// The model of the passes' parts: the joint springs and dampers come before the
@@ -957,11 +959,31 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         points,
         mut flex,
         constraints,
+        rolling,
     } = parts;
     tree.springs.append(&mut flex.springs);
     tree.dampers.append(&mut flex.dampers);
     coords::kinematic_equations(b);
     let mut constraints = constraints;
+    constraints.extend(constraints::rolling_constraints(
+        b,
+        &tree.frames,
+        &bodies,
+        &rolling,
+    ));
+    let dependent: Vec<usize> = constraints.iter().map(|c| c.dependent).collect();
+    for (i, &d) in dependent.iter().enumerate() {
+        if dependent[..i].contains(&d) {
+            b.err(ModelError::new(
+                format!(
+                    "speed `{}` is the dependent speed of two constraints",
+                    b.speeds[d].name
+                ),
+                None,
+                "constraints",
+            ));
+        }
+    }
     for c in &mut constraints {
         c.rate = constraints::rate(b, c, time);
     }
