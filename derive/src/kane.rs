@@ -223,9 +223,12 @@ fn forward(
             }
             w = vec_add(a, &w, &rate);
         }
+        // Terms of a body velocity's motion, in the frame's own coordinates.
+        let mut own_acc = None;
         if let Some(sp) = &f.spin {
             // The relative angular velocity (u_a, u_b, u_c) in the frame's coordinates.
             let rate = sp.speeds.map(|k| qd[k]);
+            let w0 = w;
             let wxr = cross(a, &w, &rate);
             al = vec_add(a, &al, &wxr);
             if let Some(v) = qdd {
@@ -233,6 +236,23 @@ fn forward(
                 al = vec_add(a, &al, &x);
             }
             w = vec_add(a, &w, &rate);
+            // The origin's velocity v in the frame: R v relative to the parent, and the
+            // acceleration 2 (Rᵀ ω_p) × v + ω_rel × v + v̇ in the frame.
+            if let Some((_, ls)) = sp.lin {
+                let v = ls.map(|k| qd[k]);
+                let rv = mat_vec(a, &rot, &v);
+                vt = vec_add(a, &vt, &rv);
+                let two = a.int(2);
+                let c = cross(a, &w0, &v);
+                let cor = scale(a, two, &c);
+                let rel = cross(a, &rate, &v);
+                let mut x = vec_add(a, &cor, &rel);
+                if let Some(vd) = qdd {
+                    let acc = ls.map(|k| vd[k]);
+                    x = vec_add(a, &x, &acc);
+                }
+                own_acc = Some(x);
+            }
         }
         if let Some(dof) = &f.dof {
             let axis = dof.axis.map(|c| a.float(c));
@@ -263,6 +283,9 @@ fn forward(
         alpha[i] = al;
         vel[i] = mat_t_vec(a, &rot, &vt);
         acc[i] = mat_t_vec(a, &rot, &at);
+        if let Some(x) = own_acc {
+            acc[i] = vec_add(a, &acc[i], &x);
+        }
     }
     Kinematics {
         omega,
@@ -1218,6 +1241,17 @@ fn frame_partials(a: &mut ExprArena, f: &Frame, model: &ModelSpec) -> Vec<Partia
     let z = a.zero();
     let mut out = Vec::new();
     if let Some(sp) = &f.spin {
+        if let Some((_, ls)) = sp.lin {
+            for (k, &coord) in ls.iter().enumerate() {
+                let mut lin = [z; 3];
+                lin[k] = a.one();
+                out.push(Partial {
+                    coord,
+                    ang: [z; 3],
+                    lin,
+                });
+            }
+        }
         for (k, &coord) in sp.speeds.iter().enumerate() {
             let mut ang = [z; 3];
             ang[k] = a.one();

@@ -72,6 +72,8 @@ pub struct SpinData {
     /// Three angles (the fourth unused) or the quaternion `(e0, e1, e2, e3)`.
     pub coords: [usize; 4],
     pub quaternion: bool,
+    /// Body velocity speeds of a free joint: the offset's coordinates and the speeds.
+    pub lin: Option<([usize; 3], [usize; 3])>,
 }
 
 impl SpinData {
@@ -108,6 +110,19 @@ impl SpinData {
     /// The relative angular velocity `(u_a, u_b, u_c)` in the frame.
     pub fn rate(&self, qd: &[f64]) -> V3 {
         V3(self.speeds.map(|k| qd[k]))
+    }
+
+    /// The origin's velocity in the frame (zero without body velocity speeds).
+    pub fn velocity(&self, qd: &[f64]) -> V3 {
+        self.lin.map_or(V3::ZERO, |(_, s)| V3(s.map(|k| qd[k])))
+    }
+
+    /// The origin's offset `fixed_trans + fixed_rot (x, y, z)` at `q`.
+    pub fn offset(&self, fixed_rot: &M3, fixed_trans: V3, q: &[f64]) -> V3 {
+        match self.lin {
+            Some((c, _)) => fixed_trans + fixed_rot.mul_vec(V3(c.map(|k| q[k]))),
+            None => fixed_trans,
+        }
     }
 }
 
@@ -597,12 +612,15 @@ fn frame_data(ev: &mut Evaluator<'_>, f: &Frame) -> FrameData {
         } else {
             Rot::General(r)
         },
-        at_origin: fixed_trans == V3::ZERO && !translates,
+        at_origin: fixed_trans == V3::ZERO
+            && !translates
+            && f.spin.as_ref().is_none_or(|s| s.lin.is_none()),
         mount: None,
         spin: f.spin.as_ref().map(|s| SpinData {
             speeds: s.speeds,
             coords: std::array::from_fn(|k| s.coords.get(k).copied().unwrap_or(s.coords[0])),
             quaternion: s.quaternion,
+            lin: s.lin,
         }),
     }
 }

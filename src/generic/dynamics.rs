@@ -166,8 +166,14 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
         };
         let mut om = rot.tr_mul_vec(wp);
         let mut al = rot.tr_mul_vec(ap);
+        let mut own = V3::ZERO;
         if let Some(sp) = &fr.spin {
             let rate = sp.rate(qd);
+            // Body velocity speeds: 2 (Rᵀ ω_p) × v + ω_rel × v in the frame.
+            if sp.lin.is_some() {
+                let v = sp.velocity(qd);
+                own = 2.0 * om.cross(v) + rate.cross(v);
+            }
             al += om.cross(rate);
             om += rate;
         }
@@ -182,7 +188,7 @@ fn forward_pass(data: &Data, w: &mut Work, q: &[f64], qd: &[f64]) {
         }
         w.omega[i] = om;
         w.alpha[i] = al;
-        w.acc[i] = rot.tr_mul_vec(at);
+        w.acc[i] = rot.tr_mul_vec(at) + own;
     }
     if data.need_abs {
         w.abs_rot[0] = M3::IDENTITY;
@@ -247,6 +253,11 @@ fn project(fr: &FrameData, lin: &[V3], wn: V3, wf: V3, mut f: impl FnMut(usize, 
         for k in 0..3 {
             f(sp.speeds[k], wn[k]);
         }
+        if let Some((_, ls)) = sp.lin {
+            for k in 0..3 {
+                f(ls[k], wf[k]);
+            }
+        }
     }
     if let Some(dof) = fr.dof {
         f(dof.coord, dof.axis.dot(if dof.rotation { wn } else { wf }));
@@ -274,7 +285,7 @@ fn joint_transform(fr: &FrameData, q: &[f64]) -> (Rot, V3) {
         } else {
             fr.fixed_rot.mul_mat(&r)
         };
-        return (Rot::General(r), fr.fixed_trans);
+        return (Rot::General(r), sp.offset(&fr.fixed_rot, fr.fixed_trans, q));
     }
     match fr.dof {
         Some(dof) if dof.rotation => {
@@ -531,6 +542,11 @@ fn backward_pass(data: &Data, w: &mut Work) {
             for k in 0..3 {
                 w.bias[sp.speeds[k]] += w.wn[i][k];
             }
+            if let Some((_, ls)) = sp.lin {
+                for k in 0..3 {
+                    w.bias[ls[k]] += w.wf[i][k];
+                }
+            }
         }
         if fr.mount.is_some() {
             let bias = &mut w.bias;
@@ -558,15 +574,22 @@ fn joint_block(data: &Data, w: &Work, m: &mut [f64]) {
         let fr = &data.frames[i];
         let ine = &w.inertia[i];
         if let Some(sp) = &fr.spin {
-            // The unit twist e_k of the composite: (I e_k, e_k × h).
-            for k in 0..3 {
+            // The unit twists of the composite: angular e_k, (I e_k, e_k × h); linear
+            // e_k, (h × e_k, m e_k); each projected on the frame's own twists.
+            let lin = sp.lin.map(|(_, s)| s);
+            for (k, rotation) in (0..3).map(|k| (k, true)).chain((0..3).map(|k| (k, false))) {
                 let mut e = V3::ZERO;
                 e[k] = 1.0;
-                let ci = sp.speeds[k];
-                let wn = ine.i.mul_vec(e);
-                let wf = e.cross(ine.h);
+                let (ci, wn, wf) = match (rotation, lin) {
+                    (true, _) => (sp.speeds[k], ine.i.mul_vec(e), e.cross(ine.h)),
+                    (false, Some(ls)) => (ls[k], ine.h.cross(e), ine.m * e),
+                    (false, None) => continue,
+                };
                 for l in 0..3 {
                     m[sp.speeds[l] * n + ci] += wn[l];
+                    if let Some(ls) = lin {
+                        m[ls[l] * n + ci] += wf[l];
+                    }
                 }
                 carry_column(data, w, m, i, ci, wn, wf);
             }
@@ -650,6 +673,12 @@ fn carry_column(data: &Data, w: &Work, m: &mut [f64], i: usize, ci: usize, mut w
             for l in 0..3 {
                 m[sp.speeds[l] * n + ci] += wn[l];
                 m[ci * n + sp.speeds[l]] += wn[l];
+            }
+            if let Some((_, ls)) = sp.lin {
+                for l in 0..3 {
+                    m[ls[l] * n + ci] += wf[l];
+                    m[ci * n + ls[l]] += wf[l];
+                }
             }
         }
         if fr.mount.is_some() {

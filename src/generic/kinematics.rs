@@ -77,7 +77,10 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
                 } else {
                     fr.fixed_rot.mul_mat(&r)
                 };
-                (rel, fr.fixed_trans)
+                let d = (fr.spin.as_ref()).map_or(fr.fixed_trans, |s| {
+                    s.offset(&fr.fixed_rot, fr.fixed_trans, q)
+                });
+                (rel, d)
             }
             Some(dof) if dof.rotation => {
                 let r = M3::rotation(dof.axis, dof.unit, q[dof.coord]);
@@ -122,6 +125,11 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
         if let Some(x) = spin {
             w += x;
         }
+        // Body velocity speeds: the origin's relative velocity R_N←i v.
+        let rv = fr.spin.as_ref().map(|s| ri.mul_vec(s.velocity(qd)));
+        if let Some(x) = rv {
+            v += x;
+        }
         k.omega[i] = w;
         k.vel[i] = v;
         let Some(qdd) = qdd else { continue };
@@ -131,6 +139,12 @@ pub fn frames(data: &Data, k: &mut Kin, q: &[f64], qd: Option<&[f64]>, qdd: Opti
         if let (Some(sp), Some(x)) = (&fr.spin, spin) {
             let acc = ri.mul_vec(V3(sp.speeds.map(|k| qdd[k])));
             al += acc + wp.cross(x);
+            if let (Some((_, ls)), Some(rv)) = (sp.lin, rv) {
+                // 2 ω_p × ṙ + R (v̇ + ω_rel × v).
+                let (vb, rate) = (sp.velocity(qd), sp.rate(qd));
+                let vd = V3(ls.map(|k| qdd[k]));
+                ac += 2.0 * wp.cross(rv) + ri.mul_vec(vd + rate.cross(vb));
+            }
         }
         if let Some((dof, e)) = joint {
             let rate = qd[dof.coord] * e;

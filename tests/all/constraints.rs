@@ -146,3 +146,47 @@ fn bad_constraints_are_refused() {
         "{e}"
     );
 }
+
+/// The Chaplygin sleigh (`models/chaplygin_sleigh.yaml`): its equations in the speeds
+/// along the blade `v` and the turn rate `ω` are the classical ones, by Newton's laws on
+/// the knife edge's lateral force, `m v̇ = m a ω²` and `(I_G + m a²) ω̇ = −m a v ω`, at
+/// random states; the energy is constant and the sleigh straightens (ω → 0, v → √(2E/m)).
+#[test]
+fn the_chaplygin_sleigh_obeys_its_classical_equations() {
+    use kanegen_models::chaplygin_sleigh as sleigh;
+    let m = &sleigh::MODEL;
+    assert_eq!(m.speeds(), ["vx", "wz"]);
+    assert_eq!(m.dependent_speeds(), ["vy", "vz", "wx", "wy"]);
+    let (mass, a, ig) = (2.0, 0.4, 0.1);
+    let b = m.bind(&m.default_parameters());
+    let mut rng = Rng::new(17);
+    for _ in 0..20 {
+        let mut q = rng.vec(6, -2.0, 2.0);
+        q[2..5].fill(0.0); // on the plane: z = 0, no roll or pitch
+        let u = rng.vec(2, -3.0, 3.0);
+        let mut acc = [0.0; 2];
+        b.qdd(0.0, &q, &u, &[], &mut acc);
+        let (v, w) = (u[0], u[1]);
+        assert!((acc[0] - a * w * w).abs() < 1e-13, "{acc:?}");
+        assert!((acc[1] + mass * a * v * w / (ig + mass * a * a)).abs() < 1e-13);
+    }
+    let src = "model: chaplygin_sleigh\ninitial: {vx: 0.5, wz: 2.0}\nduration: 30\n\
+               output_step: 0.1\nintegrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\n\
+               outputs: [vx, wz, energy, centre.z]\n";
+    let t = run::run(
+        &scenario::load(src, "scenarios/sleigh.yaml").unwrap(),
+        &mut |_| {},
+    );
+    assert!(t.error.is_none(), "{:?}", t.error);
+    let e0 = t.rows[0][2];
+    for r in &t.rows {
+        assert!((r[2] - e0).abs() < 1e-10 * e0 && r[3].abs() < 1e-12);
+    }
+    let last = t.rows.last().unwrap();
+    assert!(last[1].abs() < 1e-3, "ω at the end: {}", last[1]);
+    assert!(
+        (last[0] - (2.0 * e0 / mass).sqrt()).abs() < 1e-3,
+        "v at the end: {}",
+        last[0]
+    );
+}

@@ -316,3 +316,93 @@ fn an_undamped_tumbling_quaternion_base_conserves_its_energy() {
     let norm = |r: &[f64]| r[..4].iter().map(|x| x * x).sum::<f64>();
     assert!(t.rows.iter().all(|r| (norm(r) - 1.0).abs() < 1e-12));
 }
+
+/// A free joint with the origin's velocity in the child frame as speeds (`velocity`):
+/// `soft_capture_2joint_quat` with `velocity: [vx0, vy0, vz0]` moves as the Euler-angle
+/// base does, by the symbolic derivation (evaluated numerically) and by the numeric
+/// solver: the joints' accelerations, the end point's acceleration and the kinetic
+/// energy at random states, with `v = Rᵀ ṙ`.
+#[test]
+fn body_velocity_speeds_move_as_the_rates_do() {
+    use kanegen::generic::Generic;
+    use kanegen_frontend::symbolic::Evaluator;
+    let path = format!(
+        "{}/models/soft_capture_2joint_quat.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let src = std::fs::read_to_string(path).unwrap().replace(
+        "speeds: [wx0, wy0, wz0]",
+        "speeds: [wx0, wy0, wz0]\n    velocity: [vx0, vy0, vz0]",
+    );
+    let (model, eq) = kanegen_derive::derive_checked(&src, "models/body_velocity.yaml").unwrap();
+    assert_eq!(
+        &model
+            .speeds
+            .iter()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()[..4],
+        ["vx0", "vy0", "vz0", "wx0"]
+    );
+    let generic = Generic::load(&src, "models/body_velocity.yaml").unwrap();
+    let e = &euler::MODEL;
+    let params = e.default_parameters();
+    let (be, bg) = (e.bind(&params), generic.bind(&params));
+    let mut rng = Rng::new(0x7665_6c);
+    let n = e.coordinates().len();
+    for case in 0..20 {
+        let mut q = rng.vec(n, -0.4, 0.4);
+        q[3..6].copy_from_slice(&rng.vec(3, -1.4, 1.4));
+        let qd = rng.vec(n, -1.0, 1.0);
+        let u = rng.vec(6, -20.0, 20.0);
+        let (qq, mut uq) = quaternion_state(&q, &qd);
+        let mut rot = vec![[[0.0; 3]; 3]; 3];
+        be.body_rotations(&q, &mut rot);
+        let r = rot[0];
+        for k in 0..3 {
+            uq[k] = (0..3).map(|i| r[i][k] * qd[i]).sum();
+        }
+        let mut ae = vec![0.0; n];
+        be.qdd(0.0, &q, &qd, &u, &mut ae);
+        // The derivation's equations, evaluated.
+        let mut v = model.default_symbol_values();
+        for (c, &x) in model.coords.iter().zip(&qq) {
+            v[c.q.index()] = x;
+        }
+        for (s, &x) in model.speeds.iter().zip(&uq) {
+            v[s.u.index()] = x;
+        }
+        for ((_, s), &x) in model.inputs.iter().zip(&u) {
+            v[s.index()] = x;
+        }
+        let mut ev = Evaluator::new(&model.arena, &v);
+        let mm = nalgebra::DMatrix::from_fn(n, n, |i, j| ev.eval(eq.mass_matrix[i][j]));
+        let ff = nalgebra::DVector::from_fn(n, |i, _| ev.eval(eq.forcing[i]));
+        let a_sym = mm.cholesky().unwrap().solve(&ff);
+        let mut a_gen = vec![0.0; n];
+        bg.qdd(0.0, &qq, &uq, &u, &mut a_gen);
+        for i in 6..n {
+            for (what, a) in [("derivation", a_sym[i]), ("generic", a_gen[i])] {
+                assert!(
+                    (ae[i] - a).abs() < 1e-10 * (1.0 + ae[i].abs()),
+                    "case {case} {what} {}: {} vs {a}",
+                    e.coordinates()[i],
+                    ae[i]
+                );
+            }
+        }
+        let (mut pe, mut pg) = (vec![[0.0; 3]; 1], vec![[0.0; 3]; 1]);
+        be.point_accelerations(&q, &qd, &ae, &mut pe);
+        bg.point_accelerations(&qq, &uq, &a_gen, &mut pg);
+        for k in 0..3 {
+            assert!((pe[0][k] - pg[0][k]).abs() < 1e-10 * (1.0 + pe[0][k].abs()));
+        }
+        let ke = (be.kinetic_energy(&q, &qd), bg.kinetic_energy(&qq, &uq));
+        assert!((ke.0 - ke.1).abs() < 1e-12 * ke.0, "case {case}: {ke:?}");
+        // The kinematic equations give back the rates of the position.
+        let mut qdot = vec![0.0; n + 1];
+        bg.kinematics(&qq, &uq, &mut qdot);
+        for k in 0..3 {
+            assert!((qdot[k] - qd[k]).abs() < 1e-13, "case {case}: ṙ{k}");
+        }
+    }
+}

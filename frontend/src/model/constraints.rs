@@ -57,7 +57,8 @@ fn read_rolling(
 ) -> Option<Rolling> {
     let ry = f.get("rolling")?;
     let path = f.path("rolling");
-    let rf = b.r.map(ry, &path, ROLLING_FIELDS, &["body", "radius", "axis"])?;
+    let rf =
+        b.r.map(ry, &path, ROLLING_FIELDS, &["body", "radius", "axis"])?;
     let body_name = b.r.name(rf.get("body")?, &rf.path("body"))?;
     let body = b.body_ref(&body_name, bodies);
     let radius = rf

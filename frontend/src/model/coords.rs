@@ -25,7 +25,7 @@ pub(super) fn joint_coordinates(b: &mut Builder, joints: &[JointSpec]) -> Vec<Na
                 coord_names.push(name.clone());
             }
         }
-        for name in j.spin.iter().flat_map(|s| &s.coords) {
+        for name in j.spin.iter().flat_map(|s| s.lin.iter().chain(&s.coords)) {
             if b.locked.contains_key(&name.text) {
                 b.err(
                     ModelError::new(
@@ -170,7 +170,9 @@ pub(super) fn create_state_symbols(
     let spin_of = |name: &str| {
         joints.iter().find_map(|j| {
             let s = j.spin.as_ref()?;
-            s.coords.iter().any(|c| c.text == name).then_some((j, s))
+            (s.lin.iter().chain(&s.coords))
+                .any(|c| c.text == name)
+                .then_some((j, s))
         })
     };
     let mut spins: Vec<(String, Spin)> = Vec::new();
@@ -187,7 +189,7 @@ pub(super) fn create_state_symbols(
             }
             Some((j, s)) if !spins.iter().any(|(name, _)| *name == j.name.text) => {
                 let first = b.speeds.len();
-                for sn in &s.speeds {
+                for sn in s.lin_speeds.iter().chain(&s.speeds) {
                     if b.claim(sn, "speed") {
                         b.speeds.push(Speed {
                             name: sn.text.clone(),
@@ -197,17 +199,21 @@ pub(super) fn create_state_symbols(
                         });
                     }
                 }
-                if b.speeds.len() != first + 3 {
+                let nl = s.lin_speeds.len();
+                if b.speeds.len() != first + 3 + nl {
                     b.speeds.truncate(first);
                     continue;
                 }
-                let coords = (s.coords.iter())
-                    .filter_map(|c| coord_names.iter().position(|o| o.text == c.text))
-                    .collect();
+                let index = |c: &Name| coord_names.iter().position(|o| o.text == c.text);
+                let coords = s.coords.iter().filter_map(index).collect();
+                let lin: Vec<usize> = s.lin.iter().filter_map(index).collect();
+                let r = first + nl;
                 let spin = Spin {
-                    speeds: [first, first + 1, first + 2],
+                    speeds: [r, r + 1, r + 2],
                     coords,
                     quaternion: s.quaternion,
+                    lin: (lin.len() == 3 && nl == 3)
+                        .then(|| ([lin[0], lin[1], lin[2]], [first, first + 1, first + 2])),
                 };
                 spins.push((j.name.text.clone(), spin));
             }
@@ -273,6 +279,15 @@ pub(super) fn kinematic_equations(b: &mut Builder) {
         for (&c, r) in spin.coords.iter().zip(rates) {
             b.kinematics[c] = r;
         }
+        // Body velocity speeds: (ẋ, ẏ, ż) = R v.
+        if let Some((lc, ls)) = spin.lin {
+            let r = super::tree::spin_rotation(&mut b.arena, &q, spin.quaternion);
+            let v = ls.map(|k| b.arena.sym(b.speeds[k].u));
+            let rv = crate::geometry::mat_vec(&mut b.arena, &r, &v);
+            for (&c, e) in lc.iter().zip(rv) {
+                b.kinematics[c] = e;
+            }
+        }
         if spin.quaternion && spin.coords.len() == 4 {
             b.quaternions.push([
                 spin.coords[0],
@@ -296,7 +311,9 @@ fn spin_order(coord_names: &[Name], joints: &[JointSpec]) -> Vec<Name> {
     for n in coord_names {
         let spin = joints.iter().find_map(|j| {
             let s = j.spin.as_ref()?;
-            s.coords.iter().any(|c| c.text == n.text).then_some((j, s))
+            (s.lin.iter().chain(&s.coords))
+                .any(|c| c.text == n.text)
+                .then_some((j, s))
         });
         let Some((j, s)) = spin else {
             names.push(n.clone());
@@ -306,6 +323,11 @@ fn spin_order(coord_names: &[Name], joints: &[JointSpec]) -> Vec<Name> {
             continue;
         }
         placed.push(&j.name.text);
+        for c in &s.lin {
+            if let Some(c) = coord_names.iter().find(|o| o.text == c.text) {
+                names.push(c.clone());
+            }
+        }
         for (k, c) in s.coords.iter().enumerate() {
             let Some(c) = coord_names.iter().find(|o| o.text == c.text) else {
                 continue;

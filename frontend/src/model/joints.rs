@@ -31,6 +31,7 @@ const JOINT_FIELDS: &[&str] = &[
     "rest",
     "speeds",
     "parametrization",
+    "velocity",
 ];
 /// The fields of every kind of joint.
 const COMMON_FIELDS: &[&str] = &[
@@ -105,12 +106,20 @@ impl JointKind {
             JointKind::Revolute | JointKind::Prismatic => {
                 &["axis", "coordinate", "spring", "damper", "rest"]
             }
-            JointKind::Gimbal | JointKind::Free => &[
+            JointKind::Gimbal => &[
                 "coordinates",
                 "spring",
                 "damper",
                 "speeds",
                 "parametrization",
+            ],
+            JointKind::Free => &[
+                "coordinates",
+                "spring",
+                "damper",
+                "speeds",
+                "parametrization",
+                "velocity",
             ],
             JointKind::Compliant => &["coordinates", "spring", "damper"],
             JointKind::Custom => &["motions"],
@@ -171,6 +180,10 @@ pub(super) struct JointSpec {
 pub(super) struct SpinSpec {
     /// The rotation's coordinates (3 angles or 4 quaternion components, `e0` first).
     pub(super) coords: Vec<Name>,
+    /// For a free joint with `velocity: body`: its translations' coordinates and the
+    /// names of the speeds (the child origin's velocity in the child frame).
+    pub(super) lin: Vec<Name>,
+    pub(super) lin_speeds: Vec<Name>,
     /// The names of the three speeds (angular velocity along the child's x, y, z).
     pub(super) speeds: Vec<Name>,
     pub(super) quaternion: bool,
@@ -460,7 +473,8 @@ impl JointEntry<'_, '_> {
             },
         };
         let body = match f.get("speeds") {
-            None => quaternion,
+            // Body velocity speeds come with body angular speeds.
+            None => quaternion || f.get("velocity").is_some(),
             Some(y) => match &y.value {
                 yaml::Value::Seq(_) => true,
                 _ => match b.r.text(y, &f.path("speeds"))?.as_str() {
@@ -510,9 +524,29 @@ impl JointEntry<'_, '_> {
         let n_lin = if self.kind == JointKind::Free { 3 } else { 0 };
         let mut names = self.names_list(b, n_lin + n_rot)?;
         let rot_names = names.split_off(n_lin);
-        let motions: Vec<MotionSpec> = (names.into_iter().enumerate())
-            .map(|(i, n)| self.dof(b, DofKind::Translation, i, n))
-            .collect();
+        let lin_speeds = self.velocity(b)?;
+        let (motions, lin): (Vec<MotionSpec>, Vec<Name>) = if lin_speeds.is_empty() {
+            let m = (names.into_iter().enumerate())
+                .map(|(i, n)| self.dof(b, DofKind::Translation, i, n))
+                .collect();
+            (m, Vec::new())
+        } else {
+            if let Some(spring) = self.spring_of(b, "spring", DofKind::Translation) {
+                b.err(
+                    ModelError::new(
+                        format!(
+                            "joint `{}`: a spring on translations with body velocities as speeds is not supported",
+                            self.name.text
+                        ),
+                        Some(spring.span.clone()),
+                        spring.path.clone(),
+                    )
+                    .label("no spring law for these translations")
+                    .help("use a `bushing` between the two bodies (see `forces`)"),
+                );
+            }
+            (Vec::new(), names)
+        };
         if let Some(spring) = self.spring_of(b, "spring", DofKind::Rotation) {
             b.err(
                 ModelError::new(
@@ -553,12 +587,67 @@ impl JointEntry<'_, '_> {
         };
         self.spin = Some(SpinSpec {
             coords: rot_names,
+            lin,
+            lin_speeds,
             speeds,
             quaternion,
             damper: self.spring_of(b, "damper", DofKind::Rotation),
         });
         self.refuse_unused_springs(b, &motions, true);
         Some((motions, None))
+    }
+
+    /// `velocity` of a free joint: absent (the translations' rates are their speeds), `body`
+    /// (the child origin's velocity in the child frame, speeds `<joint>_vx`, …) or a list
+    /// of the three speeds' names. The names, or none.
+    fn velocity(&self, b: &mut Builder) -> Option<Vec<Name>> {
+        let f = self.f;
+        let Some(y) = f.get("velocity") else {
+            return Some(Vec::new());
+        };
+        let p = f.path("velocity");
+        if let yaml::Value::Seq(items) = &y.value {
+            if items.len() != 3 {
+                b.err(ModelError::new(
+                    format!(
+                        "a free joint's velocity has 3 speeds, found {}",
+                        items.len()
+                    ),
+                    Some(y.span.clone()),
+                    p,
+                ));
+                return None;
+            }
+            return (items.iter().enumerate())
+                .map(|(i, it)| b.r.name(it, &format!("{p}[{i}]")))
+                .collect();
+        }
+        match b.r.text(y, &p)?.as_str() {
+            "body" => Some(
+                ["vx", "vy", "vz"]
+                    .iter()
+                    .map(|c| Name {
+                        text: format!("{}_{c}", self.name.text),
+                        span: y.span.clone(),
+                        path: p.clone(),
+                    })
+                    .collect(),
+            ),
+            "rates" => Some(Vec::new()),
+            t => {
+                b.err(
+                    ModelError::new(
+                        format!(
+                            "`velocity` is `rates`, `body` or a list of three names, found `{t}`"
+                        ),
+                        Some(y.span.clone()),
+                        p,
+                    )
+                    .label("unknown velocity"),
+                );
+                None
+            }
+        }
     }
 
     /// A `spring` or `damper` entry `rotation` or `translation` that no coordinate of the

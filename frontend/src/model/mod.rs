@@ -94,6 +94,10 @@ pub struct Spin {
     pub coords: Vec<usize>,
     /// Whether the coordinates are a unit quaternion.
     pub quaternion: bool,
+    /// For a free joint with body velocities as speeds: the coordinates `(x, y, z)` of
+    /// its origin's offset (in the parent frame after the fixed rotation) and the speeds
+    /// `(v_x, v_y, v_z)` of that origin's velocity in the frame's own coordinates.
+    pub lin: Option<([usize; 3], [usize; 3])>,
 }
 
 /// A rigid body: mass, centre of mass and central inertia in its own frame.

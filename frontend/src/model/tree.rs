@@ -470,6 +470,19 @@ fn motion_amount(
     }
 }
 
+/// The rotation of a joint with body speeds: `Rx(a) Ry(b) Rz(c)` of three angles, or that
+/// of a unit quaternion.
+pub(crate) fn spin_rotation(a: &mut ExprArena, q: &[Expr], quaternion: bool) -> Mat3 {
+    if quaternion {
+        return quaternion_rotation(a, q);
+    }
+    let rx = rotation(a, [1.0, 0.0, 0.0], q[0]);
+    let ry = rotation(a, [0.0, 1.0, 0.0], q[1]);
+    let rz = rotation(a, [0.0, 0.0, 1.0], q[2]);
+    let rxy = mat_mul(a, &rx, &ry);
+    mat_mul(a, &rxy, &rz)
+}
+
 /// The rotation (child to parent) of the unit quaternion `(e0, e1, e2, e3)`:
 /// `1 − 2(e2² + e3²)`, `2(e1 e2 − e0 e3)`, … (exact for a unit quaternion, which the
 /// simulator keeps).
@@ -647,20 +660,21 @@ impl Chain {
     fn spin(&mut self, b: &mut Builder, frames: &mut Vec<Frame>, spin: Spin) {
         let a = &mut b.arena;
         let q: Vec<Expr> = spin.coords.iter().map(|&c| a.sym(b.coords[c].q)).collect();
-        let r = if spin.quaternion {
-            quaternion_rotation(a, &q)
-        } else {
-            let rx = rotation(a, [1.0, 0.0, 0.0], q[0]);
-            let ry = rotation(a, [0.0, 1.0, 0.0], q[1]);
-            let rz = rotation(a, [0.0, 0.0, 1.0], q[2]);
-            let rxy = mat_mul(a, &rx, &ry);
-            mat_mul(a, &rxy, &rz)
-        };
+        let r = spin_rotation(a, &q, spin.quaternion);
         let rot = mat_mul(a, &self.rot, &r);
+        // Body velocity speeds: the origin moves by (x, y, z) along the pending axes.
+        let trans = match spin.lin {
+            Some((lc, _)) => {
+                let x = lc.map(|c| a.sym(b.coords[c].q));
+                let d = mat_vec(a, &self.rot, &x);
+                vec_add(a, &self.trans, &d)
+            }
+            None => self.trans,
+        };
         let frame = Frame {
             parent: self.current,
             rot,
-            trans: self.trans,
+            trans,
             dof: None,
             fixed_rot: self.rot,
             fixed_trans: self.trans,
