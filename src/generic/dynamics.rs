@@ -543,8 +543,8 @@ fn backward_pass(data: &Data, w: &mut Work) {
                 w.bias[sp.speeds[k]] += w.wn[i][k];
             }
             if let Some((_, ls)) = sp.lin {
-                for k in 0..3 {
-                    w.bias[ls[k]] += w.wf[i][k];
+                for (k, &s) in ls.iter().enumerate() {
+                    w.bias[s] += w.wf[i][k];
                 }
             }
         }

@@ -347,7 +347,7 @@ fn body_velocity_speeds_move_as_the_rates_do() {
     let e = &euler::MODEL;
     let params = e.default_parameters();
     let (be, bg) = (e.bind(&params), generic.bind(&params));
-    let mut rng = Rng::new(0x7665_6c);
+    let mut rng = Rng::new(0x0076_656c);
     let n = e.coordinates().len();
     for case in 0..20 {
         let mut q = rng.vec(n, -0.4, 0.4);
