@@ -190,3 +190,44 @@ fn the_chaplygin_sleigh_obeys_its_classical_equations() {
         last[0]
     );
 }
+
+/// The built-in `rolling` constraint gives the rolling disk the equations of its written
+/// constraints (numeric solver against the generated model, and the derivation).
+#[test]
+fn the_built_in_rolling_constraint_equals_the_written_one() {
+    use kanegen::generic::Generic;
+    let base = std::fs::read_to_string(format!(
+        "{}/models/rolling_disk.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let head = &base[..base.find("constraints:").unwrap()];
+    let tail = &base[base.find("points:").unwrap()..];
+    let src = format!(
+        "{head}constraints:\n  - rolling: {{body: disk, radius: r, axis: y}}\n    dependent: [x, y]\n{tail}"
+    );
+    let g = Generic::load(&src, "models/rolling.yaml").unwrap();
+    assert_eq!(g.speeds(), ["psi", "theta", "phi"]);
+    let written = &disk::MODEL;
+    let params = written.default_parameters();
+    let (bw, bg) = (written.bind(&params), g.bind(&params));
+    let mut rng = Rng::new(23);
+    for _ in 0..20 {
+        let q = rng.vec(5, -1.2, 1.2);
+        let qd = rng.vec(3, -4.0, 4.0);
+        let (mut a1, mut a2) = ([0.0; 3], [0.0; 3]);
+        bw.qdd(0.0, &q, &qd, &[], &mut a1);
+        bg.qdd(0.0, &q, &qd, &[], &mut a2);
+        for k in 0..3 {
+            assert!(
+                (a1[k] - a2[k]).abs() < 1e-11 * (1.0 + a1[k].abs()),
+                "{a1:?} {a2:?}"
+            );
+        }
+        let (mut d1, mut d2) = ([0.0; 2], [0.0; 2]);
+        bw.dependent_speeds(0.0, &q, &qd, &mut d1);
+        bg.dependent_speeds(0.0, &q, &qd, &mut d2);
+        assert!((d1[0] - d2[0]).abs() < 1e-13 && (d1[1] - d2[1]).abs() < 1e-13);
+    }
+    assert!(kanegen_derive::derive_checked(&src, "models/rolling.yaml").is_ok());
+}
