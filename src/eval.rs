@@ -109,8 +109,21 @@ pub fn evaluate(req: &EvalRequest) -> Result<Value, String> {
     let n = qd.len();
     let (mut m, mut f, mut a) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
     let bound = model.bind(&params);
-    // Unit quaternions are scaled to unit length (a zero one is the identity).
+    // Unit quaternions are scaled to unit length (a zero one is the identity), closed
+    // loops assembled (Newton from the values given).
+    let given = q.clone();
     bound.normalize(&mut q);
+    let lost: Vec<&str> = (0..q.len())
+        .filter(|&i| q[i].is_nan() && !given[i].is_nan())
+        .map(|i| model.coordinates()[i])
+        .collect();
+    if !lost.is_empty() {
+        return Err(format!(
+            "the closed loops of model `{}` could not be assembled: Newton from the coordinates given did not solve the configuration constraints for {}; give values near an assembly",
+            model.name(),
+            lost.join(", ")
+        ));
+    }
     bound.dynamics(req.t, &q, &qd, &u, &mut m, &mut f);
     crate::diagnose::check_dynamics(model.as_ref(), &q, &m, &f)?;
     bound.qdd(req.t, &q, &qd, &u, &mut a);

@@ -24,10 +24,14 @@ pub struct Dependent {
     pub forces: Vec<Expr>,
 }
 
-/// The inverse of a small symbolic matrix by Gauss-Jordan elimination on its diagonal
+/// The inverse of a small symbolic matrix: the adjugate over the determinant up to 3 × 3
+/// (singular only where the matrix is), else Gauss-Jordan elimination on its diagonal
 /// (each constraint's own dependent speed has a coefficient that is not zero).
 fn inverse(a: &mut ExprArena, m: &[Vec<Expr>]) -> Vec<Vec<Expr>> {
     let n = m.len();
+    if n <= 3 {
+        return adjugate_inverse(a, m);
+    }
     let mut w: Vec<Vec<Expr>> = m.to_vec();
     let mut inv: Vec<Vec<Expr>> = (0..n)
         .map(|i| {
@@ -56,6 +60,46 @@ fn inverse(a: &mut ExprArena, m: &[Vec<Expr>]) -> Vec<Vec<Expr>> {
         }
     }
     inv
+}
+
+/// `adj(m) / det(m)` of a 1 × 1, 2 × 2 or 3 × 3 matrix.
+fn adjugate_inverse(a: &mut ExprArena, m: &[Vec<Expr>]) -> Vec<Vec<Expr>> {
+    let n = m.len();
+    let det2 = |a: &mut ExprArena, p: Expr, q: Expr, r: Expr, s: Expr| {
+        let x = a.mul(p, s);
+        let y = a.mul(q, r);
+        a.sub(x, y)
+    };
+    let adj: Vec<Vec<Expr>> = match n {
+        1 => vec![vec![a.one()]],
+        2 => {
+            let (n01, n10) = (a.neg(m[0][1]), a.neg(m[1][0]));
+            vec![vec![m[1][1], n01], vec![n10, m[0][0]]]
+        }
+        _ => {
+            // adj_ij = cofactor_ji.
+            let mut adj = vec![vec![a.zero(); 3]; 3];
+            for (i, row) in adj.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    let (r0, r1) = ((j + 1) % 3, (j + 2) % 3);
+                    let (c0, c1) = ((i + 1) % 3, (i + 2) % 3);
+                    *x = det2(a, m[r0][c0], m[r0][c1], m[r1][c0], m[r1][c1]);
+                }
+            }
+            adj
+        }
+    };
+    let det = match n {
+        1 => m[0][0],
+        _ => {
+            let t: Vec<Expr> = (0..n).map(|k| a.mul(m[0][k], adj[k][0])).collect();
+            a.add_all(&t)
+        }
+    };
+    let inv = a.pow(det, -1);
+    adj.iter()
+        .map(|row| row.iter().map(|&x| a.mul(x, inv)).collect())
+        .collect()
 }
 
 /// `−m v`.
@@ -250,6 +294,8 @@ pub fn reduce(model: &mut ModelSpec, eq: Equations) -> (Equations, Dependent) {
         body_angular_velocities,
         dependent_speeds: Vec::new(),
         constraint_forces: Vec::new(),
+        position_constraints: Vec::new(),
+        position_jacobian: Vec::new(),
     };
     (reduced, Dependent { speeds: ud, forces })
 }

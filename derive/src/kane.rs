@@ -63,6 +63,11 @@ pub struct Equations {
     /// The constraint forces `λ` (the multipliers of `Bᵀ λ` in `M u̇ = f + Bᵀ λ`), of the
     /// state and the independent speeds' rates; empty without constraints.
     pub constraint_forces: Vec<Expr>,
+    /// The configuration constraints `φ(q)` (closed loops), in the order of
+    /// [`ModelSpec::position_constraints`].
+    pub position_constraints: Vec<Expr>,
+    /// `∂φ_i/∂q_Dj` (row-major), `q_D` the coordinates they determine.
+    pub position_jacobian: Vec<Expr>,
 }
 
 /// Spatial inertia about a frame origin, in that frame's coordinates: mass, first moment
@@ -329,6 +334,15 @@ pub fn derive(model: &mut ModelSpec) -> Equations {
     let (mut eq, dep) = crate::constraints::reduce(model, eq);
     eq.dependent_speeds = dep.speeds;
     eq.constraint_forces = dep.forces;
+    let pc = model.position_constraints();
+    eq.position_constraints = pc.iter().map(|p| p.0).collect();
+    for &(phi, _) in &pc {
+        for &(_, c) in &pc {
+            let q = model.coords[c].q;
+            let d = model.arena.diff(phi, q);
+            eq.position_jacobian.push(d);
+        }
+    }
     eq
 }
 
@@ -500,6 +514,8 @@ impl<'m> Derivation<'m> {
             body_angular_velocities,
             dependent_speeds: Vec::new(),
             constraint_forces: Vec::new(),
+            position_constraints: Vec::new(),
+            position_jacobian: Vec::new(),
         };
         (eq, self.integ.into_constants())
     }

@@ -50,6 +50,78 @@ pub fn solve_spd<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
     x
 }
 
+/// Solves `a x = b` by Gaussian elimination with partial pivoting (a small, general
+/// matrix: the Jacobian of a model's configuration constraints); NaN where `a` is
+/// singular.
+pub fn solve_lu<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
+    for p in 0..N {
+        let piv = (p..N)
+            .max_by(|&i, &j| a[i][p].abs().total_cmp(&a[j][p].abs()))
+            .unwrap_or(p);
+        if a[piv][p] == 0.0 {
+            return [f64::NAN; N];
+        }
+        a.swap(p, piv);
+        b.swap(p, piv);
+        for r in p + 1..N {
+            let f = a[r][p] / a[p][p];
+            for c in p..N {
+                a[r][c] -= f * a[p][c];
+            }
+            b[r] -= f * b[p];
+        }
+    }
+    let mut x = [0.0; N];
+    for i in (0..N).rev() {
+        let s: f64 = (i + 1..N).map(|k| a[i][k] * x[k]).sum();
+        x[i] = (b[i] - s) / a[i][i];
+    }
+    x
+}
+
+/// Newton's iterations on configuration constraints `φ(q) = 0` for the coordinates
+/// `dependent` (at most 100, until `max |φ| ≤ 1e-13 max(1, max |q|)`), each step halved
+/// while it does not reduce `|φ|` (so that a start away from the loop's assembly still
+/// finds one): the run time's assembly of a closed loop. Where they do not converge the
+/// dependent coordinates are NaN, so that what uses them says the state is not finite.
+pub fn assemble<const NQ: usize, const N: usize>(
+    q: &mut [f64; NQ],
+    dependent: &[usize; N],
+    mut phi: impl FnMut(&[f64; NQ]) -> ([f64; N], [[f64; N]; N]),
+) {
+    if N == 0 {
+        return;
+    }
+    let scale = q.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+    let norm = |f: &[f64; N]| f.iter().map(|x| x * x).sum::<f64>();
+    let (mut f, mut j) = phi(q);
+    for _ in 0..100 {
+        if f.iter().all(|x| x.abs() <= 1e-13 * scale) {
+            return;
+        }
+        let dx = solve_lu(j, f);
+        let start = *q;
+        let mut step = 1.0;
+        loop {
+            for (k, &c) in dependent.iter().enumerate() {
+                q[c] = start[c] - step * dx[k];
+            }
+            let (f2, j2) = phi(q);
+            if norm(&f2) < norm(&f) || step < 1e-6 {
+                (f, j) = (f2, j2);
+                break;
+            }
+            step /= 2.0;
+        }
+    }
+    let (f, _) = phi(q);
+    if !f.iter().all(|x| x.abs() <= 1e-9 * scale) {
+        for &c in dependent {
+            q[c] = f64::NAN;
+        }
+    }
+}
+
 /// The Jacobians `(∂r/∂q, ∂r/∂q̇)` of a residual `r(q, q̇)` by central differences, with
 /// the step `1e-6 max(|x|, 1)` in each coordinate and rate (truncation and rounding then
 /// err by about 1e-8 relative for smooth equations): what the generated `linearization`

@@ -63,6 +63,9 @@ pub struct ConstraintData {
     pub rhs: Expr,
     pub rate: Expr,
     pub dependent: usize,
+    /// A configuration constraint's `φ(q)` (its dependent speed is its coordinate's rate,
+    /// at the same index: coordinates and speeds align below the number of speeds).
+    pub position: Option<Expr>,
 }
 
 /// A rotation with body angular velocities as speeds.
@@ -510,6 +513,10 @@ pub fn bind(model: &ModelSpec, params: &[f64], compress: bool) -> Result<(Data, 
                 rhs: import.copy(&mut formulas, c.rhs)?,
                 rate: import.copy(&mut formulas, c.rate)?,
                 dependent: c.dependent,
+                position: c
+                    .position
+                    .map(|p| import.copy(&mut formulas, p))
+                    .transpose()?,
             });
         }
         out

@@ -40,6 +40,7 @@ mod runtime;
 pub mod spatial;
 
 use kanegen_frontend::model::ModelSpec;
+use kanegen_frontend::symbolic::Expr;
 
 use crate::formulas::{Formulas, Values};
 use bind::Data;
@@ -455,8 +456,69 @@ impl GenericModel {
     }
 
     /// Scales each unit quaternion in `q` back to unit length (a zero one becomes the
-    /// identity, `e0 = 1`).
-    pub fn normalize(&self, q: &mut [f64]) {
+    /// identity, `e0 = 1`), then solves the configuration constraints for the coordinates
+    /// they determine (Newton, as the generated code does).
+    pub fn normalize(&mut self, q: &mut [f64]) {
+        self.normalize_quaternions(q);
+        let loops: Vec<(Expr, usize, Vec<Expr>)> = (self.data.constraints.iter())
+            .filter_map(|c| c.position.map(|p| (p, c.dependent, c.row.clone())))
+            .collect();
+        if loops.is_empty() {
+            return;
+        }
+        let m = loops.len();
+        let scale = q.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        let zero = vec![0.0; self.data.n_q];
+        // φ and its Jacobian at q.
+        let at = |s: &mut GenericModel, q: &[f64]| {
+            s.formulas
+                .eval(0.0, q, &zero, &s.zero_u, &[], &mut s.values);
+            let v = &s.values;
+            let f: Vec<f64> = loops.iter().map(|l| v.get(l.0)).collect();
+            let j = nalgebra::DMatrix::from_fn(m, m, |i, k| v.get(loops[i].2[loops[k].1]));
+            (f, j)
+        };
+        let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>();
+        let (mut f, mut j) = at(self, q);
+        for _ in 0..100 {
+            if f.iter().all(|x| x.abs() <= 1e-13 * scale) {
+                return;
+            }
+            let Some(dx) = j
+                .clone()
+                .lu()
+                .solve(&nalgebra::DVector::from_vec(f.clone()))
+            else {
+                break;
+            };
+            let start = q.to_vec();
+            let mut step = 1.0;
+            loop {
+                for (k, l) in loops.iter().enumerate() {
+                    q[l.1] = start[l.1] - step * dx[k];
+                }
+                let (f2, j2) = at(self, q);
+                if norm(&f2) < norm(&f) || step < 1e-6 {
+                    (f, j) = (f2, j2);
+                    break;
+                }
+                step /= 2.0;
+            }
+        }
+        self.formulas
+            .eval(0.0, q, &zero, &self.zero_u, &[], &mut self.values);
+        if loops
+            .iter()
+            .any(|l| self.values.get(l.0).abs() > 1e-9 * scale)
+        {
+            for l in &loops {
+                q[l.1] = f64::NAN;
+            }
+        }
+    }
+
+    /// Scales each unit quaternion back to unit length.
+    fn normalize_quaternions(&self, q: &mut [f64]) {
         for e in &self.data.quaternions {
             let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
             if n > 0.0 {

@@ -231,3 +231,53 @@ fn the_built_in_rolling_constraint_equals_the_written_one() {
     }
     assert!(kanegen_derive::derive_checked(&src, "models/rolling.yaml").is_ok());
 }
+
+/// The four-bar linkage (`models/four_bar.yaml`): its closed loop is assembled by Newton
+/// on the configuration constraints (the coupler's and the rocker's tips meet), the
+/// crank and rocker angles obey Freudenstein's equation
+/// `K1 cos q3 − K2 cos q1 + K3 = cos(q1 − q3)` (`K1 = d/l1`, `K2 = d/l3`,
+/// `K3 = (l1² − l2² + l3² + d²)/(2 l1 l3)`), and a swing under gravity keeps its energy
+/// (1e-9) and its loop closed (1e-11).
+#[test]
+fn the_four_bar_obeys_freudenstein_and_keeps_its_loop_closed() {
+    use kanegen_models::four_bar as fb;
+    let m = &fb::MODEL;
+    assert_eq!(m.speeds(), ["q1"]);
+    assert_eq!(m.dependent_speeds(), ["q2", "q3"]);
+    let b = m.bind(&m.default_parameters());
+    let (l1, l2, l3, d): (f64, f64, f64, f64) = (0.4, 1.0, 0.8, 1.1);
+    let (k1, k2, k3) = (
+        d / l1,
+        d / l3,
+        (l1 * l1 - l2 * l2 + l3 * l3 + d * d) / (2.0 * l1 * l3),
+    );
+    // Around a full turn of the crank, each assembly started from the last.
+    let mut q = [0.0, 0.3, 1.5];
+    for i in 0..48 {
+        q[0] = std::f64::consts::TAU * i as f64 / 48.0;
+        b.normalize(&mut q);
+        let f = k1 * q[2].cos() - k2 * q[0].cos() + k3 - (q[0] - q[2]).cos();
+        assert!(f.abs() < 1e-12, "Freudenstein {f:e} at {q:?}");
+    }
+    let src = "model: four_bar\ninitial: {q1: 0.5, q2: 0.2, q3: 1.5, q1_d: 2.0}\n\
+               duration: 10\noutput_step: 0.01\n\
+               integrator: {method: dopri5, rtol: 1e-12, atol: 1e-14}\n\
+               outputs: [energy, C.x, C_rocker.x, C.y, C_rocker.y]\n";
+    let t = run::run(
+        &scenario::load(src, "scenarios/four_bar.yaml").unwrap(),
+        &mut |_| {},
+    );
+    assert!(t.error.is_none(), "{:?}", t.error);
+    let e0 = t.rows[0][0];
+    for r in &t.rows {
+        assert!(
+            (r[0] - e0).abs() < 1e-9 * e0,
+            "energy {} against {e0}",
+            r[0]
+        );
+        assert!(
+            (r[1] - r[2]).abs() + (r[3] - r[4]).abs() < 1e-11,
+            "the loop opens: {r:?}"
+        );
+    }
+}

@@ -506,10 +506,15 @@ fn generic_eval_serves_built_in_models_like_the_generated_solver() {
     use kanegen::eval::{EvalRequest, Solver, evaluate};
     for gm in MODELS {
         let (n, nu) = (gm.coordinates().len(), gm.speeds().len());
+        let mut q: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect();
+        if gm.name() == "four_bar" {
+            // A closed loop assembles from values near an assembly only.
+            q = vec![0.5, 0.2, 1.5];
+        }
         let req = EvalRequest {
             model: gm.name().into(),
             t: 0.3,
-            q: (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect(),
+            q,
             qd: (0..nu).map(|i| 0.02 * (i as f64 - 1.0)).collect(),
             solver: Some(Solver::Generic),
             ..Default::default()

@@ -43,6 +43,10 @@ pub enum Function {
     DependentSpeeds,
     /// `constraint_forces(b, t, q, qd, qdd, u)`: the constraints' multipliers.
     ConstraintForces,
+    /// `position_constraints(b, q)`: the configuration constraints' values.
+    PositionConstraints,
+    /// `position_jacobian(b, q)`: their derivatives by the coordinates they determine.
+    PositionJacobian,
 }
 
 /// An argument of an evaluation function (after `b: &Bound`).
@@ -92,6 +96,8 @@ pub enum Dim {
     Nu,
     /// `ND`, dependent speeds.
     Nd,
+    /// `NPC`, configuration constraints.
+    Npc,
     /// `NI`, inputs.
     Ni,
     /// `NPOINTS`, named points.
@@ -109,6 +115,7 @@ impl Dim {
             Dim::Nq => "NQ",
             Dim::Nu => "NU",
             Dim::Nd => "ND",
+            Dim::Npc => "NPC",
             Dim::Ni => "NI",
             Dim::Npoints => "NPOINTS",
             Dim::Nbodies => "NBODIES",
@@ -126,6 +133,8 @@ pub struct Sizes {
     pub nu: usize,
     /// Dependent speeds.
     pub nd: usize,
+    /// Configuration constraints.
+    pub npc: usize,
     /// Inputs.
     pub ni: usize,
     /// Named points.
@@ -141,6 +150,7 @@ impl Sizes {
             Dim::Nq => self.nq,
             Dim::Nu => self.nu,
             Dim::Nd => self.nd,
+            Dim::Npc => self.npc,
             Dim::Ni => self.ni,
             Dim::Npoints => self.npoints,
             Dim::Nbodies => self.nbodies,
@@ -152,11 +162,11 @@ impl Sizes {
 /// A returned value: an `f64` (no dimensions) or nested arrays, outermost first.
 pub type Shape = &'static [Dim];
 
-use Dim::{Nbodies, Nd, Ni, Npoints, Nq, Nu, Three};
+use Dim::{Nbodies, Nd, Ni, Npc, Npoints, Nq, Nu, Three};
 
 impl Function {
     /// Every function, in emission order (the order of `kanegen derive --stats`).
-    pub const ALL: [Function; 16] = [
+    pub const ALL: [Function; 18] = [
         Function::MassMatrix,
         Function::Forcing,
         Function::Dynamics,
@@ -173,6 +183,8 @@ impl Function {
         Function::Kinematics,
         Function::DependentSpeeds,
         Function::ConstraintForces,
+        Function::PositionConstraints,
+        Function::PositionJacobian,
     ];
 
     /// The function's name in the emitted module and in [`super::Stats`].
@@ -194,6 +206,8 @@ impl Function {
             Function::Kinematics => "kinematics",
             Function::DependentSpeeds => "dependent_speeds",
             Function::ConstraintForces => "constraint_forces",
+            Function::PositionConstraints => "position_constraints",
+            Function::PositionJacobian => "position_jacobian",
         }
     }
 
@@ -202,6 +216,8 @@ impl Function {
         use Arg::{Q, Qd, Qdd, T, U};
         match self {
             Function::MassMatrix
+            | Function::PositionConstraints
+            | Function::PositionJacobian
             | Function::PotentialEnergy
             | Function::PointPositions
             | Function::BodyRotations => &[Q],
@@ -228,6 +244,8 @@ impl Function {
             Function::Dynamics => &[&[Nu, Nu], &[Nu]],
             Function::Kinematics => &[&[Nq]],
             Function::DependentSpeeds | Function::ConstraintForces => &[&[Nd]],
+            Function::PositionConstraints => &[&[Npc]],
+            Function::PositionJacobian => &[&[Npc, Npc]],
             Function::KineticEnergy | Function::PotentialEnergy => &[&[]],
             Function::PointPositions | Function::PointVelocities | Function::PointAccelerations => {
                 &[&[Npoints, Three]]
@@ -246,6 +264,8 @@ impl Function {
                 "Mass matrix `M(q)` of `M(q) q̈ = f(q, q̇, t, u)`: the Kane coefficients `w_ij`; symmetric, {n_u} × {n_u} (`q̇`, `q̈` stand for the speeds and their rates)."
             ),
             Function::Kinematics => "Kinematic equations `q̇ = N(q) qd`: the rate of each coordinate from the speeds `qd` (the speed itself for a coordinate whose rate is a speed).".into(),
+            Function::PositionConstraints => "The configuration constraints `φ(q)` (zero on the closed loops), in the order of [`LOOP_COORDINATES`].".into(),
+            Function::PositionJacobian => "The derivatives `∂φ_i/∂q_j` of the configuration constraints by the coordinates they determine ([`LOOP_COORDINATES`]).".into(),
             Function::DependentSpeeds => "The dependent speeds ([`DEPENDENT_SPEEDS`]) of the nonholonomic constraints at the state.".into(),
             Function::ConstraintForces => "The constraint forces `λ` of the nonholonomic constraints (the multipliers of `Bᵀ λ` in the equations of all speeds, `M u̇ = f + Bᵀ λ`), given the independent speeds' rates `qdd`.".into(),
             Function::Forcing => "Forcing `f(q, q̇, t, u)` of `M(q) q̈ = f`: generalized active forces (springs, dashpots, inputs, gravity, loads) minus the velocity-product inertia terms.".into(),
@@ -279,7 +299,10 @@ impl Function {
             Function::Kinematics => {
                 Some("a model's kinematic equations need not depend on every argument")
             }
-            Function::DependentSpeeds | Function::ConstraintForces => {
+            Function::DependentSpeeds
+            | Function::ConstraintForces
+            | Function::PositionConstraints
+            | Function::PositionJacobian => {
                 Some("a model's constraints need not depend on every argument")
             }
             _ => None,
@@ -314,6 +337,8 @@ impl Function {
             Function::Kinematics => eq.kinematics.clone(),
             Function::DependentSpeeds => eq.dependent_speeds.clone(),
             Function::ConstraintForces => eq.constraint_forces.clone(),
+            Function::PositionConstraints => eq.position_constraints.clone(),
+            Function::PositionJacobian => eq.position_jacobian.clone(),
         }
     }
 

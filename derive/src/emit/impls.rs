@@ -201,7 +201,7 @@ impl BoundModel for Bound {
     }
     fn normalize(&self, q: &mut [f64]) {
         let mut v = *::kanegen_runtime::dynamic::fixed::<NQ>(q);
-        normalize(&mut v);
+        normalize(self, &mut v);
         q.copy_from_slice(&v);
     }
     fn linearization_method(&self) -> &str {

@@ -71,6 +71,7 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
         nq: model.n_q(),
         nu: model.independent().len(),
         nd: model.constraints.len(),
+        npc: model.position_constraints().len(),
         ni: model.inputs.len(),
         npoints: model.points.len(),
         nbodies: model.bodies.len().saturating_sub(1),
@@ -179,6 +180,12 @@ fn write_constants(code: &mut Code, model: &ModelSpec, n_const: usize) {
                 size(model.constraints.len()),
             ),
             (
+                "Number of configuration constraints (closed loops), each determining a coordinate.",
+                "NPC",
+                "usize",
+                size(model.position_constraints().len()),
+            ),
+            (
                 "Number of parameters.",
                 "NP",
                 "usize",
@@ -221,6 +228,11 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
             .collect(),
     );
     let n_quats = model.quaternions.len();
+    let loops = Doc::array(
+        (model.position_constraints().iter())
+            .map(|p| Doc::Text(p.1.to_string()))
+            .collect(),
+    );
     let params = strings(model.params.iter().map(|p| p.name.as_str()));
     let inputs = strings(model.inputs.iter().map(|i| i.0.as_str()));
     let points = strings(model.points.iter().map(|p| p.name.as_str()));
@@ -246,6 +258,12 @@ fn write_name_lists(code: &mut Code, model: &ModelSpec) {
                 "DEPENDENT_SPEEDS",
                 "[&str; ND]",
                 dependent,
+            ),
+            (
+                "The coordinates the configuration constraints determine, found by [`normalize`].",
+                "LOOP_COORDINATES",
+                "[usize; NPC]",
+                loops,
             ),
             (
                 "The coordinates of each unit quaternion (`e0` first), kept normalized by [`normalize`].",
@@ -407,8 +425,8 @@ pub fn qdd(b: &Bound, t: f64, q: &[f64; NQ], qd: &[f64; NU], u: &[f64; NI]) -> [
     solve(&m, &f)
 }
 
-/// Scales each unit quaternion of [`QUATERNIONS`] in `q` back to unit length (a zero one becomes the identity, `e0 = 1`).
-pub fn normalize(q: &mut [f64; NQ]) {
+/// Scales each unit quaternion of [`QUATERNIONS`] in `q` back to unit length (a zero one becomes the identity, `e0 = 1`), then solves the configuration constraints for [`LOOP_COORDINATES`] (Newton).
+pub fn normalize(b: &Bound, q: &mut [f64; NQ]) {
     for e in QUATERNIONS {
         let n = e.iter().map(|&i| q[i] * q[i]).sum::<f64>().sqrt();
         if n > 0.0 {
@@ -419,6 +437,9 @@ pub fn normalize(q: &mut [f64; NQ]) {
             q[e[0]] = 1.0;
         }
     }
+    ::kanegen_runtime::linalg::assemble(q, &LOOP_COORDINATES, |q| {
+        (position_constraints(b, q), position_jacobian(b, q))
+    });
 }
 ";
 
@@ -476,6 +497,8 @@ fn with_derived_substituted(
         body_angular_velocities: vecs(&eq.body_angular_velocities, &mut sub),
         dependent_speeds: eq.dependent_speeds.iter().map(|&e| sub(e)).collect(),
         constraint_forces: eq.constraint_forces.iter().map(|&e| sub(e)).collect(),
+        position_constraints: eq.position_constraints.iter().map(|&e| sub(e)).collect(),
+        position_jacobian: eq.position_jacobian.iter().map(|&e| sub(e)).collect(),
     };
     (eq, jac)
 }

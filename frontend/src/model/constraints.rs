@@ -12,7 +12,7 @@ use crate::yaml::Yaml;
 use rustc_hash::FxHashMap;
 
 /// The fields of a constraint entry.
-const FIELDS: &[&str] = &["name", "equation", "dependent", "rolling"];
+const FIELDS: &[&str] = &["name", "equation", "dependent", "rolling", "position"];
 /// The fields of a `rolling` constraint.
 const ROLLING_FIELDS: &[&str] = &["body", "radius", "axis", "center"];
 
@@ -175,7 +175,26 @@ pub(super) fn read_constraints(
             );
             continue;
         }
+        if let Some(py) = f.get("position") {
+            if f.get("equation").is_some() {
+                b.err(ModelError::new(
+                    "a constraint is either an `equation` of the speeds or a `position` of the coordinates, not both",
+                    Some(py.span.clone()),
+                    f.path("position"),
+                ));
+                continue;
+            }
+            if let Some(c) = read_position(b, &f, py, name, dependent, &dep) {
+                out.push(c);
+            }
+            continue;
+        }
         let Some(ey) = f.get("equation") else {
+            b.err(ModelError::new(
+                "a constraint needs an `equation` (linear in the speeds), a `position` or `rolling`",
+                Some(item.span.clone()),
+                f.path("equation"),
+            ));
             continue;
         };
         let Some(formula) = b.r.formula(ey, &f.path("equation")) else {
@@ -229,6 +248,7 @@ pub(super) fn read_constraints(
             rhs,
             dependent,
             rate: zero,
+            position: None,
         });
     }
     let n_dep = out.len() + 2 * rolling.len();
@@ -289,10 +309,94 @@ pub(super) fn rolling_constraints(
                 rhs: zero,
                 dependent: r.dependent[j],
                 rate: zero,
+                position: None,
             });
         }
     }
     out
+}
+
+/// A configuration constraint `position: φ(q)` (`φ = 0`) whose `dependent` is a
+/// coordinate (its rate the dependent speed): φ of the coordinates and parameters only.
+fn read_position(
+    b: &mut Builder,
+    f: &crate::schema::Fields<'_>,
+    py: &Yaml,
+    name: String,
+    dependent: usize,
+    dep: &Name,
+) -> Option<Constraint> {
+    let formula = b.r.formula(py, &f.path("position"))?;
+    let e = b.value(&formula, Scope::State)?;
+    let free = b.arena.free_symbols(e);
+    let state: Vec<Symbol> = (b.speeds.iter().map(|s| s.u))
+        .chain(b.inputs.iter().map(|i| i.1))
+        .collect();
+    let time = b.arena.symbol_named("t");
+    if free.iter().any(|s| state.contains(s) || Some(*s) == time) {
+        b.err(
+            ModelError::new(
+                format!(
+                    "configuration constraint `{name}` depends on speeds, inputs or time: `{}`",
+                    formula.shown()
+                ),
+                Some(formula.span.clone()),
+                formula.path.clone(),
+            )
+            .label("a function of the coordinates and parameters only"),
+        );
+        return None;
+    }
+    let Some(coord) = b.speeds[dependent].coord else {
+        b.err(
+            ModelError::new(
+                format!(
+                    "the dependent of configuration constraint `{name}` is `{}`, which is not a coordinate's rate",
+                    dep.text
+                ),
+                Some(dep.span.clone()),
+                dep.path.clone(),
+            )
+            .label("not a coordinate"),
+        );
+        return None;
+    };
+    let d = b.arena.diff(e, b.coords[coord].q);
+    if b.arena.is_zero(d) {
+        b.err(
+            ModelError::new(
+                format!(
+                    "configuration constraint `{name}` does not depend on its dependent coordinate `{}`",
+                    dep.text
+                ),
+                Some(dep.span.clone()),
+                dep.path.clone(),
+            )
+            .label("not in the constraint"),
+        );
+        return None;
+    }
+    let zero = b.arena.zero();
+    Some(Constraint {
+        name,
+        row: vec![zero; b.speeds.len()],
+        rhs: zero,
+        dependent,
+        rate: zero,
+        position: Some(e),
+    })
+}
+
+/// The velocity form of a configuration constraint: `φ̇ = Σ_k ∂φ/∂q_k q̇_k` with the
+/// kinematic equations, linear in the speeds (its rows; `b = 0`).
+pub(super) fn velocity_form(b: &mut Builder, c: &mut Constraint, phi: Expr) {
+    let rates: Vec<(Symbol, Expr)> = (b.coords.iter().zip(&b.kinematics))
+        .map(|(c, &k)| (c.q, k))
+        .collect();
+    let a = &mut b.arena;
+    let e = a.time_derivative(phi, &rates);
+    c.row = b.speeds.iter().map(|s| a.diff(e, s.u)).collect();
+    c.rhs = a.zero();
 }
 
 /// `(R_N←f, origin, ω)` of frame `f` in the ground frame: the frames composed from the

@@ -200,6 +200,10 @@ pub struct Constraint {
     /// The constraint's rate at fixed speeds, `Σ_j Ḃ_j u_j + ḃ` (with `q̇` from the
     /// kinematic equations): the acceleration-level constraint is `Σ_j B_j u̇_j + rate = 0`.
     pub rate: Expr,
+    /// For a configuration (loop) constraint `φ(q) = 0`: `φ`, whose rate is the velocity
+    /// constraint above; the dependent speed is then the rate of a coordinate that the
+    /// run time finds from the others (Newton on `φ`).
+    pub position: Option<Expr>,
 }
 
 /// A joint between two bodies.
@@ -722,6 +726,16 @@ impl ModelSpec {
         self.speeds.len()
     }
 
+    /// The configuration constraints `φ(q) = 0` and the coordinate each determines.
+    pub fn position_constraints(&self) -> Vec<(Expr, usize)> {
+        (self.constraints.iter())
+            .filter_map(|c| {
+                let coord = self.speeds[c.dependent].coord?;
+                c.position.map(|p| (p, coord))
+            })
+            .collect()
+    }
+
     /// The independent speeds (those no constraint makes dependent), in model order.
     pub fn independent(&self) -> Vec<usize> {
         (0..self.speeds.len())
@@ -989,6 +1003,9 @@ fn assemble(b: &mut Builder, name: String, origin: &str, parts: Parts) -> ModelS
         }
     }
     for c in &mut constraints {
+        if let Some(p) = c.position {
+            constraints::velocity_form(b, c, p);
+        }
         c.rate = constraints::rate(b, c, time);
     }
     ModelSpec {
