@@ -63,10 +63,11 @@ pub fn solve_lu<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> [f64; 
         }
         a.swap(p, piv);
         b.swap(p, piv);
+        let pivot_row = a[p];
         for r in p + 1..N {
-            let f = a[r][p] / a[p][p];
-            for c in p..N {
-                a[r][c] -= f * a[p][c];
+            let f = a[r][p] / pivot_row[p];
+            for (x, y) in a[r][p..].iter_mut().zip(&pivot_row[p..]) {
+                *x -= f * y;
             }
             b[r] -= f * b[p];
         }
@@ -177,6 +178,19 @@ mod tests {
                 assert!((c[i][j] - want_c[i][j]).abs() < 1e-9, "C {i}{j}: {c:?}");
             }
         }
+    }
+
+    #[test]
+    fn solve_lu_pivots_and_solves() {
+        // A zero first pivot needs the row exchange.
+        let a = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
+        let x = [1.0, -2.0, 0.5];
+        let b: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| a[i][j] * x[j]).sum());
+        let got = solve_lu(a, b);
+        for i in 0..3 {
+            assert!((got[i] - x[i]).abs() < 1e-14, "{got:?}");
+        }
+        assert!(solve_lu([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0])[0].is_nan());
     }
 
     #[test]
