@@ -332,9 +332,17 @@ fn lowered_models_equal_their_expressions() {
         };
         let (plain_bind, plain) = lower(&mut m, true);
         let (bind, progs) = lower(&mut m, false);
+        // The bind step may take a few more operations (parameter-only parts the passes
+        // move out of the functions: the bicycle's bind, 62 → 71 additions), as long as
+        // the model's operations in all do not grow.
+        let total = |b: &Program, ps: &[Program]| {
+            b.op_count().total() + ps.iter().map(|p| p.op_count().total()).sum::<usize>()
+        };
         assert!(
-            bind.op_count().total() <= plain_bind.op_count().total(),
-            "{name}: bind"
+            total(&bind, &progs) <= total(&plain_bind, &plain),
+            "{name}: bind {:?} → {:?}",
+            plain_bind.op_count(),
+            bind.op_count()
         );
         for ((g, p), q) in groups.iter().zip(&progs).zip(&plain) {
             let (a, b) = (p.op_count(), q.op_count());

@@ -281,3 +281,70 @@ fn the_four_bar_obeys_freudenstein_and_keeps_its_loop_closed() {
         );
     }
 }
+
+/// The eigenvalues of `kanegen_models::bicycle` (the Whipple bicycle with the benchmark
+/// parameters) upright and straight at forward speed `v` (rear wheel rate `v / rR`):
+/// linearized, reduced to the independent speeds, all modes free.
+fn bicycle_eigenvalues(v: f64) -> Vec<(f64, f64)> {
+    use kanegen::analysis::linear::{OperatingPoint, linearize, modes};
+    let m = &kanegen_models::bicycle::MODEL;
+    let b = m.bind(&m.default_parameters());
+    let mut q = vec![0.0; m.coordinates().len()];
+    b.normalize(&mut q);
+    let mut qd = vec![0.0; m.speeds().len()];
+    qd[m.speeds().iter().position(|s| *s == "thR").unwrap()] = v / 0.3;
+    let at = OperatingPoint {
+        t: 0.0,
+        q,
+        qd,
+        u: Vec::new(),
+    };
+    let lin = linearize(b.as_ref(), &at, &[]).unwrap();
+    (modes(&lin).unwrap().damped.iter())
+        .map(|e| (e.re, e.im))
+        .filter(|e| e.0.abs() + e.1.abs() > 1e-6)
+        .collect()
+}
+
+/// The benchmark bicycle's published eigenvalues (Meijaard et al. 2007, their table of
+/// the linearized equations' roots): at v = 0 the two real pairs ±3.13164324437,
+/// ±5.53094371765; at v = 5 m/s the castering −14.0783896927, the capsize −0.322866429
+/// and the weave −0.775341882 ± 4.46486771 i. And the self-stable range: the weave
+/// becomes stable at 4.2924 m/s, the capsize mode unstable at 6.0243 m/s.
+#[test]
+fn the_benchmark_bicycle_has_the_published_eigenvalues() {
+    let close = |got: &[(f64, f64)], re: f64, im: f64| {
+        got.iter().any(|&(a, b)| {
+            (a - re).abs() < 1e-6 * (1.0 + re.abs()) && (b - im).abs() < 1e-6 * (1.0 + im.abs())
+        })
+    };
+    let v0 = bicycle_eigenvalues(0.0);
+    assert!(
+        close(&v0, 3.13164324437, 0.0) && close(&v0, 5.53094371765, 0.0),
+        "{v0:?}"
+    );
+    let v5 = bicycle_eigenvalues(5.0);
+    for (re, im) in [
+        (-14.0783896927, 0.0),
+        (-0.322866429, 0.0),
+        (-0.775341882, 4.46486771),
+    ] {
+        assert!(close(&v5, re, im), "v = 5: {re} {im} not in {v5:?}");
+    }
+    let stable = |v: f64| bicycle_eigenvalues(v).iter().all(|e| e.0 < 1e-9);
+    let edge = |mut lo: f64, mut hi: f64| {
+        // lo and hi on opposite sides.
+        let s = stable(lo);
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if stable(mid) == s { lo = mid } else { hi = mid }
+        }
+        0.5 * (lo + hi)
+    };
+    let weave = edge(4.0, 5.0);
+    let capsize = edge(5.5, 6.5);
+    assert!(
+        (weave - 4.2924).abs() < 1e-4 && (capsize - 6.0243).abs() < 1e-4,
+        "{weave} {capsize}"
+    );
+}

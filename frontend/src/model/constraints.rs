@@ -14,7 +14,7 @@ use rustc_hash::FxHashMap;
 /// The fields of a constraint entry.
 const FIELDS: &[&str] = &["name", "equation", "dependent", "rolling", "position"];
 /// The fields of a `rolling` constraint.
-const ROLLING_FIELDS: &[&str] = &["body", "radius", "axis", "center"];
+const ROLLING_FIELDS: &[&str] = &["body", "radius", "axis", "center", "touch"];
 
 /// A wheel rolling without slipping on the ground plane `z = 0`, as read: made into its
 /// two constraints once the kinematic equations exist ([`rolling_constraints`]).
@@ -25,6 +25,9 @@ pub(super) struct Rolling {
     axis: [f64; 3],
     center: Vec3,
     dependent: [usize; 2],
+    /// The coordinate a configuration constraint holding the wheel's lowest point on the
+    /// plane determines, if one is asked for (`touch`).
+    touch: Option<usize>,
 }
 
 /// The speed named `n` (a coordinate's name for its rate), or an error listing them.
@@ -88,7 +91,27 @@ fn read_rolling(
         let n = b.r.name(it, &format!("{}[{k}]", f.path("dependent")))?;
         dependent[k] = speed_named(b, &n)?;
     }
+    let touch = match rf.get("touch") {
+        None => None,
+        Some(ty) => {
+            let n = b.r.name(ty, &rf.path("touch"))?;
+            let k = speed_named(b, &n)?;
+            if b.speeds[k].coord.is_none() {
+                b.err(ModelError::new(
+                    format!(
+                        "`touch` names a coordinate, and `{}` is a body speed",
+                        n.text
+                    ),
+                    Some(n.span.clone()),
+                    n.path.clone(),
+                ));
+                return None;
+            }
+            Some(k)
+        }
+    };
     Some(Rolling {
+        touch,
         name,
         body: body?,
         radius: radius?,
@@ -299,6 +322,19 @@ pub(super) fn rolling_constraints(
         let rho = scale(a, nk, &w);
         let wr = cross(a, &omega, &rho);
         let vp = vec_add(a, &v, &wr);
+        // The lowest point on the plane: a configuration constraint, its height.
+        if let Some(k) = r.touch {
+            let low = vec_add(&mut b.arena, &c, &rho);
+            let zero = b.arena.zero();
+            out.push(Constraint {
+                name: format!("{} (on the ground)", r.name),
+                row: vec![zero; b.speeds.len()],
+                rhs: zero,
+                dependent: k,
+                rate: zero,
+                position: Some(low[2]),
+            });
+        }
         for (j, comp) in vp.iter().take(2).enumerate() {
             let speeds: Vec<Symbol> = b.speeds.iter().map(|s| s.u).collect();
             let row: Vec<Expr> = speeds.iter().map(|&u| b.arena.diff(*comp, u)).collect();
