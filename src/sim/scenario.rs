@@ -1852,6 +1852,13 @@ fn output_units(
     let coord = m.coordinate_units();
     let input = m.input_units();
     let of = |v: &[String], i: usize| v.get(i).cloned().unwrap_or_default();
+    // A speed's unit: its coordinate's (a rate), unknown for a body speed.
+    let speed_unit = |k: usize| {
+        (m.speeds().get(k))
+            .and_then(|s| m.coordinates().iter().position(|c| c == s))
+            .map(|c| of(&coord, c))
+            .unwrap_or_default()
+    };
     let per = |u: String, suffix: &str| {
         if u.is_empty() {
             u
@@ -1863,9 +1870,9 @@ fn output_units(
         .iter()
         .map(|(name, o)| match *o {
             Output::Coord(i) => of(&coord, i),
-            Output::Rate(i) => per(of(&coord, i), "/s"),
+            Output::Rate(i) => per(speed_unit(i), "/s"),
             Output::Dependent(_) => String::new(),
-            Output::Acceleration(i) => per(of(&coord, i), "/s²"),
+            Output::Acceleration(i) => per(speed_unit(i), "/s²"),
             Output::Position(..) => "m".into(),
             Output::Velocity(..) => "m/s".into(),
             Output::PointAcceleration(..) => "m/s²".into(),

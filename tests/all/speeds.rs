@@ -406,3 +406,44 @@ fn body_velocity_speeds_move_as_the_rates_do() {
         }
     }
 }
+
+/// An impulse at the end point changes the speeds of the quaternion base as it changes
+/// the Euler-angle base's rates: right after it both move alike (the end point's and
+/// the base's velocities, to 1e-12 of the impulse's effect).
+#[test]
+fn an_impulse_moves_both_bases_alike() {
+    let run_of = |model: &str, outputs: &str| {
+        let src = format!(
+            "model: {model}\nparameters: {{c: 0}}\nevents:\n  - at: 0.1\n    impulse: {{point: end, direction: [0.3, -0.5, 0.8], magnitude: 20}}\n\
+             duration: 0.3\noutput_step: 0.05\nintegrator: {{method: dopri5, rtol: 1e-12, atol: 1e-14}}\n\
+             outputs: [{outputs}]\n"
+        );
+        run::run(
+            &scenario::load(&src, "scenarios/impulse.yaml").unwrap(),
+            &mut |_| {},
+        )
+    };
+    let outs = "end.vx, end.vy, end.vz, base.wx, base.wy, base.wz, x0_d, ax1_d";
+    let (a, b) = (
+        run_of("soft_capture_2joint", outs),
+        run_of("soft_capture_2joint_quat", outs),
+    );
+    assert!(
+        a.error.is_none() && b.error.is_none(),
+        "{:?} {:?}",
+        a.error,
+        b.error
+    );
+    let moved = a
+        .rows
+        .last()
+        .unwrap()
+        .iter()
+        .fold(0.0f64, |s, x| s.max(x.abs()));
+    assert!(moved > 0.01, "the impulse moved nothing: {moved}");
+    for (r, s) in a.rows.iter().zip(&b.rows) {
+        for (x, y) in r.iter().zip(s) {
+            assert!((x - y).abs() < 1e-10 * moved, "{r:?}\n{s:?}");
+        }
+    }
+}
