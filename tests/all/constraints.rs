@@ -348,3 +348,36 @@ fn the_benchmark_bicycle_has_the_published_eigenvalues() {
         "{weave} {capsize}"
     );
 }
+
+/// Steady turning of the rolling disk: with the lean `θ0` and the turn rate `Ω` held, the
+/// lean equation gives the spin rate `φ' = −(g sin θ0 + (5/4) r cos θ0 sin θ0 Ω²) /
+/// ((3/2) r cos θ0 Ω)`; started there the disk keeps its lean (to 1e-9 over 10 s), its
+/// turn and spin rates, and its contact point runs on a circle of radius `r φ' / Ω`.
+#[test]
+fn the_rolling_disk_turns_steadily() {
+    let (g, r): (f64, f64) = (9.81, 0.3);
+    let (theta, omega) = (0.3f64, 2.0f64);
+    let (s, c) = theta.sin_cos();
+    let spin = -(g * s + 1.25 * r * c * s * omega * omega) / (1.5 * r * c * omega);
+    let src = format!(
+        "model: rolling_disk\ninitial: {{theta: {theta}, psi_d: {omega}, phi_d: {spin}}}\n\
+         duration: 10\noutput_step: 0.05\n\
+         integrator: {{method: dopri5, rtol: 1e-12, atol: 1e-14}}\n\
+         outputs: [theta, psi_d, phi_d, x, y]\n"
+    );
+    let t = run::run(
+        &scenario::load(&src, "scenarios/turn.yaml").unwrap(),
+        &mut |_| {},
+    );
+    assert!(t.error.is_none(), "{:?}", t.error);
+    let radius = (r * spin / omega).abs();
+    // The contact moves at r φ' (cos ψ, sin ψ) with ψ = Ω t from the origin: the circle's
+    // centre is (0, r φ' / Ω).
+    let (cx, cy) = (0.0, r * spin / omega);
+    for row in &t.rows {
+        assert!((row[0] - theta).abs() < 1e-9, "lean {}", row[0]);
+        assert!((row[1] - omega).abs() < 1e-9 && (row[2] - spin).abs() < 1e-9);
+        let d = ((row[3] - cx).powi(2) + (row[4] - cy).powi(2)).sqrt();
+        assert!((d - radius).abs() < 1e-6 * radius, "{d} vs {radius}");
+    }
+}
