@@ -175,12 +175,17 @@ impl System<'_> {
             self.q[i] = y[nf + k];
         }
         // The equations see unit quaternions (the integrated ones drift by the
-        // integrator's error only: their rates are tangent to the unit sphere).
+        // integrator's error only: their rates are tangent to the unit sphere) and
+        // closed loops assembled; the scenario's formulas see the coordinates' rates.
         self.model.normalize(&mut self.q);
+        if !self.rates {
+            self.model.kinematics(&self.q, &self.qd, &mut self.qdot);
+        }
         // Driven coordinates are functions of t only; inputs may use the whole state, so
         // evaluate once for the driven values, then once more on the completed state.
         let (formulas, p) = (&self.sc.formulas, &self.p);
-        formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
+        let rates = if self.rates { &self.qd } else { &self.qdot };
+        formulas.eval(t, &self.q, rates, &[], p, &mut self.values);
         let mut cause = None;
         for (k, d) in self.sc.driven.iter().enumerate() {
             self.q[d.coord] = self.values.get(d.exprs[0]);
@@ -199,7 +204,8 @@ impl System<'_> {
         }
         self.u.iter_mut().for_each(|x| *x = 0.0);
         if !self.sc.inputs.is_empty() {
-            formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
+            let rates = if self.rates { &self.qd } else { &self.qdot };
+            formulas.eval(t, &self.q, rates, &[], p, &mut self.values);
             for (k, &(i, e)) in self.sc.inputs.iter().enumerate() {
                 self.u[i] = self.values.get(e);
                 if cause.is_none() && !self.u[i].is_finite() {
@@ -377,7 +383,8 @@ impl System<'_> {
     fn values_at(&self, t: f64, k: usize) -> (f64, f64, f64) {
         let mut values = Values::new();
         let (formulas, p) = (&self.sc.formulas, &self.p);
-        formulas.eval(t, &self.q, &self.qd, &[], p, &mut values);
+        let rates = if self.rates { &self.qd } else { &self.qdot };
+        formulas.eval(t, &self.q, rates, &[], p, &mut values);
         let e = self.sc.driven[k].exprs;
         (values.get(e[0]), values.get(e[1]), values.get(e[2]))
     }
@@ -405,7 +412,8 @@ impl System<'_> {
         }
         let mut values = Values::new();
         if any(|o| matches!(o, Output::Formula(_))) {
-            (self.sc.formulas).eval(t, &self.q, &self.qd, &[], &self.p, &mut values);
+            let rates = if self.rates { &self.qd } else { &self.qdot };
+            (self.sc.formulas).eval(t, &self.q, rates, &[], &self.p, &mut values);
         }
         let nb = self.sc.model.bodies().len();
         let mut omega = vec![[0.0; 3]; nb];

@@ -477,6 +477,16 @@ fn read(cx: &mut Ctx, top: &Fields<'_>, origin: &str) -> Option<Scenario> {
         .collect();
     let mut formulas = Formulas::new(m.coordinates(), 0, &names);
     let driven = read_driven(cx, top, &mut formulas);
+    if !driven.is_empty() && !m.dependent_speeds().is_empty() {
+        cx.r.error(ModelError::new(
+            format!(
+                "model `{}` has constraints: driving its coordinates is not supported",
+                m.name()
+            ),
+            top.get("driven").map(|y| y.span.clone()),
+            "driven",
+        ));
+    }
     check_initial_not_driven(cx, &given, &driven);
     let (inputs, input_texts) = read_inputs(cx, top, &mut formulas);
     let events = read_events(cx, top, event_window);

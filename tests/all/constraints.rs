@@ -381,3 +381,33 @@ fn the_rolling_disk_turns_steadily() {
         assert!((d - radius).abs() < 1e-6 * radius, "{d} vs {radius}");
     }
 }
+
+/// A scenario's formulas see every coordinate's rate, a dependent one too (from the
+/// kinematic equations): the rolling disk's `x_d` in a formula is its contact's
+/// velocity `r cos(psi) phi_d`; driving a constrained model's coordinate is refused.
+#[test]
+fn scenario_formulas_see_the_rates_of_a_constrained_model() {
+    let src = "model: rolling_disk\ninitial: {theta: 0.2, phi_d: 8, psi_d: 0.5}\n\
+               duration: 1\noutput_step: 0.1\n\
+               outputs: [x_d, {name: vx, formula: x_d}, {name: spin, formula: 0.3*cos(psi)*phi_d}]\n";
+    let t = run::run(
+        &scenario::load(src, "scenarios/disk.yaml").unwrap(),
+        &mut |_| {},
+    );
+    assert!(t.error.is_none(), "{:?}", t.error);
+    for r in &t.rows {
+        assert!(
+            (r[0] - r[1]).abs() < 1e-14 && (r[1] - r[2]).abs() < 1e-14,
+            "{r:?}"
+        );
+    }
+    let driven = "model: rolling_disk\ndriven: {theta: 0.1*t}\nduration: 1\noutput_step: 0.1\noutputs: [x]\n";
+    let err = match scenario::load(driven, "scenarios/driven.yaml") {
+        Ok(_) => panic!("a constrained model's coordinate was driven"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains("driving its coordinates is not supported"),
+        "{err}"
+    );
+}
