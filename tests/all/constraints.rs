@@ -113,10 +113,8 @@ fn upright_rolling_is_stable_above_the_classical_speed() {
     }
 }
 
-/// A constraint that is not linear in the speeds, one without its dependent speed, an
-/// unknown speed and a speed made dependent twice are refused, each named.
-#[test]
-fn bad_constraints_are_refused() {
+/// `models/rolling_disk.yaml` with `entries` for its `constraints`.
+fn disk_with(entries: &str) -> String {
     let base = std::fs::read_to_string(format!(
         "{}/models/rolling_disk.yaml",
         env!("CARGO_MANIFEST_DIR")
@@ -124,8 +122,14 @@ fn bad_constraints_are_refused() {
     .unwrap();
     let head = &base[..base.find("constraints:").unwrap()];
     let tail = &base[base.find("points:").unwrap()..];
-    let with = |c: &str| format!("{head}constraints:\n{c}{tail}");
-    let err = |c: &str| match kanegen_frontend::model::load(&with(c), "models/bad.yaml") {
+    format!("{head}constraints:\n{entries}{tail}")
+}
+
+/// A constraint that is not linear in the speeds, one without its dependent speed, an
+/// unknown speed and a speed made dependent twice are refused, each named.
+#[test]
+fn bad_constraints_are_refused() {
+    let err = |c: &str| match kanegen_frontend::model::load(&disk_with(c), "models/bad.yaml") {
         Ok(_) => panic!("accepted: {c}"),
         Err(e) => e.to_string(),
     };
@@ -196,16 +200,7 @@ fn the_chaplygin_sleigh_obeys_its_classical_equations() {
 #[test]
 fn the_built_in_rolling_constraint_equals_the_written_one() {
     use kanegen::generic::Generic;
-    let base = std::fs::read_to_string(format!(
-        "{}/models/rolling_disk.yaml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let head = &base[..base.find("constraints:").unwrap()];
-    let tail = &base[base.find("points:").unwrap()..];
-    let src = format!(
-        "{head}constraints:\n  - rolling: {{body: disk, radius: r, axis: y}}\n    dependent: [x, y]\n{tail}"
-    );
+    let src = disk_with("  - rolling: {body: disk, radius: r, axis: y}\n    dependent: [x, y]\n");
     let g = Generic::load(&src, "models/rolling.yaml").unwrap();
     assert_eq!(g.speeds(), ["psi", "theta", "phi"]);
     let written = &disk::MODEL;
