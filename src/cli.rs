@@ -1093,7 +1093,7 @@ fn list_json() -> String {
                 .collect();
             json!({
                 "name": m.name(), "origin": m.origin(), "description": m.description(),
-                "coordinates": m.coordinates(), "parameters": params, "inputs": m.inputs(), "points": m.points(),
+                "coordinates": m.coordinates(), "speeds": m.speeds(), "dependent_speeds": m.dependent_speeds(), "parameters": params, "inputs": m.inputs(), "points": m.points(),
             })
         })
         .collect();
@@ -1121,6 +1121,12 @@ fn list_text() -> String {
             out += &format!("  {first}\n");
         }
         out += &format!("  coordinates: {}\n", m.coordinates().join(", "));
+        if m.speeds() != m.coordinates() {
+            out += &format!("  speeds:      {}\n", m.speeds().join(", "));
+        }
+        if !m.dependent_speeds().is_empty() {
+            out += &format!("  dependent:   {}\n", m.dependent_speeds().join(", "));
+        }
         let params = m
             .parameters()
             .iter()
