@@ -406,3 +406,67 @@ fn scenario_formulas_see_the_rates_of_a_constrained_model() {
         "{err}"
     );
 }
+
+/// A solid ball rolling on an incline (the built-in rolling of `shape: sphere`, the
+/// ground tilted by turning gravity): its centre accelerates down the slope at
+/// `(5/7) g sin α`, whatever its orientation and spin about the normal; the derivation
+/// and the numeric solver agree.
+#[test]
+fn a_ball_rolls_down_an_incline_at_five_sevenths_of_g_sin_alpha() {
+    use kanegen::generic::Generic;
+    let src = "parameters: {m: 2, r: 0.1, g: 9.81, alpha: 0.3}\n\
+               gravity: [g*sin(alpha), 0, -g*cos(alpha)]\n\
+               bodies:\n  - {name: ball, mass: m, inertia: [0.4*m*r^2, 0.4*m*r^2, 0.4*m*r^2]}\n\
+               joints:\n  - {name: j, kind: free, parent: ground, child: ball, parametrization: quaternion,\n\
+               \x20    speeds: [wx, wy, wz], coordinates: [x, y, z, e0, e1, e2, e3]}\n\
+               constraints:\n  - rolling: {body: ball, radius: r, shape: sphere}\n    dependent: [x, y]\n\
+               \x20 - {name: on_plane, position: \"z - r\", dependent: z}\n\
+               points:\n  - {name: centre, body: ball, at: [0, 0, 0]}\n";
+    let g = Generic::load(src, "models/ball.yaml").unwrap();
+    assert_eq!(g.speeds(), ["wx", "wy", "wz"]);
+    let (model, eq) = kanegen_derive::derive_checked(src, "models/ball.yaml").unwrap();
+    assert_eq!(eq.mass_matrix.len(), 3);
+    let b = g.bind(&g.default_parameters());
+    let want = 5.0 / 7.0 * 9.81 * 0.3f64.sin();
+    let mut rng = Rng::new(31);
+    for _ in 0..10 {
+        let mut q = rng.vec(7, -1.0, 1.0);
+        b.normalize(&mut q);
+        assert!((q[2] - 0.1).abs() < 1e-14, "on the plane: z = {}", q[2]);
+        // At rest, then spinning about the normal only (which changes nothing).
+        for spin in [0.0, 3.0] {
+            let mut qd = [0.0; 3];
+            // The normal in the ball's frame: the third row of R_N←ball.
+            let mut rot = vec![[[0.0; 3]; 3]; 1];
+            b.body_rotations(&q, &mut rot);
+            for k in 0..3 {
+                qd[k] = spin * rot[0][2][k];
+            }
+            let mut a = [0.0; 3];
+            b.qdd(0.0, &q, &qd, &[], &mut a);
+            let mut p = vec![[0.0; 3]; 1];
+            b.point_accelerations(&q, &qd, &a, &mut p);
+            assert!((p[0][0] - want).abs() < 1e-12, "a_x {} vs {want}", p[0][0]);
+            assert!(p[0][1].abs() < 1e-12 && p[0][2].abs() < 1e-12, "{:?}", p[0]);
+        }
+    }
+    // The derivation's equations, evaluated at rest.
+    use kanegen_frontend::symbolic::Evaluator;
+    let mut q = vec![0.3, -0.2, 0.0, 0.1, 0.5, -0.3, 0.0];
+    b.normalize(&mut q);
+    let ind = model.independent();
+    let mut v = model.default_symbol_values();
+    for (c, &x) in model.coords.iter().zip(&q) {
+        v[c.q.index()] = x;
+    }
+    let mut ev = Evaluator::new(&model.arena, &v);
+    let mm = nalgebra::DMatrix::from_fn(3, 3, |i, j| ev.eval(eq.mass_matrix[i][j]));
+    let ff = nalgebra::DVector::from_fn(3, |i, _| ev.eval(eq.forcing[i]));
+    let ud = mm.cholesky().unwrap().solve(&ff);
+    for (j, &k) in ind.iter().enumerate() {
+        v[model.speeds[k].a.index()] = ud[j];
+    }
+    let mut ev = Evaluator::new(&model.arena, &v);
+    let ax = ev.eval(eq.point_accelerations[0][0]);
+    assert!((ax - want).abs() < 1e-12, "derivation: a_x {ax} vs {want}");
+}

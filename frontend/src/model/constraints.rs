@@ -14,7 +14,7 @@ use rustc_hash::FxHashMap;
 /// The fields of a constraint entry.
 const FIELDS: &[&str] = &["name", "equation", "dependent", "rolling", "position"];
 /// The fields of a `rolling` constraint.
-const ROLLING_FIELDS: &[&str] = &["body", "radius", "axis", "center", "touch"];
+const ROLLING_FIELDS: &[&str] = &["body", "radius", "axis", "center", "touch", "shape"];
 
 /// A wheel rolling without slipping on the ground plane `z = 0`, as read: made into its
 /// two constraints once the kinematic equations exist ([`rolling_constraints`]).
@@ -28,6 +28,8 @@ pub(super) struct Rolling {
     /// The coordinate a configuration constraint holding the wheel's lowest point on the
     /// plane determines, if one is asked for (`touch`).
     touch: Option<usize>,
+    /// A sphere of the radius about the centre (its lowest point straight below it).
+    sphere: bool,
 }
 
 /// The speed named `n` (a coordinate's name for its rate), or an error listing them.
@@ -60,15 +62,49 @@ fn read_rolling(
 ) -> Option<Rolling> {
     let ry = f.get("rolling")?;
     let path = f.path("rolling");
-    let rf =
-        b.r.map(ry, &path, ROLLING_FIELDS, &["body", "radius", "axis"])?;
+    let rf = b.r.map(ry, &path, ROLLING_FIELDS, &["body", "radius"])?;
     let body_name = b.r.name(rf.get("body")?, &rf.path("body"))?;
     let body = b.body_ref(&body_name, bodies);
     let radius = rf
         .get("radius")
         .and_then(|y| b.r.formula(y, &rf.path("radius")))
         .and_then(|fm| b.value(&fm, Scope::Params));
-    let axis = rf.get("axis").and_then(|y| b.axis(y, &rf.path("axis")));
+    // A wheel (a circle about `axis`) or a sphere (`shape: sphere`, no axis).
+    let sphere = match rf.get("shape") {
+        None => false,
+        Some(y) => match b.r.text(y, &rf.path("shape"))?.as_str() {
+            "wheel" => false,
+            "sphere" => true,
+            t => {
+                b.err(ModelError::new(
+                    format!("`shape` is `wheel` or `sphere`, found `{t}`"),
+                    Some(y.span.clone()),
+                    rf.path("shape"),
+                ));
+                return None;
+            }
+        },
+    };
+    let axis = match (rf.get("axis"), sphere) {
+        (Some(y), false) => b.axis(y, &rf.path("axis")),
+        (None, true) => Some([0.0, 0.0, 1.0]),
+        (Some(y), true) => {
+            b.err(ModelError::new(
+                "a rolling sphere has no `axis`",
+                Some(y.span.clone()),
+                rf.path("axis"),
+            ));
+            None
+        }
+        (None, false) => {
+            b.err(ModelError::new(
+                "a rolling wheel needs its `axis` (or `shape: sphere`)",
+                Some(ry.span.clone()),
+                rf.path("axis"),
+            ));
+            None
+        }
+    };
     let center = match rf.get("center") {
         Some(y) => b.vec3(y, &rf.path("center"), Scope::Params),
         None => Some([b.arena.zero(); 3]),
@@ -116,6 +152,7 @@ fn read_rolling(
         body: body?,
         radius: radius?,
         axis: axis?,
+        sphere,
         center: center?,
         dependent,
     })
@@ -307,19 +344,12 @@ pub(super) fn rolling_constraints(
             .map(|(c, &k)| (c.q, k))
             .collect();
         let v = c.map(|e| a.time_derivative(e, &rates));
-        let axis = r.axis.map(|x| a.float(x));
-        let ax = mat_vec(a, &rot, &axis);
-        let z = a.zero();
-        let up = [z, z, a.one()];
-        let na = dot(a, &up, &ax);
-        let nna = scale(a, na, &ax);
-        let w = sub(a, &up, &nna);
-        let ww = dot(a, &w, &w);
-        let len = a.func(Func::Sqrt, ww);
-        let inv = a.pow(len, -1);
-        let k = a.mul(r.radius, inv);
-        let nk = a.neg(k);
-        let rho = scale(a, nk, &w);
+        let rho = if r.sphere {
+            let z = a.zero();
+            [z, z, a.neg(r.radius)]
+        } else {
+            wheel_offset(a, &rot, r)
+        };
         let wr = cross(a, &omega, &rho);
         let vp = vec_add(a, &v, &wr);
         // The lowest point on the plane: a configuration constraint, its height.
@@ -433,6 +463,24 @@ pub(super) fn velocity_form(b: &mut Builder, c: &mut Constraint, phi: Expr) {
     let e = a.time_derivative(phi, &rates);
     c.row = b.speeds.iter().map(|s| a.diff(e, s.u)).collect();
     c.rhs = a.zero();
+}
+
+/// From a wheel's centre to its lowest point: `−r (e_z − (e_z·a) a) / |e_z − (e_z·a) a|`
+/// with `a` its axis in the ground frame.
+fn wheel_offset(a: &mut crate::symbolic::ExprArena, rot: &Mat3, r: &Rolling) -> Vec3 {
+    let axis = r.axis.map(|x| a.float(x));
+    let ax = mat_vec(a, rot, &axis);
+    let z = a.zero();
+    let up = [z, z, a.one()];
+    let na = dot(a, &up, &ax);
+    let nna = scale(a, na, &ax);
+    let w = sub(a, &up, &nna);
+    let ww = dot(a, &w, &w);
+    let len = a.func(Func::Sqrt, ww);
+    let inv = a.pow(len, -1);
+    let k = a.mul(r.radius, inv);
+    let nk = a.neg(k);
+    scale(a, nk, &w)
 }
 
 /// `(R_N←f, origin, ω)` of frame `f` in the ground frame: the frames composed from the
