@@ -264,7 +264,6 @@ pub fn reduce(model: &mut ModelSpec, eq: Equations) -> (Equations, Dependent) {
         })
         .collect();
     let v3 = |a: &mut ExprArena, v: &Vec3, f: &mut dyn FnMut(&mut ExprArena, Expr) -> Expr| {
-        let _ = &a;
         [f(a, v[0]), f(a, v[1]), f(a, v[2])]
     };
     let mut s1 = |a: &mut ExprArena, e: Expr| sub(a, e);

@@ -82,6 +82,42 @@ pub struct GenericModel {
     zero_u: Vec<f64>,
 }
 
+/// The Jacobians `K = ∂r/∂q` (`n × n_q`) and `C = ∂r/∂q̇` (`n × n`, row-major) of the
+/// residual `r = M q̈ − f` by central differences (step `1e-6 max(|x|, 1)` in each
+/// coordinate and speed), `dynamics` giving `(M, f)` at a state.
+pub(super) fn central_jacobians(
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    k_out: &mut [f64],
+    c_out: &mut [f64],
+    mut dynamics: impl FnMut(&[f64], &[f64]) -> (Vec<f64>, Vec<f64>),
+) {
+    let (nq, n) = (q.len(), qd.len());
+    let mut residual = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+        let (m, f) = dynamics(q, qd);
+        (0..n)
+            .map(|i| (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i])
+            .collect()
+    };
+    for (which, out, cols) in [(0, &mut *k_out, nq), (1, &mut *c_out, n)] {
+        for col in 0..cols {
+            let base = if which == 0 { q[col] } else { qd[col] };
+            let h = 1e-6 * base.abs().max(1.0);
+            let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
+            let x = if which == 0 { &mut qp } else { &mut qdp };
+            x[col] = base + h;
+            let rp = residual(&qp, &qdp);
+            let x = if which == 0 { &mut qp } else { &mut qdp };
+            x[col] = base - h;
+            let rm = residual(&qp, &qdp);
+            for row in 0..n {
+                out[row * cols + col] = (rp[row] - rm[row]) / (2.0 * h);
+            }
+        }
+    }
+}
+
 impl GenericModel {
     /// Binds `params` (in the order of `model.params`) with the default [`Options`].
     pub fn new(model: &ModelSpec, params: &[f64]) -> Result<GenericModel, String> {
@@ -388,31 +424,11 @@ impl GenericModel {
             n * nq,
             n * n
         );
-        let mut m = vec![0.0; n * n];
-        let mut f = vec![0.0; n];
-        let mut residual = |s: &mut GenericModel, q: &[f64], qd: &[f64], out: &mut [f64]| {
-            s.mass_matrix_and_forcing(t, q, qd, u, &mut m, &mut f);
-            for i in 0..n {
-                out[i] = (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i];
-            }
-        };
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        for (which, out, cols) in [(0, &mut *k_out, nq), (1, &mut *c_out, n)] {
-            for col in 0..cols {
-                let base = if which == 0 { q[col] } else { qd[col] };
-                let h = 1e-6 * base.abs().max(1.0);
-                let (mut qp, mut qdp) = (q.to_vec(), qd.to_vec());
-                let x = if which == 0 { &mut qp } else { &mut qdp };
-                x[col] = base + h;
-                residual(self, &qp, &qdp, &mut rp);
-                let x = if which == 0 { &mut qp } else { &mut qdp };
-                x[col] = base - h;
-                residual(self, &qp, &qdp, &mut rm);
-                for row in 0..n {
-                    out[row * cols + col] = (rp[row] - rm[row]) / (2.0 * h);
-                }
-            }
-        }
+        central_jacobians(q, qd, qdd, k_out, c_out, |q, qd| {
+            let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+            self.mass_matrix_and_forcing(t, q, qd, u, &mut m, &mut f);
+            (m, f)
+        });
     }
 
     /// The kinematic equations `q̇ = N(q) qd`: each coordinate's rate from the speeds
@@ -460,8 +476,8 @@ impl GenericModel {
     /// they determine (Newton, as the generated code does).
     pub fn normalize(&mut self, q: &mut [f64]) {
         self.normalize_quaternions(q);
-        let loops: Vec<(Expr, usize, Vec<Expr>)> = (self.data.constraints.iter())
-            .filter_map(|c| c.position.map(|p| (p, c.dependent, c.row.clone())))
+        let loops: Vec<(Expr, usize, usize)> = (self.data.constraints.iter().enumerate())
+            .filter_map(|(i, c)| c.position.map(|p| (p, c.dependent, i)))
             .collect();
         if loops.is_empty() {
             return;
@@ -475,7 +491,9 @@ impl GenericModel {
                 .eval(0.0, q, &zero, &s.zero_u, &[], &mut s.values);
             let v = &s.values;
             let f: Vec<f64> = loops.iter().map(|l| v.get(l.0)).collect();
-            let j = nalgebra::DMatrix::from_fn(m, m, |i, k| v.get(loops[i].2[loops[k].1]));
+            let rows = &s.data.constraints;
+            let j =
+                nalgebra::DMatrix::from_fn(m, m, |i, k| v.get(rows[loops[i].2].row[loops[k].1]));
             (f, j)
         };
         let norm = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>();

@@ -205,50 +205,18 @@ impl GenericBound {
         reduce::expand(g, t, q, qd)
     }
 
-    /// Central differences of the reduced residual `M̃ u̇_I − f̃` (as
-    /// [`GenericModel::linearization`] does for the full one).
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "the state, its accelerations and two outputs"
-    )]
-    fn reduced_linearization(
+    /// `f(model, constraints solved)` at the state: the evaluation of all speeds that a
+    /// constrained model's method reduces.
+    fn with_full<R>(
         &self,
         t: f64,
         q: &[f64],
         qd: &[f64],
-        qdd: &[f64],
-        u: &[f64],
-        k_out: &mut [f64],
-        c_out: &mut [f64],
-    ) {
-        let (nq, n) = (q.len(), qd.len());
-        let residual = |q: &[f64], qd: &[f64]| -> Vec<f64> {
-            let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
-            self.reduced(t, q, qd, u, &mut m, &mut f);
-            (0..n)
-                .map(|i| (0..n).map(|j| m[i * n + j] * qdd[j]).sum::<f64>() - f[i])
-                .collect()
-        };
-        for col in 0..nq {
-            let h = 1e-6 * q[col].abs().max(1.0);
-            let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
-            qp[col] += h;
-            qm[col] -= h;
-            let (rp, rm) = (residual(&qp, qd), residual(&qm, qd));
-            for row in 0..n {
-                k_out[row * nq + col] = (rp[row] - rm[row]) / (2.0 * h);
-            }
-        }
-        for col in 0..n {
-            let h = 1e-6 * qd[col].abs().max(1.0);
-            let (mut vp, mut vm) = (qd.to_vec(), qd.to_vec());
-            vp[col] += h;
-            vm[col] -= h;
-            let (rp, rm) = (residual(q, &vp), residual(q, &vm));
-            for row in 0..n {
-                c_out[row * n + col] = (rp[row] - rm[row]) / (2.0 * h);
-            }
-        }
+        f: impl FnOnce(&mut GenericModel, &Expanded) -> R,
+    ) -> R {
+        let mut g = self.lock();
+        let e = self.expand(&mut g, t, q, qd);
+        f(&mut g, &e)
     }
 
     /// The reduced mass matrix and forcing.
@@ -261,12 +229,12 @@ impl GenericBound {
         m_out: &mut [f64],
         f_out: &mut [f64],
     ) {
-        let mut g = self.lock();
-        let e = self.expand(&mut g, t, q, qd);
-        let n = e.full.len();
-        let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
-        g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
-        e.reduce(&m, &f, m_out, f_out);
+        self.with_full(t, q, qd, |g, e| {
+            let n = e.full.len();
+            let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+            g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
+            e.reduce(&m, &f, m_out, f_out);
+        });
     }
 }
 
@@ -308,12 +276,11 @@ impl BoundModel for GenericBound {
     }
     fn coordinate_forces(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, t, q, qd);
-            let mut full = vec![0.0; e.full.len()];
-            g.coordinate_forces(t, q, &e.full, u, &mut full);
-            out.copy_from_slice(&e.project(&full));
-            return;
+            return self.with_full(t, q, qd, |g, e| {
+                let mut full = vec![0.0; e.full.len()];
+                g.coordinate_forces(t, q, &e.full, u, &mut full);
+                out.copy_from_slice(&e.project(&full));
+            });
         }
         self.lock().coordinate_forces(t, q, qd, u, out);
     }
@@ -330,9 +297,7 @@ impl BoundModel for GenericBound {
     }
     fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, 0.0, q, qd);
-            return g.kinetic_energy(q, &e.full);
+            return self.with_full(0.0, q, qd, |g, e| g.kinetic_energy(q, &e.full));
         }
         self.lock().kinetic_energy(q, qd)
     }
@@ -344,17 +309,15 @@ impl BoundModel for GenericBound {
     }
     fn point_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, 0.0, q, qd);
-            return g.point_velocities(q, &e.full, out);
+            return self.with_full(0.0, q, qd, |g, e| g.point_velocities(q, &e.full, out));
         }
         self.lock().point_velocities(q, qd, out);
     }
     fn body_angular_velocities(&self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, 0.0, q, qd);
-            return g.body_angular_velocities(q, &e.full, out);
+            return self.with_full(0.0, q, qd, |g, e| {
+                g.body_angular_velocities(q, &e.full, out);
+            });
         }
         self.lock().body_angular_velocities(q, qd, out);
     }
@@ -363,27 +326,25 @@ impl BoundModel for GenericBound {
     }
     fn point_accelerations(&self, q: &[f64], qd: &[f64], qdd: &[f64], out: &mut [[f64; 3]]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, 0.0, q, qd);
-            let acc = e.full_rates(qdd);
-            return g.point_accelerations(q, &e.full, &acc, out);
+            return self.with_full(0.0, q, qd, |g, e| {
+                g.point_accelerations(q, &e.full, &e.full_rates(qdd), out);
+            });
         }
         self.lock().point_accelerations(q, qd, qdd, out);
     }
     fn input_matrix(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], out: &mut [f64]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, t, q, qd);
-            let (n, ni) = (e.full.len(), u.len());
-            let mut full = vec![0.0; n * ni];
-            g.input_matrix(t, q, &e.full, u, &mut full);
-            for k in 0..ni {
-                let col: Vec<f64> = (0..n).map(|r| full[r * ni + k]).collect();
-                for (i, x) in e.project(&col).into_iter().enumerate() {
-                    out[i * ni + k] = x;
+            return self.with_full(t, q, qd, |g, e| {
+                let (n, ni) = (e.full.len(), u.len());
+                let mut full = vec![0.0; n * ni];
+                g.input_matrix(t, q, &e.full, u, &mut full);
+                for k in 0..ni {
+                    let col: Vec<f64> = (0..n).map(|r| full[r * ni + k]).collect();
+                    for (i, x) in e.project(&col).into_iter().enumerate() {
+                        out[i * ni + k] = x;
+                    }
                 }
-            }
-            return;
+            });
         }
         self.lock().input_matrix(t, q, qd, u, out);
     }
@@ -398,25 +359,29 @@ impl BoundModel for GenericBound {
         c_out: &mut [f64],
     ) {
         if self.constrained() {
-            return self.reduced_linearization(t, q, qd, qdd, u, k_out, c_out);
+            // Central differences of the reduced residual, as for the full one.
+            let n = qd.len();
+            return super::central_jacobians(q, qd, qdd, k_out, c_out, |q, qd| {
+                let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+                self.reduced(t, q, qd, u, &mut m, &mut f);
+                (m, f)
+            });
         }
         self.lock().linearization(t, q, qd, qdd, u, k_out, c_out);
     }
     fn kinematics(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, 0.0, q, qd);
-            return g.kinematics(q, &e.full, out);
+            return self.with_full(0.0, q, qd, |g, e| g.kinematics(q, &e.full, out));
         }
         self.lock().kinematics(q, qd, out);
     }
     fn dependent_speeds(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
         if self.constrained() {
-            let mut g = self.lock();
-            let e = self.expand(&mut g, t, q, qd);
-            for (o, &k) in out.iter_mut().zip(&e.dep) {
-                *o = e.full[k];
-            }
+            self.with_full(t, q, qd, |_, e| {
+                for (o, &k) in out.iter_mut().zip(&e.dep) {
+                    *o = e.full[k];
+                }
+            });
         }
     }
     fn constraint_forces(
@@ -431,19 +396,19 @@ impl BoundModel for GenericBound {
         if !self.constrained() {
             return;
         }
-        let mut g = self.lock();
-        let e = self.expand(&mut g, t, q, qd);
-        let n = e.full.len();
-        let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
-        g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
-        let acc = e.full_rates(qdd);
-        // λ = B_D⁻ᵀ (M u̇ − f)_D.
-        let r: Vec<f64> = (e.dep.iter())
-            .map(|&k| (0..n).map(|l| m[k * n + l] * acc[l]).sum::<f64>() - f[k])
-            .collect();
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (0..r.len()).map(|j| e.binv[(j, i)] * r[j]).sum();
-        }
+        self.with_full(t, q, qd, |g, e| {
+            let n = e.full.len();
+            let (mut m, mut f) = (vec![0.0; n * n], vec![0.0; n]);
+            g.mass_matrix_and_forcing(t, q, &e.full, u, &mut m, &mut f);
+            let acc = e.full_rates(qdd);
+            // λ = B_D⁻ᵀ (M u̇ − f)_D.
+            let r: Vec<f64> = (e.dep.iter())
+                .map(|&k| (0..n).map(|l| m[k * n + l] * acc[l]).sum::<f64>() - f[k])
+                .collect();
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = (0..r.len()).map(|j| e.binv[(j, i)] * r[j]).sum();
+            }
+        });
     }
     fn normalize(&self, q: &mut [f64]) {
         self.lock().normalize(q);

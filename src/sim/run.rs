@@ -176,16 +176,14 @@ impl System<'_> {
         }
         // The equations see unit quaternions (the integrated ones drift by the
         // integrator's error only: their rates are tangent to the unit sphere) and
-        // closed loops assembled; the scenario's formulas see the coordinates' rates.
-        self.model.normalize(&mut self.q);
+        // closed loops assembled (a model with either has speeds that are not its rates).
         if !self.rates {
-            self.model.kinematics(&self.q, &self.qd, &mut self.qdot);
+            self.model.normalize(&mut self.q);
         }
         // Driven coordinates are functions of t only; inputs may use the whole state, so
         // evaluate once for the driven values, then once more on the completed state.
         let (formulas, p) = (&self.sc.formulas, &self.p);
-        let rates = if self.rates { &self.qd } else { &self.qdot };
-        formulas.eval(t, &self.q, rates, &[], p, &mut self.values);
+        formulas.eval(t, &self.q, &self.qd, &[], p, &mut self.values);
         let mut cause = None;
         for (k, d) in self.sc.driven.iter().enumerate() {
             self.q[d.coord] = self.values.get(d.exprs[0]);
@@ -201,6 +199,10 @@ impl System<'_> {
         }
         if cause.is_none() && !y.iter().all(|x| x.is_finite()) {
             cause = Some(Cause::State);
+        }
+        // The coordinates' rates (the scenario's formulas see them, `eval` integrates them).
+        if !self.rates {
+            self.model.kinematics(&self.q, &self.qd, &mut self.qdot);
         }
         self.u.iter_mut().for_each(|x| *x = 0.0);
         if !self.sc.inputs.is_empty() {
@@ -277,7 +279,7 @@ impl System<'_> {
                 dy[k] = self.qd[i];
             }
         } else {
-            self.model.kinematics(&self.q, &self.qd, &mut self.qdot);
+            // `state` formed the coordinates' rates.
             for (k, &i) in self.free.iter().enumerate() {
                 dy[k] = self.qdot[i];
             }

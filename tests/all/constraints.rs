@@ -85,7 +85,12 @@ fn a_rolling_disk_conserves_its_energy() {
 
 /// Upright rolling at spin rate ω is stable when ω² > g / (3 r) (the classical result for
 /// a thin uniform disk); below it the lean grows at `λ² = (4/5)(g/r − 3 ω²)`, which at
-/// ω = 0 is the disk falling over about its contact point.
+/// ω = 0 is the disk falling over about its contact point. By hand, to first order about
+/// upright rolling: the heading's angular momentum about the contact point gives
+/// `(m r²/4) ψ'' = −(m r²/2) ω θ'` (the axle's gyroscopic couple less the mass centre's
+/// turn), so `ψ' = −2 ω θ`; the lean about the contact line, `(5/4) m r² θ'' =
+/// m g r θ + (3/2) m r² ω ψ'` (gravity, and the gyroscopic and centripetal moments of the
+/// turn), then gives `θ'' = (4/5)(g/r − 3 ω²) θ`.
 #[test]
 fn upright_rolling_is_stable_above_the_classical_speed() {
     use kanegen::analysis::commands::{Setup, modes_command};

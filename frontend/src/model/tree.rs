@@ -672,16 +672,10 @@ impl Chain {
             None => self.trans,
         };
         let frame = Frame {
-            parent: self.current,
             rot,
             trans,
-            dof: None,
-            fixed_rot: self.rot,
-            fixed_trans: self.trans,
-            body: None,
-            joint: Some(self.joint),
-            mount: None,
             spin: Some(spin),
+            ..self.fixed_frame()
         };
         self.push(b, frames, frame);
         self.rot = ident(&mut b.arena);
