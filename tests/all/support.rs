@@ -172,3 +172,26 @@ pub fn energy_drift_of_run(name: &str, model: &str, initial: &str, duration: f64
     let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
     drift / e[0].abs().max(1.0)
 }
+
+/// The path of an outside tool the tests use, from the environment variable `var` that
+/// `.ci/setup` prints (`KANEGEN_PYTHON`, `KANEGEN_CHROMIUM`), or the command `fallback` if
+/// it runs. `None` (after a message) when neither is there, so a plain `cargo test` skips
+/// the test; under `KANEGEN_REQUIRE_TOOLS` (set by `.ci/test`) a missing tool fails it.
+pub fn tool(var: &str, fallback: &str) -> Option<std::path::PathBuf> {
+    if let Some(p) = std::env::var_os(var).filter(|p| !p.is_empty()) {
+        return Some(p.into());
+    }
+    let runs = Command::new(fallback)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if runs {
+        return Some(fallback.into());
+    }
+    assert!(
+        std::env::var_os("KANEGEN_REQUIRE_TOOLS").is_none(),
+        "{var} is not set and `{fallback}` does not run (run the tests with .ci/test)"
+    );
+    eprintln!("skipped: {var} is not set and `{fallback}` does not run (see .ci/setup)");
+    None
+}
