@@ -88,6 +88,11 @@ impl Cli {
                 out: string(m, "out"),
                 json: m.get_flag("json"),
                 solver: SolverChoice::from_matches(m),
+                view: m.get_flag("view").then(|| crate::view::ViewOptions {
+                    beams: optional(m, "exaggerate"),
+                    absorbers: optional(m, "exaggerate"),
+                    max_frames: one(m, "frames"),
+                }),
             },
             Some(("modes", m)) => Command::Modes {
                 model: string(m, "model"),
@@ -319,6 +324,24 @@ fn simulate_command() -> clap::Command {
         .args([
             positional("scenario", "SCENARIO", SCENARIO_HELP),
             out_option("Output folder"),
+            flag(
+                "view",
+                "Also write DIR/<stem>.html: an animated 3-D view of the run (one self-contained page)",
+            ),
+            option(
+                "exaggerate",
+                "FACTOR",
+                "With --view: draw beam deflections and absorber strokes this many times larger (default: chosen so they show)",
+            )
+            .value_parser(value_parser!(f64))
+            .requires("view"),
+            option(
+                "frames",
+                "N",
+                "With --view: show at most N samples (every k-th sample and the last)",
+            )
+            .value_parser(value_parser!(usize))
+            .default_value("5000"),
             json_flag(),
         ])
         .arg(SolverChoice::arg())
@@ -647,6 +670,8 @@ enum Command {
         out: String,
         json: bool,
         solver: SolverChoice,
+        /// `--view`: write the 3-D view too, so made.
+        view: Option<crate::view::ViewOptions>,
     },
     Modes {
         model: String,
@@ -769,7 +794,8 @@ fn dispatch(cli: Cli) -> Result<String, Failure> {
             out,
             json,
             solver,
-        } => simulate(&scenario, &out, json, solver.get()),
+            view,
+        } => simulate(&scenario, &out, json, solver.get(), view.as_ref()),
         command => dispatch_report(command).map_err(Failure::from),
     }
 }
@@ -1145,7 +1171,13 @@ fn list_text() -> String {
 
 /// `simulate`: runs the scenario, writes its CSV and plot and reports the summary; a run
 /// that stops early still writes and reports what it computed, and fails.
-fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<String, Failure> {
+fn simulate(
+    arg: &str,
+    out: &str,
+    json: bool,
+    solver: Option<Solver>,
+    view: Option<&crate::view::ViewOptions>,
+) -> Result<String, Failure> {
     use crate::sim::{report, run};
     let (_, sc) = crate::analysis::study::Study::open(arg, solver)?;
     let start = std::time::Instant::now();
@@ -1155,7 +1187,12 @@ fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let duration = sc.duration;
-    let traj = run::run(&sc, &mut |t| {
+    let run = if view.is_some() {
+        run::run_recording
+    } else {
+        run::run
+    };
+    let traj = run(&sc, &mut |t| {
         if start.elapsed().as_millis() > 300 {
             bar.set_position((t / duration * 1000.0) as u64);
             bar.set_message(format!("{t:.2}"));
@@ -1174,6 +1211,16 @@ fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<
         report::plot(&traj, &sc, &format!("{} ({})", sc.name, sc.model.name())),
     )
     .map_err(|e| format!("cannot write `{svg_path}`: {e}"))?;
+    let html_path = format!("{out}/{}.html", sc.name);
+    let exaggeration = match view {
+        Some(opts) if !traj.t.is_empty() => {
+            let scene = crate::view::Scene::build(&sc, &traj, opts)?;
+            std::fs::write(&html_path, crate::view::html(&scene))
+                .map_err(|e| format!("cannot write `{html_path}`: {e}"))?;
+            Some(scene.exaggeration)
+        }
+        _ => None,
+    };
     let text = if json {
         let mut doc = json!({
             "scenario": sc.name, "model": sc.model.name(), "solver": sc.model.solver(), "csv": csv_path, "plot": svg_path,
@@ -1183,6 +1230,9 @@ fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<
         });
         if let Some((i, v)) = sc.tuned {
             doc["tuned"] = json!({"parameter": sc.model.parameters()[i], "value": v});
+        }
+        if let Some((beams, absorbers)) = exaggeration {
+            doc["view"] = json!({"html": html_path, "exaggeration": {"beams": beams, "absorbers": absorbers}});
         }
         format!("{doc}\n")
     } else {
@@ -1204,7 +1254,12 @@ fn simulate(arg: &str, out: &str, json: bool, solver: Option<Solver>) -> Result<
             s += "summary (peaks with their absolute time; settling, decay and steady in s after their window's start `from`):\n";
             s += &report::summary_text(&sc, &summary);
         }
-        s += &format!("wrote {csv_path} and {svg_path}\n");
+        match exaggeration {
+            Some(_) => {
+                s += &format!("wrote {csv_path}, {svg_path} and {html_path} (the 3-D view)\n")
+            }
+            None => s += &format!("wrote {csv_path} and {svg_path}\n"),
+        }
         s
     };
     match &traj.error {

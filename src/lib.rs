@@ -28,3 +28,4 @@ pub use kanegen_derive;
 pub use kanegen_frontend;
 pub use kanegen_models;
 pub mod sim;
+pub mod view;

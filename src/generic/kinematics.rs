@@ -378,25 +378,122 @@ pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
     v
 }
 
+/// The modal coordinates of `geom` at `q` into `k.u` (rates zero), and the material
+/// point of features `feat`: (`s`, its position in the frame, ...) as [`beam_point`].
+fn beam_at(geom: &super::bind::BeamGeom, feat: &[f64], q: &[f64], k: &mut Kin) -> (f64, V3) {
+    let n = geom.n();
+    for (j, &c) in geom.coords.iter().enumerate() {
+        k.u[j] = q[c];
+        k.ud[j] = 0.0;
+    }
+    let (s, rho, _) = beam_point(
+        geom,
+        feat,
+        &k.u[..n],
+        &k.ud[..n],
+        &mut k.bu,
+        &mut k.bud,
+        &mut k.d,
+    );
+    (s, rho)
+}
+
+/// A slider absorber's attachment point `R` and particle `P` at `q`, in its frame's
+/// coordinates.
+fn slider_points(
+    base: &Base,
+    offset: f64,
+    dir: &Direction,
+    coord: usize,
+    q: &[f64],
+    k: &mut Kin,
+) -> (V3, V3) {
+    let rho0 = match base {
+        Base::Rigid(r) => *r,
+        Base::Beam { geom, feat } => beam_at(geom, feat, q, k).1,
+    };
+    let tau = offset + q[coord];
+    let rho = match dir {
+        Direction::Fixed(e) => rho0 + tau * *e,
+        Direction::Normal { axis, defl, slope } => {
+            let a: f64 = slope.iter().zip(&k.u).map(|(s, u)| s * u).sum();
+            rho0 + tau * super::dynamics::beam_normal(*axis, *defl, a).0
+        }
+    };
+    (rho0, rho)
+}
+
+/// The attachment point `R` and the particle `P` of every slider absorber, in ground
+/// coordinates (after [`frames`] at `q`), in the order of the model's absorbers.
+pub fn slider_positions(data: &Data, k: &mut Kin, q: &[f64]) -> Vec<([f64; 3], [f64; 3])> {
+    let mut out = Vec::new();
+    for el in &data.elements {
+        if let Kind::Slider {
+            base,
+            offset,
+            dir,
+            coord,
+            ..
+        } = &el.kind
+        {
+            let (r, p) = slider_points(base, *offset, dir, *coord, q, k);
+            let (rot, o) = (k.rot[el.frame], k.origin[el.frame]);
+            out.push(((o + rot.mul_vec(r)).0, (o + rot.mul_vec(p)).0));
+        }
+    }
+    out
+}
+
+/// Where each load acts and its force, both in ground coordinates (after [`frames`] at
+/// `q`, with `values` of the formulas at the state), in the order of the model's loads.
+pub fn load_arrows(
+    data: &Data,
+    k: &mut Kin,
+    values: &crate::formulas::Values,
+    q: &[f64],
+) -> Vec<([f64; 3], [f64; 3])> {
+    let mut out = Vec::with_capacity(data.loads.len());
+    for ld in &data.loads {
+        let f = V3([
+            values.get(ld.force[0]),
+            values.get(ld.force[1]),
+            values.get(ld.force[2]),
+        ]);
+        let (rot, o) = (k.rot[ld.frame], k.origin[ld.frame]);
+        let (at, force) = match &ld.beam {
+            None => (ld.at, f),
+            Some(bl) => {
+                // The section's turns at the material point, as the forcing takes them.
+                let mut r = M3::IDENTITY;
+                for (normal, coefs) in &bl.turns {
+                    let theta: f64 = coefs.iter().map(|&(c, s)| s * q[c]).sum();
+                    let mut e = V3::ZERO;
+                    e[*normal] = 1.0;
+                    r = r.mul_mat(&M3::rotation(e, Some(*normal), theta));
+                }
+                let rho = beam_at(&bl.geom, &bl.feat, q, k).1;
+                (rho, if bl.section { r.mul_vec(f) } else { f })
+            }
+        };
+        let ground = match ld.components_in {
+            Some(c) => k.rot[c].mul_vec(force),
+            None => rot.mul_vec(force),
+        };
+        out.push(((o + rot.mul_vec(at)).0, ground.0));
+    }
+    out
+}
+
+/// Origins of the bodies' frames in ground coordinates (after [`frames`] at `q`).
+pub fn body_origins(data: &Data, k: &Kin, out: &mut [[f64; 3]]) {
+    for (o, &f) in out.iter_mut().zip(&data.bodies) {
+        *o = k.origin[f].0;
+    }
+}
+
 /// Mass and first moment (about its frame's origin, frame coordinates) of an element at
 /// `q`.
 fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3) {
-    let beam = |geom: &super::bind::BeamGeom, feat: &[f64], k: &mut Kin| {
-        let n = geom.n();
-        for (j, &c) in geom.coords.iter().enumerate() {
-            k.u[j] = q[c];
-            k.ud[j] = 0.0;
-        }
-        beam_point(
-            geom,
-            feat,
-            &k.u[..n],
-            &k.ud[..n],
-            &mut k.bu,
-            &mut k.bud,
-            &mut k.d,
-        )
-    };
     match &el.kind {
         Kind::Points {
             geom,
@@ -405,7 +502,7 @@ fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3
         } => {
             let (mut m, mut h) = (0.0, V3::ZERO);
             for (j, &w) in weights.iter().enumerate() {
-                let (s, rho, _) = beam(geom, &feats[j * geom.stride..(j + 1) * geom.stride], k);
+                let (s, rho) = beam_at(geom, &feats[j * geom.stride..(j + 1) * geom.stride], q, k);
                 m += w * s * s;
                 h += (w * s) * rho;
             }
@@ -418,18 +515,7 @@ fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3
             dir,
             coord,
         } => {
-            let rho0 = match base {
-                Base::Rigid(r) => *r,
-                Base::Beam { geom, feat } => beam(geom, feat, k).1,
-            };
-            let tau = offset + q[*coord];
-            let rho = match dir {
-                Direction::Fixed(e) => rho0 + tau * *e,
-                Direction::Normal { axis, defl, slope } => {
-                    let a: f64 = slope.iter().zip(&k.u).map(|(s, u)| s * u).sum();
-                    rho0 + tau * super::dynamics::beam_normal(*axis, *defl, a).0
-                }
-            };
+            let (_, rho) = slider_points(base, *offset, dir, *coord, q, k);
             (*mass, *mass * rho)
         }
     }

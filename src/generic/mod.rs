@@ -359,6 +359,37 @@ impl GenericModel {
         kinematics::body_rotations(&self.data, &self.kin, out);
     }
 
+    /// Origins of the bodies' frames (ground excluded) in ground coordinates.
+    pub fn body_origins(&mut self, q: &[f64], out: &mut [[f64; 3]]) {
+        self.check_coords(q);
+        self.check_out(out.len(), self.n_bodies(), "body");
+        kinematics::frames(&self.data, &mut self.kin, q, None, None);
+        kinematics::body_origins(&self.data, &self.kin, out);
+    }
+
+    /// The attachment point `R` and the particle `P` of each slider absorber, in ground
+    /// coordinates, in the order of the model's absorbers.
+    pub fn slider_positions(&mut self, q: &[f64]) -> Vec<([f64; 3], [f64; 3])> {
+        self.check_coords(q);
+        kinematics::frames(&self.data, &mut self.kin, q, None, None);
+        kinematics::slider_positions(&self.data, &mut self.kin, q)
+    }
+
+    /// Where each of the model's loads acts and its force at the state, both in ground
+    /// coordinates.
+    pub fn load_arrows(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+    ) -> Vec<([f64; 3], [f64; 3])> {
+        self.check(q, qd, u);
+        self.formulas.eval(t, q, qd, u, &[], &mut self.values);
+        kinematics::frames(&self.data, &mut self.kin, q, None, None);
+        kinematics::load_arrows(&self.data, &mut self.kin, &self.values, q)
+    }
+
     /// Angular velocities of the bodies (ground excluded) in the ground frame.
     pub fn body_angular_velocities(&mut self, q: &[f64], qd: &[f64], out: &mut [[f64; 3]]) {
         self.check_coords(q);

@@ -22,6 +22,13 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// One row of outputs per sample.
     pub rows: Vec<Vec<f64>>,
+    /// The coordinates `q` at each sample, when the run was asked to record them
+    /// ([`run_recording`]; empty otherwise).
+    pub states: Vec<Vec<f64>>,
+    /// The speeds `u` at each sample, recorded with `states`.
+    pub rates: Vec<Vec<f64>>,
+    /// The inputs at each sample, recorded with `states`.
+    pub inputs: Vec<Vec<f64>>,
     /// Why the run stopped early, if it did (time and cause).
     pub error: Option<String>,
     /// Integrator counters.
@@ -515,6 +522,16 @@ impl System<'_> {
 /// whose `tune` section has not run (`kanegen::analysis::study::apply_tune`) is not run:
 /// its tuned parameter would silently keep its default.
 pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
+    run_with(sc, progress, false)
+}
+
+/// [`run`], also recording the coordinates, speeds and inputs at every sample
+/// ([`Trajectory::states`], [`Trajectory::rates`], [`Trajectory::inputs`]), as the 3-D view needs them.
+pub fn run_recording(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
+    run_with(sc, progress, true)
+}
+
+fn run_with(sc: &Scenario, progress: &mut dyn FnMut(f64), record: bool) -> Trajectory {
     let mut traj = Trajectory {
         names: sc.outputs.iter().map(|o| o.0.clone()).collect(),
         units: sc.units.clone(),
@@ -545,6 +562,7 @@ pub fn run(sc: &Scenario, progress: &mut dyn FnMut(f64)) -> Trajectory {
         buf: vec![0.0; ny],
         dy: vec![0.0; ny],
         row: Vec::new(),
+        record,
     };
     let mut h0 = 0.0;
     for w in breakpoints(sc).windows(2) {
@@ -696,6 +714,8 @@ struct Sampler {
     buf: Vec<f64>,
     dy: Vec<f64>,
     row: Vec<f64>,
+    /// Whether to record the coordinates and inputs of each sample.
+    record: bool,
 }
 
 impl Sampler {
@@ -712,7 +732,6 @@ impl Sampler {
         }
     }
 
-    /// Evaluates the outputs of the pending samples into `traj`.
     /// Evaluates the outputs of the pending samples into `traj`; the first output that is
     /// not finite (at a finite state, e.g. the effort of a driven coordinate whose forcing
     /// overflows) is an error, with its name and time.
@@ -731,6 +750,11 @@ impl Sampler {
             }
             traj.t.push(t);
             traj.rows.push(self.row.clone());
+            if self.record {
+                traj.states.push(sys.q.clone());
+                traj.rates.push(sys.qd.clone());
+                traj.inputs.push(sys.u.clone());
+            }
         }
         bad
     }

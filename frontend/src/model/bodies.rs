@@ -10,7 +10,15 @@ use crate::geometry::Mat3;
 use crate::schema::{Fields, Formula};
 use crate::yaml::{self, Yaml};
 
-const BODY_FIELDS: &[&str] = &["name", "mass", "com", "inertia", "beam", "point_masses"];
+const BODY_FIELDS: &[&str] = &[
+    "name",
+    "mass",
+    "com",
+    "inertia",
+    "beam",
+    "point_masses",
+    "visual",
+];
 
 /// A point mass as read.
 pub(super) struct MassSpec {
@@ -36,6 +44,7 @@ pub(super) fn read_bodies(b: &mut Builder, top: &Fields<'_>) -> Bodies {
         com: [b.arena.zero(); 3],
         inertia: [[b.arena.zero(); 3]; 3],
         frame: 0,
+        visual: None,
     };
     let mut bodies = Bodies {
         list: vec![ground],
@@ -102,6 +111,7 @@ fn declare_body<'y>(
         com: [zero; 3],
         inertia: [[zero; 3]; 3],
         frame: 0,
+        visual: None,
     });
     bodies.spans.push(n.span.clone());
     Some(f)
@@ -134,6 +144,10 @@ fn read_body(b: &mut Builder, f: &Fields<'_>, id: BodyId, body: &mut Body) {
     }
     if let Some(y) = f.get("point_masses") {
         read_point_masses(b, y, &f.path("point_masses"), id);
+    }
+    if let Some(y) = f.get("visual") {
+        let beam = f.get("beam").is_some();
+        body.visual = super::visuals::read_visual(b, y, &f.path("visual"), &body.name, beam);
     }
     if let Some(y) = f.get("mass")
         && let Some(fm) = b.r.formula(y, &f.path("mass"))

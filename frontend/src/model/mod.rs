@@ -22,6 +22,7 @@ mod joints;
 mod params;
 mod points;
 mod tree;
+mod visuals;
 
 pub use constants::{Constants, Derived};
 
@@ -113,6 +114,50 @@ pub struct Body {
     pub inertia: Mat3,
     /// The body's frame.
     pub frame: FrameId,
+    /// How the 3-D view draws it, as written (`visual:`); `None`: the view's default.
+    pub visual: Option<Visual>,
+}
+
+/// A body's `visual:`: what the 3-D view draws for it. Every field is optional; the
+/// view's defaults fill in the rest (a box of the body's inertia, a beam's centre line).
+#[derive(Clone, Debug, Default)]
+pub struct Visual {
+    /// The shape (`None`: the default for the body).
+    pub shape: Option<VisualShape>,
+    /// Sizes (parameters): a box's three edge lengths along the body axes; a cylinder's
+    /// radius and length; a sphere's radius; a beam's radius.
+    pub size: Vec<Expr>,
+    /// Centre of the shape in the body frame (default: the centre of mass).
+    pub at: Option<Vec3>,
+    /// A cylinder's axis (a body axis; default `x`).
+    pub axis: Option<usize>,
+    /// Colour (red, green, blue).
+    pub colour: Option<[u8; 3]>,
+}
+
+/// A shape the 3-D view draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VisualShape {
+    /// A box.
+    Box,
+    /// A circular cylinder.
+    Cylinder,
+    /// A sphere.
+    Sphere,
+    /// Nothing (the body is not drawn; its joints and points still are).
+    None,
+}
+
+impl VisualShape {
+    /// The name as written in a model file.
+    pub fn name(self) -> &'static str {
+        match self {
+            VisualShape::Box => "box",
+            VisualShape::Cylinder => "cylinder",
+            VisualShape::Sphere => "sphere",
+            VisualShape::None => "none",
+        }
+    }
 }
 
 /// Kind of a joint degree of freedom.
