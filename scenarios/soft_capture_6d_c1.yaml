@@ -8,7 +8,7 @@ events:
 duration: 60
 output_step: 0.01
 integrator: {method: rk4, step: 0.01}
-outputs: [x0, y0, z0, a0, b0, c0, ax1, ay1, az1, sz1, ax2, ay2, az2, sz2, x0_d, y0_d, z0_d, a0_d, b0_d, c0_d, base.wx, base.wy, base.wz, energy]
+outputs: [x0, y0, z0, a0, b0, c0, ax1, ay1, az1, sz1, ax2, ay2, az2, sz2, x0_d, y0_d, z0_d, a0_d, b0_d, c0_d, base.wx, base.wy, base.wz, end.x, end.y, end.z, energy]
 summary:
   - {name: x0_d_steady, output: x0_d, steady: 0.001, from: 0.01}
   - {name: y0_d_steady, output: y0_d, steady: 0.001, from: 0.01}
