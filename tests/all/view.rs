@@ -395,3 +395,78 @@ fn the_shipped_studies_are_drawn_and_follow_the_csv_in_a_browser() {
     check_in_browser(&exe, &html, &csv, ["end.x", "end.y", "end.z"], &[0.0, 40.0]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A model of every kind of thing the view draws (a free base, a beam carrying an absorber
+/// and a body on a joint at its tip, named points, an impulse, a load), with `visual:`
+/// entries: drawn without errors, the tool's point where the CSV says.
+const FLOATING_ARM: &str = "\
+parameters: {L: 1.2, F: 0}
+inputs: [push]
+bodies:
+  - name: base
+    mass: 50
+    inertia: [5, 6, 7]
+    visual: {shape: cylinder, radius: 0.3, length: 0.4, axis: z, colour: \"#808890\"}
+  - name: arm
+    beam: {length: L, mass: 2, EI: 40, axis: x, deflection: y, modes: 2, coordinates: [u1, u2]}
+    visual: {radius: 0.02, colour: orange}
+  - name: tool
+    mass: 0.5
+    com: [0.1, 0, 0]
+    inertia: [0.001, 0.002, 0.002]
+    visual: {shape: sphere, radius: 0.05, at: [0.1, 0, 0], colour: red}
+joints:
+  - {name: float, kind: free, parent: ground, child: base, coordinates: [x, y, z, a, b, c]}
+  - {name: shoulder, kind: revolute, parent: base, child: arm, origin: [0.3, 0, 0], axis: z, coordinate: th}
+  - {name: wrist, kind: revolute, parent: arm, child: tool, at: L, axis: z, coordinate: ph}
+absorbers:
+  - {name: damper, body: arm, at: L/2, mass: 0.1, coordinate: s, spring: 20, damper: 0.5}
+forces:
+  - {body: tool, at: [0.1, 0, 0], force: [0, push, 0]}
+points:
+  - {name: end, body: tool, at: [0.2, 0, 0]}
+  - {name: mid, body: arm, at: L/2}
+";
+
+const FLOATING_ARM_RUN: &str = "\
+model: MODEL
+initial: {th_d: 0.5}
+events:
+  - at: 0.2
+    impulse: {point: mid, frame: arm, direction: [0, 1, 0], magnitude: 0.3}
+  - {at: 0.5, duration: 0.1, load: {push: 5}}
+duration: 1
+output_step: 0.01
+integrator: {method: dopri5, rtol: 1e-9, atol: 1e-12}
+outputs: [end.x, end.y, end.z, u1, s]
+plot: [u1, s]
+";
+
+#[test]
+fn a_free_base_with_a_beam_an_absorber_and_visuals_is_drawn_without_errors() {
+    let dir = temp_dir("floating");
+    let model = dir.join("floating_arm.yaml");
+    std::fs::write(&model, FLOATING_ARM).unwrap();
+    let sc = dir.join("floating_arm_run.yaml");
+    std::fs::write(
+        &sc,
+        FLOATING_ARM_RUN.replace("MODEL", model.to_str().unwrap()),
+    )
+    .unwrap();
+    let (_, html, csv) = simulate_with_view(&sc, &dir, &["--exaggerate", "1"]);
+    let s = scene_of(&std::fs::read_to_string(&html).unwrap());
+    let shapes: Vec<&str> = (s["bodies"].as_array().unwrap().iter())
+        .map(|b| b["shape"].as_str().unwrap())
+        .collect();
+    assert_eq!(shapes, ["cylinder", "none", "sphere"]);
+    assert_eq!(s["bodies"][0]["colour"], "#808890");
+    assert_eq!(s["beams"][0]["colour"], "#e09030");
+    assert_eq!(s["beams"][0]["radius"], 0.02);
+    assert_eq!(s["loads"]["count"], 1);
+    assert_eq!(s["arrows"].as_array().unwrap().len(), 1);
+    let Some(exe) = tool("KANEGEN_CHROMIUM", "chromium") else {
+        return;
+    };
+    check_in_browser(&exe, &html, &csv, ["end.x", "end.y", "end.z"], &[0.55, 0.9]);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -3,7 +3,7 @@
 
 use super::builder::{Builder, Scope};
 use super::{Visual, VisualShape};
-use crate::diagnostics::ModelError;
+use crate::diagnostics::{ModelError, Span};
 use crate::schema::Formula;
 use crate::yaml::Yaml;
 
@@ -150,8 +150,8 @@ pub(super) fn read_visual(
         Some(y) => Some(b.vec3(y, &f.path("at"), Scope::Params)?),
         None => None,
     };
-    let colour = match f.get("colour") {
-        Some(y) => Some(colour(b, y, &f.path("colour"))?),
+    let colour = match f.entries().iter().find(|e| e.0 == "colour") {
+        Some(&(_, key, y)) => Some(colour(b, y, key.span.clone(), &f.path("colour"))?),
         None => None,
     };
     ok.then_some(Visual {
@@ -173,8 +173,8 @@ fn list(keys: &[&str]) -> String {
     }
 }
 
-/// A colour: `#rrggbb`, `#rgb` or one of [`COLOURS`].
-fn colour(b: &mut Builder, y: &Yaml, path: &str) -> Option<[u8; 3]> {
+/// A colour: `#rrggbb`, `#rgb` or one of [`COLOURS`] (`key`: where its field is named).
+fn colour(b: &mut Builder, y: &Yaml, key: Span, path: &str) -> Option<[u8; 3]> {
     let text = b.r.text(y, path)?;
     let t = text.trim();
     let hex = |s: &str| u8::from_str_radix(s, 16).ok();
@@ -194,7 +194,7 @@ fn colour(b: &mut Builder, y: &Yaml, path: &str) -> Option<[u8; 3]> {
     };
     if parsed.is_none() && t.is_empty() {
         b.err(
-            ModelError::new("the colour is empty", Some(y.span.clone()), path)
+            ModelError::new("the colour is empty", Some(key), path)
                 .help("a `#` starts a YAML comment: quote the colour, `colour: \"#d08030\"`"),
         );
         return None;
