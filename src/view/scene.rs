@@ -186,7 +186,7 @@ impl Scene {
         let mut points = Vec::with_capacity(shown.len());
         let mut drawn = BBox::default();
         let plotted: Vec<usize> = sc.plot.clone();
-        for &k in &shown {
+        for (row, &k) in shown.iter().enumerate() {
             let mut q = traj.states[k].clone();
             for &c in &modal {
                 q[c] *= beams;
@@ -214,7 +214,6 @@ impl Scene {
                 f.extend(p.map(round));
             }
             if n_loads > 0 {
-                let row = shown.iter().position(|&s| s == k).unwrap_or(0);
                 let at = g.load_arrows(traj.t[k], &q, &traj.rates[k], &traj.inputs[k]);
                 for (l, (p, _)) in at.iter().enumerate() {
                     let force = forces[row][l];
@@ -399,7 +398,7 @@ fn symbol_values(spec: &ModelSpec, params: &[f64]) -> Vec<f64> {
 /// The factor that makes a largest deflection `ratio` (of its reference length) about
 /// `target`: 1, 2 or 5 times a power of ten, never below 1.
 fn visible_factor(ratio: f64, target: f64) -> f64 {
-    if !(ratio > 0.0) || ratio >= target / 1.5 {
+    if ratio.is_nan() || ratio <= 0.0 || ratio >= target / 1.5 {
         return 1.0;
     }
     let f = (target / ratio).min(1e6);
@@ -479,9 +478,9 @@ impl Default for BBox {
 impl BBox {
     fn add(&mut self, p: [f64; 3]) {
         if p.iter().all(|x| x.is_finite()) {
-            for i in 0..3 {
-                self.lo[i] = self.lo[i].min(p[i]);
-                self.hi[i] = self.hi[i].max(p[i]);
+            for (i, &x) in p.iter().enumerate() {
+                self.lo[i] = self.lo[i].min(x);
+                self.hi[i] = self.hi[i].max(x);
             }
         }
     }
@@ -612,7 +611,8 @@ fn inertia_box(
     let m = ev(b.mass);
     let inertia = Matrix3::from_fn(|i, j| ev(b.inertia[i][j]));
     let scale = inertia.abs().max();
-    if !(m > 0.0) || !(scale > 1e-12 * m * radius * radius) {
+    let tiny = scale.is_nan() || scale <= 1e-12 * m * radius * radius;
+    if m.is_nan() || m <= 0.0 || tiny {
         return (vec![0.03 * radius], [0.0, 0.0, 0.0, 1.0]);
     }
     let eig = SymmetricEigen::new(inertia);
@@ -749,4 +749,83 @@ fn impulse_arrows(
         }));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_factor_makes_small_deflections_visible_and_leaves_large_ones() {
+        // 1/7 of the length is wanted: 0.1 % needs about 143, rounded down to 100.
+        assert_eq!(visible_factor(1e-3, 1.0 / 7.0), 100.0);
+        assert_eq!(visible_factor(0.02, 1.0 / 7.0), 5.0);
+        assert_eq!(visible_factor(0.05, 1.0 / 7.0), 2.0);
+        assert_eq!(visible_factor(0.2, 1.0 / 7.0), 1.0);
+        assert_eq!(visible_factor(0.0, 1.0 / 7.0), 1.0);
+        assert_eq!(visible_factor(f64::NAN, 1.0 / 7.0), 1.0);
+    }
+
+    #[test]
+    fn quaternions_turn_as_their_matrices() {
+        // A quarter turn about z: x → y.
+        let r = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+        let q = quaternion(&r);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        for (a, b) in q.iter().zip([0.0, 0.0, h, h]) {
+            assert!((a - b).abs() < 1e-15, "{q:?}");
+        }
+    }
+
+    /// The box of a uniform box's inertia is that box, turned as its principal axes.
+    #[test]
+    fn the_inertia_box_of_a_box_is_the_box() {
+        let mut a = kanegen_frontend::symbolic::ExprArena::new();
+        let (m, e) = (3.0, [0.4, 0.2, 0.1]);
+        let moment = |i: usize| {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            m * (e[j] * e[j] + e[k] * e[k]) / 12.0
+        };
+        let zero = a.zero();
+        let mut inertia = [[zero; 3]; 3];
+        for (i, row) in inertia.iter_mut().enumerate() {
+            row[i] = a.float(moment(i));
+        }
+        let body = kanegen_frontend::model::Body {
+            name: "b".into(),
+            mass: a.float(m),
+            com: [zero; 3],
+            inertia,
+            frame: 0,
+            visual: None,
+        };
+        let ev = |x| a.eval(x, &[]);
+        let (edges, rot) = inertia_box(&body, &ev, 1.0, 0.0);
+        // Along the principal axes in some order: the same three edges.
+        let mut got = edges.clone();
+        got.sort_by(f64::total_cmp);
+        for (g, w) in got.iter().zip([0.1, 0.2, 0.4]) {
+            assert!((g - w).abs() < 1e-12, "{edges:?}");
+        }
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            rot[3], rot[0], rot[1], rot[2],
+        ));
+        // Each turned edge lies along the body axis of the same length.
+        for (k, &len) in edges.iter().enumerate() {
+            let mut v = nalgebra::Vector3::zeros();
+            v[k] = 1.0;
+            let w = q * v;
+            let axis = e.iter().position(|&x| (x - len).abs() < 1e-12).unwrap();
+            assert!((w[axis].abs() - 1.0).abs() < 1e-12, "{w:?}");
+        }
+        // A longer box than its attachments shrinks to their extent; a point mass is a
+        // ball.
+        let (short, _) = inertia_box(&body, &ev, 1.0, 0.2);
+        assert!((short.iter().copied().fold(0.0, f64::max) - 0.2).abs() < 1e-12);
+        let point = kanegen_frontend::model::Body {
+            inertia: [[zero; 3]; 3],
+            ..body
+        };
+        assert_eq!(inertia_box(&point, &ev, 1.0, 0.0).0.len(), 1);
+    }
 }
