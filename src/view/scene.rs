@@ -236,6 +236,8 @@ impl Scene {
             points.push(kin.points[..n_user_points].to_vec());
             frames.push(f);
         }
+        // Whether everything moves in a plane: the positions only, before the shapes.
+        let positions = drawn;
         // The bodies' extents in their frames: their attachments at q = 0.
         let mut spans = vec![0.0f64; nb];
         {
@@ -286,7 +288,7 @@ impl Scene {
         let radius = radius.max(drawn.radius());
         let centre = drawn.centre();
         let up = up_direction(&spec, &ev);
-        let camera = camera_for(&drawn, centre, radius, up);
+        let camera = camera_for(&positions, centre, radius, up);
         let t: Vec<f64> = shown.iter().map(|&k| traj.t[k]).collect();
         let arrows = impulse_arrows(sc, traj, &shown, &mut g, &kin);
 
@@ -656,8 +658,8 @@ fn up_direction(
 }
 
 /// The camera: looking at the centre, from far enough that the scene's sphere fits
-/// (vertical field of view 40°); a planar scene is seen square on, any other from above
-/// and aside.
+/// (vertical field of view 40°); a scene whose positions `b` lie in a plane is seen
+/// square on, any other from above and aside.
 fn camera_for(
     b: &BBox,
     centre: [f64; 3],
