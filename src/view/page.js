@@ -60,17 +60,18 @@ scene.add(sun);
 const camera = new THREE.PerspectiveCamera(S.camera.fov, 1, R * 1e-3, R * 100);
 camera.up.copy(V(S.camera.up));
 
-// A grid: in the plane of a planar scene behind it, else under the scene.
+// A grid: in the plane of a planar scene behind it, else at the scene's lowest point.
 {
-  const size = Math.pow(10, Math.ceil(Math.log10(4 * R)));
+  const nice = (x) => { const p = Math.pow(10, Math.floor(Math.log10(x))); const m = x / p; return (m <= 1 ? 1 : m <= 2 ? 2 : m <= 5 ? 5 : 10) * p; };
+  const size = nice(4 * R);
   const grid = new THREE.GridHelper(size, 20, 0x3a424e, 0x2c323b);
   const target = V(S.camera.target);
   const look = V(S.camera.position).sub(target).normalize();
   const planar = Math.max(Math.abs(look.x), Math.abs(look.y), Math.abs(look.z)) > 0.999;
   const normal = planar ? look : V(S.up);
   grid.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), normal);
-  const below = planar ? -0.05 * R : -1.05 * R;
-  grid.position.copy(target).add(normal.clone().multiplyScalar(below));
+  const along = planar ? -0.05 * R : S.floor - normal.dot(target);
+  grid.position.copy(target).add(normal.clone().multiplyScalar(along));
   scene.add(grid);
 }
 

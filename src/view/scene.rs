@@ -169,8 +169,17 @@ impl Scene {
         let hold = (sc.duration / 50.0).max(3.0 * dt);
         let mut forces = Vec::with_capacity(shown.len());
         let mut f_max = 0.0f64;
-        for &k in &shown {
-            let (q, u) = (&traj.states[k], &traj.rates[k]);
+        // The rates the loads' formulas see: the recorded speeds, or (a constrained model,
+        // whose recorded speeds are the independent ones) zero.
+        let zero_rates = vec![0.0; g.n_q()];
+        let rates = |k: usize| -> &[f64] {
+            match &traj.rates[k] {
+                r if r.len() == zero_rates.len() => r,
+                _ => &zero_rates,
+            }
+        };
+        for &k in shown.iter().filter(|_| n_loads > 0) {
+            let (q, u) = (&traj.states[k], rates(k));
             let f: Vec<[f64; 3]> = (g.load_arrows(traj.t[k], q, u, &traj.inputs[k]).into_iter())
                 .map(|(_, f)| f)
                 .collect();
@@ -214,7 +223,7 @@ impl Scene {
                 f.extend(p.map(round));
             }
             if n_loads > 0 {
-                let at = g.load_arrows(traj.t[k], &q, &traj.rates[k], &traj.inputs[k]);
+                let at = g.load_arrows(traj.t[k], &q, rates(k), &traj.inputs[k]);
                 for (l, (p, _)) in at.iter().enumerate() {
                     let force = forces[row][l];
                     let on = f_max > 0.0 && norm(force) > 1e-9 * f_max;
@@ -309,6 +318,7 @@ impl Scene {
             "radius": radius,
             "centre": centre,
             "up": up,
+            "floor": floor(&drawn, up),
             "camera": {"position": camera.0, "target": camera.1, "up": camera.2, "fov": camera.3},
             "exaggeration": {"beams": beams, "absorbers": absorbers},
             "bodies": bodies.iter().map(|b| json!({
@@ -461,6 +471,20 @@ impl Kinematics {
     }
 }
 
+/// The lowest of the box's corners along `up` (where the view puts its grid).
+fn floor(b: &BBox, up: [f64; 3]) -> f64 {
+    if b.empty() {
+        return 0.0;
+    }
+    (0..8)
+        .map(|c| {
+            let p: [f64; 3] =
+                std::array::from_fn(|i| if c >> i & 1 == 0 { b.lo[i] } else { b.hi[i] });
+            p[0] * up[0] + p[1] * up[1] + p[2] * up[2]
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// An axis-aligned bounding box.
 #[derive(Clone, Copy, Debug)]
 struct BBox {
@@ -582,12 +606,8 @@ fn body_shapes(
                 };
             }
             None => {
-                let (size, rotation) = inertia_box(b, ev, radius, spans[i - 1]);
-                if size.len() == 1 {
-                    shape.shape = "sphere";
-                } else {
-                    shape.shape = "box";
-                }
+                let (kind, size, rotation) = inertia_shape(b, ev, radius, spans[i - 1]);
+                shape.shape = kind;
                 shape.size = size;
                 shape.rotation = rotation;
                 if vis.and_then(|v| v.at).is_none() {
@@ -600,46 +620,84 @@ fn body_shapes(
     out
 }
 
-/// The uniform box with the principal moments of `b` about its centre of mass (edges and
-/// orientation), edges at least a fortieth of the scene and a twentieth of the longest,
-/// shrunk (same proportions) to the body's extent `span` when it is longer; a sphere (one
-/// size, its radius) for a point mass.
-fn inertia_box(
+/// The uniform solid with the principal moments of `b` about its centre of mass: a
+/// circular cylinder when two moments are equal and the third fits one (a disk, a rod:
+/// radius and length, its axis three.js's `y`), else a box (edges); turned along the
+/// principal axes. Sizes at least a fortieth of the scene and a twentieth of the largest,
+/// shrunk (same proportions) to the body's extent `span` when it is larger; a ball (its
+/// radius) for a point mass.
+fn inertia_shape(
     b: &kanegen_frontend::model::Body,
     ev: &dyn Fn(kanegen_frontend::symbolic::Expr) -> f64,
     radius: f64,
     span: f64,
-) -> (Vec<f64>, [f64; 4]) {
+) -> (&'static str, Vec<f64>, [f64; 4]) {
     let m = ev(b.mass);
     let inertia = Matrix3::from_fn(|i, j| ev(b.inertia[i][j]));
     let scale = inertia.abs().max();
     let tiny = scale.is_nan() || scale <= 1e-12 * m * radius * radius;
     if m.is_nan() || m <= 0.0 || tiny {
-        return (vec![0.03 * radius], [0.0, 0.0, 0.0, 1.0]);
+        return ("sphere", vec![0.03 * radius], [0.0, 0.0, 0.0, 1.0]);
     }
     let eig = SymmetricEigen::new(inertia);
-    let mut axes = eig.eigenvectors;
-    if axes.determinant() < 0.0 {
-        axes.column_mut(2).neg_mut();
-    }
     let l = eig.eigenvalues;
-    let mut edges: Vec<f64> = (0..3)
-        .map(|k| {
-            let (a, c) = ((k + 1) % 3, (k + 2) % 3);
-            (6.0 * (l[a] + l[c] - l[k]) / m).max(0.0).sqrt()
-        })
-        .collect();
-    let mut longest = edges.iter().copied().fold(0.0, f64::max);
-    if span > 0.0 && longest > span {
-        edges.iter_mut().for_each(|e| *e *= span / longest);
-        longest = span;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * scale;
+    // The axis of symmetry: the moment unlike the other two (equal ones).
+    let axis = (0..3).find(|&k| {
+        let (a, c) = ((k + 1) % 3, (k + 2) % 3);
+        close(l[a], l[c]) && !close(l[k], l[a])
+    });
+    let cylinder = axis.and_then(|k| {
+        let p = l[(k + 1) % 3];
+        let r2 = 2.0 * l[k] / m;
+        let h2 = 12.0 * p / m - 3.0 * r2;
+        (h2 >= -1e-9 * (r2 + 12.0 * p / m)).then(|| (k, r2.sqrt(), h2.max(0.0).sqrt()))
+    });
+    let e = eig.eigenvectors;
+    let (shape, mut size, axes) = match cylinder {
+        Some((k, r, h)) => {
+            // Columns: three.js's x, y (the cylinder's axis), z in body coordinates.
+            let (x, y) = (e.column((k + 1) % 3).into_owned(), e.column(k).into_owned());
+            let axes = Matrix3::from_columns(&[x, y, x.cross(&y)]);
+            ("cylinder", vec![r, h], axes)
+        }
+        None => {
+            let edges = (0..3)
+                .map(|k| {
+                    let (a, c) = ((k + 1) % 3, (k + 2) % 3);
+                    (6.0 * (l[a] + l[c] - l[k]) / m).max(0.0).sqrt()
+                })
+                .collect();
+            let mut axes = e;
+            if axes.determinant() < 0.0 {
+                axes.column_mut(2).neg_mut();
+            }
+            ("box", edges, axes)
+        }
+    };
+    // The extents along the shape's axes (a cylinder's are its diameter and length).
+    let extent = |size: &[f64]| -> f64 {
+        match shape {
+            "cylinder" => (2.0 * size[0]).max(size[1]),
+            _ => size.iter().copied().fold(0.0, f64::max),
+        }
+    };
+    let mut largest = extent(&size);
+    if span > 0.0 && largest > span {
+        size.iter_mut().for_each(|x| *x *= span / largest);
+        largest = span;
     }
-    for e in &mut edges {
-        *e = e.max(0.05 * longest).max(0.025 * radius);
+    let least = (0.05 * largest).max(0.025 * radius);
+    match shape {
+        "cylinder" => {
+            size[0] = size[0].max(0.5 * least);
+            size[1] = size[1].max(least);
+        }
+        _ => size.iter_mut().for_each(|x| *x = x.max(least)),
     }
     let rot = nalgebra::Rotation3::from_matrix_unchecked(axes);
     let q = nalgebra::UnitQuaternion::from_rotation_matrix(&rot);
-    (edges, [q.i, q.j, q.k, q.w])
+    (shape, size, [q.i, q.j, q.k, q.w])
 }
 
 /// Up in the picture: against gravity, else the ground's `y`.
@@ -802,7 +860,8 @@ mod tests {
             visual: None,
         };
         let ev = |x| a.eval(x, &[]);
-        let (edges, rot) = inertia_box(&body, &ev, 1.0, 0.0);
+        let (kind, edges, rot) = inertia_shape(&body, &ev, 1.0, 0.0);
+        assert_eq!(kind, "box");
         // Along the principal axes in some order: the same three edges.
         let mut got = edges.clone();
         got.sort_by(f64::total_cmp);
@@ -822,12 +881,58 @@ mod tests {
         }
         // A longer box than its attachments shrinks to their extent; a point mass is a
         // ball.
-        let (short, _) = inertia_box(&body, &ev, 1.0, 0.2);
+        let (_, short, _) = inertia_shape(&body, &ev, 1.0, 0.2);
         assert!((short.iter().copied().fold(0.0, f64::max) - 0.2).abs() < 1e-12);
         let point = kanegen_frontend::model::Body {
             inertia: [[zero; 3]; 3],
             ..body
         };
-        assert_eq!(inertia_box(&point, &ev, 1.0, 0.0).0.len(), 1);
+        assert_eq!(inertia_shape(&point, &ev, 1.0, 0.0).0, "sphere");
+    }
+
+    /// The solid of a uniform cylinder's inertia (radius 0.3, length 0.5, along z) is that
+    /// cylinder, its axis (three.js's y) turned onto z; a rod's is a thin cylinder.
+    #[test]
+    fn the_inertia_shape_of_a_cylinder_is_the_cylinder() {
+        let mut a = kanegen_frontend::symbolic::ExprArena::new();
+        let (m, r, h) = (2.0, 0.3, 0.5);
+        let zero = a.zero();
+        let perp = m * (3.0 * r * r + h * h) / 12.0;
+        let mut inertia = [[zero; 3]; 3];
+        inertia[0][0] = a.float(perp);
+        inertia[1][1] = a.float(perp);
+        inertia[2][2] = a.float(m * r * r / 2.0);
+        let body = kanegen_frontend::model::Body {
+            name: "c".into(),
+            mass: a.float(m),
+            com: [zero; 3],
+            inertia,
+            frame: 0,
+            visual: None,
+        };
+        let ev = |x| a.eval(x, &[]);
+        let (kind, size, rot) = inertia_shape(&body, &ev, 1.0, 0.0);
+        assert_eq!(kind, "cylinder");
+        assert!(
+            (size[0] - r).abs() < 1e-12 && (size[1] - h).abs() < 1e-12,
+            "{size:?}"
+        );
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            rot[3], rot[0], rot[1], rot[2],
+        ));
+        let y = q * nalgebra::Vector3::y();
+        assert!((y.z.abs() - 1.0).abs() < 1e-12, "{y:?}");
+        // A rod along x (no moment about it): a cylinder along x, as thin as allowed.
+        let mut rod = body.clone();
+        rod.inertia[2][2] = a.float(perp);
+        rod.inertia[0][0] = zero;
+        let ev = |x| a.eval(x, &[]);
+        let (kind, size, rot) = inertia_shape(&rod, &ev, 1.0, 0.0);
+        assert_eq!(kind, "cylinder");
+        assert!((size[1] - (12.0 * perp / m).sqrt()).abs() < 1e-12 && size[0] < 0.1 * size[1]);
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            rot[3], rot[0], rot[1], rot[2],
+        ));
+        assert!(((q * nalgebra::Vector3::y()).x.abs() - 1.0).abs() < 1e-12);
     }
 }

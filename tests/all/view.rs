@@ -153,8 +153,9 @@ fn the_page_embeds_everything_and_the_csv_positions() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Runs headless Chromium on `url` with a window of 1100 × 700 and `args`; its stdout.
-fn chromium(exe: &Path, url: &str, args: &[&str]) -> Vec<u8> {
+/// Runs headless Chromium on `url` with a window of 1100 × 700 and `args`; its stdout and
+/// stderr.
+fn chromium(exe: &Path, url: &str, args: &[&str]) -> (Vec<u8>, String) {
     let profile = tempdir_for_profile();
     let out = Command::new(exe)
         .args([
@@ -181,7 +182,10 @@ fn chromium(exe: &Path, url: &str, args: &[&str]) -> Vec<u8> {
         "chromium failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    out.stdout
+    (
+        out.stdout,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 fn tempdir_for_profile() -> PathBuf {
@@ -196,9 +200,18 @@ fn tempdir_for_profile() -> PathBuf {
     d
 }
 
-/// The page's status after it has drawn (the `data-` attributes of its body).
+/// The page's status after it has drawn (the `data-` attributes of its body), and what it
+/// wrote to the console besides the software renderer's notes.
 fn status(exe: &Path, url: &str) -> Value {
-    let dom = String::from_utf8(chromium(exe, url, &["--dump-dom"])).unwrap();
+    let (dom, log) = chromium(
+        exe,
+        url,
+        &["--dump-dom", "--enable-logging=stderr", "--v=0"],
+    );
+    let dom = String::from_utf8(dom).unwrap();
+    let console: Vec<&str> = (log.lines())
+        .filter(|l| l.contains(":CONSOLE") && !l.contains("GL Driver Message"))
+        .collect();
     let body = &dom[dom.find("<body").expect("a body")..];
     let body = &body[..body.find('>').unwrap()];
     let attr = |name: &str| -> Option<String> {
@@ -213,6 +226,7 @@ fn status(exe: &Path, url: &str) -> Value {
         "errors": parse("errors"),
         "canvas": parse("canvas"),
         "frame": parse("frame"),
+        "console": console,
     })
 }
 
