@@ -334,6 +334,7 @@ fn simulate_command() -> clap::Command {
                 "With --view: draw beam deflections and absorber strokes this many times larger (default: chosen so they show)",
             )
             .value_parser(value_parser!(f64))
+            .allow_hyphen_values(true)
             .requires("view"),
             option(
                 "frames",

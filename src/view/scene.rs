@@ -90,6 +90,13 @@ pub struct Scene {
 impl Scene {
     /// The scene of the run `traj` (with its recorded states) of `sc`.
     pub fn build(sc: &Scenario, traj: &Trajectory, opts: &ViewOptions) -> Result<Scene, String> {
+        for f in [opts.beams, opts.absorbers].into_iter().flatten() {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(format!(
+                    "--exaggerate {f}: the factor must be a positive number"
+                ));
+            }
+        }
         if traj.states.len() != traj.t.len() || traj.t.is_empty() {
             return Err("the run recorded no states to show (run it with run_recording)".into());
         }

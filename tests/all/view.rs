@@ -146,6 +146,29 @@ fn the_page_embeds_everything_and_the_csv_positions() {
         }
     }
     assert!(worst < 2e-5, "shown tip against the CSV: {worst:e}");
+    // A factor must be positive; it needs --view.
+    for bad in ["0", "-2", "nan"] {
+        let o = kanegen(&[
+            "simulate",
+            sc.to_str().unwrap(),
+            "--view",
+            "--out",
+            dir.to_str().unwrap(),
+            "--exaggerate",
+            bad,
+        ]);
+        assert!(!o.status.success());
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("the factor must be a positive number"),
+            "{bad}"
+        );
+    }
+    let o = kanegen(&["simulate", sc.to_str().unwrap(), "--exaggerate", "2"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--exaggerate without --view is a usage error"
+    );
     // Without a factor, the small deflection is drawn larger, and the page says so.
     let (report, _, _) = simulate_with_view(&sc, &dir, &[]);
     let beams = report["view"]["exaggeration"]["beams"].as_f64().unwrap();
