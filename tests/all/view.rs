@@ -424,6 +424,16 @@ fn the_shipped_studies_are_drawn_and_follow_the_csv_in_a_browser() {
     );
     let moved = ((a[0][0] - a[1][0]).powi(2) + (a[0][1] - a[1][1]).powi(2)).sqrt();
     assert!(moved > 20.0, "the tip moved {moved} px from 10 s to 30 s");
+    // Opened without a time, the page plays: after 3 s (the browser's virtual time) it
+    // shows a later sample.
+    let url = format!("file://{}", html.display());
+    let (dom, _) = chromium(&exe, &url, &["--virtual-time-budget=3000", "--dump-dom"]);
+    let dom = String::from_utf8(dom).unwrap();
+    let frame: usize = (dom.split("data-frame=\"").nth(1))
+        .and_then(|r| r.split('"').next())
+        .and_then(|f| f.parse().ok())
+        .expect("the page's frame");
+    assert!(frame > 10, "the page did not play: frame {frame}");
     let (_, html, csv) = simulate_with_view(
         &root.join("scenarios/soft_capture_6d_c1.yaml"),
         &dir,
