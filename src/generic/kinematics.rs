@@ -247,20 +247,7 @@ fn local_at(
     match at {
         PointAt::Rigid(at) => (*at, V3::ZERO, V3::ZERO),
         PointAt::Beam { geom, feat } => {
-            let n = geom.n();
-            for (j, &c) in geom.coords.iter().enumerate() {
-                k.u[j] = q[c];
-                k.ud[j] = qd.map_or(0.0, |v| v[c]);
-            }
-            let (_, rho, bias) = beam_point(
-                geom,
-                feat,
-                &k.u[..n],
-                &k.ud[..n],
-                &mut k.bu,
-                &mut k.bud,
-                &mut k.d,
-            );
+            let (_, rho, bias) = beam_at(geom, feat, q, qd, k);
             let (mut rd, mut rdd) = (V3::ZERO, bias);
             for (j, &c) in geom.coords.iter().enumerate() {
                 rd += k.ud[j] * k.d[j];
@@ -378,15 +365,22 @@ pub fn potential_energy(data: &Data, k: &mut Kin, q: &[f64]) -> f64 {
     v
 }
 
-/// The modal coordinates of `geom` at `q` into `k.u` (rates zero), and the material
-/// point of features `feat`: (`s`, its position in the frame, ...) as [`beam_point`].
-fn beam_at(geom: &super::bind::BeamGeom, feat: &[f64], q: &[f64], k: &mut Kin) -> (f64, V3) {
+/// The modal coordinates of `geom` at `q` into `k.u` and their rates (`qd`, or zero) into
+/// `k.ud`, and the material point of features `feat`: `s`, its position in the frame and
+/// its bias acceleration, as [`beam_point`] gives them (its partial velocities in `k.d`).
+fn beam_at(
+    geom: &super::bind::BeamGeom,
+    feat: &[f64],
+    q: &[f64],
+    qd: Option<&[f64]>,
+    k: &mut Kin,
+) -> (f64, V3, V3) {
     let n = geom.n();
     for (j, &c) in geom.coords.iter().enumerate() {
         k.u[j] = q[c];
-        k.ud[j] = 0.0;
+        k.ud[j] = qd.map_or(0.0, |v| v[c]);
     }
-    let (s, rho, _) = beam_point(
+    beam_point(
         geom,
         feat,
         &k.u[..n],
@@ -394,8 +388,7 @@ fn beam_at(geom: &super::bind::BeamGeom, feat: &[f64], q: &[f64], k: &mut Kin) -
         &mut k.bu,
         &mut k.bud,
         &mut k.d,
-    );
-    (s, rho)
+    )
 }
 
 /// A slider absorber's attachment point `R` and particle `P` at `q`, in its frame's
@@ -410,7 +403,7 @@ fn slider_points(
 ) -> (V3, V3) {
     let rho0 = match base {
         Base::Rigid(r) => *r,
-        Base::Beam { geom, feat } => beam_at(geom, feat, q, k).1,
+        Base::Beam { geom, feat } => beam_at(geom, feat, q, None, k).1,
     };
     let tau = offset + q[coord];
     let rho = match dir {
@@ -471,7 +464,7 @@ pub fn load_arrows(
                     e[*normal] = 1.0;
                     r = r.mul_mat(&M3::rotation(e, Some(*normal), theta));
                 }
-                let rho = beam_at(&bl.geom, &bl.feat, q, k).1;
+                let rho = beam_at(&bl.geom, &bl.feat, q, None, k).1;
                 (rho, if bl.section { r.mul_vec(f) } else { f })
             }
         };
@@ -502,7 +495,13 @@ fn element_moment(el: &super::bind::Element, q: &[f64], k: &mut Kin) -> (f64, V3
         } => {
             let (mut m, mut h) = (0.0, V3::ZERO);
             for (j, &w) in weights.iter().enumerate() {
-                let (s, rho) = beam_at(geom, &feats[j * geom.stride..(j + 1) * geom.stride], q, k);
+                let (s, rho, _) = beam_at(
+                    geom,
+                    &feats[j * geom.stride..(j + 1) * geom.stride],
+                    q,
+                    None,
+                    k,
+                );
                 m += w * s * s;
                 h += (w * s) * rho;
             }

@@ -822,6 +822,28 @@ fn impulse_arrows(
 mod tests {
     use super::*;
 
+    /// A body of mass `m` at its frame's origin with the principal moments `moments`
+    /// along its axes.
+    fn body_with(
+        a: &mut kanegen_frontend::symbolic::ExprArena,
+        m: f64,
+        moments: [f64; 3],
+    ) -> kanegen_frontend::model::Body {
+        let zero = a.zero();
+        let mut inertia = [[zero; 3]; 3];
+        for (i, row) in inertia.iter_mut().enumerate() {
+            row[i] = a.float(moments[i]);
+        }
+        kanegen_frontend::model::Body {
+            name: "b".into(),
+            mass: a.float(m),
+            com: [zero; 3],
+            inertia,
+            frame: 0,
+            visual: None,
+        }
+    }
+
     #[test]
     fn the_factor_makes_small_deflections_visible_and_leaves_large_ones() {
         // 1/7 of the length is wanted: 0.1 % needs about 143, rounded down to 100.
@@ -853,19 +875,8 @@ mod tests {
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
             m * (e[j] * e[j] + e[k] * e[k]) / 12.0
         };
+        let body = body_with(&mut a, m, [moment(0), moment(1), moment(2)]);
         let zero = a.zero();
-        let mut inertia = [[zero; 3]; 3];
-        for (i, row) in inertia.iter_mut().enumerate() {
-            row[i] = a.float(moment(i));
-        }
-        let body = kanegen_frontend::model::Body {
-            name: "b".into(),
-            mass: a.float(m),
-            com: [zero; 3],
-            inertia,
-            frame: 0,
-            visual: None,
-        };
         let ev = |x| a.eval(x, &[]);
         let (kind, edges, rot) = inertia_shape(&body, &ev, 1.0, 0.0);
         assert_eq!(kind, "box");
@@ -903,20 +914,8 @@ mod tests {
     fn the_inertia_shape_of_a_cylinder_is_the_cylinder() {
         let mut a = kanegen_frontend::symbolic::ExprArena::new();
         let (m, r, h) = (2.0, 0.3, 0.5);
-        let zero = a.zero();
         let perp = m * (3.0 * r * r + h * h) / 12.0;
-        let mut inertia = [[zero; 3]; 3];
-        inertia[0][0] = a.float(perp);
-        inertia[1][1] = a.float(perp);
-        inertia[2][2] = a.float(m * r * r / 2.0);
-        let body = kanegen_frontend::model::Body {
-            name: "c".into(),
-            mass: a.float(m),
-            com: [zero; 3],
-            inertia,
-            frame: 0,
-            visual: None,
-        };
+        let body = body_with(&mut a, m, [perp, perp, m * r * r / 2.0]);
         let ev = |x| a.eval(x, &[]);
         let (kind, size, rot) = inertia_shape(&body, &ev, 1.0, 0.0);
         assert_eq!(kind, "cylinder");
@@ -930,9 +929,7 @@ mod tests {
         let y = q * nalgebra::Vector3::y();
         assert!((y.z.abs() - 1.0).abs() < 1e-12, "{y:?}");
         // A rod along x (no moment about it): a cylinder along x, as thin as allowed.
-        let mut rod = body.clone();
-        rod.inertia[2][2] = a.float(perp);
-        rod.inertia[0][0] = zero;
+        let rod = body_with(&mut a, m, [0.0, perp, perp]);
         let ev = |x| a.eval(x, &[]);
         let (kind, size, rot) = inertia_shape(&rod, &ev, 1.0, 0.0);
         assert_eq!(kind, "cylinder");
