@@ -531,17 +531,19 @@ impl SolverChoice {
 enum Format {
     Text,
     Latex,
+    Sympy,
 }
 
 impl ValueEnum for Format {
     fn value_variants<'a>() -> &'a [Self] {
-        &[Format::Text, Format::Latex]
+        &[Format::Text, Format::Latex, Format::Sympy]
     }
 
     fn to_possible_value(&self) -> Option<PossibleValue> {
         Some(PossibleValue::new(match self {
             Format::Text => "text",
             Format::Latex => "latex",
+            Format::Sympy => "sympy",
         }))
     }
 }
@@ -813,6 +815,7 @@ fn dispatch_report(command: Command) -> Result<String, String> {
             let format = match format {
                 Format::Text => kanegen_derive::text::Format::Text,
                 Format::Latex => kanegen_derive::text::Format::Latex,
+                Format::Sympy => return derive_sympy(&model, stats, partials, small.is_some()),
             };
             if partials {
                 partials_conflict(stats, small.as_deref(), order)
@@ -1011,6 +1014,18 @@ fn derive_partials(
         "{doc}
 "
     ))
+}
+
+/// `derive --format sympy`: the exact equations of `model` as one JSON document that
+/// SymPy reads (`kanegen_derive::sympy`; `--json` changes nothing, it is JSON already).
+fn derive_sympy(model: &str, stats: bool, partials: bool, small: bool) -> Result<String, String> {
+    if stats || partials || small {
+        return Err("--format sympy writes the exact equations; it does not combine with --stats, --partials or --small".into());
+    }
+    let source = resolve(model)?;
+    let (mut m, eq) = kanegen_derive::derive_checked(source.text(), source.origin())
+        .map_err(|e| e.to_string())?;
+    Ok(kanegen_derive::sympy::document(&mut m, &eq))
 }
 
 /// The highest truncation order `derive --order` accepts.

@@ -80,4 +80,5 @@ fn overflow(yaml: &str, origin: &str) -> ModelErrors {
 
 pub mod mass_integrals;
 pub mod partials;
+pub mod sympy;
 pub mod text;
