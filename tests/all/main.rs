@@ -24,3 +24,4 @@ mod simulate;
 mod spatial_beams;
 mod speeds;
 mod support;
+mod sympy_export;

@@ -1,0 +1,69 @@
+"""The round trip of `tests/all/sympy_export.rs`: reads the cases (JSON on stdin: a list of
+{"name", "document", "cases": [{"t", "q", "u", "inputs", "params"}]}, `u` the independent
+speeds), parses each document with SymPy (kanegen_sympy.load), lambdifies its equations and
+prints, one JSON line per model, {"name", "seconds", "cases": [{"M" (row-major), "f",
+"kinematics", "dependent", "kinetic", "potential"}]}.
+
+With --check-sympy it only imports sympy and numpy (exit status 0 when they are there).
+"""
+
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+if "--check-sympy" in sys.argv:
+    import numpy  # noqa: F401
+    import sympy
+
+    print(sympy.__version__)
+    sys.exit(0)
+
+import numpy as np  # noqa: E402
+
+import kanegen_sympy  # noqa: E402
+
+
+def flat(v):
+    return [float(x) for x in np.asarray(v, dtype=float).ravel()]
+
+
+def main():
+    jobs = json.load(sys.stdin)
+    for job in jobs:
+        start = time.time()
+        m = kanegen_sympy.load(job["document"], constants="symbols", temporaries="symbols")
+        doc = m["doc"]
+        _, dep_fn = kanegen_sympy.numeric(m, ("dependent_speeds",))
+        _, fn = kanegen_sympy.numeric(
+            m, ("M", "f", "kinematics", "kinetic_energy", "potential_energy")
+        )
+        independent = [i for i, s in enumerate(doc["speeds"]) if not s["dependent"]]
+        dependent = [i for i, s in enumerate(doc["speeds"]) if s["dependent"]]
+        out = []
+        for c in job["cases"]:
+            speeds = [0.0] * len(doc["speeds"])
+            for i, v in zip(independent, c["u"]):
+                speeds[i] = v
+            args = lambda: [c["t"], *c["q"], *speeds, *c["inputs"], *c["params"]]  # noqa: E731
+            dep = flat(dep_fn(*args())[0]) if dependent else []
+            for i, v in zip(dependent, dep):
+                speeds[i] = v
+            mm, f, kin, ke, pe = fn(*args())
+            out.append(
+                {
+                    "M": flat(mm),
+                    "f": flat(f),
+                    "kinematics": flat(kin),
+                    "dependent": dep,
+                    "kinetic": float(np.asarray(ke, dtype=float).ravel()[0]),
+                    "potential": float(np.asarray(pe, dtype=float).ravel()[0]),
+                }
+            )
+        print(json.dumps({"name": job["name"], "seconds": time.time() - start, "cases": out}))
+        sys.stdout.flush()
+
+
+main()
