@@ -635,6 +635,9 @@ pub fn document(model: &mut ModelSpec, eq: &Equations) -> String {
     let independent: Vec<String> = (model.independent().iter())
         .map(|&k| names.of[&model.speeds[k].u].clone())
         .collect();
+    let independent_rates: Vec<String> = (model.independent().iter())
+        .map(|&k| names.of[&model.speeds[k].a].clone())
+        .collect();
     let params: Vec<String> = (model.params.iter())
         .map(|p| {
             format!(
@@ -679,13 +682,14 @@ pub fn document(model: &mut ModelSpec, eq: &Equations) -> String {
         ("description", json(model.description.trim())),
         (
             "equations",
-            json("mass_matrix * [rate of each independent speed] = forcing"),
+            json("mass_matrix * Matrix(independent_speed_rates) = forcing"),
         ),
         ("time", sym(model.time)),
         ("symbols", format!("{{{}}}", symbols.join(", "))),
         ("coordinates", json_lines(&coords, ind)),
         ("speeds", json_lines(&speeds, ind)),
         ("independent_speeds", json_list(&independent)),
+        ("independent_speed_rates", json_list(&independent_rates)),
         ("parameters", json_lines(&params, ind)),
         ("inputs", json_lines(&inputs, ind)),
         ("functions", json_lines(&functions, ind)),

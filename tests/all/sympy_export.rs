@@ -143,6 +143,7 @@ fn every_built_in_model_round_trips_through_sympy() {
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(results.len(), MODELS.len(), "one result per model");
     let mut states = states.into_iter();
+    let mut inline = 0;
     for (k, (gm, res)) in MODELS.iter().zip(&results).enumerate() {
         assert_eq!(res["name"], gm.name());
         let (n, nq, nd) = (
@@ -179,6 +180,18 @@ fn every_built_in_model_round_trips_through_sympy() {
             ];
             for (w, x) in worst.iter_mut().zip(d) {
                 *w = w.max(x);
+            }
+            if !r["M_inline"].is_null() {
+                inline += 1;
+                let (dm, df) = (
+                    rel_diff(&nums(&r["M_inline"]), &m),
+                    rel_diff(&nums(&r["f_inline"]), &f),
+                );
+                assert!(
+                    dm <= TOLERANCE && df <= TOLERANCE,
+                    "{}: M and f of load() with the temporaries and constants written in: {dm:.1e}, {df:.1e}",
+                    gm.name()
+                );
             }
             assert!(
                 d.iter().all(|&x| x <= TOLERANCE),

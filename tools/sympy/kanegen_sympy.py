@@ -45,8 +45,8 @@ def load(path_or_doc, constants="symbols", temporaries="inline"):
                  their definitions in result["temporaries"], in order.
 
     Returns a dict with: "model", "doc" (the document), "symbols" (name -> Symbol, every
-    symbol real), "t", "q" (coordinates), "u" (all speeds), "u_independent", "ud"
-    (the speeds' rates), "qd" (the coordinates' rates), "parameters" (list of symbols),
+    symbol real), "t", "q" (coordinates), "u" (all speeds), "u_independent" (the speeds of M's columns),
+    "ud" (the speeds' rates), "ud_independent" (M * ud_independent = f), "qd" (the coordinates' rates), "parameters" (list of symbols),
     "defaults" ({symbol: default}), "inputs", "functions" (name -> Lambda), "constants"
     ({symbol: definition in parameters}), "constant_values" ({symbol: value at the
     defaults}), "temporaries" ([(symbol, expression)]), "M", "f", "kinematics",
@@ -110,6 +110,7 @@ def load(path_or_doc, constants="symbols", temporaries="inline"):
         "u": sympy.Matrix([sym(s["symbol"]) for s in doc["speeds"]]),
         "u_independent": sympy.Matrix([sym(s) for s in doc["independent_speeds"]]),
         "ud": sympy.Matrix([sym(s["rate"]) for s in doc["speeds"]]),
+        "ud_independent": sympy.Matrix([sym(s) for s in doc["independent_speed_rates"]]),
         "parameters": [sym(x["symbol"]) for x in doc["parameters"]],
         "defaults": {sym(x["symbol"]): x["default"] for x in doc["parameters"]},
         "inputs": [sym(x["symbol"]) for x in doc["inputs"]],

@@ -2,7 +2,10 @@
 {"name", "document", "cases": [{"t", "q", "u", "inputs", "params"}]}, `u` the independent
 speeds), parses each document with SymPy (kanegen_sympy.load), lambdifies its equations and
 prints, one JSON line per model, {"name", "seconds", "cases": [{"M" (row-major), "f",
-"kinematics", "dependent", "kinetic", "potential"}]}.
+"kinematics", "dependent", "kinetic", "potential"}]}. For a document of at most
+INLINE_LIMIT temporaries, the first case also has "M_inline" and "f_inline": M and f as
+load() gives them by default (temporaries written in, the constants' definitions
+substituted), evaluated by substituting the numbers.
 
 With --check-sympy it only imports sympy and numpy (exit status 0 when they are there).
 """
@@ -23,11 +26,27 @@ if "--check-sympy" in sys.argv:
 
 import numpy as np  # noqa: E402
 
+import sympy  # noqa: E402
+
 import kanegen_sympy  # noqa: E402
 
 
 def flat(v):
     return [float(x) for x in np.asarray(v, dtype=float).ravel()]
+
+
+INLINE_LIMIT = 60
+
+
+def inline_values(job, case, speeds):
+    """M and f from load(constants="definitions") (the temporaries written in), evaluated
+    by substituting the case's numbers."""
+    m = kanegen_sympy.load(job["document"], constants="definitions")
+    values = dict(zip([m["t"], *m["q"], *m["u"], *m["inputs"], *m["parameters"]],
+                      [case["t"], *case["q"], *speeds, *case["inputs"], *case["params"]]))
+    values = {k: sympy.Float(v, 17) for k, v in values.items()}
+    ev = lambda e: float(e.xreplace(values).evalf(17))  # noqa: E731
+    return [ev(x) for x in m["M"]], [ev(x) for x in m["f"]]
 
 
 def main():
@@ -43,7 +62,7 @@ def main():
         independent = [i for i, s in enumerate(doc["speeds"]) if not s["dependent"]]
         dependent = [i for i, s in enumerate(doc["speeds"]) if s["dependent"]]
         out = []
-        for c in job["cases"]:
+        for n, c in enumerate(job["cases"]):
             speeds = [0.0] * len(doc["speeds"])
             for i, v in zip(independent, c["u"]):
                 speeds[i] = v
@@ -52,8 +71,12 @@ def main():
             for i, v in zip(dependent, dep):
                 speeds[i] = v
             mm, f, kin, ke, pe = fn(*args())
+            extra = {}
+            if n == 0 and len(doc["temporaries"]) <= INLINE_LIMIT:
+                extra["M_inline"], extra["f_inline"] = inline_values(job, c, speeds)
             out.append(
                 {
+                    **extra,
                     "M": flat(mm),
                     "f": flat(f),
                     "kinematics": flat(kin),
