@@ -219,8 +219,12 @@ fn every_built_in_model_round_trips_through_sympy() {
             res["seconds"].as_f64().unwrap_or(f64::NAN)
         );
     }
+    assert!(
+        inline >= 8,
+        "the expressions as load() writes them in, checked for {inline} models only"
+    );
     println!(
-        "round trip of {} models in {:.1?}",
+        "round trip of {} models in {:.1?} ({inline} also with the temporaries and constants written in)",
         MODELS.len(),
         start.elapsed()
     );
