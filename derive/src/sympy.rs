@@ -377,7 +377,7 @@ impl Printer<'_> {
 }
 
 /// The name of `ramp` (order 0) or of its derivative of order `k` (`ramp_d2`).
-fn ramp_name(k: u8) -> String {
+pub fn ramp_name(k: u8) -> String {
     if k == 0 {
         "ramp".into()
     } else {
@@ -390,7 +390,7 @@ fn ramp_name(k: u8) -> String {
 /// 1 (the ramp) or 0 (its derivatives); between them the quintic `10s³ − 15s⁴ + 6s⁵` of
 /// `s = (x − a)/(b − a)` or its derivative (each derivative of `s` bringing `1/(b − a)`).
 /// (The runtime's NaN for `a ≥ b` or a NaN argument is not represented.)
-fn ramp_definition(k: u8) -> String {
+pub fn ramp_definition(k: u8) -> String {
     let s = "(x - a)/(b - a)";
     let inside = match k {
         0 => format!("10*({s})**3 - 15*({s})**4 + 6*({s})**5"),

@@ -318,3 +318,65 @@ fn piecewise_functions_and_awkward_names_round_trip() {
         worst[0], worst[1], worst[2]
     );
 }
+
+/// The document's definitions of `ramp` and its derivatives, read by SymPy, against the
+/// runtime's `ramp_derivative` below, inside and above the transition and at its ends.
+#[test]
+fn ramp_definitions_are_the_runtimes() {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/sympy/roundtrip.py");
+    let Some(python) = python_with_sympy(&script) else {
+        return;
+    };
+    let mut rng = Rng::new(0x7261_6d70);
+    let mut points = vec![[0.5, 0.5, 2.5], [2.5, 0.5, 2.5], [-1.0, -0.5, 0.25]];
+    for _ in 0..20 {
+        let a = rng.uniform(-2.0, 2.0);
+        let b = a + rng.uniform(0.1, 3.0);
+        points.push([rng.uniform(a - 1.0, b + 1.0), a, b]);
+    }
+    let jobs: Vec<Value> = (0..=6)
+        .map(|k| {
+            json!({
+                "args": ["x", "a", "b"],
+                "definition": kanegen_derive::sympy::ramp_definition(k),
+                "points": points,
+            })
+        })
+        .collect();
+    let mut child = Command::new(&python)
+        .arg(&script)
+        .arg("--functions")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(Value::Array(jobs).to_string().as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<Vec<f64>> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 7);
+    for (k, values) in lines.iter().enumerate() {
+        let want: Vec<f64> = (points.iter())
+            .map(|p| kanegen_runtime::formula::ramp_derivative(k as u32, p[0], p[1], p[2]))
+            .collect();
+        let d = rel_diff(values, &want);
+        assert!(
+            d < 1e-12,
+            "{}: {values:?} against {want:?}",
+            kanegen_derive::sympy::ramp_name(k as u8)
+        );
+    }
+}

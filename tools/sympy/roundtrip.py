@@ -8,6 +8,9 @@ load() gives them by default (temporaries written in, the constants' definitions
 substituted), evaluated by substituting the numbers.
 
 With --check-sympy it only imports sympy and numpy (exit status 0 when they are there).
+With --functions it reads instead a list of {"args", "definition", "points"} (the
+document's `functions` entries with argument tuples) and prints, one JSON line each, the
+values of the definition at the points, as load() reads it.
 """
 
 import json
@@ -89,4 +92,20 @@ def main():
         sys.stdout.flush()
 
 
-main()
+def functions():
+    for job in json.load(sys.stdin):
+        doc = {"format": "kanegen-sympy", "symbols": {"t": "time"}, "functions": [dict(job, name="g")],
+               "constants": [], "temporaries": [], "time": "t", "coordinates": [],
+               "speeds": [], "independent_speeds": [], "independent_speed_rates": [],
+               "parameters": [], "inputs": [], "mass_matrix": [], "forcing": [],
+               "kinematics": [], "dependent_speeds": [], "configuration_constraints": [],
+               "kinetic_energy": "0", "potential_energy": "0", "model": "functions"}
+        g = kanegen_sympy.load(doc)["functions"]["g"]
+        values = [float(g(*[sympy.Float(x, 17) for x in p]).evalf(17)) for p in job["points"]]
+        print(json.dumps(values))
+
+
+if "--functions" in sys.argv:
+    functions()
+else:
+    main()
