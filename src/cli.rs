@@ -815,7 +815,9 @@ fn dispatch_report(command: Command) -> Result<String, String> {
             let format = match format {
                 Format::Text => kanegen_derive::text::Format::Text,
                 Format::Latex => kanegen_derive::text::Format::Latex,
-                Format::Sympy => return derive_sympy(&model, stats, partials, small.is_some()),
+                Format::Sympy => {
+                    return derive_sympy(&model, stats, partials, small.is_some() || order != 1);
+                }
             };
             if partials {
                 partials_conflict(stats, small.as_deref(), order)
@@ -1020,7 +1022,7 @@ fn derive_partials(
 /// SymPy reads (`kanegen_derive::sympy`; `--json` changes nothing, it is JSON already).
 fn derive_sympy(model: &str, stats: bool, partials: bool, small: bool) -> Result<String, String> {
     if stats || partials || small {
-        return Err("--format sympy writes the exact equations; it does not combine with --stats, --partials or --small".into());
+        return Err("--format sympy writes the exact equations; it does not combine with --stats, --partials, --small or --order".into());
     }
     let source = resolve(model)?;
     let (mut m, eq) = kanegen_derive::derive_checked(source.text(), source.origin())

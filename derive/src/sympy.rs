@@ -6,8 +6,8 @@
 //! `sympy.parse_expr` reads with the document's symbols as its `local_dict`
 //! (`docs/equations.md`, "For SymPy"; the loader `tools/sympy/kanegen_sympy.py`).
 //!
-//! Every name is a Python identifier that is no keyword and none of the functions the
-//! expressions call: the model's own names stay as they are where they are such
+//! Every name is a Python identifier that is no keyword, none of the functions the
+//! expressions call and none of SymPy's one-letter objects (`I`, `E`, `S`, `N`, …): the model's own names stay as they are where they are such
 //! identifiers, a rate is `NAME_d` and an acceleration `NAME_dd`, a constant's printed
 //! name becomes an identifier (`I(x*B1)` → `I_x_B1`, `phi'(r)` → `phi_d_r`, `B11(l2)` →
 //! `B11_l2`), and any name already taken gets `_` appended until it is free. Shared
@@ -31,68 +31,18 @@ pub const FORMAT: &str = "kanegen-sympy";
 /// The value of its `version` key.
 pub const VERSION: u32 = 1;
 
-/// Python's keywords and the names the printed expressions call: no symbol takes them.
+/// Python's keywords, the names the printed expressions call, and SymPy's one-letter
+/// objects (`I` the imaginary unit, `E` the number e, …, which a `sympify` without the
+/// document's names would silently read as those): no symbol takes them.
+#[rustfmt::skip]
 const RESERVED: &[&str] = &[
-    "False",
-    "None",
-    "True",
-    "and",
-    "as",
-    "assert",
-    "async",
-    "await",
-    "break",
-    "class",
-    "continue",
-    "def",
-    "del",
-    "elif",
-    "else",
-    "except",
-    "finally",
-    "for",
-    "from",
-    "global",
-    "if",
-    "import",
-    "in",
-    "is",
-    "lambda",
-    "nonlocal",
-    "not",
-    "or",
-    "pass",
-    "raise",
-    "return",
-    "try",
-    "while",
-    "with",
-    "yield",
-    "sin",
-    "cos",
-    "tan",
-    "sqrt",
-    "exp",
-    "log",
-    "atan",
-    "sinh",
-    "cosh",
-    "Abs",
-    "sign",
-    "Heaviside",
-    "atan2",
-    "Min",
-    "Max",
-    "Piecewise",
-    "Eq",
-    "Ne",
-    "Rational",
-    "Integer",
-    "Float",
-    "Symbol",
-    "Lambda",
-    "Matrix",
-    "ramp",
+    "False", "None", "True", "and", "as", "assert", "async", "await", "break", "class",
+    "continue", "def", "del", "elif", "else", "except", "finally", "for", "from", "global",
+    "if", "import", "in", "is", "lambda", "nonlocal", "not", "or", "pass", "raise", "return",
+    "try", "while", "with", "yield", "sin", "cos", "tan", "sqrt", "exp", "log", "atan", "sinh",
+    "cosh", "Abs", "sign", "Heaviside", "atan2", "Min", "Max", "Piecewise", "Eq", "Ne",
+    "Rational", "Integer", "Float", "Symbol", "Lambda", "Matrix", "ramp", "I", "E", "S", "N",
+    "O", "Q", "oo", "nan", "zoo",
 ];
 
 /// Whether `name` is an ASCII Python identifier.

@@ -233,8 +233,9 @@ fn every_built_in_model_round_trips_through_sympy() {
 /// The piecewise model of `tests/all/piecewise.rs` (`ramp`, `step`, `sign`, `abs`, `min`,
 /// `max`, `clamp`, `atan2`, `if`) with parameters renamed to a Python keyword and to
 /// SymPy's own names (`lambda`, `I`, `E`, `beta`): every expression parses, the names
-/// are not SymPy's (`I` stays a real symbol, not the imaginary unit) and the functions
-/// are the runtime's, against the numeric solver at random states.
+/// are renamed where SymPy would read them as its own (`lambda_`, `I_`, `E_`; `beta`
+/// stays, a symbol through the document's names) and the functions are the runtime's,
+/// against the numeric solver at random states.
 #[test]
 fn piecewise_functions_and_awkward_names_round_trip() {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/sympy/roundtrip.py");
@@ -264,7 +265,7 @@ fn piecewise_functions_and_awkward_names_round_trip() {
         .map(|p| p["symbol"].as_str().unwrap())
         .collect();
     assert!(
-        symbols.contains(&"lambda_") && symbols.contains(&"I"),
+        symbols.contains(&"lambda_") && symbols.contains(&"I_") && symbols.contains(&"E_"),
         "{symbols:?}"
     );
     let functions: Vec<&str> = doc["functions"]
@@ -379,4 +380,24 @@ fn ramp_definitions_are_the_runtimes() {
             kanegen_derive::sympy::ramp_name(k as u8)
         );
     }
+}
+
+/// `--format sympy` writes the exact equations only: with a truncation, the tables or the
+/// counts it is an error that says so; `--json` changes nothing.
+#[test]
+fn sympy_format_refuses_the_other_outputs() {
+    for extra in [
+        &["--small", "q2"][..],
+        &["--order", "2"],
+        &["--stats"],
+        &["--partials"],
+    ] {
+        let mut args = vec!["derive", "double_pendulum", "--format", "sympy"];
+        args.extend(extra);
+        let err = crate::support::stderr(&kanegen(&args));
+        assert!(err.contains("does not combine"), "{extra:?}: {err}");
+    }
+    let plain = kanegen(&["derive", "double_pendulum", "--format", "sympy"]);
+    let json = kanegen(&["derive", "double_pendulum", "--format", "sympy", "--json"]);
+    assert!(plain.status.success() && plain.stdout == json.stdout);
 }
