@@ -671,7 +671,65 @@ pub fn document(model: &mut ModelSpec, eq: &Equations) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{identifier, ramp_definition};
+    use std::cell::RefCell;
+    use std::collections::BTreeSet;
+
+    use rustc_hash::FxHashMap;
+
+    use super::{Printer, identifier, ramp_definition};
+    use kanegen_frontend::symbolic::ExprArena;
+
+    /// A formula in SymPy syntax, its symbols by their names.
+    fn sympy(text: &str) -> String {
+        let mut a = ExprArena::default();
+        let e = a.parse_free(text).unwrap();
+        let names = (a.free_symbols(e).into_iter())
+            .map(|s| (s, a.symbol_name(s).to_owned()))
+            .collect();
+        let temps = FxHashMap::default();
+        let p = Printer {
+            a: &a,
+            names: &names,
+            temps: &temps,
+            ramps: RefCell::new(BTreeSet::new()),
+        };
+        p.top(e)
+    }
+
+    /// Python's precedence: powers as `**` binding tighter than a unary minus, products
+    /// and quotients with their denominators grouped, sums with their signs; the
+    /// functions under SymPy's names.
+    #[test]
+    fn expressions_print_in_python_syntax() {
+        for (text, want) in [
+            ("m1*l1^2/3", "m1*l1**2/3"),
+            ("a - 2*b*c", "a - 2*b*c"),
+            ("a/(b*c)", "a/(b*c)"),
+            ("-(a + b)*c", "-(a + b)*c"),
+            ("(a+b)^2", "(a + b)**2"),
+            ("1/x^2", "1/x**2"),
+            ("-x^2", "-x**2"),
+            ("a/(b + c)^3", "a/(b + c)**3"),
+            ("x^-1 + 2.5e-7*y", "1/x + y/4000000"),
+            ("x - sqrt(2)*y", "x - 1.4142135623730951*y"),
+            ("(sin(x) + 1)^2", "(1 + sin(x))**2"),
+            (
+                "abs(q - 1)*sign(q) + step(t)",
+                "Abs(-1 + q)*sign(q) + Heaviside(t, 1)",
+            ),
+            ("ln(x) + atan2(y, x)", "log(x) + atan2(y, x)"),
+            ("clamp(x, -1, 1)^2", "Min(Max(x, -1), 1)**2"),
+            ("min(a, b) - max(a, b)", "Min(a, b) - Max(a, b)"),
+            ("ramp(t, 0, 2)", "ramp(t, 0, 2)"),
+            (
+                "if(q >= 0, q, -q/2)",
+                "Piecewise((q, q >= 0), (-q/2, True))",
+            ),
+            ("if(q == 1, q, 0)", "Piecewise((q, Eq(q, 1)), (0, True))"),
+        ] {
+            assert_eq!(sympy(text), want, "{text}");
+        }
+    }
 
     #[test]
     fn printed_names_become_identifiers() {
