@@ -24,4 +24,5 @@ mod simulate;
 mod spatial_beams;
 mod speeds;
 mod support;
+mod sympy_export;
 mod view;
