@@ -26,8 +26,9 @@ pyo3::create_exception!(
     "An error of kanegen (a bad model or scenario file, an unknown name, a wrong size): the command line's message."
 );
 
+/// A `KanegenError` with a message (a located report's trailing blank line dropped).
 fn err(message: impl Into<String>) -> PyErr {
-    KanegenError::new_err(message.into())
+    KanegenError::new_err(message.into().trim_end().to_owned())
 }
 
 fn owned(names: &[&str]) -> Vec<String> {
