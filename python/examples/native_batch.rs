@@ -3,8 +3,8 @@
 //! `Bound.qdd` of a 2-D array runs without the GIL), timed as the median of repeated runs.
 //!
 //! `cargo run --release -p kanegen-python --example native_batch [MODEL] [STATES] [RUNS]`
-//! (defaults: soft_capture_2joint, 1000, 200). The states are the ones
-//! `python/tests/bench_qdd.py` makes: a fixed pseudo-random sequence of small values.
+//! (defaults: soft_capture_2joint, 1000, 200); `python/benches/bench_qdd.py` times the
+//! same from Python. The states are small values in [-0.1, 0.1), as the Python script's.
 
 use std::time::Instant;
 
