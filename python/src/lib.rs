@@ -304,13 +304,16 @@ fn rows<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, what: &str, names: &[&str]) -> P
         }
     };
     if width != names.len() {
+        let has = if count.is_some() {
+            format!("rows of {width} values")
+        } else {
+            format!("{width} values")
+        };
         return Err(err(format!(
-            "{what} has {width} values {} but the model has {} ({})",
-            if count.is_some() { "a row" } else { "" },
+            "{what} has {has} but the model has {} ({})",
             names.len(),
             known(names)
-        )
-        .replace("  ", " ")));
+        )));
     }
     Ok(Rows { data, width, count })
 }
@@ -364,7 +367,9 @@ fn evaluate<'py>(
 
 /// The state arguments of an evaluation, read and checked.
 struct State<'py> {
-    t: PyReadonlyArrayDyn<'py, f64>,
+    /// `t` as an array, unless it is a number (`t_value`).
+    t: Option<PyReadonlyArrayDyn<'py, f64>>,
+    t_value: [f64; 1],
     q: Option<PyReadonlyArrayDyn<'py, f64>>,
     u: Option<PyReadonlyArrayDyn<'py, f64>>,
     inputs: Option<PyReadonlyArrayDyn<'py, f64>>,
@@ -428,12 +433,17 @@ impl PyBound {
         inputs: Option<&Bound<'py, PyAny>>,
         extra: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<State<'py>> {
-        let t = match t {
-            Some(t) => array(t, "t")?,
-            None => numpy::PyArray1::from_vec(py, vec![0.0]).to_dyn().readonly(),
+        // A number (the common case) without a round trip through NumPy.
+        let (t, t_value) = match t {
+            None => (None, 0.0),
+            Some(t) => match t.extract::<f64>() {
+                Ok(v) => (None, v),
+                Err(_) => (Some(array(t, "t")?), 0.0),
+            },
         };
         Ok(State {
             t,
+            t_value: [t_value],
             q: q.map(|q| array(q, "q")).transpose()?,
             u: u.map(|u| array(u, "u")).transpose()?,
             inputs: self.inputs_array(py, inputs)?,
@@ -461,25 +471,32 @@ const EMPTY: Rows<'static> = Rows {
 impl PyBound {
     fn reader<'a>(&self, s: &'a State<'_>, zeros: &'a [f64]) -> PyResult<Reader<'a>> {
         let m = self.m();
-        let t = {
-            let data = s.t.as_slice().map_err(|e| err(format!("t: {e}")))?;
-            match s.t.ndim() {
-                0 => Rows {
-                    data,
-                    width: 1,
-                    count: None,
-                },
-                1 if data.len() == 1 => Rows {
-                    data,
-                    width: 1,
-                    count: None,
-                },
-                1 => Rows {
-                    data,
-                    width: 1,
-                    count: Some(data.len()),
-                },
-                _ => return Err(err("t is a number or a 1-D array (one time a state)")),
+        let t = match &s.t {
+            None => Rows {
+                data: &s.t_value,
+                width: 1,
+                count: None,
+            },
+            Some(ta) => {
+                let data = ta.as_slice().map_err(|e| err(format!("t: {e}")))?;
+                match ta.ndim() {
+                    0 => Rows {
+                        data,
+                        width: 1,
+                        count: None,
+                    },
+                    1 if data.len() == 1 => Rows {
+                        data,
+                        width: 1,
+                        count: None,
+                    },
+                    1 => Rows {
+                        data,
+                        width: 1,
+                        count: Some(data.len()),
+                    },
+                    _ => return Err(err("t is a number or a 1-D array (one time a state)")),
+                }
             }
         };
         let q = match &s.q {
