@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -138,7 +138,9 @@ def simulate(
     return result
 
 
-def _model_arg(model: ModelArg, solver: Optional[str], parameters: Optional[Mapping[str, float]]):
+def _model_arg(
+    model: ModelArg, solver: Optional[str], parameters: Optional[Mapping[str, float]]
+) -> Tuple[str, Optional[str], List[str]]:
     """The command line's model argument, solver and ``--set`` of a model argument."""
     sets: Dict[str, float] = {}
     if isinstance(model, Bound):
