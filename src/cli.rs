@@ -1,5 +1,5 @@
 //! The `kanegen` command line: `eval`, `derive`, `simulate`, `modes`, `tune`, `optimize`,
-//! `sweep`, `merge`, `list`.
+//! `sweep`, `merge`, `list`, `emit`.
 //!
 //! Conventions shared by every command: each takes `--json` (its report as one JSON object
 //! on stdout), and under `--json` an error is one JSON object on stderr,
@@ -135,6 +135,12 @@ impl Cli {
             Some(("list", m)) => Command::List {
                 json: m.get_flag("json"),
             },
+            Some(("emit", m)) => Command::Emit {
+                model: string(m, "model"),
+                lang: one(m, "lang"),
+                out: string(m, "out"),
+                json: m.get_flag("json"),
+            },
             // `subcommand_required` lets no other case through.
             other => unreachable!("unknown subcommand {other:?}"),
         };
@@ -181,6 +187,7 @@ pub fn cli_command() -> clap::Command {
             sweep_command(),
             merge_command(),
             list_command(),
+            emit_command(),
         ])
 }
 
@@ -471,6 +478,39 @@ fn list_command() -> clap::Command {
         .arg(json_flag())
 }
 
+fn emit_command() -> clap::Command {
+    clap::Command::new("emit")
+        .about("Write a model's generated code: DIR/NAME.rs (Rust), or DIR/NAME.h and DIR/NAME.c (C99)")
+        .args([
+            positional("model", "MODEL", MODEL_HELP),
+            option("lang", "LANG", "Language of the code")
+                .value_parser(EnumValueParser::<Lang>::new())
+                .default_value("rust"),
+            out_option("Output folder"),
+            json_flag(),
+        ])
+}
+
+/// `emit --lang`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Lang {
+    Rust,
+    C,
+}
+
+impl ValueEnum for Lang {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Lang::Rust, Lang::C]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(match self {
+            Lang::Rust => "rust",
+            Lang::C => "c",
+        }))
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 enum SolverArg {
     Generated,
@@ -694,6 +734,12 @@ enum Command {
     List {
         json: bool,
     },
+    Emit {
+        model: String,
+        lang: Lang,
+        out: String,
+        json: bool,
+    },
 }
 
 impl Command {
@@ -708,7 +754,8 @@ impl Command {
             | Command::Optimize { json, .. }
             | Command::Sweep { json, .. }
             | Command::Merge { json, .. }
-            | Command::List { json } => *json,
+            | Command::List { json }
+            | Command::Emit { json, .. } => *json,
         }
     }
 }
@@ -897,7 +944,54 @@ fn dispatch_report(command: Command) -> Result<String, String> {
         Command::Merge { files, out, json } => sweep::merge_command(&files, &out, json),
         Command::List { json } if json => Ok(list_json()),
         Command::List { .. } => Ok(list_text()),
+        Command::Emit {
+            model,
+            lang,
+            out,
+            json,
+        } => emit(&model, lang, &out, json),
     }
+}
+
+/// `emit`: the model's Rust module, or its C header and source, written into `out`;
+/// reports the files written.
+fn emit(model: &str, lang: Lang, out: &str, json: bool) -> Result<String, String> {
+    let source = resolve(model)?;
+    let (text, origin) = (source.text(), source.origin());
+    let files: Vec<(String, String)> = match lang {
+        Lang::Rust => {
+            let code = kanegen_derive::generate(text, origin).map_err(|e| e.to_string())?;
+            let name = kanegen_frontend::diagnostics::stem(origin);
+            vec![(format!("{name}.rs"), code)]
+        }
+        Lang::C => {
+            let c = kanegen_derive::generate_c(text, origin)?;
+            vec![
+                (format!("{}.h", c.name), c.header),
+                (format!("{}.c", c.name), c.source),
+            ]
+        }
+    };
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create `{out}`: {e}"))?;
+    let mut paths = Vec::new();
+    for (file, code) in &files {
+        let path = std::path::Path::new(out).join(file);
+        std::fs::write(&path, code)
+            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        paths.push(path.display().to_string());
+    }
+    let lang = match lang {
+        Lang::Rust => "rust",
+        Lang::C => "c",
+    };
+    let name = kanegen_frontend::diagnostics::stem(origin);
+    if json {
+        return Ok(format!(
+            "{}\n",
+            json!({ "model": name, "origin": origin, "lang": lang, "files": paths })
+        ));
+    }
+    Ok(format!("wrote {}\n", paths.join(" and ")))
 }
 
 /// `NAME=VALUE` assignments.

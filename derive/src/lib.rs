@@ -36,6 +36,23 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
     Ok((emit::render(origin, &text), stats))
 }
 
+/// Reads, validates and derives one model and exports it as C: a header and a source
+/// (see [`emit::c`]). The same refusals as [`generate`], and a model whose name cannot
+/// prefix C identifiers.
+pub fn generate_c(yaml: &str, origin: &str) -> Result<emit::c::CExport, String> {
+    let (mut model, eq) = derive_checked(yaml, origin).map_err(|e| e.to_string())?;
+    let jac = linearize::jacobians(&mut model, &eq);
+    let roots: Vec<symbolic::Expr> = (jac.stiffness.iter())
+        .chain(&jac.damping)
+        .chain(&jac.input)
+        .copied()
+        .collect();
+    if model.arena.any_non_finite(&roots) {
+        return Err(overflow(yaml, origin).to_string());
+    }
+    emit::c::export(&mut model, &eq, &jac, env!("CARGO_PKG_VERSION"))
+}
+
 /// Reads and validates a model and derives its equations, refusing a model whose
 /// equations, energies, point kinematics or derived constants overflow to a constant that
 /// is not finite (finite inputs can still overflow while the equations are formed: 1e200

@@ -8,6 +8,7 @@
 //! energies, named points), plus an implementation of the runtime's dynamic `Model` trait.
 
 mod body;
+pub mod c;
 mod functions;
 mod impls;
 mod solve;
@@ -31,33 +32,64 @@ pub struct Stats {
     pub functions: Vec<(String, OpCount)>,
 }
 
+/// The lowered programs of a model: one per emitted function, the bind program and the
+/// number of bind-time constants they share.
+struct Lowered {
+    /// The functions' programs, in [`Function::ALL`] order.
+    progs: Vec<(Function, Program)>,
+    /// The bind program (computes the constants from the parameters).
+    bind: Program,
+    /// Number of bind-time constants.
+    n_const: usize,
+}
+
+/// Lowers the functions `keep` selects, of equations whose derived symbols are
+/// substituted ([`with_derived_substituted`]), with one table of bind-time constants:
+/// what the Rust module and the C export print.
+fn lower(
+    model: &mut ModelSpec,
+    eq: &Equations,
+    jac: &Jacobians,
+    keep: impl Fn(Function) -> bool,
+) -> Lowered {
+    let ind = model.independent();
+    let slots = (ind.len() != model.speeds.len()).then(|| {
+        let mut s = vec![usize::MAX; model.speeds.len()];
+        for (j, &k) in ind.iter().enumerate() {
+            s[k] = j;
+        }
+        s
+    });
+    let mut low = Lowering::new(&mut model.arena);
+    low.speed_slots = slots;
+    let progs: Vec<(Function, Program)> = Function::ALL
+        .iter()
+        .filter(|&&f| keep(f))
+        .map(|&f| (f, low.program(&f.outputs(eq, jac))))
+        .collect();
+    let bind = low.bind_program();
+    Lowered {
+        progs,
+        bind,
+        n_const: low.consts.len(),
+    }
+}
+
 /// Emits the module of a model (without the header; see [`render`]).
 /// `jac` are the Jacobians of `eq` (formed once by [`crate::generate_with_stats`], which
 /// also checks their constants).
 pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String, Stats) {
     let (eq, jac) = with_derived_substituted(model, eq, jac);
     let mass: Vec<Expr> = Function::MassMatrix.outputs(&eq, &jac);
-    let (progs, bind, n_const) = {
-        let ind = model.independent();
-        let slots = (ind.len() != model.speeds.len()).then(|| {
-            let mut s = vec![usize::MAX; model.speeds.len()];
-            for (j, &k) in ind.iter().enumerate() {
-                s[k] = j;
-            }
-            s
-        });
-        let mut low = Lowering::new(&mut model.arena);
-        low.speed_slots = slots;
-        // Numerical Jacobians are written as text (central differences of `dynamics`).
-        let numerical = model.jacobians == JacobianMethod::Numerical;
-        let progs: Vec<(Function, Program)> = Function::ALL
-            .iter()
-            .filter(|&&f| !(numerical && f == Function::Linearization))
-            .map(|&f| (f, low.program(&f.outputs(&eq, &jac))))
-            .collect();
-        let bind = low.bind_program();
-        (progs, bind, low.consts.len())
-    };
+    // Numerical Jacobians are written as text (central differences of `dynamics`).
+    let numerical = model.jacobians == JacobianMethod::Numerical;
+    let Lowered {
+        progs,
+        bind,
+        n_const,
+    } = lower(model, &eq, &jac, |f| {
+        !(numerical && f == Function::Linearization)
+    });
     let mut stats = Stats::default();
     stats.functions.push(("bind".into(), bind.op_count()));
     for (f, p) in &progs {
@@ -67,15 +99,7 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
         coords: model.coords.iter().map(|c| c.name.as_str()).collect(),
         params: model.params.iter().map(|p| ident(&p.name)).collect(),
     };
-    let sizes = Sizes {
-        nq: model.n_q(),
-        nu: model.independent().len(),
-        nd: model.constraints.len(),
-        npc: model.position_constraints().len(),
-        ni: model.inputs.len(),
-        npoints: model.points.len(),
-        nbodies: model.bodies.len().saturating_sub(1),
-    };
+    let sizes = sizes_of(model);
     let mut code = Code::new();
     code.line(0, "use ::kanegen_runtime::BoundModel;");
     code.blank();
@@ -86,7 +110,6 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
         write_function(&mut code, *f, prog, &names, &sizes);
         code.blank();
     }
-    let numerical = model.jacobians == JacobianMethod::Numerical;
     if numerical {
         code.block(0, NUMERICAL_LINEARIZATION);
         code.blank();
@@ -114,6 +137,19 @@ pub fn module(model: &mut ModelSpec, eq: &Equations, jac: &Jacobians) -> (String
     code.blank();
     code.block(0, impls::trait_impls());
     (code.finish(), stats)
+}
+
+/// The sizes of a model's arrays.
+fn sizes_of(model: &ModelSpec) -> Sizes {
+    Sizes {
+        nq: model.n_q(),
+        nu: model.independent().len(),
+        nd: model.constraints.len(),
+        npc: model.position_constraints().len(),
+        ni: model.inputs.len(),
+        npoints: model.points.len(),
+        nbodies: model.bodies.len().saturating_sub(1),
+    }
 }
 
 /// `linearization` of a model whose file asks for `jacobians: numerical`.

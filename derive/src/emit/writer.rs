@@ -123,6 +123,8 @@ pub enum Doc {
         items: Vec<Doc>,
         /// `]` or `)`.
         close: &'static str,
+        /// Whether the last item of a broken list gets a comma too (not in C's calls).
+        trailing: bool,
         /// Columns of the flat text.
         width: usize,
     },
@@ -186,7 +188,28 @@ impl Doc {
             open,
             items,
             close,
+            trailing: true,
             width,
+        }
+    }
+
+    /// A list whose last item gets no comma when it is broken (a C call's arguments).
+    pub fn args(open: &'static str, items: Vec<Doc>, close: &'static str) -> Doc {
+        match Doc::list(open, items, close) {
+            Doc::List {
+                open,
+                items,
+                close,
+                width,
+                ..
+            } => Doc::List {
+                open,
+                items,
+                close,
+                trailing: false,
+                width,
+            },
+            _ => unreachable!("a list"),
         }
     }
 
@@ -292,10 +315,14 @@ impl Doc {
                 out.push(close);
             }
             Doc::List {
-                open, items, close, ..
+                open,
+                items,
+                close,
+                trailing,
+                ..
             } => {
                 out.push(open);
-                write_items(items, out, cont);
+                write_items(items, out, cont, *trailing);
                 out.newline(cont.saturating_sub(INDENT));
                 out.push(close);
             }
@@ -333,9 +360,9 @@ fn write_chain(
     }
 }
 
-/// The items of a list that does not fit, each followed by a comma: packed when they are
-/// all text, else one a line.
-fn write_items(items: &[Doc], out: &mut Code, cont: usize) {
+/// The items of a list that does not fit, each followed by a comma (the last one too if
+/// `trailing`): packed when they are all text, else one a line.
+fn write_items(items: &[Doc], out: &mut Code, cont: usize, trailing: bool) {
     let packed = items.iter().all(|d| matches!(d, Doc::Text(_)));
     for (i, d) in items.iter().enumerate() {
         if !packed || i == 0 || out.col + 1 + d.width() + 1 > WIDTH {
@@ -343,8 +370,11 @@ fn write_items(items: &[Doc], out: &mut Code, cont: usize) {
         } else {
             out.push(" ");
         }
-        d.write(out, cont + INDENT, 1);
-        out.push(",");
+        let last = i + 1 == items.len();
+        d.write(out, cont + INDENT, usize::from(trailing || !last));
+        if trailing || !last {
+            out.push(",");
+        }
     }
 }
 
