@@ -1,6 +1,7 @@
 //! Integration tests of kanegen, one binary with topic modules (links faster than many).
 
 mod analysis;
+mod c_export;
 mod cli;
 mod codegen;
 mod constraints;
