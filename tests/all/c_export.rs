@@ -223,14 +223,14 @@ fn tagged<'a>(lines: &'a [(String, Vec<f64>)], tag: &str) -> &'a [f64] {
 /// forcing and `q̈`.
 type Eval = (Vec<f64>, Vec<f64>, Vec<f64>);
 
-/// `kanegen eval --json` at each state; a state's coordinates become those eval reports
+/// `kanegen eval ARG --json` at each state; a state's coordinates become those eval reports
 /// using (it normalizes them again: a quaternion can change in its last bit).
-fn eval_all(m: &dyn Model, states: &mut [State]) -> Vec<Eval> {
-    states.iter_mut().map(|st| eval_at(m, st)).collect()
+fn eval_all(arg: &str, m: &dyn Model, states: &mut [State]) -> Vec<Eval> {
+    states.iter_mut().map(|st| eval_at(arg, m, st)).collect()
 }
 
-/// `kanegen eval --json` at a state.
-fn eval_at(m: &dyn Model, st: &mut State) -> Eval {
+/// `kanegen eval ARG --json` at a state.
+fn eval_at(arg: &str, m: &dyn Model, st: &mut State) -> Eval {
     let join = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:?}"))
@@ -238,17 +238,7 @@ fn eval_at(m: &dyn Model, st: &mut State) -> Eval {
             .join(",")
     };
     let (t, q, qd) = (format!("{:?}", st.t), join(&st.q), join(&st.qd));
-    let mut args = vec![
-        "eval",
-        m.name(),
-        "--json",
-        "--t",
-        &t,
-        "--q",
-        &q,
-        "--qd",
-        &qd,
-    ];
+    let mut args = vec!["eval", arg, "--json", "--t", &t, "--q", &q, "--qd", &qd];
     let inputs: Vec<String> = (m.inputs().iter().zip(&st.u))
         .map(|(n, v)| format!("{n}={v:?}"))
         .collect();
@@ -363,7 +353,7 @@ fn every_model_compiles_and_agrees_with_eval() {
                     std::fs::create_dir_all(&d).unwrap();
                     export(m.name(), &d);
                     let mut sts = states(*m, 7 + i as u64);
-                    let evals = eval_all(*m, &mut sts);
+                    let evals = eval_all(m.name(), *m, &mut sts);
                     std::fs::write(d.join("main.c"), driver(m.name(), *m, &sts)).unwrap();
                     let secs = compile(&cc, &d, m.name());
                     let worst = compare(*m, &sts, &evals, &run_driver(&d));
@@ -385,7 +375,7 @@ fn every_model_compiles_and_agrees_with_eval() {
     }
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(results.len(), MODELS.len());
-    let bad: Vec<_> = results.iter().filter(|r| !(r.1 <= TOL)).collect();
+    let bad: Vec<_> = results.iter().filter(|r| r.1 > TOL).collect();
     assert!(bad.is_empty(), "differ by more than {TOL:e}: {bad:?}");
 }
 
@@ -407,7 +397,7 @@ fn a_wrong_sign_in_the_export_is_caught() {
     let wrong = format!("{}-{}", &src[..k], &src[k..]);
     std::fs::write(&path, wrong).unwrap();
     let mut sts = states(m, 1);
-    let evals = eval_all(m, &mut sts);
+    let evals = eval_all(m.name(), m, &mut sts);
     std::fs::write(dir.join("main.c"), driver(m.name(), m, &sts)).unwrap();
     compile(&cc, &dir, m.name());
     let worst = compare(m, &sts, &evals, &run_driver(&dir));
@@ -542,4 +532,29 @@ fn model_files_and_refusals() {
     let out = kanegen(&["emit", "double_pendulum", "--lang", "fortran", "--out", d]);
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A model file that is not built in (the piecewise functions of the formula language in
+/// its forces: `sign`, `step`, `ramp`, `clamp`, `min`, `max`, `if`, `atan2`): its export
+/// agrees with `kanegen eval` of the file, which the generic solver serves (the same
+/// equations, other roundings).
+#[test]
+fn a_model_file_agrees_with_the_generic_solver() {
+    let Some(cc) = tool("KANEGEN_CC", "cc") else {
+        return;
+    };
+    let dir = scratch("piecewise");
+    let file = dir.join("piecewise.yaml");
+    std::fs::write(&file, crate::piecewise::PIECEWISE).unwrap();
+    let arg = file.to_str().unwrap();
+    let m = kanegen::generic::Generic::load(crate::piecewise::PIECEWISE, arg).unwrap();
+    export(arg, &dir);
+    let mut sts = states(&m, 3);
+    let evals = eval_all(arg, &m, &mut sts);
+    std::fs::write(dir.join("main.c"), driver("piecewise", &m, &sts)).unwrap();
+    compile(&cc, &dir, "piecewise");
+    let worst = compare(&m, &sts, &evals, &run_driver(&dir));
+    eprintln!("piecewise (a model file, the generic solver): max rel diff {worst:.2e}");
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(worst <= TOL, "{worst:e}");
 }

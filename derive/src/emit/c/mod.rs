@@ -187,6 +187,36 @@ fn comment(s: &str) -> String {
     s.replace("*/", "* /")
 }
 
+/// `/* text */`, its words wrapped within 100 columns, continuation lines indented by 3.
+fn comment_lines(code: &mut Code, text: &str) {
+    wrap_words(code, "/*", text, " */");
+}
+
+/// `lead`, then the words of `text` (made safe for a comment) each after a space, in
+/// lines of at most 97 columns, the ones after the first indented by 3, and `tail` after
+/// the last word.
+fn wrap_words(code: &mut Code, lead: &str, text: &str, tail: &str) {
+    let mut line = lead.to_owned();
+    let mut on_line = 0;
+    let words: Vec<String> = comment(text)
+        .split_whitespace()
+        .map(str::to_owned)
+        .collect();
+    for (i, w) in words.iter().enumerate() {
+        let extra = if i + 1 == words.len() { tail.len() } else { 0 };
+        if on_line > 0 && line.chars().count() + 1 + w.chars().count() + extra > 97 {
+            code.line(0, &line);
+            line = String::from("  ");
+            on_line = 0;
+        }
+        line.push(' ');
+        line.push_str(w);
+        on_line += 1;
+    }
+    line.push_str(tail);
+    code.line(0, &line);
+}
+
 /// The output parameters of a function: `(name, shape size)` each, or none for a
 /// function returning one `double` (the energies).
 fn outs(f: Function, sizes: &Sizes) -> Vec<(&'static str, usize)> {
@@ -590,45 +620,32 @@ fn write_header(
         0,
         "   Do not edit: change the model and export again (kanegen emit MODEL --lang c).",
     );
-    h.blank();
-    for l in model.description.trim().lines() {
-        h.line(0, &format!("   {}", comment(l)).trim_end().to_owned());
-    }
-    if !model.description.trim().is_empty() {
-        h.blank();
-    }
-    h.block(
-        0,
-        &comment(&format!(
-            "   C99, no dependencies beyond <math.h> (link with -lm) and <stddef.h>. Every function
-   computes the same operations in the same order as the Rust module kanegen generates
-   for the model (`kanegen emit {n} --lang rust`), so results agree to rounding.
-
-   Arrays are `double *` of the sizes below; matrices are flat and row-major (entry
-   (i, j) of an NU x NU matrix is m[i * {n}_NU + j]). q holds the {nq} coordinates in
-   the order of {n}_coordinate_names, qd the {nu} (independent) speeds in the order of
-   {n}_speed_names (the coordinates' rates unless the model chooses other speeds), qdd
-   their rates, u the {ni} inputs in the order of {n}_input_names (NULL when there are
-   none). Bind the parameters once ({n}_bind), then evaluate.
-
-   Not exported: the linearization (Jacobians K and C; take central differences of
-   {n}_dynamics), the model file's text.",
-            nq = sizes.nq,
-            nu = sizes.nu,
-            ni = sizes.ni
-        )),
-    );
+    let mut paras: Vec<String> = model
+        .description
+        .trim()
+        .split("\n\n")
+        .map(str::to_owned)
+        .collect();
+    paras.push(format!(
+        "C99, no dependencies beyond <math.h> (link with -lm) and <stddef.h>. Every function computes the same operations in the same order as the Rust module kanegen generates for the model (`kanegen emit {n} --lang rust`), so results agree to rounding (compile without floating-point contraction, -ffp-contract=off, for the same bits)."
+    ));
+    paras.push(format!(
+        "Arrays are `double *` of the sizes below; matrices are flat and row-major (entry (i, j) of an NU x NU matrix is m[i * {n}_NU + j]). q holds the {nq} coordinates in the order of {n}_coordinate_names, qd the {nu} speeds in the order of {n}_speed_names (the coordinates' rates unless the model chooses other speeds), qdd their rates, u the {ni} inputs in the order of {n}_input_names (NULL may be passed when there are none). Bind the parameters once ({n}_bind), then evaluate.",
+        nq = sizes.nq,
+        nu = sizes.nu,
+        ni = sizes.ni
+    ));
     if !model.constraints.is_empty() {
-        h.block(
-            0,
-            "
-   Constraints: the mass matrix, forcing and qdd are those of the independent speeds
-   (Kane's reduced equations); the dependent speeds follow from
-   NAME_dependent_speeds, every coordinate's rate from NAME_kinematics. NAME_normalize
-   assembles closed loops (Newton) before an evaluation."
-                .replace("NAME", n)
-                .as_str(),
-        );
+        paras.push(format!(
+            "Constraints: the mass matrix, forcing and qdd are those of the independent speeds (Kane's reduced equations); the dependent speeds follow from {n}_dependent_speeds, every coordinate's rate from {n}_kinematics. {n}_normalize assembles closed loops (Newton) and keeps quaternions unit; call it on q before an evaluation."
+        ));
+    }
+    paras.push(format!(
+        "Not exported: the linearization (the Jacobians K and C; take central differences of {n}_dynamics) and the model file's text."
+    ));
+    for para in paras {
+        h.blank();
+        wrap_words(&mut h, "  ", &para, "");
     }
     h.line(0, "*/");
     h.blank();
@@ -728,7 +745,7 @@ fn write_header(
         if f == Function::Linearization {
             continue;
         }
-        h.line(0, &format!("/* {} */", doc(f, n)));
+        comment_lines(&mut h, &doc(f, n));
         wrapped(&mut h, &signature(f, n), ";");
     }
     h.blank();
