@@ -449,8 +449,13 @@ fn model_files_and_refusals() {
     let dir = scratch("files");
     let d = dir.to_str().unwrap();
     let m = kanegen_models::find("double_pendulum").unwrap();
-    let text = m.source().replace("m1: 1.0", "m1: 1.5");
-    assert_ne!(text, m.source(), "the model's text changed");
+    // A description and units with what C comments and strings must not take as is.
+    let text = m.source().replace("m1: 1.0", "m1: 1.5").replacen(
+        "description: >",
+        "description: >\n  Ends */ starts /* trigraph ??/",
+        1,
+    ) + "units: {tau1: \"N \\\" m °\"}\n";
+    assert!(text.contains("m1: 1.5") && text.contains("??/"), "{text}");
     let file = dir.join("my_pendulum.yaml");
     std::fs::write(&file, &text).unwrap();
     let doc = json_of(&kanegen(&[
@@ -475,6 +480,20 @@ fn model_files_and_refusals() {
             .arg(dir.join("my_pendulum.c"))
             .arg("-o")
             .arg(dir.join("my_pendulum.o"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    // The header is C++ too (its `extern "C"` guard), where a C++ compiler runs.
+    let cxx = Command::new("c++").arg("--version").output();
+    if cxx.is_ok_and(|o| o.status.success()) {
+        let out = Command::new("c++")
+            .args(["-x", "c++", "-fsyntax-only", "-Wall", "-Wextra", "-Werror"])
+            .arg(dir.join("my_pendulum.h"))
             .output()
             .unwrap();
         assert!(

@@ -182,9 +182,14 @@ fn c_str(s: &str) -> String {
     out
 }
 
-/// Text for inside a `/* */` comment (no `*/` in it).
+/// Text for inside a `/* */` comment: no `*/` ending it, no `/*` (`-Wcomment`), no `??`
+/// (a trigraph such as `??/` warns under `-Wall`).
 fn comment(s: &str) -> String {
-    s.replace("*/", "* /")
+    let mut out = s.replace("*/", "* /").replace("/*", "/ *");
+    while out.contains("??") {
+        out = out.replace("??", "? ?");
+    }
+    out
 }
 
 /// `/* text */`, its words wrapped within 100 columns, continuation lines indented by 3.
@@ -773,4 +778,34 @@ void NAME_normalize(const NAME_bound *b, double *q);"
     h.blank();
     h.line(0, &format!("#endif /* {guard} */"));
     h.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{body::lit, c_str, comment, field, name_problem};
+
+    #[test]
+    fn names_literals_and_strings_are_c() {
+        assert!(name_problem("double_pendulum").is_none());
+        assert!(name_problem("_x1").is_none());
+        assert!(name_problem("2link").is_some());
+        assert!(name_problem("my-model").is_some());
+        assert!(name_problem("").is_some());
+        assert_eq!(field("int"), "int_");
+        assert_eq!(field("class"), "class_");
+        assert_eq!(field("m1"), "m1");
+        assert_eq!(lit(2.0), "2.0");
+        assert_eq!(lit(-2.5), "(-2.5)");
+        assert_eq!(lit(std::f64::consts::PI), "3.141592653589793");
+        assert_eq!(lit(f64::NAN), "NAN");
+        assert_eq!(lit(f64::NEG_INFINITY), "(-INFINITY)");
+        for x in [1e-300, 5e-324, 1.7976931348623157e308, 0.1 + 0.2] {
+            assert_eq!(lit(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(c_str("N m"), "\"N m\"");
+        assert_eq!(c_str("a\"b\\c??="), "\"a\\\"b\\\\c\\?\\?=\"");
+        assert_eq!(c_str("°"), "\"\\302\\260\"");
+        assert_eq!(comment("a */ b /* c ??/"), "a * / b / * c ? ?/");
+        assert_eq!(comment("???"), "? ? ?");
+    }
 }
