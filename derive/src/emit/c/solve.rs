@@ -93,7 +93,7 @@ static inline double {n}_powi(double x, int k) {{
    (kanegen_runtime::formula::ramp_derivative). */
 static inline double {n}_ramp_derivative(int k, double x, double a, double b) {{
     double w, s, p;
-    if (!(a < b) || x != x) {{
+    if (!(a < b) || isnan(x)) {{
         return NAN;
     }}
     if (x < a) {{
@@ -476,7 +476,7 @@ static void {name}_solve_lu(const double *a_in, const double *b_in, double *x) {
         for (i = p + 1; i < {n}; ++i) {{
             const double v = fabs(a[i][p]);
             const double best = fabs(a[piv][p]);
-            if (v != v || (best == best && v >= best)) {{
+            if (isnan(v) || (!isnan(best) && v >= best)) {{
                 piv = i;
             }}
         }}
