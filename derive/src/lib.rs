@@ -40,6 +40,17 @@ pub fn generate_with_stats(yaml: &str, origin: &str) -> Result<(String, emit::St
 /// (see [`emit::c`]). The same refusals as [`generate`], and a model whose name cannot
 /// prefix C identifiers.
 pub fn generate_c(yaml: &str, origin: &str) -> Result<emit::c::CExport, String> {
+    generate_c_in_parts(yaml, origin, emit::c::PART_SIZE)
+}
+
+/// [`generate_c`] with functions of more than `part_size` named temporaries split into
+/// part functions (`kanegen emit` splits at [`emit::c::PART_SIZE`]; smaller sizes test
+/// the split on small models).
+pub fn generate_c_in_parts(
+    yaml: &str,
+    origin: &str,
+    part_size: usize,
+) -> Result<emit::c::CExport, String> {
     let (mut model, eq) = derive_checked(yaml, origin).map_err(|e| e.to_string())?;
     let jac = linearize::jacobians(&mut model, &eq);
     let roots: Vec<symbolic::Expr> = (jac.stiffness.iter())
@@ -50,7 +61,7 @@ pub fn generate_c(yaml: &str, origin: &str) -> Result<emit::c::CExport, String> 
     if model.arena.any_non_finite(&roots) {
         return Err(overflow(yaml, origin).to_string());
     }
-    emit::c::export(&mut model, &eq, &jac, env!("CARGO_PKG_VERSION"))
+    emit::c::export(&mut model, &eq, &jac, env!("CARGO_PKG_VERSION"), part_size)
 }
 
 /// Reads and validates a model and derives its equations, refusing a model whose

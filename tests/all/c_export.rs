@@ -341,6 +341,7 @@ fn every_model_compiles_and_agrees_with_eval() {
     };
     let dir = scratch("all");
     let next = AtomicUsize::new(0);
+    let split = AtomicUsize::new(0);
     let results: Mutex<Vec<(&str, f64, f64, usize)>> = Mutex::new(Vec::new());
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get().min(4));
     std::thread::scope(|s| {
@@ -357,9 +358,12 @@ fn every_model_compiles_and_agrees_with_eval() {
                     std::fs::write(d.join("main.c"), driver(m.name(), *m, &sts)).unwrap();
                     let secs = compile(&cc, &d, m.name());
                     let worst = compare(*m, &sts, &evals, &run_driver(&d));
-                    let size = std::fs::metadata(d.join(format!("{}.c", m.name())))
-                        .unwrap()
-                        .len() as usize;
+                    let source = std::fs::read_to_string(d.join(format!("{}.c", m.name())));
+                    let source = source.unwrap();
+                    let size = source.len();
+                    if source.contains("_part0(") {
+                        split.fetch_add(1, Ordering::SeqCst);
+                    }
                     results.lock().unwrap().push((m.name(), worst, secs, size));
                 }
             });
@@ -375,6 +379,8 @@ fn every_model_compiles_and_agrees_with_eval() {
     }
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(results.len(), MODELS.len());
+    // The big models' functions are split into parts: that path is tested too.
+    assert!(split.into_inner() > 0, "no export was split into parts");
     let bad: Vec<_> = results.iter().filter(|r| r.1 > TOL).collect();
     assert!(bad.is_empty(), "differ by more than {TOL:e}: {bad:?}");
 }
@@ -576,4 +582,31 @@ fn a_model_file_agrees_with_the_generic_solver() {
     eprintln!("piecewise (a model file, the generic solver): max rel diff {worst:.2e}");
     std::fs::remove_dir_all(&dir).ok();
     assert!(worst <= TOL, "{worst:e}");
+}
+
+/// Functions split into parts (here of 3 named temporaries, so that every function of
+/// two models is) compute the same bits: the split only passes values through `w`.
+#[test]
+fn functions_split_into_parts_agree() {
+    let Some(cc) = tool("KANEGEN_CC", "cc") else {
+        return;
+    };
+    for name in ["double_pendulum", "four_bar"] {
+        let m = kanegen_models::find(name).unwrap();
+        let dir = scratch(&format!("parts-{name}"));
+        let c = kanegen_derive::generate_c_in_parts(m.source(), m.origin(), 3).unwrap();
+        assert!(
+            c.source.contains(&format!("{name}_dynamics_part1(")),
+            "not split"
+        );
+        std::fs::write(dir.join(format!("{name}.h")), &c.header).unwrap();
+        std::fs::write(dir.join(format!("{name}.c")), &c.source).unwrap();
+        let mut sts = states(m, 5);
+        let evals = eval_all(name, m, &mut sts);
+        std::fs::write(dir.join("main.c"), driver(name, m, &sts)).unwrap();
+        compile(&cc, &dir, name);
+        let worst = compare(m, &sts, &evals, &run_driver(&dir));
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(worst <= TOL, "{name}: {worst:e}");
+    }
 }

@@ -74,6 +74,16 @@ pub struct Body<'p> {
     names: Vec<Option<String>>,
     /// The named temporaries, in order.
     named: Vec<usize>,
+    /// Named temporaries per part of a split function (`usize::MAX`: never split).
+    part_size: usize,
+    /// Split programs only: the part that computes each temporary.
+    part: Vec<usize>,
+    /// Split programs only: the slot of `w` a temporary is passed through.
+    slot: Vec<Option<usize>>,
+    /// Number of slots of `w`.
+    n_slot: usize,
+    /// The part being written (`usize::MAX`: the calling function, which reads `w`).
+    current: std::cell::Cell<usize>,
 }
 
 /// `name(a, b, …)`.
@@ -100,8 +110,9 @@ pub fn lit(x: f64) -> String {
 
 impl<'p> Body<'p> {
     /// Names the temporaries of `prog` as the Rust printer does. An instruction that
-    /// nothing reads is not written.
-    pub fn new(prog: &'p Program, ctx: Ctx, prefix: &'p Prefix) -> Self {
+    /// nothing reads is not written. A function of more than `part_size` named
+    /// temporaries is written as parts (the bind step never is).
+    pub fn new(prog: &'p Program, ctx: Ctx, prefix: &'p Prefix, part_size: usize) -> Self {
         let n = prog.insts.len();
         let uses = prog.uses();
         let mut is_output = vec![false; n];
@@ -117,6 +128,11 @@ impl<'p> Body<'p> {
             inline: vec![false; n],
             names: vec![None; n],
             named: Vec::new(),
+            part_size: part_size.max(1),
+            part: vec![0; n],
+            slot: vec![None; n],
+            n_slot: 0,
+            current: std::cell::Cell::new(0),
         };
         let mut n_temp = 0usize;
         for (k, inst) in prog.insts.iter().enumerate() {
@@ -142,7 +158,95 @@ impl<'p> Body<'p> {
             }));
             body.named.push(k);
         }
+        if body.split() {
+            body.assign_parts(&is_output);
+        }
         body
+    }
+
+    /// Whether the program is written as part functions.
+    pub fn split(&self) -> bool {
+        self.ctx == Ctx::Eval && self.named.len() > self.part_size
+    }
+
+    /// Number of parts of a split program.
+    pub fn n_parts(&self) -> usize {
+        self.named.len().div_ceil(self.part_size)
+    }
+
+    /// Number of slots of `w` (at least one).
+    pub fn n_slots(&self) -> usize {
+        self.n_slot.max(1)
+    }
+
+    /// Parts as the Rust printer makes them: named temporaries in order, `part_size` a
+    /// part; an inlined instruction belongs to the part of its one consumer. A temporary
+    /// read by a later part, and every output, gets a slot of `w`.
+    fn assign_parts(&mut self, is_output: &[bool]) {
+        let insts = &self.prog.insts;
+        let n = insts.len();
+        let mut consumer = vec![usize::MAX; n];
+        for (j, inst) in insts.iter().enumerate() {
+            for o in inst.operands() {
+                if let Operand::Temp(t) = *o
+                    && self.inline[t]
+                {
+                    consumer[t] = j;
+                }
+            }
+        }
+        let mut rank = vec![0; n];
+        for (r, &k) in self.named.iter().enumerate() {
+            rank[k] = r;
+        }
+        for k in (0..n).rev() {
+            self.part[k] = if !self.inline[k] {
+                rank[k] / self.part_size
+            } else if consumer[k] == usize::MAX {
+                0
+            } else {
+                self.part[consumer[k]]
+            };
+        }
+        for (j, inst) in insts.iter().enumerate() {
+            for o in inst.operands() {
+                if let Operand::Temp(t) = *o
+                    && !self.inline[t]
+                    && self.part[j] > self.part[t]
+                {
+                    self.export(t);
+                }
+            }
+        }
+        for k in self.named.clone() {
+            if is_output[k] {
+                self.export(k);
+            }
+        }
+    }
+
+    /// Gives temporary `t` a slot of `w` if it has none yet.
+    fn export(&mut self, t: usize) {
+        if self.slot[t].is_none() {
+            self.slot[t] = Some(self.n_slot);
+            self.n_slot += 1;
+        }
+    }
+
+    /// The statements of part `p` of a split program at `indent`: its named temporaries,
+    /// each that a later part or the caller reads also stored into `w`.
+    pub fn write_part(&self, code: &mut Code, indent: usize, p: usize) {
+        self.current.set(p);
+        let end = ((p + 1) * self.part_size).min(self.named.len());
+        for &k in &self.named[p * self.part_size..end] {
+            let (value, _) = self.inst(k);
+            let name = self.names[k].as_deref().expect("named temporary");
+            code.expr(indent, &format!("const double {name} = "), &value, ";");
+            if let Some(slot) = self.slot[k] {
+                code.line(indent, &format!("w[{slot}] = {name};"));
+            }
+        }
+        self.current.set(usize::MAX);
     }
 
     /// What the program reads.
@@ -200,7 +304,10 @@ impl<'p> Body<'p> {
     fn operand(&self, o: Operand) -> (Doc, Prec) {
         let text = match o {
             Operand::Temp(t) if self.inline[t] => return self.inst(t),
-            Operand::Temp(t) => self.names[t].clone().expect("named temporary"),
+            Operand::Temp(t) => match self.slot[t] {
+                Some(k) if self.part[t] < self.current.get() => format!("w[{k}]"),
+                _ => self.names[t].clone().expect("named temporary"),
+            },
             Operand::Lit(x) => lit(x),
             Operand::Param(i) => match self.ctx {
                 Ctx::Bind => format!("p->{}", self.prefix.params[i]),

@@ -347,13 +347,20 @@ fn wrapped(code: &mut Code, text: &str, end: &str) {
     code.line(0, &line);
 }
 
+/// Named temporaries per part function: a function with more is split into parts that
+/// pass values through a scratch array, as the Rust module's are (a 12-mode beam's
+/// `dynamics` of 10,000 lines took gcc -O2 minutes in one piece).
+pub const PART_SIZE: usize = 250;
+
 /// Exports a model as C. `eq` and `jac` as for [`super::module`]; `version` names the
-/// generator in the header comment.
+/// generator in the header comment; functions of more than `part_size` named temporaries
+/// are split into parts ([`PART_SIZE`] for `kanegen emit`).
 pub fn export(
     model: &mut ModelSpec,
     eq: &Equations,
     jac: &Jacobians,
     version: &str,
+    part_size: usize,
 ) -> Result<CExport, String> {
     if let Some(why) = name_problem(&model.name) {
         return Err(why);
@@ -385,9 +392,9 @@ pub fn export(
     src.blank();
     let bodies: Vec<(Function, Body<'_>)> = progs
         .iter()
-        .map(|(f, p)| (*f, Body::new(p, Ctx::Eval, &prefix)))
+        .map(|(f, p)| (*f, Body::new(p, Ctx::Eval, &prefix, part_size)))
         .collect();
-    let bind_body = Body::new(&bind, Ctx::Bind, &prefix);
+    let bind_body = Body::new(&bind, Ctx::Bind, &prefix, part_size);
     let helpers = bodies
         .iter()
         .fold(bind_body.helpers(), |h, (_, b)| h.or(b.helpers()));
@@ -544,7 +551,8 @@ fn write_bind(code: &mut Code, p: &Prefix, bind: &crate::cse::Program, body: &Bo
     code.blank();
 }
 
-/// One exported function: its statements, then its outputs stored or returned.
+/// One exported function: its statements, then its outputs stored or returned; a split
+/// one's part functions first, then the function calling them with the scratch `w`.
 fn write_function(
     code: &mut Code,
     f: Function,
@@ -553,25 +561,59 @@ fn write_function(
     p: &Prefix,
     sizes: &Sizes,
 ) {
-    wrapped(code, &signature(f, &p.name), " {");
-    let reads = body.reads();
+    let outs = outs(f, sizes);
     let mut unused: Vec<&str> = Vec::new();
-    if !reads.bound {
-        unused.push("b");
-    }
-    for a in f.args() {
-        let read = match a {
-            Arg::T => reads.t,
-            Arg::Q => reads.q,
-            Arg::Qd => reads.qd,
-            Arg::Qdd => reads.qdd,
-            Arg::U => reads.u,
-        };
-        if !read {
-            unused.push(a.name());
+    if body.split() {
+        let mut args = vec!["b"];
+        args.extend(f.arg_names());
+        let sig = signature(f, &p.name);
+        let params = &sig[sig.find('(').expect("a parameter list")..];
+        let params: Vec<&str> = params
+            .trim_start_matches('(')
+            .trim_end_matches(')')
+            .split(", ")
+            .take(args.len())
+            .collect();
+        for part in 0..body.n_parts() {
+            let head = format!(
+                "static void {}_{}_part{part}({}, double *w)",
+                p.name,
+                f.name(),
+                params.join(", ")
+            );
+            wrapped(code, &head, " {");
+            for a in &args {
+                code.line(4, &format!("(void){a};"));
+            }
+            body.write_part(code, 4, part);
+            code.line(0, "}");
+            code.blank();
+        }
+        wrapped(code, &sig, " {");
+        code.line(4, &format!("double w[{}];", body.n_slots()));
+        let call = [args.clone(), vec!["w"]].concat().join(", ");
+        for part in 0..body.n_parts() {
+            code.line(4, &format!("{}_{}_part{part}({call});", p.name, f.name()));
+        }
+    } else {
+        wrapped(code, &signature(f, &p.name), " {");
+        let reads = body.reads();
+        if !reads.bound {
+            unused.push("b");
+        }
+        for a in f.args() {
+            let read = match a {
+                Arg::T => reads.t,
+                Arg::Q => reads.q,
+                Arg::Qd => reads.qd,
+                Arg::Qdd => reads.qdd,
+                Arg::U => reads.u,
+            };
+            if !read {
+                unused.push(a.name());
+            }
         }
     }
-    let outs = outs(f, sizes);
     for (o, size) in &outs {
         if *size == 0 {
             unused.push(o);
@@ -580,7 +622,9 @@ fn write_function(
     for u in unused {
         code.line(4, &format!("(void){u};"));
     }
-    body.write_statements(code, 4);
+    if !body.split() {
+        body.write_statements(code, 4);
+    }
     if outs.is_empty() {
         code.expr(4, "return ", &body.output(prog.outputs[0]), ";");
     } else {
