@@ -74,7 +74,7 @@ pub struct Body<'p> {
     names: Vec<Option<String>>,
     /// The named temporaries, in order.
     named: Vec<usize>,
-    /// Named temporaries per part of a split function (`usize::MAX`: never split).
+    /// Named temporaries per part of a split function.
     part_size: usize,
     /// Split programs only: the part that computes each temporary.
     part: Vec<usize>,
@@ -111,7 +111,8 @@ pub fn lit(x: f64) -> String {
 impl<'p> Body<'p> {
     /// Names the temporaries of `prog` as the Rust printer does. An instruction that
     /// nothing reads is not written. A function of more than `part_size` named
-    /// temporaries is written as parts (the bind step never is).
+    /// temporaries is written as parts (the bind step never is: its values are nearly
+    /// all outputs, and passing them through `w` made gcc slower).
     pub fn new(prog: &'p Program, ctx: Ctx, prefix: &'p Prefix, part_size: usize) -> Self {
         let n = prog.insts.len();
         let uses = prog.uses();

@@ -347,9 +347,12 @@ fn wrapped(code: &mut Code, text: &str, end: &str) {
     code.line(0, &line);
 }
 
-/// Named temporaries per part function: a function with more is split into parts that
-/// pass values through a scratch array, as the Rust module's are (a 12-mode beam's
-/// `dynamics` of 10,000 lines took gcc -O2 minutes in one piece).
+/// Named temporaries per part function: an evaluation function with more is split into
+/// `static` parts (kept out of line) that pass values through a scratch array, as the
+/// Rust module's are at 1000. gcc's register allocation is superlinear in a function's
+/// size: a 12-mode spinning beam's export took 91 s (user) at -O1 in one piece, 25 s in
+/// parts of 250 (most of it the bind step, which stays one function: its values are
+/// nearly all outputs, and passing them through the array made it slower).
 pub const PART_SIZE: usize = 250;
 
 /// Exports a model as C. `eq` and `jac` as for [`super::module`]; `version` names the
@@ -395,6 +398,16 @@ pub fn export(
         .map(|(f, p)| (*f, Body::new(p, Ctx::Eval, &prefix, part_size)))
         .collect();
     let bind_body = Body::new(&bind, Ctx::Bind, &prefix, part_size);
+    if bodies.iter().any(|(_, b)| b.split()) {
+        // Part functions stay functions: inlined back (each is called once) they would
+        // make the one big function they were split from.
+        src.block(
+            0,
+            &format!(
+                "#if defined(__GNUC__)\n#define {name}_NOINLINE __attribute__((noinline))\n#else\n#define {name}_NOINLINE\n#endif\n"
+            ),
+        );
+    }
     let helpers = bodies
         .iter()
         .fold(bind_body.helpers(), |h, (_, b)| h.or(b.helpers()));
@@ -576,7 +589,8 @@ fn write_function(
             .collect();
         for part in 0..body.n_parts() {
             let head = format!(
-                "static void {}_{}_part{part}({}, double *w)",
+                "static {}_NOINLINE void {}_{}_part{part}({}, double *w)",
+                p.name,
                 p.name,
                 f.name(),
                 params.join(", ")
