@@ -596,7 +596,7 @@ fn write_function(
                 params.join(", ")
             );
             wrapped(code, &head, " {");
-            for a in &args {
+            for a in args.iter().chain(&["w"]) {
                 code.line(4, &format!("(void){a};"));
             }
             body.write_part(code, 4, part);
