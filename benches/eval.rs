@@ -47,10 +47,12 @@ fn generated(c: &mut Criterion) {
     static_benches!(c, "soft_capture_3joint", sc3);
     for m in MODELS {
         let b = m.bind(&m.default_parameters());
-        let n = m.coordinates().len();
-        let (q, qd) = state(n);
+        // The coordinates and the (independent) speeds: their numbers differ for
+        // quaternions and constraints.
+        let (q, _) = state(m.coordinates().len());
+        let (_, qd) = state(m.speeds().len());
         let u = vec![0.0; m.inputs().len()];
-        let mut out = vec![0.0; n];
+        let mut out = vec![0.0; qd.len()];
         c.bench_function(&format!("{}/qdd_dynamic", m.name()), |bch| {
             bch.iter(|| b.qdd(0.0, black_box(&q), black_box(&qd), &u, &mut out))
         });
@@ -69,13 +71,14 @@ fn generator(c: &mut Criterion) {
 /// `generic/NAME/qdd` (bound once, outside the timed loop).
 fn generic(c: &mut Criterion) {
     let mut group = c.benchmark_group("generic");
-    for m in MODELS {
+    // Models with constraints are reduced by `GenericBound`, not by `GenericModel`.
+    for m in MODELS.iter().filter(|m| m.dependent_speeds().is_empty()) {
         let model = kanegen_frontend::model::load(m.source(), m.origin()).unwrap();
         let mut g = kanegen::generic::GenericModel::new(&model, &m.default_parameters()).unwrap();
-        let n = g.n_q();
-        let (q, qd) = state(n);
+        let (q, _) = state(m.coordinates().len());
+        let (_, qd) = state(g.n_q());
         let u = vec![0.0; g.n_inputs()];
-        let mut out = vec![0.0; n];
+        let mut out = vec![0.0; qd.len()];
         group.bench_function(format!("{}/qdd", m.name()), |bch| {
             bch.iter(|| g.qdd(0.0, black_box(&q), black_box(&qd), &u, &mut out))
         });
@@ -87,7 +90,8 @@ fn generic(c: &mut Criterion) {
 /// update), as the simulator takes it, per model.
 fn integration_step(c: &mut Criterion) {
     use kanegen::sim::integrate::{Counts, Method, integrate};
-    for m in MODELS {
+    // The state `[q, q̇]` of models whose speeds are their coordinates' rates.
+    for m in MODELS.iter().filter(|m| m.speeds() == m.coordinates()) {
         let b = m.bind(&m.default_parameters());
         let n = m.coordinates().len();
         let (q, qd) = state(n);
