@@ -42,7 +42,7 @@ const offOut = off;
 
 // Renderer, scene, lights.
 const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(1);
+renderer.setPixelRatio(window.devicePixelRatio || 1);
 view.appendChild(renderer.domElement);
 const errBox = document.createElement('div');
 errBox.id = 'errors';
@@ -179,7 +179,7 @@ panel.innerHTML = `
   <canvas class="plot" id="plot" width="272" height="150"></canvas>
   <div class="note" id="exaggeration"></div>
   <div class="note" id="legend"></div>
-  <div class="note">Drag to orbit, right-drag or shift-drag to pan, wheel to zoom, double-click to reset.</div>`;
+  <div class="note">Drag to orbit, right-drag or shift-drag to pan, wheel to zoom, double-click to reset. Space plays and pauses; the arrow keys step one sample.</div>`;
 panel.querySelector('h1').textContent = S.scenario;
 panel.querySelector('.model').textContent = `model ${S.model}, ${S.t.length} samples over ${S.duration} s`;
 const ex = S.exaggeration;
@@ -392,7 +392,18 @@ function setPlaying(on) {
 }
 document.getElementById('play').onclick = () => setPlaying(!playing);
 scrub.oninput = () => { show(Number(scrub.value)); clock = S.t[frame] - S.t[0]; last = null; };
-window.addEventListener('keydown', (e) => { if (e.key === ' ') { e.preventDefault(); setPlaying(!playing); } });
+window.addEventListener('keydown', (e) => {
+  if (e.target instanceof HTMLSelectElement) return;
+  if (e.key === ' ') { e.preventDefault(); setPlaying(!playing); }
+  // The arrows step one shown sample, paused.
+  const step = { ArrowRight: 1, ArrowLeft: -1 }[e.key];
+  if (step) {
+    e.preventDefault();
+    setPlaying(false);
+    show(Math.min(Math.max(frame + step, 0), S.t.length - 1));
+    clock = S.t[frame] - S.t[0]; last = null;
+  }
+});
 
 const start = hash.has('t') ? frameAt(Number(hash.get('t'))) : 0;
 show(start);
