@@ -3,6 +3,7 @@
 //! the split of big programs into part functions that pass values through `w`.
 
 use super::functions::{Function, signature};
+use super::layout::{Layout, Rules};
 use super::writer::{Code, Doc, INDENT, Kind, lit};
 use crate::cse::{Inst, Operand, Program};
 use kanegen_frontend::symbolic::{Func, Op};
@@ -73,121 +74,39 @@ impl<'p> Body<'p> {
     /// other temporary used more than once or output `t0`, `t1`, … in order; the rest are
     /// inlined. Outputs get names: one huge return expression overflows rustc's stack.
     pub fn new(prog: &'p Program, ctx: Ctx, names_of: &'p Names<'p>) -> Self {
-        let n = prog.insts.len();
-        let uses = prog.uses();
-        let mut is_output = vec![false; n];
-        for o in &prog.outputs {
-            if let Operand::Temp(t) = o {
-                is_output[*t] = true;
-            }
-        }
-        let mut body = Body {
+        // The operands of a selection are named: `if` is written as Rust's `if` with them
+        // as plain text.
+        let rules = Rules {
+            coords: &names_of.coords,
+            name_selected: true,
+            drop_unused: false,
+            part_size: (ctx == Ctx::Eval).then_some(PART_SIZE),
+        };
+        let Layout {
+            inline,
+            names,
+            named,
+            part,
+            slot,
+            n_slot,
+        } = Layout::new(prog, &rules);
+        Body {
             prog,
             names_of,
             ctx,
-            inline: vec![false; n],
-            names: vec![None; n],
-            named: Vec::new(),
-            part: vec![0; n],
-            slot: vec![None; n],
-            n_slot: 0,
+            inline,
+            names,
+            named,
+            part,
+            slot,
+            n_slot,
             current: 0,
-        };
-        // The operands of a selection are named: `if` is written as Rust's `if` with them
-        // as plain text.
-        let mut selected = vec![false; n];
-        for inst in &prog.insts {
-            if let Inst::Op(Op::If(_), args) = inst {
-                for o in args {
-                    if let Operand::Temp(t) = o {
-                        selected[*t] = true;
-                    }
-                }
-            }
         }
-        let mut n_temp = 0usize;
-        for (k, inst) in prog.insts.iter().enumerate() {
-            let trig_name = match inst {
-                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => Some(format!(
-                    "{}_{}",
-                    if *f == Func::Sin { "s" } else { "c" },
-                    names_of.coords[*i]
-                )),
-                _ => None,
-            };
-            if trig_name.is_none() && uses[k] <= 1 && !is_output[k] && !selected[k] {
-                body.inline[k] = true;
-                continue;
-            }
-            body.names[k] = Some(trig_name.unwrap_or_else(|| {
-                n_temp += 1;
-                format!("t{}", n_temp - 1)
-            }));
-            body.named.push(k);
-        }
-        if ctx == Ctx::Eval && body.named.len() > PART_SIZE {
-            body.assign_parts(&is_output);
-        }
-        body
     }
 
     /// Whether the program is written as part functions.
     fn split(&self) -> bool {
         self.ctx == Ctx::Eval && self.named.len() > PART_SIZE
-    }
-
-    /// Parts: named temporaries in order, [`PART_SIZE`] a part; an inlined instruction
-    /// belongs to the part of its one consumer. A temporary read by a later part, and
-    /// every output, gets a slot of `w`, in order of first such use.
-    fn assign_parts(&mut self, is_output: &[bool]) {
-        let insts = &self.prog.insts;
-        let n = insts.len();
-        let mut consumer = vec![usize::MAX; n];
-        for (j, inst) in insts.iter().enumerate() {
-            for o in inst.operands() {
-                if let Operand::Temp(t) = *o
-                    && self.inline[t]
-                {
-                    consumer[t] = j;
-                }
-            }
-        }
-        let mut rank = vec![0; n];
-        for (r, &k) in self.named.iter().enumerate() {
-            rank[k] = r;
-        }
-        for k in (0..n).rev() {
-            self.part[k] = if !self.inline[k] {
-                rank[k] / PART_SIZE
-            } else if consumer[k] == usize::MAX {
-                0
-            } else {
-                self.part[consumer[k]]
-            };
-        }
-        for (j, inst) in insts.iter().enumerate() {
-            for o in inst.operands() {
-                if let Operand::Temp(t) = *o
-                    && !self.inline[t]
-                    && self.part[j] > self.part[t]
-                {
-                    self.export(t);
-                }
-            }
-        }
-        for k in self.named.clone() {
-            if is_output[k] {
-                self.export(k);
-            }
-        }
-    }
-
-    /// Gives temporary `t` a slot of `w` if it has none yet.
-    fn export(&mut self, t: usize) {
-        if self.slot[t].is_none() {
-            self.slot[t] = Some(self.n_slot);
-            self.n_slot += 1;
-        }
     }
 
     /// Writes the `let`s of the program at `indent` into `stmts`. A split program of

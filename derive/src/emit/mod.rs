@@ -11,6 +11,7 @@ mod body;
 pub mod c;
 mod functions;
 mod impls;
+mod layout;
 mod solve;
 mod writer;
 

@@ -8,7 +8,7 @@ use super::writer::{Code, Doc, INDENT, Kind};
 /// as fast as the loops (0.63 against 1.34 µs), but after the emitted `dynamics` the two
 /// straight-line bodies together no longer fit the instruction cache and `qdd` got slower
 /// (2.1 against 1.8 µs); for 14 coordinates `qdd` goes from 0.61 to 0.43 µs.
-const UNROLLED_SOLVE_MAX: usize = 16;
+pub(super) const UNROLLED_SOLVE_MAX: usize = 16;
 
 /// The doc comment of `solve`.
 const DOC: &str = "`M x = f` for the symmetric positive definite mass matrix, by `M = L D Lᵀ` (one division per column, no square roots); NaN if `M` is not positive definite.";
@@ -33,8 +33,27 @@ pub fn write_solve(code: &mut Code, n: usize, zero: &[bool]) {
     code.line(0, "}");
 }
 
+/// Which `L[i][j]` (`j < i`) of `M = L D Lᵀ` are not structurally zero, given the
+/// structural zeros of `M` (`zero`, row-major `n × n`): an entry of `M` that is not zero,
+/// or the fill-in of a column `k < j` that both rows share. Every printer of the solve
+/// leaves out the same terms.
+pub(super) fn factor_pattern(n: usize, zero: &[bool]) -> Vec<Vec<bool>> {
+    let mut nz = vec![vec![false; n]; n];
+    for j in 0..n {
+        for i in j + 1..n {
+            nz[i][j] = !zero[i * n + j] || (0..j).any(|k| nz[i][k] && nz[j][k]);
+        }
+    }
+    nz
+}
+
+/// The columns `k < j` whose products make up `L[i][j] d_j` (both rows not zero there).
+pub(super) fn shared_columns(nz: &[Vec<bool>], i: usize, j: usize) -> Vec<usize> {
+    (0..j).filter(|&k| nz[i][k] && nz[j][k]).collect()
+}
+
 /// `first - a0 * b0 - a1 * b1 - …`, left to right.
-fn minus_products(first: String, products: Vec<String>) -> Doc {
+pub(super) fn minus_products(first: String, products: Vec<String>) -> Doc {
     let mut parts = vec![("", Doc::Text(first))];
     parts.extend(products.into_iter().map(|p| ("-", Doc::Text(p))));
     Doc::chain(Kind::Sum, parts)
@@ -48,7 +67,7 @@ fn minus_products(first: String, products: Vec<String>) -> Doc {
     reason = "the factorization's indices name the emitted variables"
 )]
 fn write_factorization(code: &mut Code, n: usize, zero: &[bool]) -> Vec<Vec<bool>> {
-    let mut nz = vec![vec![false; n]; n];
+    let nz = factor_pattern(n, zero);
     for j in 0..n {
         let terms = (0..j)
             .filter(|&k| nz[j][k])
@@ -67,13 +86,8 @@ fn write_factorization(code: &mut Code, n: usize, zero: &[bool]) -> Vec<Vec<bool
         code.line(2 * INDENT, "return [f64::NAN; NU];");
         code.line(INDENT, "}");
         code.line(INDENT, &format!("let inv_{j} = 1.0 / d_{j};"));
-        for i in j + 1..n {
-            let shared: Vec<usize> = (0..j).filter(|&k| nz[i][k] && nz[j][k]).collect();
-            if zero[i * n + j] && shared.is_empty() {
-                continue;
-            }
-            nz[i][j] = true;
-            let terms = shared
+        for i in (j + 1..n).filter(|&i| nz[i][j]) {
+            let terms = shared_columns(&nz, i, j)
                 .iter()
                 .map(|k| format!("ld_{i}_{k} * l_{j}_{k}"))
                 .collect();

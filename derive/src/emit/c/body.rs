@@ -3,6 +3,7 @@
 //! output, `t0`, `t1`, …; the rest written into their one use), the same order of every
 //! addition and multiplication (so the C and Rust functions round alike), C spelling.
 
+use super::super::layout::{Layout, Rules};
 use super::super::writer::{Code, Doc, Kind};
 use super::Prefix;
 use crate::cse::{Inst, Operand, Program};
@@ -114,55 +115,34 @@ impl<'p> Body<'p> {
     /// temporaries is written as parts (the bind step never is: its values are nearly
     /// all outputs, and passing them through `w` made gcc slower).
     pub fn new(prog: &'p Program, ctx: Ctx, prefix: &'p Prefix, part_size: usize) -> Self {
-        let n = prog.insts.len();
-        let uses = prog.uses();
-        let mut is_output = vec![false; n];
-        for o in &prog.outputs {
-            if let Operand::Temp(t) = o {
-                is_output[*t] = true;
-            }
-        }
-        let mut body = Body {
+        let part_size = part_size.max(1);
+        let rules = Rules {
+            coords: &prefix.coords,
+            name_selected: false,
+            drop_unused: true,
+            part_size: (ctx == Ctx::Eval).then_some(part_size),
+        };
+        let Layout {
+            inline,
+            names,
+            named,
+            part,
+            slot,
+            n_slot,
+        } = Layout::new(prog, &rules);
+        Body {
             prog,
             prefix,
             ctx,
-            inline: vec![false; n],
-            names: vec![None; n],
-            named: Vec::new(),
-            part_size: part_size.max(1),
-            part: vec![0; n],
-            slot: vec![None; n],
-            n_slot: 0,
+            inline,
+            names,
+            named,
+            part_size,
+            part,
+            slot,
+            n_slot,
             current: std::cell::Cell::new(0),
-        };
-        let mut n_temp = 0usize;
-        for (k, inst) in prog.insts.iter().enumerate() {
-            if uses[k] == 0 && !is_output[k] {
-                body.inline[k] = true;
-                continue;
-            }
-            let trig_name = match inst {
-                Inst::Call(f @ (Func::Sin | Func::Cos), Operand::Coord(i)) => Some(format!(
-                    "{}_{}",
-                    if *f == Func::Sin { "s" } else { "c" },
-                    prefix.coords[*i]
-                )),
-                _ => None,
-            };
-            if trig_name.is_none() && uses[k] <= 1 && !is_output[k] {
-                body.inline[k] = true;
-                continue;
-            }
-            body.names[k] = Some(trig_name.unwrap_or_else(|| {
-                n_temp += 1;
-                format!("t{}", n_temp - 1)
-            }));
-            body.named.push(k);
         }
-        if body.split() {
-            body.assign_parts(&is_output);
-        }
-        body
     }
 
     /// Whether the program is written as part functions.
@@ -178,60 +158,6 @@ impl<'p> Body<'p> {
     /// Number of slots of `w` (at least one).
     pub fn n_slots(&self) -> usize {
         self.n_slot.max(1)
-    }
-
-    /// Parts as the Rust printer makes them: named temporaries in order, `part_size` a
-    /// part; an inlined instruction belongs to the part of its one consumer. A temporary
-    /// read by a later part, and every output, gets a slot of `w`.
-    fn assign_parts(&mut self, is_output: &[bool]) {
-        let insts = &self.prog.insts;
-        let n = insts.len();
-        let mut consumer = vec![usize::MAX; n];
-        for (j, inst) in insts.iter().enumerate() {
-            for o in inst.operands() {
-                if let Operand::Temp(t) = *o
-                    && self.inline[t]
-                {
-                    consumer[t] = j;
-                }
-            }
-        }
-        let mut rank = vec![0; n];
-        for (r, &k) in self.named.iter().enumerate() {
-            rank[k] = r;
-        }
-        for k in (0..n).rev() {
-            self.part[k] = if !self.inline[k] {
-                rank[k] / self.part_size
-            } else if consumer[k] == usize::MAX {
-                0
-            } else {
-                self.part[consumer[k]]
-            };
-        }
-        for (j, inst) in insts.iter().enumerate() {
-            for o in inst.operands() {
-                if let Operand::Temp(t) = *o
-                    && !self.inline[t]
-                    && self.part[j] > self.part[t]
-                {
-                    self.export(t);
-                }
-            }
-        }
-        for k in self.named.clone() {
-            if is_output[k] {
-                self.export(k);
-            }
-        }
-    }
-
-    /// Gives temporary `t` a slot of `w` if it has none yet.
-    fn export(&mut self, t: usize) {
-        if self.slot[t].is_none() {
-            self.slot[t] = Some(self.n_slot);
-            self.n_slot += 1;
-        }
     }
 
     /// The statements of part `p` of a split program at `indent`: its named temporaries,

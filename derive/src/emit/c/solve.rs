@@ -3,22 +3,13 @@
 //! formula helpers and `normalize` (quaternions, and Newton on the closed loops as
 //! `linalg::assemble` does it).
 
-use super::super::writer::{Code, Doc, Kind};
+use super::super::solve::{UNROLLED_SOLVE_MAX, factor_pattern, minus_products, shared_columns};
+use super::super::writer::Code;
 use super::Prefix;
 use super::body::Helpers;
 
 /// One level of indentation.
 const IN: usize = 4;
-
-/// The largest size solved by straight-line code, as in the Rust module.
-const UNROLLED_SOLVE_MAX: usize = 16;
-
-/// `first - a0 * b0 - a1 * b1 - …`, left to right.
-fn minus_products(first: String, products: Vec<String>) -> Doc {
-    let mut parts = vec![("", Doc::Text(first))];
-    parts.extend(products.into_iter().map(|p| ("-", Doc::Text(p))));
-    Doc::chain(Kind::Sum, parts)
-}
 
 /// The helpers of the prelude a model's programs call: `sign` and `step` of the runtime,
 /// the ramp and its derivatives, and the integer powers (`powi`, by repeated squaring in
@@ -228,7 +219,7 @@ return 0;",
     reason = "the factorization's indices name the emitted variables"
 )]
 fn write_factorization(code: &mut Code, p: &Prefix, n: usize, zero: &[bool]) -> Vec<Vec<bool>> {
-    let mut nz = vec![vec![false; n]; n];
+    let nz = factor_pattern(n, zero);
     for j in 0..n {
         let terms = (0..j)
             .filter(|&k| nz[j][k])
@@ -244,13 +235,8 @@ fn write_factorization(code: &mut Code, p: &Prefix, n: usize, zero: &[bool]) -> 
         code.line(2 * IN, &format!("return {}_not_definite(x);", p.name));
         code.line(IN, "}");
         code.line(IN, &format!("const double inv_{j} = 1.0 / d_{j};"));
-        for i in j + 1..n {
-            let shared: Vec<usize> = (0..j).filter(|&k| nz[i][k] && nz[j][k]).collect();
-            if zero[i * n + j] && shared.is_empty() {
-                continue;
-            }
-            nz[i][j] = true;
-            let terms = shared
+        for i in (j + 1..n).filter(|&i| nz[i][j]) {
+            let terms = shared_columns(&nz, i, j)
                 .iter()
                 .map(|k| format!("ld_{i}_{k} * l_{j}_{k}"))
                 .collect();
